@@ -1,0 +1,46 @@
+# thesis-workbook: two commands do everything on a fresh machine.
+#   make tables   regenerate every table and figure (BUDGET=smoke|small|full, SEEDS=0,1,2,
+#                 ONLY="table_7_1 fig_3_2", JOBS=2, FORCE=1)
+#   make test     unit tests + a smoke execution of every registered notebook
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+BUDGET ?= smoke
+SEEDS  ?=
+ONLY   ?=
+JOBS   ?=
+FORCE  ?=
+
+RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--only $(ONLY)) \
+            $(if $(JOBS),--jobs $(JOBS)) $(if $(FORCE),--force)
+
+.PHONY: venv tables test lint clean-outputs list
+
+# The stamp depends on the pins, so editing environment.txt reinstalls.
+$(BIN)/.installed: environment.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q -r environment.txt
+	$(BIN)/python -m pip install -q --no-deps -e .
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $@
+
+venv: $(BIN)/.installed
+
+tables: venv
+	$(BIN)/python -m thesis_lib.run $(RUN_ARGS)
+
+list: venv
+	$(BIN)/python -m thesis_lib.run --list
+
+test: venv
+	$(BIN)/python -m ruff check src tests
+	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
+
+lint: venv
+	$(BIN)/python -m ruff check src tests
+	$(BIN)/python -m ruff format --check src tests
+
+clean-outputs:
+	rm -rf figures/smoke figures/small figures/full

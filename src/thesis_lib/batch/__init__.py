@@ -1,0 +1,8 @@
+"""The batch runner behind ``python -m thesis_lib.run`` (layered bottom-up):
+
+- ``tasks``     what to run: one :class:`Task` per artefact, with its cache key
+- ``execute``   run one task with papermill in a private staging folder, then swap it in
+- ``manifest``  the JSON record of every run (parameters, versions, git, time, status)
+- ``report``    ``figures/<budget>/README.md``, built from the manifest and the outputs
+- ``runner``    plan → skip cached → execute in parallel (processes or Dask) → record
+"""

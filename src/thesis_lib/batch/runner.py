@@ -1,0 +1,181 @@
+"""Plan, skip what is cached, execute the rest in parallel, record and report.
+
+All parameters of all selected notebooks are validated before the first notebook starts;
+one bad value stops the batch with exit code 2 and touches nothing. A failing notebook
+does not stop the others: the batch ends with a summary and exit code 1.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import time
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed as futures_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from thesis_lib.batch import report
+from thesis_lib.batch.execute import STAGING, execute
+from thesis_lib.batch.manifest import Manifest, git_state
+from thesis_lib.batch.tasks import Task, library_hash, make_task
+from thesis_lib.params import ParameterError
+from thesis_lib.registry import REGISTRY, Registry
+
+
+@dataclass
+class Plan:
+    budget: str
+    out_root: Path
+    tasks: list[Task] = field(default_factory=list)
+    cached: list[Task] = field(default_factory=list)
+
+
+def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
+         seeds: list[int] | None = None, device: str | None = None,
+         extra: dict[str, Any] | None = None, force: bool = False,
+         registry: Registry = REGISTRY) -> Plan:
+    """Validate every selected notebook's parameters and split into to-run and cached."""
+    artefacts = registry.select(only)
+    if budget not in ("smoke", "small", "full"):
+        raise ParameterError(f"unknown budget {budget!r}; valid: smoke, small, full")
+    extra = dict(extra or {})
+    known = {p.name for a in artefacts for p in a.params}
+    unknown = sorted(set(extra) - known)
+    if unknown:
+        raise ParameterError(
+            f"no selected notebook takes parameter(s) {', '.join(unknown)}; their own "
+            f"parameters are: {', '.join(sorted(known)) or 'none'} (plus budget, seeds, device)"
+        )
+    lib = library_hash()
+    p = Plan(budget, Path(out_root))
+    problems = []
+    for a in artefacts:
+        if budget not in a.budgets:
+            if only:  # asked for by name: say so; otherwise quietly not part of this budget
+                problems.append(f"{a.id} has no {budget!r} budget (it has {a.budgets})")
+            continue
+        values: dict[str, Any] = {"budget": budget}
+        if seeds is not None:
+            values["seeds"] = seeds
+        if device is not None:
+            values["device"] = device
+        values.update({k: v for k, v in extra.items() if k in {q.name for q in a.params}})
+        try:
+            params = a.validate(values)
+        except (ParameterError, FileNotFoundError) as e:
+            problems.append(str(e))
+            continue
+        p.tasks.append(make_task(a, params, p.out_root, lib))
+    if problems:
+        raise ParameterError("nothing was run:\n" + "\n".join(problems))
+    manifest = Manifest(p.out_root / budget)
+    if not force:
+        p.cached = [t for t in p.tasks if manifest.is_cached(t.artefact, t.cache_key,
+                                                             t.final_dir)]
+        p.tasks = [t for t in p.tasks if t not in p.cached]
+    return p
+
+
+def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
+    # spawn: each worker is a fresh interpreter (no forked torch/thread state).
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(execute, t) for t in tasks]
+        try:
+            for f in futures_completed(futures):
+                yield f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
+    from dask.distributed import Client
+    from dask.distributed import as_completed as dask_completed
+
+    with Client(scheduler, set_as_default=False) as client:
+        futures = client.map(execute, tasks, pure=False, key=[f"nb-{t.artefact}-{t.cache_key}"
+                                                              for t in tasks])
+        for f in dask_completed(futures):
+            yield f.result()
+
+
+def _status_line(status: str, artefact: str, seconds: float | str) -> str:
+    mark = {"ok": "ok    ", "failed": "FAILED", "cached": "cached"}[status]
+    return f"  {mark}  {artefact:<14} {seconds:>7} s"
+
+
+def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
+                 registry: Registry = REGISTRY, quiet: bool = False) -> dict[str, str]:
+    """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes."""
+    from tqdm import tqdm
+
+    budget_dir = p.out_root / p.budget
+    budget_dir.mkdir(parents=True, exist_ok=True)
+    # Leftovers of a killed batch: never results, always safe to drop.
+    shutil.rmtree(budget_dir / STAGING, ignore_errors=True)
+    manifest = Manifest(budget_dir)
+    git = git_state()
+    statuses = {t.artefact: "cached" for t in p.cached}
+    out = sys.stderr
+    for t in p.cached:
+        tqdm.write(_status_line("cached", t.artefact, manifest.runs[t.artefact]["seconds"]),
+                   file=out)
+    if p.tasks:
+        jobs = jobs or os.cpu_count() or 1
+        runs = _dask(p.tasks, scheduler) if scheduler else _local(p.tasks, jobs)
+        with tqdm(total=len(p.tasks), desc=f"notebooks ({p.budget})", unit="nb", file=out,
+                  disable=quiet, dynamic_ncols=True) as bar:
+            for rec in runs:
+                rec.update(git)
+                rec["executor"] = scheduler or f"local x{jobs}"
+                manifest.record(rec)
+                statuses[rec["artefact"]] = rec["status"]
+                tqdm.write(_status_line(rec["status"], rec["artefact"], rec["seconds"]),
+                           file=out)
+                bar.update()
+    report.build(budget_dir, registry, manifest.runs)
+    _summary(statuses, manifest, budget_dir, out)
+    return statuses
+
+
+def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"thesis-workbook — {budget_dir.name}", title_justify="left")
+    for col in ("artefact", "status", "seconds", "claims"):
+        table.add_column(col)
+    for artefact, status in statuses.items():
+        rec = manifest.runs.get(artefact, {})
+        claims = ", ".join(f"{n} {k}" for k, n in (rec.get("claims") or {}).items()) or "—"
+        style = {"ok": "green", "cached": "cyan", "failed": "bold red"}[status]
+        table.add_row(artefact, f"[{style}]{status}[/]", str(rec.get("seconds", "—")), claims)
+    console = Console(file=out, width=100)
+    console.print(table)
+    for artefact, status in statuses.items():
+        if status == "failed":
+            rec = manifest.runs[artefact]
+            err = rec.get("error") or {}
+            console.print(f"[bold red]{artefact}[/] failed in cell {err.get('cell')}: "
+                          f"{err.get('ename')}: {err.get('evalue')}\n"
+                          f"  executed notebook kept at {rec.get('executed_notebook')}",
+                          markup=True, highlight=False)
+    console.print(f"report: {budget_dir / 'README.md'}", highlight=False)
+
+
+def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) -> int:
+    """Plan and execute; the process exit code (0 ok, 1 a notebook failed)."""
+    jobs = kwargs.pop("jobs", 0)
+    scheduler = kwargs.pop("scheduler", None)
+    quiet = kwargs.pop("quiet", False)
+    t0 = time.time()
+    p = plan(budget, Path(out_root), **kwargs)
+    statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet)
+    print(f"{len(statuses)} notebooks in {time.time() - t0:.1f} s", file=sys.stderr)
+    return 1 if "failed" in statuses.values() else 0

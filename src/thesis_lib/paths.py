@@ -1,0 +1,28 @@
+"""Where things live. Every path is absolute and independent of the current directory,
+so a notebook opened from ``notebooks/`` finds the same files as the batch runner."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SRC_DIR = REPO_ROOT / "src" / "thesis_lib"
+NOTEBOOKS_DIR = REPO_ROOT / "notebooks"
+DATA_DIR = REPO_ROOT / "data"
+THESIS_DATA_DIR = DATA_DIR / "thesis"
+FIGURES_DIR = REPO_ROOT / "figures"
+# The thesis text sits beside the checkout (../shared/thesis.txt); only tests read it.
+THESIS_TEXT = REPO_ROOT.parent / "shared" / "thesis.txt"
+
+#: The batch runner points a notebook at a private staging folder through this variable.
+OUTPUT_DIR_ENV = "THESIS_OUTPUT_DIR"
+#: Threads torch may use inside one notebook (the runner sets 1 per parallel job).
+TORCH_THREADS_ENV = "THESIS_TORCH_THREADS"
+
+
+def output_dir(artefact: str, budget: str) -> Path:
+    """The folder an artefact writes into: the runner's staging folder when set,
+    else ``figures/<budget>/<artefact>/`` (an interactive session)."""
+    staged = os.environ.get(OUTPUT_DIR_ENV)
+    return Path(staged) if staged else FIGURES_DIR / budget / artefact

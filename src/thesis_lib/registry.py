@@ -1,0 +1,130 @@
+"""The registry: every thesis artefact the workbook regenerates, and the notebook behind it.
+
+This one file is the index the batch runner, the tests and the report are built from.
+Adding a notebook = write it (copy the skeleton of an existing one), add an
+:class:`Artefact` here, add its presets to :mod:`thesis_lib.budgets`. The test suite then
+executes it at the smoke budget and checks its ``parameters`` cell against ``params``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from thesis_lib.params import BUDGETS, Param, ParameterError, validate
+from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT
+
+
+@dataclass(frozen=True)
+class Artefact:
+    """One table or figure of the thesis, made by one notebook."""
+
+    id: str  # e.g. "table_7_1"; also the output folder's name
+    notebook: str  # file name under notebooks/
+    title: str
+    section: str  # where the thesis discusses it, e.g. "§7.3.2"
+    budgets: tuple[str, ...] = BUDGETS
+    params: tuple[Param, ...] = ()  # the notebook's own parameters, beside the core ones
+    data: tuple[str, ...] = ()  # input files (repo-relative) that the cache key covers
+    experiment: str = ""  # key into budgets.PRESETS; defaults to ``id``
+
+    @property
+    def path(self):
+        return NOTEBOOKS_DIR / self.notebook
+
+    @property
+    def preset_key(self) -> str:
+        return self.experiment or self.id
+
+    def validate(self, values: dict) -> dict:
+        """Validate parameters for this artefact (see :func:`thesis_lib.params.validate`)
+        and check that its data files exist."""
+        out = validate(values, self.params, where=f"{self.id} ({self.notebook})",
+                       allowed_budgets=self.budgets)
+        missing = [d for d in self.data if not (REPO_ROOT / d).exists()]
+        if missing:
+            raise ParameterError(
+                f"{self.id} needs data files that are missing: {', '.join(missing)}. "
+                "Restore them with `git checkout -- data/` (thesis numbers) or fetch the "
+                "datasets with `make tables` on a machine with network access."
+            )
+        return out
+
+
+@dataclass(frozen=True)
+class Registry:
+    artefacts: tuple[Artefact, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        ids = [a.id for a in self.artefacts]
+        if len(ids) != len(set(ids)):
+            raise ValueError(f"duplicate artefact ids in the registry: {ids}")
+
+    def __iter__(self):
+        return iter(self.artefacts)
+
+    def __len__(self) -> int:
+        return len(self.artefacts)
+
+    def ids(self) -> list[str]:
+        return [a.id for a in self.artefacts]
+
+    def get(self, artefact_id: str) -> Artefact:
+        for a in self.artefacts:
+            if a.id == artefact_id:
+                return a
+        raise ParameterError(
+            f"unknown artefact {artefact_id!r}; registered: {', '.join(self.ids())}. "
+            "List them with `python -m thesis_lib.run --list`."
+        )
+
+    def select(self, only: list[str] | None = None, budget: str | None = None) -> list[Artefact]:
+        """The artefacts named in ``only`` (all when empty) that support ``budget``."""
+        chosen = [self.get(i) for i in only] if only else list(self.artefacts)
+        return [a for a in chosen if budget is None or budget in a.budgets]
+
+
+_THESIS = "data/thesis/"
+
+REGISTRY = Registry((
+    Artefact(
+        "fig_3_2", "ch3_fig_3_2_gradient_descent.ipynb",
+        "Gradient descent on a one-dimensional loss (and Adam beside it)", "§3.2.2",
+        params=(
+            Param("learning_rates", "float_list", [0.05, 0.3, 0.9, 1.05],
+                  "Plain gradient-descent step sizes to compare, e.g. [0.05, 0.3]."),
+            Param("adam_lr", "float", 0.3, "Adam's step size (Eq. 3.8-3.10).",
+                  check=lambda v: None if v > 0 else "must be positive"),
+        ),
+    ),
+    Artefact(
+        "table_4_1", "ch4_table_4_1_algorithms.ipynb",
+        "The RL algorithms of the thesis: model type and policy type", "§4.6",
+        data=(_THESIS + "table_4_1.csv",),
+    ),
+    Artefact(
+        "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
+        "Entropy ranges mapped to prediction horizons", "§7.3.2",
+        data=(_THESIS + "table_7_1.csv",),
+        params=(
+            Param("resolution", "float", 0.001,
+                  "Grid step used to scan entropies and recover the ranges.",
+                  check=lambda v: None if 0 < v <= 0.05 else "must be in (0, 0.05]"),
+        ),
+    ),
+    Artefact(
+        "table_7_2", "ch7_table_7_2_compared_models.ipynb",
+        "The models compared in chapter 7", "§7.4.1",
+        data=(_THESIS + "table_7_2.csv",),
+    ),
+    Artefact(
+        "eq_7_6", "ch7_eq_7_6_weighted_score.ipynb",
+        "Eq. 7.6 (weighted success/efficiency) checked on the thesis' Tables 7.3-7.6", "§7.5",
+        data=tuple(_THESIS + f"table_7_{i}.csv" for i in (3, 4, 5, 6)),
+        params=(
+            Param("tolerance", "float", 0.005,
+                  "How far a recomputed score may be from the printed one and still match "
+                  "(0.005 = the printed rounding).",
+                  check=lambda v: None if v >= 0 else "must be non-negative"),
+        ),
+    ),
+))

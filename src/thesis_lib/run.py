@@ -1,0 +1,85 @@
+"""Regenerate the workbook's tables and figures: ``python -m thesis_lib.run``.
+
+Examples::
+
+    python -m thesis_lib.run                          # every notebook, smoke budget
+    python -m thesis_lib.run --budget small --seeds 0,1,2
+    python -m thesis_lib.run --only table_7_1 fig_3_2 --force
+    python -m thesis_lib.run --only fig_3_2 -p learning_rates=[0.1,0.5]
+    python -m thesis_lib.run --scheduler tcp://10.0.0.5:8786   # a Dask cluster
+    python -m thesis_lib.run --list
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import yaml
+
+from thesis_lib.params import BUDGETS, ParameterError
+from thesis_lib.paths import FIGURES_DIR
+from thesis_lib.registry import REGISTRY
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        return [int(s) for s in text.replace(" ", "").split(",") if s]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--seeds takes comma-separated integers such as 0,1,2, not {text!r}") from None
+
+
+def _param(text: str) -> tuple[str, object]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"-p takes NAME=VALUE (VALUE in YAML), not {text!r}")
+    try:
+        return name.strip(), yaml.safe_load(value)
+    except yaml.YAMLError as e:
+        raise argparse.ArgumentTypeError(f"-p {name}: cannot read {value!r} as YAML: {e}"
+                                         ) from None
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m thesis_lib.run", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--budget", default="smoke", choices=BUDGETS)
+    ap.add_argument("--seeds", type=_seeds, help="e.g. 0,1,2 (default: the budget's seeds)")
+    ap.add_argument("--device", help="auto | cpu | cuda | cuda:N (default: auto)")
+    ap.add_argument("--only", nargs="+", metavar="ID", help="artefact ids (see --list)")
+    ap.add_argument("-p", "--param", type=_param, action="append", default=[],
+                    metavar="NAME=VALUE", help="a notebook parameter (YAML value)")
+    ap.add_argument("--jobs", type=int, default=0, help="parallel notebooks (default: cores)")
+    ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="send the notebooks to this Dask scheduler instead of local processes")
+    ap.add_argument("--force", action="store_true", help="rerun even when cached")
+    ap.add_argument("--out", default=str(FIGURES_DIR), help="output root (default: figures/)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--list", action="store_true", help="list the registered artefacts")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    if args.list:
+        for a in REGISTRY:
+            print(f"{a.id:<12} {a.section:<8} {'/'.join(a.budgets):<17} {a.notebook}  {a.title}")
+        return 0
+    if args.jobs < 0:
+        print("error: --jobs must be 0 (= number of cores) or positive", file=sys.stderr)
+        return 2
+    from thesis_lib.batch.runner import run
+
+    only = [i for item in (args.only or []) for i in item.replace(",", " ").split()]
+    try:
+        return run(args.budget, args.out, only=only or None, seeds=args.seeds,
+                   device=args.device, extra=dict(args.param), force=args.force,
+                   jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet)
+    except ParameterError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,122 @@
+"""Our results beside the thesis' numbers.
+
+The common shape of every reproduced table is long: one row per (entity, metric) with
+
+``thesis | ours (mean) | 95% CI over seeds | seeds | budget | Δ (ours − thesis)``
+
+:func:`summarize_seeds` reduces per-seed results to means with t-based 95% confidence
+intervals; :func:`beside_thesis` joins them with the thesis' values; :func:`to_markdown`
+renders the notebook's view (the CSV keeps full precision). At the smoke budget every row
+is marked *not comparable*: those numbers only show that the pipeline runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+SMOKE_NOTE = "smoke budget: not comparable"
+
+
+def mean_ci95(values: Sequence[float]) -> tuple[float, float, float]:
+    """Mean and the two ends of a t-based 95% CI (NaN ends for fewer than 2 values)."""
+    x = np.asarray(values, dtype=float)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return (np.nan, np.nan, np.nan)
+    m = float(x.mean())
+    if x.size < 2:
+        return (m, np.nan, np.nan)
+    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    return (m, m - half, m + half)
+
+
+def summarize_seeds(
+    results: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], seed_col: str = "seed"
+) -> pd.DataFrame:
+    """Per-seed rows → one row per (``by``…, metric) with mean, CI and seed count."""
+    missing = [c for c in (*by, *metrics, seed_col) if c not in results.columns]
+    if missing:
+        raise KeyError(f"results lack columns {missing}; they have {list(results.columns)}")
+    rows = []
+    for key, group in results.groupby(list(by), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        for metric in metrics:
+            m, lo, hi = mean_ci95(group[metric].to_numpy())
+            rows.append({**dict(zip(by, key, strict=True)), "metric": metric, "ours": m,
+                         "ci95_low": lo, "ci95_high": hi,
+                         "seeds": int(group[seed_col].nunique())})
+    return pd.DataFrame(rows)
+
+
+def thesis_long(thesis: pd.DataFrame, id_cols: Sequence[str], metrics: Sequence[str]
+                ) -> pd.DataFrame:
+    """A wide thesis table → long (``id_cols``…, metric, thesis)."""
+    return thesis.melt(id_vars=list(id_cols), value_vars=list(metrics), var_name="metric",
+                       value_name="thesis")
+
+
+def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], budget: str,
+                  *, budget_independent: bool = False) -> pd.DataFrame:
+    """Join our summary with the thesis' numbers on ``on`` (which includes ``metric``).
+
+    Rows present on one side only are kept (with NaN on the other) so that nothing the
+    thesis reports silently disappears from our table. ``budget_independent`` marks a
+    computation that gives the same result at every budget (no training, no sampling), so
+    its smoke-budget rows are comparable.
+    """
+    merged = thesis.merge(ours, on=list(on), how="outer", sort=False)
+    merged["thesis"] = pd.to_numeric(merged["thesis"], errors="coerce")
+    merged["delta"] = merged["ours"] - merged["thesis"]
+    merged["budget"] = budget
+    merged["note"] = SMOKE_NOTE if budget == "smoke" and not budget_independent else ""
+    cols = [*on, "thesis", "ours", "ci95_low", "ci95_high", "seeds", "budget", "delta", "note"]
+    for c in cols:
+        if c not in merged.columns:
+            merged[c] = np.nan
+    return merged[cols]
+
+
+def _fmt(x: float, digits: int) -> str:
+    if pd.isna(x):
+        return "—"
+    return f"{x:.0f}" if float(x).is_integer() and abs(x) < 1e6 else f"{x:.{digits}f}"
+
+
+def to_markdown(table: pd.DataFrame, digits: int = 3) -> str:
+    """The notebook's view of a :func:`beside_thesis` table."""
+    id_cols = [c for c in table.columns if c not in
+               ("thesis", "ours", "ci95_low", "ci95_high", "seeds", "budget", "delta", "note")]
+    header = [*id_cols, "thesis", "ours (mean)", "95% CI", "seeds", "budget", "Δ"]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for _, r in table.iterrows():
+        ci = ("—" if pd.isna(r["ci95_low"])
+              else f"[{_fmt(r['ci95_low'], digits)}, {_fmt(r['ci95_high'], digits)}]")
+        seeds = "—" if pd.isna(r["seeds"]) else str(int(r["seeds"]))
+        budget = f"{r['budget']} ⚠" if r["note"] == SMOKE_NOTE else r["budget"]
+        cells = [*(str(r[c]) for c in id_cols), _fmt(r["thesis"], digits),
+                 _fmt(r["ours"], digits), ci, seeds, budget, _fmt(r["delta"], digits)]
+        lines.append("| " + " | ".join(cells) + " |")
+    if (table["note"] == SMOKE_NOTE).any():
+        lines.append("\n⚠ smoke budget: these numbers only show that the pipeline runs; "
+                     "they are not comparable with the thesis.")
+    return "\n".join(lines)
+
+
+def compare_text(ours: pd.DataFrame, thesis: pd.DataFrame, on: str, columns: Sequence[str]
+                 ) -> pd.DataFrame:
+    """Text tables (e.g. Table 4.1): ``<col> (thesis)`` beside ``<col> (ours)`` for every
+    column, and ``agrees`` when all of them match. Rows on one side only are kept."""
+    merged = thesis[[on, *columns]].merge(ours, on=on, how="outer", suffixes=(" (thesis)",
+                                                                              " (ours)"))
+    agree = pd.Series(True, index=merged.index)
+    order = [on]
+    for c in columns:
+        agree &= merged[f"{c} (thesis)"] == merged[f"{c} (ours)"]
+        order += [f"{c} (thesis)", f"{c} (ours)"]
+    merged["agrees"] = agree
+    rest = [c for c in merged.columns if c not in order and c != "agrees"]
+    return merged[[*order, "agrees", *rest]]

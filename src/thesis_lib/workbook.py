@@ -1,0 +1,179 @@
+"""What a notebook works through: validated parameters, seeds, outputs and claims.
+
+Every notebook's second code cell is::
+
+    from thesis_lib import workbook
+    run = workbook.start("table_7_1", globals())
+
+:func:`start` reads the names the ``parameters`` cell (and papermill's injected cell)
+defined, rejects unknown or mistyped ones *before any compute*, and returns a :class:`Run`
+whose ``save_*`` methods write into the artefact's output folder atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import random
+import sys
+import time
+import types
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from thesis_lib import claims as claims_mod
+from thesis_lib import tables
+from thesis_lib.budgets import Preset, preset
+from thesis_lib.outputs import atomic_write, write_json, write_text
+from thesis_lib.paths import TORCH_THREADS_ENV, output_dir
+from thesis_lib.registry import REGISTRY, Artefact
+
+#: Names IPython puts in a notebook's namespace; they are not parameters.
+_IPYTHON_NAMES = frozenset({"In", "Out", "get_ipython", "exit", "quit", "open"})
+#: Set by the batch runner: progress bars off (their updates would flood the notebook).
+BATCH_ENV = "THESIS_BATCH"
+VERSIONED_PACKAGES = ("torch", "numpy", "pandas", "scipy", "gymnasium", "stable-baselines3",
+                      "papermill", "matplotlib")
+
+
+def namespace_parameters(namespace: Mapping[str, Any]) -> dict[str, Any]:
+    """The user-level names of a notebook namespace: what the parameters cells set."""
+    return {
+        k: v for k, v in namespace.items()
+        if not k.startswith("_") and k not in _IPYTHON_NAMES
+        and not isinstance(v, types.ModuleType) and not callable(v)
+    }
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python, NumPy and (when imported) torch, for CPU-deterministic runs."""
+    random.seed(seed)
+    np.random.seed(seed)
+    if "torch" in sys.modules:
+        sys.modules["torch"].manual_seed(seed)
+
+
+def package_versions(names: Iterable[str] = VERSIONED_PACKAGES) -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for n in names:
+        try:
+            out[n] = metadata.version(n)
+        except metadata.PackageNotFoundError:
+            out[n] = "not installed"
+    return out
+
+
+@dataclass
+class Run:
+    """One execution of one artefact's notebook."""
+
+    artefact: Artefact
+    params: dict[str, Any]
+    seeds: list[int]
+    preset: Preset
+    out: Path
+    started: float = field(default_factory=time.time)
+    _device: str | None = None
+    _verdicts: list[claims_mod.Verdict] = field(default_factory=list)
+
+    @property
+    def budget(self) -> str:
+        return self.params["budget"]
+
+    @property
+    def device(self) -> str:
+        """The torch device, resolved on first use ('auto' → 'cuda' when available)."""
+        if self._device is None:
+            import torch
+
+            wanted = self.params["device"]
+            if wanted == "auto":
+                wanted = "cuda" if torch.cuda.is_available() else "cpu"
+            elif wanted.startswith("cuda") and not torch.cuda.is_available():
+                raise RuntimeError(f"device={wanted!r} but torch sees no CUDA device; "
+                                   "use device='cpu' or 'auto'.")
+            self._device = wanted
+        return self._device
+
+    @property
+    def headless(self) -> bool:
+        return os.environ.get(BATCH_ENV) == "1"
+
+    def progress(self, iterable: Iterable, desc: str = "", total: int | None = None):
+        """A progress bar for interactive use; silent under the batch runner."""
+        from tqdm.auto import tqdm
+
+        return tqdm(iterable, desc=desc, total=total, disable=self.headless, leave=False)
+
+    # ----- outputs -------------------------------------------------------------------------
+    def save_table(self, table: pd.DataFrame, name: str = "table", markdown: str | None = None
+                   ) -> str:
+        """Write ``<name>.csv`` (full precision) and ``<name>.md``; return the Markdown."""
+        atomic_write(self.out / f"{name}.csv", lambda p: table.to_csv(p, index=False))
+        md = markdown if markdown is not None else _markdown(table)
+        write_text(self.out / f"{name}.md", md + "\n")
+        return md
+
+    def save_figure(self, fig: Any, name: str = "figure") -> Path:
+        """Write a matplotlib figure as ``<name>.png``."""
+        return atomic_write(self.out / f"{name}.png",
+                            lambda p: fig.savefig(p, format="png", dpi=120, bbox_inches="tight",
+                                                  metadata={"Software": None}))
+
+    def check_claims(self, claims: Iterable[claims_mod.Claim]) -> str:
+        """Decide the thesis' claims on our results; write ``claims.json``; return Markdown."""
+        self._verdicts = claims_mod.evaluate(claims, self.budget)
+        write_json(self.out / "claims.json", [v.as_dict() for v in self._verdicts])
+        return claims_mod.to_markdown(self._verdicts)
+
+    def finish(self) -> dict[str, Any]:
+        """Record what ran (parameters, seeds, device, versions, time) in ``run.json``."""
+        info = {
+            "artefact": self.artefact.id,
+            "params": self.params,
+            "seeds": self.seeds,
+            "budget": self.budget,
+            "device": self._device or f"{self.params['device']} (torch not used)",
+            "versions": package_versions(),
+            "seconds": round(time.time() - self.started, 3),
+            "claims": {v.verdict: sum(x.verdict == v.verdict for x in self._verdicts)
+                       for v in self._verdicts},
+        }
+        write_json(self.out / "run.json", info)
+        return info
+
+
+def _markdown(table: pd.DataFrame) -> str:
+    if {"thesis", "ours", "budget"} <= set(table.columns):
+        return tables.to_markdown(table)
+    header = "| " + " | ".join(map(str, table.columns)) + " |"
+    sep = "|" + " --- |" * len(table.columns)
+    body = ["| " + " | ".join("" if pd.isna(v) else str(v) for v in row) + " |"
+            for row in table.itertuples(index=False)]
+    return "\n".join([header, sep, *body])
+
+
+def start(artefact_id: str, namespace: Mapping[str, Any]) -> Run:
+    """Validate a notebook's parameters and set up its run (threads, seeds, output folder)."""
+    artefact = REGISTRY.get(artefact_id)
+    params = artefact.validate(namespace_parameters(namespace))
+    p = preset(artefact.preset_key, params["budget"])
+    seeds = params["seeds"] if params["seeds"] is not None else list(range(p.seeds))
+    threads = os.environ.get(TORCH_THREADS_ENV)
+    if threads:
+        import torch
+
+        torch.set_num_threads(int(threads))
+    run = Run(artefact, params, list(seeds), p, output_dir(artefact.id, params["budget"]))
+    run.out.mkdir(parents=True, exist_ok=True)
+    print(f"{artefact.id}: {artefact.title} (thesis {artefact.section})")
+    print(f"budget={run.budget} seeds={run.seeds} " + json.dumps(
+        {k: v for k, v in params.items() if k not in ("budget", "seeds")}))
+    return run
