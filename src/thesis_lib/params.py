@@ -85,12 +85,14 @@ def _kind_problem(kind: str, v: Any) -> str | None:
         item_ok = {
             "seeds": _is_int,
             "int_list": _is_int,
-            "float_list": _is_finite_number,
+            "float_list": lambda x: _is_int(x) or isinstance(x, float),
             "str_list": lambda x: isinstance(x, str),
         }[kind]
         bad = [x for x in v if not item_ok(x)]
         if bad:
             return f"list item {bad[0]!r} has the wrong type"
+        if kind == "float_list" and not all(map(_is_finite_number, v)):
+            return "every item must be a finite number"
         if kind == "seeds":
             if any(s < 0 for s in v):
                 return "seeds must be non-negative integers"

@@ -59,6 +59,16 @@ def thesis_long(thesis: pd.DataFrame, id_cols: Sequence[str], metrics: Sequence[
                        value_name="thesis")
 
 
+def _outer_in_order(left: pd.DataFrame, right: pd.DataFrame, on: list[str], **kw
+                    ) -> pd.DataFrame:
+    """An outer merge that keeps the left table's row order (then right-only rows)."""
+    left = left.assign(_l=np.arange(len(left)))
+    right = right.assign(_r=np.arange(len(right)))
+    merged = left.merge(right, on=on, how="outer", **kw)
+    merged = merged.sort_values(["_l", "_r"], na_position="last", kind="stable")
+    return merged.drop(columns=["_l", "_r"]).reset_index(drop=True)
+
+
 def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], budget: str,
                   *, budget_independent: bool = False) -> pd.DataFrame:
     """Join our summary with the thesis' numbers on ``on`` (which includes ``metric``).
@@ -68,7 +78,7 @@ def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], b
     computation that gives the same result at every budget (no training, no sampling), so
     its smoke-budget rows are comparable.
     """
-    merged = thesis.merge(ours, on=list(on), how="outer", sort=False)
+    merged = _outer_in_order(thesis, ours, list(on))
     merged["thesis"] = pd.to_numeric(merged["thesis"], errors="coerce")
     merged["delta"] = merged["ours"] - merged["thesis"]
     merged["budget"] = budget
@@ -110,8 +120,8 @@ def compare_text(ours: pd.DataFrame, thesis: pd.DataFrame, on: str, columns: Seq
                  ) -> pd.DataFrame:
     """Text tables (e.g. Table 4.1): ``<col> (thesis)`` beside ``<col> (ours)`` for every
     column, and ``agrees`` when all of them match. Rows on one side only are kept."""
-    merged = thesis[[on, *columns]].merge(ours, on=on, how="outer", suffixes=(" (thesis)",
-                                                                              " (ours)"))
+    merged = _outer_in_order(thesis[[on, *columns]], ours, [on],
+                             suffixes=(" (thesis)", " (ours)"))
     agree = pd.Series(True, index=merged.index)
     order = [on]
     for c in columns:

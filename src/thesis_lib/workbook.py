@@ -113,11 +113,10 @@ class Run:
         return tqdm(iterable, desc=desc, total=total, disable=self.headless, leave=False)
 
     # ----- outputs -------------------------------------------------------------------------
-    def save_table(self, table: pd.DataFrame, name: str = "table", markdown: str | None = None
-                   ) -> str:
+    def save_table(self, table: pd.DataFrame, name: str = "table", digits: int = 3) -> str:
         """Write ``<name>.csv`` (full precision) and ``<name>.md``; return the Markdown."""
         atomic_write(self.out / f"{name}.csv", lambda p: table.to_csv(p, index=False))
-        md = markdown if markdown is not None else _markdown(table)
+        md = _markdown(table, digits)
         write_text(self.out / f"{name}.md", md + "\n")
         return md
 
@@ -140,7 +139,7 @@ class Run:
             "params": self.params,
             "seeds": self.seeds,
             "budget": self.budget,
-            "device": self._device or f"{self.params['device']} (torch not used)",
+            "device": self._device or f"{self.params['device']} (no tensors placed)",
             "versions": package_versions(),
             "seconds": round(time.time() - self.started, 3),
             "claims": {v.verdict: sum(x.verdict == v.verdict for x in self._verdicts)
@@ -150,9 +149,9 @@ class Run:
         return info
 
 
-def _markdown(table: pd.DataFrame) -> str:
+def _markdown(table: pd.DataFrame, digits: int) -> str:
     if {"thesis", "ours", "budget"} <= set(table.columns):
-        return tables.to_markdown(table)
+        return tables.to_markdown(table, digits)
     header = "| " + " | ".join(map(str, table.columns)) + " |"
     sep = "|" + " --- |" * len(table.columns)
     body = ["| " + " | ".join("" if pd.isna(v) else str(v) for v in row) + " |"

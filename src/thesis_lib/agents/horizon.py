@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -28,7 +29,7 @@ class FixedHorizon:
     """Always predict ``steps`` ahead (the thesis' fixed-8 baseline; DreamerV3's 15)."""
 
     steps: int
-    method: str = "Fixed"
+    method: ClassVar[str] = "Fixed"
 
     def __post_init__(self) -> None:
         if self.steps < 1:
@@ -47,7 +48,7 @@ class AdaptiveHorizon:
 
     horizons: Sequence[int] = SET_B
     e_max: float = E_MAX
-    method: str = "Adaptive"
+    method: ClassVar[str] = "Adaptive"
 
     def __post_init__(self) -> None:
         h = tuple(int(x) for x in self.horizons)

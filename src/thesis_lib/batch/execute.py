@@ -61,21 +61,30 @@ def execute(task: Task) -> dict[str, Any]:
         "budget": task.budget, "host": socket.gethostname(),
         "started": time.time(), "status": "failed", "error": None,
     }
+    # The kernel inherits this process' stderr: send its chatter to a log, not the console.
+    log = stage / "kernel.log"
+    saved_stderr = os.dup(2)
     try:
-        pm.execute_notebook(
-            task.notebook, str(executed), parameters=task.params, kernel_name="python3",
-            cwd=str(REPO_ROOT), progress_bar=False, log_output=False,
-        )
+        with open(log, "w") as fh:
+            os.dup2(fh.fileno(), 2)
+            pm.execute_notebook(
+                task.notebook, str(executed), parameters=task.params, kernel_name="python3",
+                cwd=str(REPO_ROOT), progress_bar=False, log_output=False,
+            )
     except PapermillExecutionError as e:
         record["error"] = {"cell": e.cell_index, "ename": e.ename, "evalue": e.evalue}
     except Exception as e:  # kernel died, notebook unreadable, ...
         record["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
     else:
         record["status"] = "ok"
+    finally:
+        os.dup2(saved_stderr, 2)
+        os.close(saved_stderr)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
 
     if record["status"] == "ok":
+        log.unlink(missing_ok=True)
         run_json = stage / "run.json"
         if run_json.exists():
             info = json.loads(run_json.read_text())
@@ -90,5 +99,7 @@ def execute(task: Task) -> dict[str, Any]:
         if executed.exists():
             os.replace(executed, kept)
             record["executed_notebook"] = str(kept)
+        if log.exists():
+            os.replace(log, failed / f"{task.artefact}.kernel.log")
         shutil.rmtree(stage, ignore_errors=True)
     return record

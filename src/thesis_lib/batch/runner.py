@@ -98,7 +98,7 @@ def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
 
-    with Client(scheduler, set_as_default=False) as client:
+    with Client(scheduler) as client:
         futures = client.map(execute, tasks, pure=False, key=[f"nb-{t.artefact}-{t.cache_key}"
                                                               for t in tasks])
         for f in dask_completed(futures):
@@ -174,8 +174,9 @@ def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) 
     jobs = kwargs.pop("jobs", 0)
     scheduler = kwargs.pop("scheduler", None)
     quiet = kwargs.pop("quiet", False)
+    registry = kwargs.pop("registry", REGISTRY)
     t0 = time.time()
-    p = plan(budget, Path(out_root), **kwargs)
-    statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet)
+    p = plan(budget, Path(out_root), registry=registry, **kwargs)
+    statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet, registry=registry)
     print(f"{len(statuses)} notebooks in {time.time() - t0:.1f} s", file=sys.stderr)
     return 1 if "failed" in statuses.values() else 0

@@ -45,7 +45,7 @@ class Task:
 
 def _hash_files(h: hashlib._Hash, paths: list[Path], root: Path) -> None:
     for p in sorted(paths):
-        h.update(str(p.relative_to(root)).encode())
+        h.update(str(p.relative_to(root) if p.is_relative_to(root) else p).encode())
         h.update(b"\0")
         h.update(p.read_bytes() if p.exists() else b"<missing>")
         h.update(b"\0")

@@ -1,0 +1,18 @@
+"""Shared fixtures: one smoke execution of every registered notebook per test session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from thesis_lib.batch import runner
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """Every registered notebook at the smoke budget, into a private output root."""
+    out = tmp_path_factory.mktemp("figures")
+    plan = runner.plan("smoke", out)
+    statuses = runner.execute_plan(plan, jobs=2, quiet=True)
+    return out, statuses

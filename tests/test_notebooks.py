@@ -1,0 +1,55 @@
+"""Every registered notebook follows the workbook's skeleton and matches the registry."""
+
+from __future__ import annotations
+
+import ast
+
+import nbformat
+import pytest
+
+from thesis_lib.params import CORE
+from thesis_lib.paths import NOTEBOOKS_DIR
+from thesis_lib.registry import REGISTRY
+
+SKELETON = ("## The question", "## The thesis' claim", "## Setup", "## Run",
+            "## Beside the thesis", "## Verdict")
+ARTEFACTS = list(REGISTRY)
+
+
+def _load(a):
+    return nbformat.read(a.path, as_version=4)
+
+
+def test_every_notebook_is_registered():
+    registered = {a.notebook for a in REGISTRY}
+    on_disk = {p.name for p in NOTEBOOKS_DIR.glob("*.ipynb")}
+    assert on_disk == registered
+
+
+@pytest.mark.parametrize("a", ARTEFACTS, ids=lambda a: a.id)
+def test_parameters_cell_matches_registry(a):
+    nb = _load(a)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert "parameters" in code[0].metadata.get("tags", []), "first code cell must be tagged"
+    tree = ast.parse(code[0].source)
+    assigned = {}
+    for node in tree.body:
+        assert isinstance(node, ast.Assign), "the parameters cell holds assignments only"
+        assigned[node.targets[0].id] = ast.literal_eval(node.value)
+    declared = {p.name: p.default for p in (*CORE, *a.params)}
+    assert assigned == declared
+    assert f'workbook.start("{a.id}", globals())' in code[1].source
+
+
+@pytest.mark.parametrize("a", ARTEFACTS, ids=lambda a: a.id)
+def test_skeleton_no_outputs_no_classes(a):
+    nb = _load(a)
+    md = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+    positions = [md.find(h) for h in SKELETON]
+    assert -1 not in positions and positions == sorted(positions), "section skeleton"
+    assert a.section in md, "cites its thesis section"
+    for c in nb.cells:
+        if c.cell_type == "code":
+            assert not c.outputs and c.execution_count is None, "commit without outputs"
+            assert not any(isinstance(n, ast.ClassDef) for n in ast.walk(ast.parse(c.source)))
+    assert "run.finish()" in nb.cells[-1].source

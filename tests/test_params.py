@@ -1,0 +1,115 @@
+"""Bad input is refused before any compute, with a message that names the fix."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from thesis_lib import workbook
+from thesis_lib.batch import runner
+from thesis_lib.params import CORE, Param, ParameterError, validate
+from thesis_lib.registry import REGISTRY, Artefact
+from thesis_lib.run import main
+
+
+def test_defaults_are_valid():
+    out = validate({})
+    assert out == {"budget": "smoke", "seeds": None, "device": "auto"}
+
+
+@pytest.mark.parametrize(
+    ("values", "expected"),
+    [
+        ({"seedz": [1]}, "Did you mean `seeds`"),  # unknown (mistyped) name
+        ({"colour": 1}, "unknown parameter `colour`"),  # unknown name, no near match
+        ({"seeds": 3}, "expected a list"),  # wrong type (papermill -p seeds 3)
+        ({"seeds": "0,1"}, "expected a list"),
+        ({"seeds": [0, "1"]}, "wrong type"),
+        ({"seeds": [-1, 2]}, "non-negative"),  # negative seed
+        ({"seeds": [1, 1]}, "must not repeat"),
+        ({"seeds": []}, "non-empty"),
+        ({"seeds": [True]}, "wrong type"),  # bool is not a seed
+        ({"budget": "huge"}, "valid: smoke, small, full"),  # unknown budget
+        ({"budget": 1}, "expected a string"),
+        ({"device": "gpu"}, "'auto', 'cpu', 'cuda'"),
+    ],
+)
+def test_core_parameter_errors(values, expected):
+    with pytest.raises(ParameterError) as err:
+        validate(values)
+    assert expected in str(err.value)
+
+
+def test_all_problems_reported_at_once():
+    with pytest.raises(ParameterError) as err:
+        validate({"seedz": 1, "budget": "huge", "device": "gpu"})
+    msg = str(err.value)
+    assert "seedz" in msg and "huge" in msg and "gpu" in msg
+
+
+def test_extra_parameter_types():
+    extra = (Param("lr", "float", 0.1, "a step size"), Param("n", "int", 3, "a count"),
+             Param("flag", "bool", False, "a switch"))
+    assert validate({"lr": 1, "n": 4, "flag": True}, extra)["lr"] == 1
+    for bad, needle in [({"lr": math.nan}, "finite"), ({"lr": "0.1"}, "number"),
+                        ({"n": 2.5}, "integer"), ({"n": True}, "integer"),
+                        ({"flag": 1}, "True or False")]:
+        with pytest.raises(ParameterError, match=needle):
+            validate(bad, extra)
+
+
+def test_artefact_checks_its_own_parameters_and_budgets():
+    fig = REGISTRY.get("fig_3_2")
+    with pytest.raises(ParameterError, match="finite"):
+        fig.validate({"learning_rates": [0.1, math.inf]})
+    with pytest.raises(ParameterError, match="must be positive"):
+        fig.validate({"adam_lr": -1.0})
+    only_small = Artefact("x", "x.ipynb", "x", "§0", budgets=("small",))
+    with pytest.raises(ParameterError, match="supports small"):
+        only_small.validate({"budget": "smoke"})
+
+
+def test_missing_data_file_names_the_fix():
+    a = Artefact("x", "x.ipynb", "x", "§0", data=("data/thesis/table_9_9.csv",))
+    with pytest.raises(ParameterError, match=r"table_9_9.csv.*git checkout"):
+        a.validate({})
+
+
+def test_unknown_artefact():
+    with pytest.raises(ParameterError, match="registered: .*table_7_1"):
+        REGISTRY.get("table_9_9")
+
+
+def test_notebook_namespace_rejects_injected_typo(tmp_path, monkeypatch):
+    monkeypatch.setenv("THESIS_OUTPUT_DIR", str(tmp_path / "out"))
+    namespace = {"budget": "smoke", "seeds": None, "device": "auto", "resolution": 0.001,
+                 "resolutoin": 0.01, "In": [], "get_ipython": print, "_": None}
+    with pytest.raises(ParameterError, match="Did you mean `resolution`"):
+        workbook.start("table_7_1", namespace)
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+def test_runner_refuses_before_running(tmp_path):
+    with pytest.raises(ParameterError, match="no selected notebook takes"):
+        runner.plan("smoke", tmp_path, only=["table_7_1"], extra={"learning_rates": [0.1]})
+    with pytest.raises(ParameterError, match="non-negative"):
+        runner.plan("smoke", tmp_path, seeds=[-3])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_exit_codes(tmp_path, capsys):
+    assert main(["--out", str(tmp_path), "--only", "nope"]) == 2
+    assert "unknown artefact 'nope'" in capsys.readouterr().err
+    assert main(["--out", str(tmp_path), "--only", "fig_3_2", "-p", "adam_lr=-2"]) == 2
+    assert main(["--list"]) == 0
+    assert "table_7_1" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--seeds", "a,b"])
+    with pytest.raises(SystemExit):
+        main(["--budget", "huge"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_core_names():
+    assert [p.name for p in CORE] == ["budget", "seeds", "device"]

@@ -1,0 +1,194 @@
+"""The batch runner: smoke execution of every notebook, caching, failures, kill/resume,
+Dask, determinism. These execute notebooks through papermill (a few seconds each)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import nbformat
+import papermill as pm
+import pytest
+
+from thesis_lib.batch import runner
+from thesis_lib.batch.execute import FAILED, STAGING
+from thesis_lib.params import Param
+from thesis_lib.paths import REPO_ROOT
+from thesis_lib.registry import REGISTRY, Artefact, Registry
+
+pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
+
+
+def _partial_files(root: Path) -> list[Path]:
+    return [p for p in root.rglob("*") if p.name.endswith(".tmp") and STAGING not in p.parts]
+
+
+# ----- every registered notebook at the smoke budget -----------------------------------------
+def test_every_notebook_runs_at_smoke(smoke_run):
+    out, statuses = smoke_run
+    assert statuses == {a.id: "ok" for a in REGISTRY}
+    budget_dir = out / "smoke"
+    for a in REGISTRY:
+        folder = budget_dir / a.id
+        assert (folder / f"{a.id}.ipynb").exists(), "executed notebook kept"
+        assert (folder / "table.csv").exists() and (folder / "table.md").exists()
+        assert json.loads((folder / "claims.json").read_text()), "claims decided"
+        info = json.loads((folder / "run.json").read_text())
+        assert info["budget"] == "smoke" and info["versions"]["torch"].startswith("2.13")
+    assert not _partial_files(out) and not (budget_dir / STAGING).exists() or not any(
+        (budget_dir / STAGING).iterdir())
+
+
+def test_manifest_and_report(smoke_run):
+    out, _ = smoke_run
+    manifest = json.loads((out / "smoke" / "manifest.json").read_text())["runs"]
+    rec = manifest["fig_3_2"]
+    for key in ("params", "budget", "seeds", "git_commit", "git_dirty", "versions", "device",
+                "started", "ended", "seconds", "status", "cache_key"):
+        assert key in rec, key
+    assert rec["seeds"] == [0, 1, 2] and rec["status"] == "ok"
+    report = (out / "smoke" / "README.md").read_text()
+    for a in REGISTRY:
+        assert f"## {a.id}" in report and f"({a.id}/{a.id}.ipynb)" in report
+    assert "smoke budget" in report and "**Claims**" in report
+
+
+def test_second_run_is_cached(smoke_run):
+    out, _ = smoke_run
+    t0 = time.time()
+    p = runner.plan("smoke", out)
+    assert p.tasks == [] and len(p.cached) == len(REGISTRY)
+    statuses = runner.execute_plan(p, quiet=True)
+    assert set(statuses.values()) == {"cached"}
+    assert time.time() - t0 < 10
+    # A changed parameter is not the same run.
+    p = runner.plan("smoke", out, only=["fig_3_2"], extra={"adam_lr": 0.2})
+    assert [t.artefact for t in p.tasks] == ["fig_3_2"]
+
+
+# ----- failures ------------------------------------------------------------------------------
+def _flaky_notebook(path: Path) -> None:
+    nb = nbformat.v4.new_notebook()
+    params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"\n'
+                                       "fail = False")
+    params.metadata["tags"] = ["parameters"]
+    nb.cells = [params, nbformat.v4.new_code_cell(
+        "import os, pathlib\nout = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
+        "(out / 'table.csv').write_text('good\\n')"),
+        nbformat.v4.new_code_cell("if fail:\n    raise RuntimeError('deliberate failure')")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    nbformat.write(nb, path)
+
+
+def test_failure_is_isolated_and_keeps_good_results(tmp_path):
+    nb = tmp_path / "flaky.ipynb"
+    _flaky_notebook(nb)
+    reg = Registry((Artefact("flaky", str(nb), "flaky", "§0",
+                             params=(Param("fail", "bool", False, "fail on purpose"),)),
+                    REGISTRY.get("table_7_1")))
+    out = tmp_path / "out"
+    first = runner.execute_plan(runner.plan("smoke", out, registry=reg), quiet=True,
+                                registry=reg)
+    assert first == {"flaky": "ok", "table_7_1": "ok"}
+    good = (out / "smoke" / "flaky" / "table.csv").read_text()
+    p = runner.plan("smoke", out, registry=reg, extra={"fail": True}, force=True)
+    second = runner.execute_plan(p, quiet=True, registry=reg)
+    assert second == {"flaky": "failed", "table_7_1": "ok"}  # the other one still ran
+    assert (out / "smoke" / "flaky" / "table.csv").read_text() == good  # never overwritten
+    rec = json.loads((out / "smoke" / "manifest.json").read_text())["runs"]["flaky"]
+    assert rec["error"]["ename"] == "RuntimeError" and rec["error"]["cell"] == 3
+    kept = out / "smoke" / FAILED / "flaky.ipynb"
+    assert kept.exists() and "deliberate failure" in kept.read_text()
+    assert "failed" in (out / "smoke" / "README.md").read_text()
+    # The batch's exit code says something failed.
+    assert runner.run("smoke", out, registry=reg, extra={"fail": True}, quiet=True) == 1
+
+
+def test_cli_runs_selected_notebook_with_parameters(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "thesis_lib.run", "--out", str(tmp_path), "--only", "fig_3_2",
+         "-p", "learning_rates=[0.1]", "-p", "adam_lr=0.1", "--quiet"],
+        capture_output=True, text=True, cwd=REPO_ROOT, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "fig_3_2" in proc.stderr and "ok" in proc.stderr
+    rec = json.loads((tmp_path / "smoke" / "manifest.json").read_text())["runs"]["fig_3_2"]
+    assert rec["params"]["learning_rates"] == [0.1] and rec["params"]["adam_lr"] == 0.1
+
+
+def test_notebook_itself_rejects_unknown_parameter(tmp_path, monkeypatch):
+    """Papermill alone only warns about unknown names; the notebook refuses them."""
+    monkeypatch.setenv("THESIS_OUTPUT_DIR", str(tmp_path / "out"))
+    with pytest.raises(pm.PapermillExecutionError) as err:
+        pm.execute_notebook(str(REGISTRY.get("table_7_1").path), str(tmp_path / "o.ipynb"),
+                            parameters={"seedz": [1]}, kernel_name="python3",
+                            cwd=str(REPO_ROOT), progress_bar=False)
+    assert err.value.ename == "ParameterError" and "seedz" in err.value.evalue
+    assert not (tmp_path / "out").exists()
+
+
+# ----- kill and resume -----------------------------------------------------------------------
+def test_kill_mid_batch_then_resume(tmp_path):
+    ids = ["table_7_1", "table_4_1", "table_7_2", "eq_7_6"]
+    cmd = [sys.executable, "-m", "thesis_lib.run", "--out", str(tmp_path), "--jobs", "1",
+           "--quiet", "--only", *ids]
+    proc = subprocess.Popen(cmd, cwd=REPO_ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    manifest = tmp_path / "smoke" / "manifest.json"
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        if manifest.exists() and json.loads(manifest.read_text())["runs"]:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, "the batch finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = json.loads(manifest.read_text())["runs"]
+    assert 1 <= len(done) < len(ids)
+    assert not _partial_files(tmp_path)
+    for a in ids:  # every artefact folder that exists is complete
+        folder = tmp_path / "smoke" / a
+        if folder.exists():
+            assert (folder / "run.json").exists() and a in done
+
+    rerun = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    for a in done:
+        assert any(a in line and "cached" in line for line in rerun.stderr.splitlines())
+    runs = json.loads(manifest.read_text())["runs"]
+    assert {a: runs[a]["status"] for a in ids} == dict.fromkeys(ids, "ok")
+    assert not _partial_files(tmp_path)
+
+
+# ----- Dask ----------------------------------------------------------------------------------
+def test_dask_scheduler(tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        p = runner.plan("smoke", tmp_path, only=["table_7_1", "eq_7_6"])
+        statuses = runner.execute_plan(p, scheduler=cluster.scheduler_address, quiet=True)
+    assert statuses == {"table_7_1": "ok", "eq_7_6": "ok"}
+    runs = json.loads((tmp_path / "smoke" / "manifest.json").read_text())["runs"]
+    assert runs["table_7_1"]["executor"].startswith("tcp://")
+    assert (tmp_path / "smoke" / "eq_7_6" / "table.csv").exists()
+
+
+# ----- determinism ---------------------------------------------------------------------------
+def test_seeded_notebook_is_deterministic(tmp_path, smoke_run):
+    out, _ = smoke_run
+    again = tmp_path / "again"
+    statuses = runner.execute_plan(runner.plan("smoke", again, only=["fig_3_2"]), quiet=True)
+    assert statuses == {"fig_3_2": "ok"}
+    first = (out / "smoke" / "fig_3_2" / "table.csv").read_bytes()
+    assert (again / "smoke" / "fig_3_2" / "table.csv").read_bytes() == first
+    # ... and a different seed gives a different table (the check can fail).
+    other = tmp_path / "other"
+    runner.execute_plan(runner.plan("smoke", other, only=["fig_3_2"], seeds=[7, 8, 9]),
+                        quiet=True)
+    assert (other / "smoke" / "fig_3_2" / "table.csv").read_bytes() != first
