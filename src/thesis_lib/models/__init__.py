@@ -1,0 +1,106 @@
+"""Sequence models of chapter 6: CGLSTM (three variants) and its baselines.
+
+Build a bare sequence model with :func:`sequence_model`, put a head on it with
+:class:`LastStep` (classification / regression from the last step) or :class:`PerStep`
+(a prediction at every step), or get the exact configurations of the thesis' tables with
+:func:`table_6_1` and :func:`table_6_3`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from torch import Tensor, nn
+
+from thesis_lib.models.base import (
+    SequenceModel,
+    count_parameters,
+    count_used_parameters,
+    future_leak,
+)
+from thesis_lib.models.cglstm import CGLSTM, CGLSTMFallingBall, CGLSTMPublished
+from thesis_lib.models.recurrent import GRU, LSTM, RAU
+from thesis_lib.models.transformer import EncoderTransformer
+
+MODEL_NAMES = ("lstm", "gru", "rau", "transformer", "cglstm")
+CGLSTM_VARIANTS = ("cell", "published", "fallingball")
+#: How the thesis' tables name each model.
+DISPLAY = {"lstm": "LSTM", "gru": "GRU", "rau": "RAU", "transformer": "Encoder Transformer",
+           "cglstm": "CGLSTM"}
+
+__all__ = ["CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "LSTM", "MODEL_NAMES", "RAU",
+           "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LastStep", "PerStep",
+           "SequenceModel", "count_parameters", "count_used_parameters", "future_leak",
+           "sequence_model", "table_6_1", "table_6_3"]
+
+
+def _check_name(name: str, variant: str) -> None:
+    if name not in MODEL_NAMES:
+        raise ValueError(f"unknown model {name!r}; valid: {', '.join(MODEL_NAMES)}")
+    if variant not in CGLSTM_VARIANTS:
+        raise ValueError(f"unknown CGLSTM variant {variant!r}; valid: "
+                         f"{', '.join(CGLSTM_VARIANTS)} (see thesis_lib.models.cglstm)")
+
+
+def sequence_model(name: str, input_size: int, hidden_size: int, *, variant: str = "cell",
+                   **kwargs: Any) -> SequenceModel:
+    """A bare model by name; ``variant`` picks the CGLSTM form (ignored for the others)."""
+    _check_name(name, variant)
+    if name == "lstm":
+        return LSTM(input_size, hidden_size, **kwargs)
+    if name == "gru":
+        return GRU(input_size, hidden_size, **kwargs)
+    if name == "rau":
+        return RAU(input_size, hidden_size, **kwargs)
+    if name == "transformer":
+        return EncoderTransformer(input_size, hidden_size, **kwargs)
+    cls = {"cell": CGLSTM, "published": CGLSTMPublished, "fallingball": CGLSTMFallingBall}
+    return cls[variant](input_size, hidden_size, **kwargs)
+
+
+class LastStep(nn.Module):
+    """A sequence model read out at its last step: ``Linear(H → n_outputs)`` (logits for
+    classification, one value for the adding problem)."""
+
+    def __init__(self, body: SequenceModel, n_outputs: int):
+        super().__init__()
+        self.body, self.head = body, nn.Linear(body.output_size, n_outputs)
+
+    def forward(self, x: Tensor) -> Tensor:
+        return self.head(self.body(x)[0][:, -1])
+
+
+class PerStep(SequenceModel):
+    """A sequence model with ``Linear(H → n_outputs)`` at every step (prediction, LM)."""
+
+    def __init__(self, body: SequenceModel, n_outputs: int):
+        super().__init__()
+        self.body, self.head = body, nn.Linear(body.output_size, n_outputs)
+        self.input_size, self.output_size = body.input_size, n_outputs
+        self.causal, self.steppable = body.causal, body.steppable
+
+    def forward(self, x: Tensor, state: Any = None) -> tuple[Tensor, Any]:
+        h, state = self.body(x, state)
+        return self.head(h), state
+
+
+def table_6_1(name: str, variant: str = "published") -> LastStep:
+    """The row-wise MNIST classifier of Table 6.1: 28 inputs, hidden 128, 10 classes."""
+    _check_name(name, variant)
+    extra = {"unused_output": 28} if name == "transformer" else {}
+    return LastStep(sequence_model(name, 28, 128, variant=variant, **extra), 10)
+
+
+def table_6_3(name: str) -> SequenceModel:
+    """The FallingBall predictor of Table 6.3: (x, y, vy) in and out, hidden 64, 3 layers."""
+    _check_name(name, "fallingball")
+    if name == "cglstm":
+        return CGLSTMFallingBall(3, 64, 3, num_layers=3)
+    if name == "rau":
+        raise ValueError("Table 6.3 has no RAU row; valid: lstm, gru, transformer, cglstm")
+    body = {"lstm": lambda: LSTM(3, 64, num_layers=3, xavier=True),
+            "gru": lambda: GRU(3, 64, num_layers=3),
+            "transformer": lambda: EncoderTransformer(3, 64, num_layers=3, nhead=4,
+                                                      causal=True, max_len=120,
+                                                      unused_layers=1)}[name]()
+    return PerStep(body, 3)

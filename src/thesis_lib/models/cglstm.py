@@ -1,0 +1,123 @@
+"""The Cosine-Gated LSTM (thesis §6.2, Eq. 6.5–6.8), in the three forms that exist.
+
+The idea: an LSTM's output is re-weighted by how well it *agrees* with a linear projection
+of the input, agreement measured by cosine similarity. With ``IM = W_M x + b_M`` (the input
+projected to the hidden size), an input gate ``g_ic = cos(IM, h_prev)`` and an output gate
+``g_co = cos(IM, h)`` give
+
+    h̃ = (IM · g_ic + h) · g_co,     y = W_o [h̃ ; h] · g_co.
+
+The gates act on the LSTM's *output*; the recurrence itself is a plain LSTM. What differs
+between the three forms is the axis the cosine is taken over, and so whether the layer can
+see the future:
+
+- :class:`CGLSTM` (``variant="cell"``, the workbook's default): cosine over the feature
+  axis at each step, as the thesis' equations read. Causal and steppable. Its recurrence
+  feeds back the LSTM's own ``(h_t, c_t)``, not ``y_t`` — a decision (the equations leave it
+  open) that keeps the recurrence a fused ``nn.LSTM`` and makes this variant as fast as the
+  published layer; it is fixed across the workbook.
+- :class:`CGLSTMPublished` (``variant="published"``): the author's layer behind Tables 6.1
+  and 6.8. The cosine runs over the *time* axis, one value per (sequence, feature) for the
+  whole sequence, so every output sees every input: **not causal**. Harmless when only the
+  last step is classified; a leak of the future in per-step prediction.
+- :class:`CGLSTMFallingBall` (``variant="fallingball"``): the author's older layer behind
+  Table 6.3: three stacked LSTM layers, sigmoid-squashed cosines against a projection of the
+  *final* cell state, learnable gate weights. Also not causal (uses ``c_T`` at every step).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from thesis_lib.models.base import SequenceModel, shift_right
+
+LSTMState = tuple[Tensor, Tensor]
+
+
+class _CosineGatedLSTM(SequenceModel):
+    """Shared body of the ``cell`` and ``published`` variants (same parameters)."""
+
+    cosine_dim: int  # -1: features (causal); 1: time (non-causal)
+    eps: float
+
+    def __init__(self, input_size: int, hidden_size: int):
+        super().__init__()
+        self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
+        self.input_map = nn.Linear(input_size, hidden_size)  # W_M, b_M
+        self.lstm = nn.LSTM(input_size, hidden_size, batch_first=True)
+        self.out = nn.Linear(2 * hidden_size, hidden_size)  # W_o on [h̃ ; h]
+
+    def _gate(self, im: Tensor, other: Tensor) -> Tensor:
+        g = F.cosine_similarity(im, other, dim=self.cosine_dim, eps=self.eps)
+        return g.unsqueeze(self.cosine_dim)  # broadcast back over the reduced axis
+
+    def _gated(self, x: Tensor, h: Tensor, h_prev: Tensor) -> Tensor:
+        im = self.input_map(x)
+        g_ic, g_co = self._gate(im, h_prev), self._gate(im, h)
+        h_tilde = (im * g_ic + h) * g_co
+        return self.out(torch.cat([h_tilde, h], dim=-1)) * g_co
+
+    def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
+        self.check_input(x)
+        h, (h_n, c_n) = self.lstm(x, state)
+        h0 = state[0][0].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
+        h_prev = torch.cat([h0, h[:, :-1]], dim=1)
+        return self._gated(x, h, h_prev), (h_n, c_n)
+
+
+class CGLSTM(_CosineGatedLSTM):
+    """Causal CGLSTM: cosine gates over the feature axis, per step (``variant="cell"``).
+
+    State ``(h, c)`` is the LSTM's, each ``[1, B, H]`` as ``nn.LSTM`` uses."""
+
+    cosine_dim, eps = -1, 1e-8
+    causal, steppable = True, True
+
+
+class CGLSTMPublished(_CosineGatedLSTM):
+    """The author's published layer (Tables 6.1/6.8): cosine over *time*. Not causal."""
+
+    cosine_dim, eps = 1, 1e-12
+    causal, steppable = False, False
+
+    def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
+        self.check_input(x)
+        h, hc = self.lstm(x, state)
+        return self._gated(x, h, shift_right(h)), hc
+
+
+class CGLSTMFallingBall(SequenceModel):
+    """The author's FallingBall layer (Table 6.3; 104,771 parameters at I=O=3, H=64, 3
+    layers). Not causal: every step is gated against the final cell state ``c_T``."""
+
+    causal, steppable = False, False
+
+    def __init__(self, input_size: int = 3, hidden_size: int = 64, output_size: int = 3,
+                 num_layers: int = 3):
+        super().__init__()
+        self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, output_size
+        self.input_map = nn.Linear(input_size, hidden_size)
+        self.lstm = nn.LSTM(hidden_size, hidden_size, num_layers=num_layers, batch_first=True)
+        self.cell_map = nn.Linear(hidden_size, hidden_size)
+        self.w_ic = nn.Parameter(torch.ones(1, 1, hidden_size))
+        self.w_co = nn.Parameter(torch.ones(1, 1, hidden_size))
+        self.out = nn.Linear(2 * hidden_size, output_size)
+        for name, p in self.lstm.named_parameters():
+            if name.startswith("weight_ih"):
+                nn.init.xavier_uniform_(p)
+            elif name.startswith("weight_hh"):
+                nn.init.orthogonal_(p)
+            else:
+                nn.init.zeros_(p)
+
+    def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
+        self.check_input(x)
+        im = self.input_map(x)
+        h, (h_n, c_n) = self.lstm(im, state)
+        c_bar = self.cell_map(c_n.mean(dim=0)).unsqueeze(1)  # [B, 1, H], from c_T
+        g_ic = torch.sigmoid(F.cosine_similarity(im, c_bar, dim=-1, eps=1e-6)).unsqueeze(-1)
+        g_co = torch.sigmoid(F.cosine_similarity(h, c_bar, dim=-1, eps=1e-6)).unsqueeze(-1)
+        gated = h * g_ic * self.w_ic * g_co * self.w_co
+        return self.out(torch.cat([h, gated], dim=-1)), (h_n, c_n)

@@ -1,0 +1,143 @@
+"""Chapter-6 sequence models: exact parameter counts, causality, the step interface."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from thesis_lib.models import (
+    CGLSTM,
+    CGLSTM_VARIANTS,
+    MODEL_NAMES,
+    CGLSTMFallingBall,
+    LastStep,
+    PerStep,
+    count_parameters,
+    count_used_parameters,
+    future_leak,
+    sequence_model,
+    table_6_1,
+    table_6_3,
+)
+
+TABLE_6_1 = {"lstm": 82_186, "gru": 61_962, "rau": 105_866, "transformer": 601_638,
+             "cglstm": 118_794}
+TABLE_6_3 = {"lstm": 84_419, "gru": 63_363, "transformer": 1_125_059, "cglstm": 104_771}
+
+
+@pytest.mark.parametrize(("name", "count"), TABLE_6_1.items())
+def test_table_6_1_counts(name, count):
+    assert count_parameters(table_6_1(name)) == count
+
+
+def test_cglstm_cell_has_the_published_count():
+    assert count_parameters(table_6_1("cglstm", variant="cell")) == TABLE_6_1["cglstm"]
+
+
+@pytest.mark.parametrize(("name", "count"), TABLE_6_3.items())
+def test_table_6_3_counts(name, count):
+    assert count_parameters(table_6_3(name)) == count
+
+
+def test_used_counts_expose_registered_but_unused_layers():
+    x = torch.randn(2, 28, 28)
+    assert count_used_parameters(table_6_1("rau"), x) == 105_866 - (28 * 128 + 128)
+    assert count_used_parameters(table_6_1("transformer"), x) == 601_638 - (128 * 28 + 28)
+    assert count_used_parameters(table_6_1("lstm"), x) == 82_186
+    per_layer = (1_125_059 - 256 - 195) // 4
+    assert count_used_parameters(table_6_3("transformer"), torch.randn(2, 10, 3)) == (
+        1_125_059 - per_layer)
+
+
+def _leak(model):
+    return future_leak(model, steps=12)
+
+
+@pytest.mark.parametrize("name", ["lstm", "gru", "rau"])
+def test_recurrent_baselines_are_causal(name):
+    leak = _leak(sequence_model(name, 5, 16))
+    assert torch.all(leak[:-1] == 0) and leak[-1] > 0
+
+
+def test_cglstm_cell_is_causal_published_and_fallingball_are_not():
+    cell = _leak(CGLSTM(5, 16))
+    assert torch.all(cell[:-1] == 0) and cell[-1] > 0
+    published = _leak(sequence_model("cglstm", 5, 16, variant="published"))
+    assert published[:-1].max() > 1e-4  # earlier outputs move when only x_T changes
+    fallingball = _leak(CGLSTMFallingBall(5, 16, 5, num_layers=1))
+    assert fallingball[:-1].max() > 1e-5
+    assert not sequence_model("cglstm", 5, 16, variant="published").causal
+
+
+def test_transformers_causal_only_with_mask():
+    unmasked = _leak(sequence_model("transformer", 5, 16, dim_feedforward=32))
+    masked = _leak(sequence_model("transformer", 5, 16, dim_feedforward=32, causal=True,
+                                  max_len=20))
+    assert unmasked[:-1].max() > 1e-4
+    assert masked[:-1].max() < 1e-6
+
+
+@pytest.mark.parametrize("name", ["lstm", "gru", "rau", "cglstm"])
+def test_step_by_step_equals_forward(name):
+    torch.manual_seed(0)
+    model = PerStep(sequence_model(name, 4, 8), 3).eval()
+    x = torch.randn(2, 7, 4)
+    full, final = model(x)
+    state, outs = None, []
+    for t in range(x.shape[1]):
+        y, state = model.step(x[:, t], state)
+        outs.append(y)
+    torch.testing.assert_close(torch.stack(outs, dim=1), full)
+    for a, b in zip(final if isinstance(final, tuple) else (final,),
+                    state if isinstance(state, tuple) else (state,), strict=True):
+        torch.testing.assert_close(a, b)
+
+
+def test_cglstm_recurrence_is_the_plain_lstm():
+    """Design decision: the LSTM's own (h, c) is fed back, not the gated output."""
+    m = CGLSTM(4, 8)
+    x = torch.randn(3, 6, 4)
+    _, (h, c) = m(x)
+    _, (h_ref, c_ref) = m.lstm(x)
+    torch.testing.assert_close(h, h_ref)
+    torch.testing.assert_close(c, c_ref)
+
+
+def test_non_steppable_models_say_so():
+    with pytest.raises(TypeError, match="no step"):
+        sequence_model("cglstm", 4, 8, variant="published").step(torch.randn(2, 4))
+    with pytest.raises(TypeError, match="no step"):
+        sequence_model("transformer", 4, 8).step(torch.randn(2, 4))
+
+
+def test_bad_input_errors_name_the_fix():
+    with pytest.raises(ValueError, match="valid: lstm, gru, rau, transformer, cglstm"):
+        sequence_model("lstn", 4, 8)
+    with pytest.raises(ValueError, match="valid: cell, published, fallingball"):
+        sequence_model("cglstm", 4, 8, variant="causal")
+    with pytest.raises(ValueError, match=r"expects input \[batch, time, 28\].*input_size=27"):
+        table_6_1("cglstm")(torch.randn(2, 28, 27))
+    with pytest.raises(ValueError, match="Table 6.3 has no RAU"):
+        table_6_3("rau")
+
+
+@pytest.mark.parametrize("variant", CGLSTM_VARIANTS)
+def test_every_variant_trains(variant):
+    torch.manual_seed(0)
+    body = (CGLSTMFallingBall(3, 8, 8, num_layers=1) if variant == "fallingball"
+            else sequence_model("cglstm", 3, 8, variant=variant))
+    model = LastStep(body, 1)
+    x, y = torch.randn(32, 6, 3), torch.randn(32, 1)
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    losses = []
+    for _ in range(30):
+        opt.zero_grad()
+        loss = torch.nn.functional.mse_loss(model(x), y)
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.7 * losses[0]
+
+
+def test_model_names():
+    assert set(MODEL_NAMES) == set(TABLE_6_1)
