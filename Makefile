@@ -12,9 +12,9 @@ JOBS   ?=
 FORCE  ?=
 
 RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--only $(ONLY)) \
-            $(if $(JOBS),--jobs $(JOBS)) $(if $(FORCE),--force)
+            $(if $(JOBS),--jobs $(JOBS)) $(if $(filter 1 yes true,$(FORCE)),--force)
 
-.PHONY: venv tables test lint clean-outputs list
+.PHONY: venv data tables test lint clean-outputs list
 
 # The stamp depends on the pins, so editing environment.txt reinstalls.
 $(BIN)/.installed: environment.txt pyproject.toml
@@ -28,19 +28,24 @@ $(BIN)/.installed: environment.txt pyproject.toml
 
 venv: $(BIN)/.installed
 
-tables: venv
+# The datasets that can be fetched here (MNIST, Fashion-MNIST; cached in data/cache).
+# IMDB and PTB are fetched where a network exists; otherwise their notebooks use labelled
+# stand-ins. A failure here is reported, and the notebooks that need the data then say so.
+data: venv
+	-$(BIN)/python -m thesis_lib.data fetch
+
+tables: venv data
 	$(BIN)/python -m thesis_lib.run $(RUN_ARGS)
 
 list: venv
 	$(BIN)/python -m thesis_lib.run --list
 
-test: venv
-	$(BIN)/python -m ruff check src tests
+test: venv data
+	$(BIN)/python -m ruff check src tests benchmarks
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
 lint: venv
-	$(BIN)/python -m ruff check src tests
-	$(BIN)/python -m ruff format --check src tests
+	$(BIN)/python -m ruff check src tests benchmarks
 
 clean-outputs:
 	rm -rf figures/smoke figures/small figures/full

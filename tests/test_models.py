@@ -141,3 +141,14 @@ def test_every_variant_trains(variant):
 
 def test_model_names():
     assert set(MODEL_NAMES) == set(TABLE_6_1)
+
+
+def test_fast_cell_forward_equals_the_reference_arithmetic():
+    from thesis_lib.models.cglstm import _CosineGatedLSTM
+
+    torch.manual_seed(0)
+    m = CGLSTM(6, 16)
+    x = torch.randn(3, 9, 6)
+    state = (torch.randn(1, 3, 16), torch.randn(1, 3, 16))
+    for s in (None, state):
+        torch.testing.assert_close(m(x, s)[0], _CosineGatedLSTM.forward(m, x, s)[0])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import re
 
 import nbformat
 import pytest
@@ -45,7 +46,9 @@ def test_parameters_cell_matches_registry(a):
 def test_skeleton_no_outputs_no_classes(a):
     nb = _load(a)
     md = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
-    positions = [md.find(h) for h in SKELETON]
+    assert not re.search(r"^#+ #", md, flags=re.M), "a heading with a literal '#'"
+    positions = [next((m.start() for m in re.finditer(f"^{re.escape(h)}$", md, flags=re.M)),
+                      -1) for h in SKELETON]
     assert -1 not in positions and positions == sorted(positions), "section skeleton"
     assert a.section in md, "cites its thesis section"
     for c in nb.cells:

@@ -113,3 +113,32 @@ def test_cli_exit_codes(tmp_path, capsys):
 
 def test_core_names():
     assert [p.name for p in CORE] == ["budget", "seeds", "device"]
+
+
+def test_cli_parameter_parsing(tmp_path, capsys):
+    from thesis_lib.run import _param
+
+    assert _param("adam_lr=1e-3") == ("adam_lr", 0.001)  # YAML 1.1 would give a string
+    assert _param("learning_rates=[0.1, 0.5]") == ("learning_rates", [0.1, 0.5])
+    with pytest.raises(SystemExit):
+        main(["--seeds", "0,,1"])
+    assert main(["--out", str(tmp_path), "-p", "budget=small"]) == 2
+    assert "--budget" in capsys.readouterr().err
+    assert main(["--out", str(tmp_path), "--only", "fig_3_2", "-p",
+                 "learning_rates=[0.3, 0.3]"]) == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_rerunning_start_in_a_live_kernel(tmp_path, monkeypatch):
+    monkeypatch.setenv("THESIS_OUTPUT_DIR", str(tmp_path / "out"))
+    ns = {"budget": "smoke", "seeds": None, "device": "auto", "resolution": 0.001}
+    workbook.start("table_7_1", ns)
+    ns.update(ours=[1, 2], grid=3.0)  # names later cells defined
+    assert workbook.start("table_7_1", ns).params["resolution"] == 0.001
+
+
+def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
+    from thesis_lib.paths import FIGURES_DIR, output_dir
+
+    monkeypatch.delenv("THESIS_OUTPUT_DIR", raising=False)
+    assert output_dir("table_7_1", "smoke") == FIGURES_DIR / "smoke" / "interactive" / "table_7_1"

@@ -3,8 +3,10 @@ Dask, determinism. These execute notebooks through papermill (a few seconds each
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -78,8 +80,9 @@ def _flaky_notebook(path: Path) -> None:
                                        "fail = False")
     params.metadata["tags"] = ["parameters"]
     nb.cells = [params, nbformat.v4.new_code_cell(
-        "import os, pathlib\nout = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
-        "(out / 'table.csv').write_text('good\\n')"),
+        "import json, os, pathlib\nout = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
+        "(out / 'table.csv').write_text('good\\n')\n"
+        "(out / 'run.json').write_text(json.dumps({'artefact': 'flaky'}))"),
         nbformat.v4.new_code_cell("if fail:\n    raise RuntimeError('deliberate failure')")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}
@@ -103,8 +106,10 @@ def test_failure_is_isolated_and_keeps_good_results(tmp_path):
     assert (out / "smoke" / "flaky" / "table.csv").read_text() == good  # never overwritten
     rec = json.loads((out / "smoke" / "manifest.json").read_text())["runs"]["flaky"]
     assert rec["error"]["ename"] == "RuntimeError" and rec["error"]["cell"] == 3
+    assert rec["error"]["code_cell"] == 3 and rec["error"]["cell_source"] == "if fail:"
     kept = out / "smoke" / FAILED / "flaky.ipynb"
     assert kept.exists() and "deliberate failure" in kept.read_text()
+    assert (out / "smoke" / FAILED / "flaky.log").exists()
     assert "failed" in (out / "smoke" / "README.md").read_text()
     # The batch's exit code says something failed.
     assert runner.run("smoke", out, registry=reg, extra={"fail": True}, quiet=True) == 1
@@ -169,14 +174,19 @@ def test_kill_mid_batch_then_resume(tmp_path):
 def test_dask_scheduler(tmp_path):
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+    ids = ["table_7_1", "eq_7_6", "table_4_1"]
+    # Several threads per worker: tasks running side by side must not share anything.
+    with LocalCluster(n_workers=1, threads_per_worker=3, processes=True,
                       dashboard_address=None) as cluster:
-        p = runner.plan("smoke", tmp_path, only=["table_7_1", "eq_7_6"])
+        p = runner.plan("smoke", tmp_path, only=ids)
         statuses = runner.execute_plan(p, scheduler=cluster.scheduler_address, quiet=True)
-    assert statuses == {"table_7_1": "ok", "eq_7_6": "ok"}
+    assert statuses == dict.fromkeys(ids, "ok")
     runs = json.loads((tmp_path / "smoke" / "manifest.json").read_text())["runs"]
-    assert runs["table_7_1"]["executor"].startswith("tcp://")
-    assert (tmp_path / "smoke" / "eq_7_6" / "table.csv").exists()
+    for a in ids:
+        assert runs[a]["executor"].startswith("tcp://")
+        info = json.loads((tmp_path / "smoke" / a / "run.json").read_text())
+        assert info["artefact"] == a and (tmp_path / "smoke" / a / "table.csv").exists()
+    assert (tmp_path / "smoke" / "table_7_1" / "entropy_to_horizon.png").exists()
 
 
 # ----- determinism ---------------------------------------------------------------------------
@@ -192,3 +202,52 @@ def test_seeded_notebook_is_deterministic(tmp_path, smoke_run):
     runner.execute_plan(runner.plan("smoke", other, only=["fig_3_2"], seeds=[7, 8, 9]),
                         quiet=True)
     assert (other / "smoke" / "fig_3_2" / "table.csv").read_bytes() != first
+
+
+# ----- robustness ----------------------------------------------------------------------------
+def test_relative_out_and_moved_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert runner.run("smoke", "rel", only=["table_7_1"], quiet=True) == 0
+    assert (tmp_path / "rel" / "smoke" / "README.md").exists()
+    shutil.copytree(tmp_path / "rel", tmp_path / "moved")
+    p = runner.plan("smoke", Path("moved"), only=["table_7_1"])
+    assert len(p.cached) == 1
+    assert runner.execute_plan(p, quiet=True) == {"table_7_1": "cached"}
+    assert "(table_7_1/table_7_1.ipynb)" in (tmp_path / "moved/smoke/README.md").read_text()
+
+
+def test_cache_notices_missing_outputs_and_bad_manifest(tmp_path):
+    assert runner.run("smoke", tmp_path, only=["table_7_1"], quiet=True) == 0
+    (tmp_path / "smoke" / "table_7_1" / "table.csv").unlink()
+    assert len(runner.plan("smoke", tmp_path, only=["table_7_1"]).tasks) == 1
+    (tmp_path / "smoke" / "manifest.json").write_text("[1, 2]")
+    with pytest.warns(UserWarning, match="unreadable"):
+        p = runner.plan("smoke", tmp_path, only=["table_7_1"])
+    assert len(p.tasks) == 1 and (tmp_path / "smoke" / "manifest.json.unreadable").exists()
+
+
+def test_one_batch_at_a_time(tmp_path):
+    budget_dir = tmp_path / "smoke"
+    budget_dir.mkdir()
+    with open(budget_dir / ".lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        with pytest.raises(RuntimeError, match="another batch is writing"):
+            runner.execute_plan(runner.plan("smoke", tmp_path, only=["table_7_1"]),
+                                quiet=True)
+    assert not (budget_dir / "table_7_1").exists()
+
+
+def test_sigterm_stops_the_notebooks(tmp_path):
+    cmd = [sys.executable, "-m", "thesis_lib.run", "--out", str(tmp_path), "--quiet",
+           "--jobs", "2", "--only", "table_7_1", "table_4_1"]
+    proc = subprocess.Popen(cmd, cwd=REPO_ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    staging = tmp_path / "smoke" / STAGING
+    deadline = time.time() + 60
+    while time.time() < deadline and not (staging.exists() and any(staging.iterdir())):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) != 0
+    time.sleep(3)  # a notebook process left running would now swap its results in
+    assert not (tmp_path / "smoke" / "table_7_1").exists()
+    assert not (tmp_path / "smoke" / "table_4_1").exists()

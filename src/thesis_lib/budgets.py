@@ -60,6 +60,65 @@ PRESETS: dict[str, dict[str, Preset]] = {
 }
 
 
+# ----- chapter 6: sequence-model benchmarks (Tables 6.2, 6.7, 6.8) --------------------------
+#: Table 6.2's settings (the thesis' full scale): hidden 128, batch 128, Adam 1e-3 for all.
+_THESIS_EPOCHS = {"mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
+_COMMON = {"hidden": 128, "batch_size": 128, "lr": 1e-3, "patience": None}
+
+
+def _tasks(**per_task: dict) -> dict[str, dict]:
+    return {task: {**_COMMON, **settings} for task, settings in per_task.items()}
+
+
+_CH6 = {
+    # Every task in seconds, to show the pipeline runs. Not comparable.
+    "smoke": _tasks(
+        mnist={"n_train": 1000, "n_val": 500, "n_test": 500, "epochs": 1},
+        fashion_mnist={"n_train": 1000, "n_val": 500, "n_test": 500, "epochs": 1},
+        imdb={"n_train": 500, "n_val": 200, "n_test": 200, "epochs": 1, "max_len": 40,
+              "vocab": 500},
+        adding={"n_train": 500, "n_val": 200, "n_test": 200, "epochs": 1, "T": 30},
+        ptb={"n_train": 100, "n_val": 30, "n_test": 30, "epochs": 1, "bptt": 20,
+             "vocab": 300},
+    ),
+    # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
+    "small": _tasks(
+        mnist={"n_train": None, "n_val": None, "n_test": None, "epochs": 4},
+        fashion_mnist={"n_train": None, "n_val": None, "n_test": None, "epochs": 4},
+        imdb={"n_train": 5000, "n_val": 1000, "n_test": 2000, "epochs": 4, "max_len": 100,
+              "vocab": 2000},
+        adding={"n_train": 10_000, "n_val": 2000, "n_test": 2000, "epochs": 10, "T": 100},
+        ptb={"n_train": 3000, "n_val": 300, "n_test": 300, "epochs": 4, "bptt": 35,
+             "vocab": 2000},
+    ),
+    # The thesis: Table 6.2's epochs, §6.4's split sizes (None = the whole split).
+    "full": _tasks(
+        mnist={"n_train": None, "n_val": None, "n_test": None,
+               "epochs": _THESIS_EPOCHS["mnist"]},
+        fashion_mnist={"n_train": None, "n_val": None, "n_test": None,
+                       "epochs": _THESIS_EPOCHS["fashion_mnist"]},
+        imdb={"n_train": 25_000, "n_val": 10_000, "n_test": 15_000,
+              "epochs": _THESIS_EPOCHS["imdb"], "max_len": 200, "vocab": 20_000},
+        adding={"n_train": 100_000, "n_val": 50_000, "n_test": 50_000,
+                "epochs": _THESIS_EPOCHS["adding"], "T": 1000},
+        ptb={"n_train": None, "n_val": None, "n_test": None, "epochs": _THESIS_EPOCHS["ptb"],
+             "bptt": 35, "vocab": 10_000},
+    ),
+}
+_CH6_SEEDS = {"smoke": 1, "small": 3, "full": 5}  # Table 6.8: "five runs"
+
+PRESETS["table_6_1"] = TABULATION
+PRESETS["table_6_2"] = TABULATION
+PRESETS["table_6_8"] = {b: Preset(_CH6_SEEDS[b], {"tasks": _CH6[b]}) for b in BUDGETS}
+PRESETS["table_6_7"] = {
+    b: Preset(_CH6_SEEDS[b] if b != "full" else 3,  # §6.3: mean of three seeds
+              {"tasks": {t: _CH6[b][t] for t in ("mnist", "fashion_mnist")},
+               "lstm_hidden": 160,  # ≈ CGLSTM's parameter count at hidden 128 (§6.4.4)
+               "bench_seconds": 0.2 if b == "smoke" else 1.0})
+    for b in BUDGETS
+}
+
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

@@ -7,7 +7,8 @@ function that decides it from the notebook's results, e.g.::
           lambda: (mae.idxmin(axis=0) == "CGLSTM").all(), min_budget="small")
 
 :func:`evaluate` turns claims into verdicts. Below ``min_budget`` our numbers cannot speak
-to the claim, so the verdict is *not comparable* (what the check gave is still shown).
+to the claim, nor when ``comparable=False`` (e.g. a row trained on a stand-in dataset), so the
+verdict is *not comparable*; what the check gave is still shown.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ class Claim:
     check: Callable[[], bool]  # True when our results support the claim
     min_budget: str = "full"  # least budget at which our results can decide it
     detail: Callable[[], str] | None = None  # the numbers behind the verdict
+    comparable: bool = True  # False when our data cannot speak to it (e.g. a stand-in set)
 
     def __post_init__(self) -> None:
         if self.min_budget not in BUDGETS:
@@ -53,7 +55,7 @@ def evaluate(claims: Iterable[Claim], budget: str) -> list[Verdict]:
     out = []
     for c in claims:
         result = bool(c.check())
-        comparable = BUDGETS.index(budget) >= BUDGETS.index(c.min_budget)
+        comparable = c.comparable and BUDGETS.index(budget) >= BUDGETS.index(c.min_budget)
         verdict = (HOLDS if result else FAILS) if comparable else NOT_COMPARABLE
         out.append(Verdict(c.text, c.source, budget, verdict, result,
                            c.detail() if c.detail else ""))

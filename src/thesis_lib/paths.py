@@ -22,7 +22,8 @@ TORCH_THREADS_ENV = "THESIS_TORCH_THREADS"
 
 
 def output_dir(artefact: str, budget: str) -> Path:
-    """The folder an artefact writes into: the runner's staging folder when set,
-    else ``figures/<budget>/<artefact>/`` (an interactive session)."""
+    """The folder an artefact writes into: the runner's staging folder when set, else
+    ``figures/<budget>/interactive/<artefact>/``. An interactive session never writes where
+    the runner keeps its (cached, reported) results."""
     staged = os.environ.get(OUTPUT_DIR_ENV)
-    return Path(staged) if staged else FIGURES_DIR / budget / artefact
+    return Path(staged) if staged else FIGURES_DIR / budget / "interactive" / artefact

@@ -26,6 +26,9 @@ class Artefact:
     params: tuple[Param, ...] = ()  # the notebook's own parameters, beside the core ones
     data: tuple[str, ...] = ()  # input files (repo-relative) that the cache key covers
     experiment: str = ""  # key into budgets.PRESETS; defaults to ``id``
+    #: Fetched datasets it reads (thesis_lib.data names). Restricted to the notebook's own
+    #: ``tasks`` or ``datasets`` parameter when it has one.
+    datasets: tuple[str, ...] = ()
 
     @property
     def path(self):
@@ -44,10 +47,24 @@ class Artefact:
         if missing:
             raise ParameterError(
                 f"{self.id} needs data files that are missing: {', '.join(missing)}. "
-                "Restore them with `git checkout -- data/` (thesis numbers) or fetch the "
-                "datasets with `make tables` on a machine with network access."
+                "Restore them with `git checkout -- data/`."
+            )
+        wanted = out.get("tasks", out.get("datasets", self.datasets))
+        unfetched = [d for d in self.datasets if d in wanted and not dataset_ready(d)]
+        if unfetched:
+            raise ParameterError(
+                f"{self.id} needs datasets that are not in data/cache: {', '.join(unfetched)}. "
+                f"Fetch them with `python -m thesis_lib.data fetch {' '.join(unfetched)}` "
+                "(or `make data`)."
             )
         return out
+
+
+def dataset_ready(name: str) -> bool:
+    """Whether a fetched dataset's files are in the cache (checksums are checked on fetch)."""
+    from thesis_lib.data import mnist
+
+    return mnist.cached_files(name) is not None
 
 
 @dataclass(frozen=True)
@@ -84,6 +101,12 @@ class Registry:
 
 
 _THESIS = "data/thesis/"
+_TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
+_MODELS = ("lstm", "gru", "rau", "transformer", "cglstm")
+_VARIANT = Param("cglstm_variant", "str", "published",
+                 "CGLSTM form for the classification tasks: 'published' (the author's layer, "
+                 "Table 6.1) or 'cell' (causal). Per-step tasks always use 'cell'.",
+                 choices=("published", "cell"))
 
 REGISTRY = Registry((
     Artefact(
@@ -91,7 +114,9 @@ REGISTRY = Registry((
         "Gradient descent on a one-dimensional loss (and Adam beside it)", "§3.2.2",
         params=(
             Param("learning_rates", "float_list", [0.05, 0.3, 0.9, 1.05],
-                  "Plain gradient-descent step sizes to compare, e.g. [0.05, 0.3]."),
+                  "Plain gradient-descent step sizes to compare, e.g. [0.05, 0.3].",
+                  check=lambda v: None if min(v) > 0 and len(set(v)) == len(v)
+                  else "step sizes must be positive and distinct"),
             Param("adam_lr", "float", 0.3, "Adam's step size (Eq. 3.8-3.10).",
                   check=lambda v: None if v > 0 else "must be positive"),
         ),
@@ -100,6 +125,38 @@ REGISTRY = Registry((
         "table_4_1", "ch4_table_4_1_algorithms.ipynb",
         "The RL algorithms of the thesis: model type and policy type", "§4.6",
         data=(_THESIS + "table_4_1.csv",),
+    ),
+    Artefact(
+        "table_6_1", "ch6_table_6_1_parameters.ipynb",
+        "Trainable parameters of the benchmark models, and which of them can see the future",
+        "§6.3", data=(_THESIS + "table_6_1.csv",),
+    ),
+    Artefact(
+        "table_6_2", "ch6_table_6_2_hyperparameters.ipynb",
+        "Training settings per benchmark task, from the full-budget presets", "§6.3",
+        data=(_THESIS + "table_6_2.csv",),
+    ),
+    Artefact(
+        "table_6_7", "ch6_table_6_7_equal_capacity.ipynb",
+        "CGLSTM against an LSTM of equal capacity on row-wise MNIST and Fashion-MNIST",
+        "§6.4.4", data=(_THESIS + "table_6_7.csv",), datasets=("mnist", "fashion_mnist"),
+        params=(
+            Param("datasets", "str_list", ["mnist", "fashion_mnist"],
+                  "Which of the two image tasks to run.", choices=("mnist", "fashion_mnist")),
+            _VARIANT,
+        ),
+    ),
+    Artefact(
+        "table_6_8", "ch6_table_6_8_benchmarks.ipynb",
+        "Five models on five sequence tasks: score, time and t-tests against CGLSTM",
+        "§6.4.3–6.4.7", data=(_THESIS + "table_6_8.csv",),
+        datasets=("mnist", "fashion_mnist"),
+        params=(
+            Param("tasks", "str_list", list(_TASKS), "Which tasks to run.", choices=_TASKS),
+            Param("models", "str_list", list(_MODELS), "Which models to compare (CGLSTM is "
+                  "the reference of the t-tests).", choices=_MODELS),
+            _VARIANT,
+        ),
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
@@ -118,7 +175,7 @@ REGISTRY = Registry((
     ),
     Artefact(
         "eq_7_6", "ch7_eq_7_6_weighted_score.ipynb",
-        "Eq. 7.6 (weighted success/efficiency) checked on the thesis' Tables 7.3-7.6", "§7.5",
+        "Eq. 7.6 (weighted success/efficiency) checked on the thesis' Tables 7.3–7.6", "§7.5",
         data=tuple(_THESIS + f"table_7_{i}.csv" for i in (3, 4, 5, 6)),
         params=(
             Param("tolerance", "float", 0.005,

@@ -13,6 +13,7 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
 import yaml
@@ -24,7 +25,7 @@ from thesis_lib.registry import REGISTRY
 
 def _seeds(text: str) -> list[int]:
     try:
-        return [int(s) for s in text.replace(" ", "").split(",") if s]
+        return [int(s) for s in text.replace(" ", "").split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"--seeds takes comma-separated integers such as 0,1,2, not {text!r}") from None
@@ -35,10 +36,14 @@ def _param(text: str) -> tuple[str, object]:
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"-p takes NAME=VALUE (VALUE in YAML), not {text!r}")
     try:
-        return name.strip(), yaml.safe_load(value)
+        parsed = yaml.safe_load(value)
     except yaml.YAMLError as e:
         raise argparse.ArgumentTypeError(f"-p {name}: cannot read {value!r} as YAML: {e}"
                                          ) from None
+    if isinstance(parsed, str):  # YAML 1.1 reads 1e-3 as a string; a number was meant
+        with contextlib.suppress(ValueError):
+            parsed = float(parsed)
+    return name.strip(), parsed
 
 
 def parser() -> argparse.ArgumentParser:
@@ -76,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args.budget, args.out, only=only or None, seeds=args.seeds,
                    device=args.device, extra=dict(args.param), force=args.force,
                    jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet)
-    except ParameterError as e:
+    except (ParameterError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 

@@ -45,10 +45,13 @@ def summarize_seeds(
     for key, group in results.groupby(list(by), sort=False):
         key = key if isinstance(key, tuple) else (key,)
         for metric in metrics:
-            m, lo, hi = mean_ci95(group[metric].to_numpy())
+            values = pd.to_numeric(group[metric], errors="coerce")
+            m, lo, hi = mean_ci95(values.to_numpy())
             rows.append({**dict(zip(by, key, strict=True)), "metric": metric, "ours": m,
                          "ci95_low": lo, "ci95_high": hi,
-                         "seeds": int(group[seed_col].nunique())})
+                         # seeds behind the mean (a run with no value, e.g. never converged,
+                         # is not counted)
+                         "seeds": int(group.loc[values.notna(), seed_col].nunique())})
     return pd.DataFrame(rows)
 
 
@@ -106,14 +109,33 @@ def to_markdown(table: pd.DataFrame, digits: int = 3) -> str:
         ci = ("—" if pd.isna(r["ci95_low"])
               else f"[{_fmt(r['ci95_low'], digits)}, {_fmt(r['ci95_high'], digits)}]")
         seeds = "—" if pd.isna(r["seeds"]) else str(int(r["seeds"]))
-        budget = f"{r['budget']} ⚠" if r["note"] == SMOKE_NOTE else r["budget"]
+        budget = f"{r['budget']} ⚠" if isinstance(r["note"], str) and r["note"] else r["budget"]
         cells = [*(str(r[c]) for c in id_cols), _fmt(r["thesis"], digits),
                  _fmt(r["ours"], digits), ci, seeds, budget, _fmt(r["delta"], digits)]
         lines.append("| " + " | ".join(cells) + " |")
-    if (table["note"] == SMOKE_NOTE).any():
+    notes = [n for n in table["note"].dropna().unique() if n]
+    if SMOKE_NOTE in notes:
         lines.append("\n⚠ smoke budget: these numbers only show that the pipeline runs; "
                      "they are not comparable with the thesis.")
+    for n in notes:
+        if n != SMOKE_NOTE:
+            rows = table.loc[table["note"] == n, id_cols[0]].unique()
+            lines.append(f"\n⚠ {n} ({', '.join(map(str, rows))}).")
     return "\n".join(lines)
+
+
+def plain_markdown(table: pd.DataFrame, digits: int = 3) -> str:
+    """Any other table as Markdown, floats rounded to ``digits`` decimals."""
+    def cell(v) -> str:
+        if isinstance(v, float):
+            return _fmt(v, digits)
+        return "" if v is None or (not isinstance(v, str) and pd.isna(v)) else str(v)
+
+    header = "| " + " | ".join(map(str, table.columns)) + " |"
+    sep = "|" + " --- |" * len(table.columns)
+    body = ["| " + " | ".join(cell(v) for v in row) + " |"
+            for row in table.itertuples(index=False)]
+    return "\n".join([header, sep, *body])
 
 
 def compare_text(ours: pd.DataFrame, thesis: pd.DataFrame, on: str, columns: Sequence[str]

@@ -32,6 +32,7 @@ from thesis_lib import claims as claims_mod
 from thesis_lib import tables
 from thesis_lib.budgets import Preset, preset
 from thesis_lib.outputs import atomic_write, write_json, write_text
+from thesis_lib.params import CORE_NAMES
 from thesis_lib.paths import TORCH_THREADS_ENV, output_dir
 from thesis_lib.registry import REGISTRY, Artefact
 
@@ -41,6 +42,12 @@ _IPYTHON_NAMES = frozenset({"In", "Out", "get_ipython", "exit", "quit", "open"})
 BATCH_ENV = "THESIS_BATCH"
 VERSIONED_PACKAGES = ("torch", "numpy", "pandas", "scipy", "gymnasium", "stable-baselines3",
                       "papermill", "matplotlib")
+
+
+#: Names present when each artefact's run started, per process: when the cell calling
+#: :func:`start` runs again in a live kernel, names defined by later cells are not
+#: mistaken for parameters.
+_FIRST_SEEN: dict[str, frozenset[str]] = {}
 
 
 def namespace_parameters(namespace: Mapping[str, Any]) -> dict[str, Any]:
@@ -152,17 +159,18 @@ class Run:
 def _markdown(table: pd.DataFrame, digits: int) -> str:
     if {"thesis", "ours", "budget"} <= set(table.columns):
         return tables.to_markdown(table, digits)
-    header = "| " + " | ".join(map(str, table.columns)) + " |"
-    sep = "|" + " --- |" * len(table.columns)
-    body = ["| " + " | ".join("" if pd.isna(v) else str(v) for v in row) + " |"
-            for row in table.itertuples(index=False)]
-    return "\n".join([header, sep, *body])
+    return tables.plain_markdown(table, digits)
 
 
 def start(artefact_id: str, namespace: Mapping[str, Any]) -> Run:
     """Validate a notebook's parameters and set up its run (threads, seeds, output folder)."""
     artefact = REGISTRY.get(artefact_id)
-    params = artefact.validate(namespace_parameters(namespace))
+    names = namespace_parameters(namespace)
+    if artefact_id in _FIRST_SEEN:  # a re-run in the same kernel
+        declared = {p.name for p in artefact.params} | set(CORE_NAMES)
+        names = {k: v for k, v in names.items() if k in _FIRST_SEEN[artefact_id] | declared}
+    params = artefact.validate(names)
+    _FIRST_SEEN[artefact_id] = frozenset(names)
     p = preset(artefact.preset_key, params["budget"])
     seeds = params["seeds"] if params["seeds"] is not None else list(range(p.seeds))
     threads = os.environ.get(TORCH_THREADS_ENV)

@@ -1,13 +1,14 @@
-"""Execute one task: papermill in a private staging folder, then an atomic swap.
+"""Execute one task: papermill in a child process and a private staging folder, then an
+atomic swap.
 
-The notebook writes into ``<budget>/.staging/<artefact>-<random>/`` (it finds the folder
-through ``THESIS_OUTPUT_DIR``). Only after it has run to the end is the folder renamed to
-``<budget>/<artefact>/``, so a run killed at any moment, or a failed run, never replaces
-good results with partial ones. A failed run's executed notebook is kept under
-``<budget>/failed/`` for inspection.
-
-:func:`execute` runs in a worker process (local pool or a Dask worker) and returns a plain
-dict, so it travels back over any executor.
+:func:`execute` runs in an executor thread (the local pool or a Dask worker). It starts a
+fresh Python process for the notebook with its own environment: the staging folder
+(``THESIS_OUTPUT_DIR``), one torch thread, progress bars off. So tasks that run side by
+side in one worker share nothing, and the kernel's chatter goes to a log file, not the
+console. Only after the notebook has run to its end is the staging folder renamed to
+``<budget>/<artefact>/``. A run killed at any moment, or a failed run, therefore never
+replaces good results with partial ones. A failed run's executed notebook and log are kept
+under ``<budget>/failed/``.
 """
 
 from __future__ import annotations
@@ -15,17 +16,34 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import socket
+import subprocess
+import sys
+import threading
 import time
 import uuid
 from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch.tasks import Task
+from thesis_lib.outputs import write_json
 from thesis_lib.paths import OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
 from thesis_lib.workbook import BATCH_ENV
 
 STAGING, FAILED = ".staging", "failed"
+RESULT, LOG = "result.json", "kernel.log"
+
+_children: set[subprocess.Popen] = set()
+_children_lock = threading.Lock()
+
+
+def terminate_children(sig: int = signal.SIGTERM) -> None:
+    """Stop every notebook process this process started (the runner calls it on exit)."""
+    with _children_lock:
+        for proc in list(_children):
+            if proc.poll() is None:
+                proc.send_signal(sig)
 
 
 def _swap_in(stage: Path, final: Path) -> None:
@@ -39,67 +57,115 @@ def _swap_in(stage: Path, final: Path) -> None:
         os.replace(stage, final)
 
 
+def _child_env(task: Task, stage: Path) -> dict[str, str]:
+    threads = str(task.torch_threads)
+    return {**os.environ, OUTPUT_DIR_ENV: str(stage), TORCH_THREADS_ENV: threads,
+            BATCH_ENV: "1", "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads,
+            "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
+
+
 def execute(task: Task) -> dict[str, Any]:
-    """Run ``task``'s notebook; return its status record for the manifest."""
+    """Run ``task``'s notebook in a child process; return its record for the manifest."""
+    stage = task.budget_dir / STAGING / f"{task.artefact}-{uuid.uuid4().hex[:8]}"
+    stage.mkdir(parents=True)
+    write_json(stage / "task.json", task.as_dict())
+    record: dict[str, Any] = {
+        "artefact": task.artefact, "cache_key": task.cache_key, "params": task.params,
+        "budget": task.budget, "host": socket.gethostname(), "started": time.time(),
+        "status": "failed", "error": None,
+    }
+    with open(stage / LOG, "w") as log:
+        proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.execute",
+                                 str(stage / "task.json")], cwd=REPO_ROOT,
+                                env=_child_env(task, stage), stdout=log, stderr=log,
+                                stdin=subprocess.DEVNULL)
+        with _children_lock:
+            _children.add(proc)
+        try:
+            rc = proc.wait()
+        finally:
+            with _children_lock:
+                _children.discard(proc)
+    record["ended"] = time.time()
+    record["seconds"] = round(record["ended"] - record["started"], 2)
+    result = stage / RESULT
+    if result.exists():
+        record.update(json.loads(result.read_text()))
+    else:
+        record["error"] = {"cell": None, "ename": "NotebookProcessDied",
+                           "evalue": f"the notebook process exited with code {rc}; see the log"}
+    run_json = stage / "run.json"
+    if record["status"] == "ok":
+        info = json.loads(run_json.read_text()) if run_json.exists() else {}
+        if info.get("artefact") != task.artefact:
+            record["status"] = "failed"
+            record["error"] = {"cell": None, "ename": "IncompleteRun",
+                               "evalue": f"the notebook wrote no run.json for {task.artefact} "
+                                         "(does it end with run.finish()?)"}
+        else:
+            record.update({k: info[k] for k in ("seeds", "device", "versions", "claims")
+                           if k in info})
+    if record["status"] == "ok":
+        (stage / LOG).unlink(missing_ok=True)
+        for f in ("task.json", RESULT):
+            (stage / f).unlink(missing_ok=True)
+        record["outputs"] = sorted(p.name for p in stage.iterdir())
+        _swap_in(stage, task.final_dir)
+        record["executed_notebook"] = f"{task.artefact}/{task.artefact}.ipynb"
+        return record
+    failed = task.budget_dir / FAILED
+    failed.mkdir(parents=True, exist_ok=True)
+    for name, kept in ((f"{task.artefact}.ipynb", f"{task.artefact}.ipynb"),
+                       (LOG, f"{task.artefact}.log")):
+        if (stage / name).exists():
+            os.replace(stage / name, failed / kept)
+    if (failed / f"{task.artefact}.ipynb").exists():
+        record["executed_notebook"] = f"{FAILED}/{task.artefact}.ipynb"
+    record["log"] = f"{FAILED}/{task.artefact}.log"
+    shutil.rmtree(stage, ignore_errors=True)
+    return record
+
+
+def _describe_cell(executed: Path, index: int | None) -> dict[str, Any]:
+    """Which cell failed, as a reader of the *source* notebook would count it."""
+    import nbformat
+
+    if index is None or not executed.exists():
+        return {}
+    cells = [c for c in nbformat.read(executed, as_version=4).cells  # without the error banners
+             if "papermill-error-cell-tag" not in c.metadata.get("tags", [])]
+    if not 0 <= index < len(cells):
+        return {}
+    code = [i for i, c in enumerate(cells) if c.cell_type == "code"
+            and "injected-parameters" not in c.metadata.get("tags", [])]
+    source = cells[index].source.strip().splitlines()
+    return {"code_cell": code.index(index) + 1 if index in code else None,
+            "cell_source": source[0][:80] if source else ""}
+
+
+def _main(task_file: str) -> int:
+    """The child process: execute the notebook, write ``result.json`` beside it."""
     import papermill as pm
     from papermill.exceptions import PapermillExecutionError
 
-    stage = task.budget_dir / STAGING / f"{task.artefact}-{uuid.uuid4().hex[:8]}"
-    stage.mkdir(parents=True)
+    task = Task(**json.loads(Path(task_file).read_text()))
+    stage = Path(task_file).parent
     executed = stage / f"{task.artefact}.ipynb"
-    os.environ.update({
-        OUTPUT_DIR_ENV: str(stage),
-        TORCH_THREADS_ENV: str(task.torch_threads),
-        BATCH_ENV: "1",
-        "OMP_NUM_THREADS": str(task.torch_threads),
-        "MKL_NUM_THREADS": str(task.torch_threads),
-        "MPLBACKEND": "Agg",
-        "PYDEVD_DISABLE_FILE_VALIDATION": "1",
-    })
-    record: dict[str, Any] = {
-        "artefact": task.artefact, "cache_key": task.cache_key, "params": task.params,
-        "budget": task.budget, "host": socket.gethostname(),
-        "started": time.time(), "status": "failed", "error": None,
-    }
-    # The kernel inherits this process' stderr: send its chatter to a log, not the console.
-    log = stage / "kernel.log"
-    saved_stderr = os.dup(2)
+    result: dict[str, Any] = {"status": "failed"}
     try:
-        with open(log, "w") as fh:
-            os.dup2(fh.fileno(), 2)
-            pm.execute_notebook(
-                task.notebook, str(executed), parameters=task.params, kernel_name="python3",
-                cwd=str(REPO_ROOT), progress_bar=False, log_output=False,
-            )
+        pm.execute_notebook(task.notebook, str(executed), parameters=task.params,
+                            kernel_name="python3", cwd=str(REPO_ROOT), progress_bar=False,
+                            log_output=False)
     except PapermillExecutionError as e:
-        record["error"] = {"cell": e.cell_index, "ename": e.ename, "evalue": e.evalue}
+        result["error"] = {"cell": e.cell_index, "ename": e.ename, "evalue": e.evalue,
+                           **_describe_cell(executed, e.cell_index)}
     except Exception as e:  # kernel died, notebook unreadable, ...
-        record["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
+        result["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
     else:
-        record["status"] = "ok"
-    finally:
-        os.dup2(saved_stderr, 2)
-        os.close(saved_stderr)
-    record["ended"] = time.time()
-    record["seconds"] = round(record["ended"] - record["started"], 2)
+        result = {"status": "ok", "error": None}
+    write_json(stage / RESULT, result)
+    return 0
 
-    if record["status"] == "ok":
-        log.unlink(missing_ok=True)
-        run_json = stage / "run.json"
-        if run_json.exists():
-            info = json.loads(run_json.read_text())
-            record.update({k: info[k] for k in ("seeds", "device", "versions", "claims")
-                           if k in info})
-        _swap_in(stage, task.final_dir)
-        record["executed_notebook"] = str(task.executed_notebook)
-    else:
-        failed = task.budget_dir / FAILED
-        failed.mkdir(parents=True, exist_ok=True)
-        kept = failed / f"{task.artefact}.ipynb"
-        if executed.exists():
-            os.replace(executed, kept)
-            record["executed_notebook"] = str(kept)
-        if log.exists():
-            os.replace(log, failed / f"{task.artefact}.kernel.log")
-        shutil.rmtree(stage, ignore_errors=True)
-    return record
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1]))

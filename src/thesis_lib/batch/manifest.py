@@ -9,7 +9,9 @@ finished notebook, so a killed batch leaves a manifest that is true of what comp
 from __future__ import annotations
 
 import json
+import os
 import subprocess
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +31,7 @@ def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
             return None
 
     commit = git("rev-parse", "HEAD")
-    status = git("status", "--porcelain", "--untracked-files=no")
+    status = git("status", "--porcelain")
     return {"git_commit": commit, "git_dirty": None if status is None else bool(status)}
 
 
@@ -39,14 +41,23 @@ class Manifest:
         self.runs: dict[str, dict[str, Any]] = {}
         if self.path.exists():
             try:
-                self.runs = json.loads(self.path.read_text()).get("runs", {})
-            except json.JSONDecodeError:  # cannot happen with atomic writes; be safe
-                self.runs = {}
+                runs = json.loads(self.path.read_text()).get("runs")
+                if not isinstance(runs, dict):
+                    raise ValueError("no 'runs' mapping")
+                self.runs = runs
+            except (ValueError, AttributeError) as e:  # edited by hand or another tool
+                kept = self.path.with_suffix(".json.unreadable")
+                os.replace(self.path, kept)
+                warnings.warn(f"{self.path} was unreadable ({e}); moved it to {kept.name} "
+                              "and starting a fresh manifest: every notebook reruns",
+                              stacklevel=2)
 
     def is_cached(self, artefact: str, cache_key: str, final_dir: Path) -> bool:
+        """Same key as the last successful run, and every file that run wrote still there."""
         r = self.runs.get(artefact)
         return bool(r and r.get("status") == "ok" and r.get("cache_key") == cache_key
-                    and final_dir.is_dir())
+                    and final_dir.is_dir()
+                    and all((final_dir / f).exists() for f in r.get("outputs", [None])))
 
     def record(self, rec: dict[str, Any]) -> None:
         self.runs[rec["artefact"]] = rec

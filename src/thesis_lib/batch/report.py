@@ -12,8 +12,10 @@ from thesis_lib import claims as claims_mod
 from thesis_lib.outputs import write_text
 from thesis_lib.registry import Registry
 
-_SMOKE = ("> ⚠ **smoke budget.** These numbers only show that every notebook runs end to "
-          "end; they are not comparable with the thesis. Use `BUDGET=small` or `full`.\n")
+_SMOKE = ("> ⚠ **smoke budget.** Rows marked ⚠ only show that the notebook runs end to end; "
+          "they are not comparable with the thesis (use `BUDGET=small` or `full`). Tables of "
+          "exact computations (counts, mappings, settings) carry no ⚠: they are the same at "
+          "every budget.\n")
 
 
 def _claims(folder: Path) -> list[claims_mod.Verdict]:
@@ -46,8 +48,8 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
             continue
         folder = budget_dir / a.id
         verdicts = _claims(folder) if r["status"] == "ok" else []
-        nb = Path(r.get("executed_notebook") or "")
-        link = f"[{nb.name}]({nb.relative_to(budget_dir)})" if nb.name else "—"
+        nb = r.get("executed_notebook")  # relative to the budget folder
+        link = f"[{Path(nb).name}]({nb})" if nb else "—"
         seeds = ",".join(map(str, r.get("seeds", []))) or "—"
         lines.append(f"| [{a.id}](#{a.id}) | {a.title} | {a.section} | {r['status']} | "
                      f"{_claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | {link} |")

@@ -7,20 +7,22 @@ does not stop the others: the batch ends with a summary and exit code 1.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import shutil
+import signal
 import sys
 import time
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import as_completed as futures_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch import report
-from thesis_lib.batch.execute import STAGING, execute
+from thesis_lib.batch.execute import STAGING, execute, terminate_children
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, library_hash, make_task
 from thesis_lib.params import ParameterError
@@ -40,21 +42,29 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
          extra: dict[str, Any] | None = None, force: bool = False,
          registry: Registry = REGISTRY) -> Plan:
     """Validate every selected notebook's parameters and split into to-run and cached."""
-    artefacts = registry.select(only)
+    artefacts = registry.select(list(dict.fromkeys(only)) if only else None)
     if budget not in ("smoke", "small", "full"):
         raise ParameterError(f"unknown budget {budget!r}; valid: smoke, small, full")
     extra = dict(extra or {})
+    core = sorted(set(extra) & {"budget", "seeds", "device"})
+    if core:
+        raise ParameterError(f"set {', '.join(core)} with --{core[0]} (-p is for a notebook's "
+                             "own parameters)")
     known = {p.name for a in artefacts for p in a.params}
     unknown = sorted(set(extra) - known)
     if unknown:
         raise ParameterError(
             f"no selected notebook takes parameter(s) {', '.join(unknown)}; their own "
-            f"parameters are: {', '.join(sorted(known)) or 'none'} (plus budget, seeds, device)"
+            f"parameters are: {', '.join(sorted(known)) or 'none'}"
         )
     lib = library_hash()
-    p = Plan(budget, Path(out_root))
+    p = Plan(budget, Path(out_root).resolve())
     problems = []
     for a in artefacts:
+        if not a.path.exists():
+            problems.append(f"{a.id}: its notebook {a.path} is missing (git checkout -- "
+                            "notebooks/ restores it)")
+            continue
         if budget not in a.budgets:
             if only:  # asked for by name: say so; otherwise quietly not part of this budget
                 problems.append(f"{a.id} has no {budget!r} budget (it has {a.budgets})")
@@ -82,16 +92,17 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
 
 
 def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
-    # spawn: each worker is a fresh interpreter (no forked torch/thread state).
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(execute, t) for t in tasks]
-        try:
-            for f in futures_completed(futures):
-                yield f.result()
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+    # Threads suffice: each task runs its notebook in a process of its own.
+    pool = ThreadPoolExecutor(max_workers=jobs)
+    futures = [pool.submit(execute, t) for t in tasks]
+    try:
+        for f in futures_completed(futures):
+            yield f.result()
+    finally:
+        for f in futures:
+            f.cancel()
+        terminate_children()
+        pool.shutdown(wait=True)
 
 
 def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
@@ -107,16 +118,50 @@ def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
 
 def _status_line(status: str, artefact: str, seconds: float | str) -> str:
     mark = {"ok": "ok    ", "failed": "FAILED", "cached": "cached"}[status]
-    return f"  {mark}  {artefact:<14} {seconds:>7} s"
+    took = f"(ran {seconds} s)" if status == "cached" else f"{seconds:>7} s"
+    return f"  {mark}  {artefact:<14} {took}"
+
+
+@contextlib.contextmanager
+def _exclusive(budget_dir: Path):
+    """One batch at a time per output folder; SIGTERM stops the notebooks it started."""
+    budget_dir.mkdir(parents=True, exist_ok=True)
+    with open(budget_dir / ".lock", "a+") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.seek(0)
+            raise RuntimeError(f"another batch is writing {budget_dir} (pid "
+                               f"{lock.read().strip() or '?'}); wait for it or pass another "
+                               "--out") from None
+        lock.seek(0)
+        lock.truncate()
+        lock.write(str(os.getpid()))
+        lock.flush()
+
+        def on_term(signum, frame):
+            terminate_children()
+            raise SystemExit(128 + signum)
+
+        previous = signal.signal(signal.SIGTERM, on_term)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
                  registry: Registry = REGISTRY, quiet: bool = False) -> dict[str, str]:
     """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes."""
+    budget_dir = p.out_root / p.budget
+    with _exclusive(budget_dir):
+        return _execute_locked(p, budget_dir, jobs, scheduler, registry, quiet)
+
+
+def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
+                    registry: Registry, quiet: bool) -> dict[str, str]:
     from tqdm import tqdm
 
-    budget_dir = p.out_root / p.budget
-    budget_dir.mkdir(parents=True, exist_ok=True)
     # Leftovers of a killed batch: never results, always safe to drop.
     shutil.rmtree(budget_dir / STAGING, ignore_errors=True)
     manifest = Manifest(budget_dir)
@@ -162,10 +207,12 @@ def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out
         if status == "failed":
             rec = manifest.runs[artefact]
             err = rec.get("error") or {}
-            console.print(f"[bold red]{artefact}[/] failed in cell {err.get('cell')}: "
-                          f"{err.get('ename')}: {err.get('evalue')}\n"
-                          f"  executed notebook kept at {rec.get('executed_notebook')}",
-                          markup=True, highlight=False)
+            where = (f"code cell {err['code_cell']} ({err.get('cell_source', '')!r})"
+                     if err.get("code_cell") else f"cell {err.get('cell')}")
+            kept = budget_dir / (rec.get("executed_notebook") or rec.get("log", ""))
+            console.print(f"[bold red]{artefact}[/] failed in {where}: "
+                          f"{err.get('ename')}: {err.get('evalue')}\n  kept for inspection: "
+                          f"{kept}", markup=True, highlight=False)
     console.print(f"report: {budget_dir / 'README.md'}", highlight=False)
 
 
@@ -177,6 +224,8 @@ def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) 
     registry = kwargs.pop("registry", REGISTRY)
     t0 = time.time()
     p = plan(budget, Path(out_root), registry=registry, **kwargs)
+    if not p.tasks and not p.cached:
+        print(f"no registered notebook supports the {budget!r} budget", file=sys.stderr)
     statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet, registry=registry)
     print(f"{len(statuses)} notebooks in {time.time() - t0:.1f} s", file=sys.stderr)
     return 1 if "failed" in statuses.values() else 0

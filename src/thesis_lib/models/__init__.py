@@ -28,10 +28,12 @@ CGLSTM_VARIANTS = ("cell", "published", "fallingball")
 DISPLAY = {"lstm": "LSTM", "gru": "GRU", "rau": "RAU", "transformer": "Encoder Transformer",
            "cglstm": "CGLSTM"}
 
-__all__ = ["CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "LSTM", "MODEL_NAMES", "RAU",
-           "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LastStep", "PerStep",
-           "SequenceModel", "count_parameters", "count_used_parameters", "future_leak",
-           "sequence_model", "table_6_1", "table_6_3"]
+__all__ = [
+    "CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "LSTM", "MODEL_NAMES", "RAU",
+    "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LanguageModel", "LastStep",
+    "PerStep", "SequenceModel", "TokenClassifier", "count_parameters", "count_used_parameters",
+    "future_leak", "sequence_model", "table_6_1", "table_6_3",
+]
 
 
 def _check_name(name: str, variant: str) -> None:
@@ -82,6 +84,35 @@ class PerStep(SequenceModel):
     def forward(self, x: Tensor, state: Any = None) -> tuple[Tensor, Any]:
         h, state = self.body(x, state)
         return self.head(h), state
+
+
+class TokenClassifier(nn.Module):
+    """Token ids ``[B, T]`` → embedding → sequence model → ``Linear`` at the last step (IMDB)."""
+
+    def __init__(self, vocab_size: int, embed_size: int, body: SequenceModel, n_outputs: int):
+        super().__init__()
+        self.embed = nn.Embedding(vocab_size, embed_size, padding_idx=0)
+        self.net = LastStep(body, n_outputs)
+
+    def forward(self, tokens: Tensor) -> Tensor:
+        return self.net(self.embed(tokens))
+
+
+class LanguageModel(nn.Module):
+    """Token ids ``[B, T]`` → next-token logits ``[B, T, V]`` (Penn Treebank). Needs a
+    causal body: a non-causal one would read the very token it has to predict."""
+
+    def __init__(self, vocab_size: int, embed_size: int, body: SequenceModel):
+        super().__init__()
+        if not body.causal:
+            raise ValueError(f"{type(body).__name__} is not causal: as a language model it "
+                             "would see the next token; use variant='cell' for CGLSTM and "
+                             "causal=True for the Transformer")
+        self.embed = nn.Embedding(vocab_size, embed_size)
+        self.net = PerStep(body, vocab_size)
+
+    def forward(self, tokens: Tensor) -> Tensor:
+        return self.net(self.embed(tokens))[0]
 
 
 def table_6_1(name: str, variant: str = "published") -> LastStep:

@@ -70,10 +70,31 @@ class _CosineGatedLSTM(SequenceModel):
 class CGLSTM(_CosineGatedLSTM):
     """Causal CGLSTM: cosine gates over the feature axis, per step (``variant="cell"``).
 
-    State ``(h, c)`` is the LSTM's, each ``[1, B, H]`` as ``nn.LSTM`` uses."""
+    State ``(h, c)`` is the LSTM's, each ``[1, B, H]`` as ``nn.LSTM`` uses. The forward pass
+    is the same arithmetic as the shared body, arranged to avoid copying ``[B, T, H]``
+    tensors: cosines come from per-step dot products and norms, ``h_{t-1}`` is never
+    materialised, and ``W_o [h̃ ; h]`` is split into two matrix products."""
 
     cosine_dim, eps = -1, 1e-8
     causal, steppable = True, True
+
+    def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
+        self.check_input(x)
+        h, (h_n, c_n) = self.lstm(x, state)
+        im = self.input_map(x)
+        im_norm, h_norm = im.norm(dim=-1, keepdim=True), h.norm(dim=-1, keepdim=True)
+        g_co = (im * h).sum(-1, keepdim=True) / (im_norm * h_norm).clamp_min(self.eps)
+        # cos(IM_t, h_{t-1}): h_{t-1} is h shifted by one step (the initial state at t = 0).
+        h0 = state[0][0].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
+        dot_prev = torch.cat([(im[:, :1] * h0).sum(-1, keepdim=True),
+                              (im[:, 1:] * h[:, :-1]).sum(-1, keepdim=True)], dim=1)
+        prev_norm = torch.cat([h0.norm(dim=-1, keepdim=True), h_norm[:, :-1]], dim=1)
+        g_ic = dot_prev / (im_norm * prev_norm).clamp_min(self.eps)
+        h_tilde = (im * g_ic + h) * g_co
+        w = self.out.weight
+        y = F.linear(h_tilde, w[:, : self.hidden_size]) + F.linear(
+            h, w[:, self.hidden_size:], self.out.bias)
+        return y * g_co, (h_n, c_n)
 
 
 class CGLSTMPublished(_CosineGatedLSTM):

@@ -1,0 +1,170 @@
+"""The five chapter-6 benchmark tasks (thesis §6.3, §6.4.3–6.4.7, Tables 6.2 and 6.8).
+
+Each task turns into tensors plus a readout, a loss and a metric:
+
+| task | input | readout | metric |
+| --- | --- | --- | --- |
+| ``adding`` | T × (value, marker) | last step → 1 | MAE of the sum |
+| ``mnist``, ``fashion_mnist`` | 28 rows × 28 pixels | last step → 10 | accuracy (%) |
+| ``imdb`` | word ids | embedding, last step → 2 | accuracy (%) |
+| ``ptb`` | word ids (BPTT windows) | every step → vocabulary | perplexity |
+
+:func:`run` trains one model on one task for one seed and returns one result row. Which
+CGLSTM variant a row used is part of the row: classification reads only the last step, so
+the author's non-causal ``published`` layer is allowed there; the language model predicts at
+every step and gets the causal ``cell`` (a non-causal layer would read the next word).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from thesis_lib.models import (
+    DISPLAY,
+    LanguageModel,
+    LastStep,
+    TokenClassifier,
+    count_parameters,
+    sequence_model,
+)
+from thesis_lib.training import batches, evaluate, fit
+
+TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
+#: How the thesis' tables name each task.
+TASK_DISPLAY = {"mnist": "MNIST", "fashion_mnist": "Fashion-MNIST", "imdb": "IMDB",
+                "ptb": "PTB", "adding": "Adding Problem"}
+METRIC = {"mnist": "test_accuracy_pct", "fashion_mnist": "test_accuracy_pct",
+          "imdb": "test_accuracy_pct", "ptb": "test_perplexity", "adding": "test_mae"}
+HIGHER_IS_BETTER = {"test_accuracy_pct": True, "test_perplexity": False, "test_mae": False}
+
+Split = tuple[Tensor, Tensor]
+
+
+@dataclass
+class TaskData:
+    train: Split
+    val: Split
+    test: Split
+    source: str  # which data produced the row (real dataset or a labelled stand-in)
+    vocab_size: int = 0
+
+
+def _take(x: np.ndarray, y: np.ndarray, n: int | None) -> Split:
+    n = len(x) if n is None else min(n, len(x))
+    return torch.as_tensor(x[:n]), torch.as_tensor(y[:n])
+
+
+def windows(ids: np.ndarray, bptt: int, n: int | None = None) -> Split:
+    """Non-overlapping BPTT windows: inputs ``[N, bptt]`` and the next tokens ``[N, bptt]``."""
+    count = (len(ids) - 1) // bptt if n is None else min(n, (len(ids) - 1) // bptt)
+    ids = torch.as_tensor(np.asarray(ids, dtype=np.int64))
+    x = ids[: count * bptt].reshape(count, bptt)
+    y = ids[1: count * bptt + 1].reshape(count, bptt)
+    return x, y
+
+
+def load(task: str, settings: Mapping[str, Any], seed: int = 0,
+         root: Path | None = None) -> TaskData:
+    """The task's train/val/test tensors at the sizes ``settings`` asks for."""
+    from thesis_lib.data import adding, imdb, mnist, ptb
+
+    n_tr, n_va, n_te = (settings.get(k) for k in ("n_train", "n_val", "n_test"))
+    if task in ("mnist", "fashion_mnist"):
+        splits = [mnist.load(task, s, root) for s in ("train", "val", "test")]
+        return TaskData(*(_take(x, y, n) for (x, y), n in zip(splits, (n_tr, n_va, n_te),
+                                                               strict=True)),
+                        source=f"{TASK_DISPLAY[task]} (IDX files)")
+    if task == "adding":
+        T = settings["T"]
+        parts = [adding.make_adding(n, T, seed=1000 * seed + i)
+                 for i, n in enumerate((n_tr, n_va, n_te))]
+        return TaskData(*(_take(x, y.reshape(-1, 1), None) for x, y in parts),
+                        source=f"adding problem, T={T}")
+    sizes = {"train": n_tr, "val": n_va, "test": n_te}
+    if task == "imdb":
+        d = imdb.load_or_standin(root, max_len=settings["max_len"], seed=seed,
+                                 max_vocab=settings["vocab"], sizes=sizes,
+                                 standin_vocab=settings["vocab"])
+        return TaskData(*(_take(*d.splits[k], None) for k in sizes), source=d.source,
+                        vocab_size=d.vocab_size)
+    if task == "ptb":
+        bptt = settings["bptt"]
+        corpus, source = ptb.load_or_standin(
+            root, seed=seed, vocab_size=settings["vocab"],
+            sizes={k: n * bptt + 1 for k, n in sizes.items()})
+        return TaskData(*(windows(ids, bptt, n) for ids, n in
+                          zip((corpus.train, corpus.val, corpus.test), sizes.values(),
+                              strict=True)),
+                        source=source, vocab_size=corpus.vocab_size)
+    raise ValueError(f"unknown task {task!r}; valid: {', '.join(TASKS)}")
+
+
+def build(task: str, model: str, data: TaskData, hidden: int, variant: str) -> nn.Module:
+    """The model for ``task``: hidden size ``hidden``, CGLSTM ``variant`` where it applies."""
+    if task == "ptb":
+        kw = {"causal": True, "max_len": 512} if model == "transformer" else {}
+        return LanguageModel(data.vocab_size, hidden,
+                             sequence_model(model, hidden, hidden, variant="cell", **kw))
+    if task == "imdb":
+        return TokenClassifier(data.vocab_size, hidden,
+                               sequence_model(model, hidden, hidden, variant=variant), 2)
+    n_in = data.train[0].shape[-1]
+    n_out = 1 if task == "adding" else 10
+    extra = {"unused_output": n_in} if model == "transformer" and task != "adding" else {}
+    return LastStep(sequence_model(model, n_in, hidden, variant=variant, **extra), n_out)
+
+
+def _objective(task: str):
+    if task == "adding":
+        return F.mse_loss, lambda out, y: (out - y).abs().mean(), False
+    if task == "ptb":
+        def ce(out: Tensor, y: Tensor) -> Tensor:
+            return F.cross_entropy(out.reshape(-1, out.shape[-1]), y.reshape(-1))
+        return ce, ce, False  # metric: cross-entropy; perplexity = exp of its mean
+    return F.cross_entropy, lambda out, y: (out.argmax(-1) == y).float().mean() * 100, True
+
+
+def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
+        device: str = "cpu", variant: str = "published", hidden: int = 128,
+        data: TaskData | None = None, checkpoint: Path | None = None,
+        progress=None) -> dict[str, Any]:
+    """Train ``model`` on ``task`` with ``seed``; one row of Table 6.8."""
+    data = data or load(task, settings, seed)
+    torch.manual_seed(seed)
+    net = build(task, model, data, hidden, variant)
+    loss_fn, metric, higher = _objective(task)
+    gen_seed, bs = 10_000 + seed, settings.get("batch_size", 128)
+
+    def train(epoch: int):
+        g = torch.Generator().manual_seed(gen_seed * 1000 + epoch)
+        return batches(*data.train, bs, shuffle=True, generator=g)
+
+    hist = fit(net, train, lambda: batches(*data.val, 512), loss_fn, metric,
+               epochs=settings["epochs"], lr=settings.get("lr", 1e-3), higher_is_better=higher,
+               patience=settings.get("patience"), device=device, checkpoint=checkpoint,
+               clip_grad=settings.get("clip_grad"), progress=progress)
+    _, test_metric, test_seconds = evaluate(net, lambda: batches(*data.test, 512), loss_fn,
+                                            metric, device)
+    val_metric = hist.val_metric[hist.best_epoch]
+    if task == "ptb":  # the metric was cross-entropy; report perplexity
+        test_metric, val_metric = math.exp(test_metric), math.exp(val_metric)
+    n_test = len(data.test[0])
+    used_variant = "cell" if task == "ptb" else variant
+    return {
+        "task": TASK_DISPLAY[task], "model": DISPLAY[model], "seed": seed,
+        "variant": used_variant if model == "cglstm" else "", "data": data.source,
+        "params": count_parameters(net), "epochs_run": len(hist.train_loss),
+        "best_epoch": hist.best_epoch + 1, "train_time_s": hist.train_seconds,
+        "test_time_s": test_seconds, "ms_per_sample": 1e3 * test_seconds / n_test,
+        METRIC[task]: test_metric,
+        "val_metric": val_metric,
+    }

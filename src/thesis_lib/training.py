@@ -1,0 +1,117 @@
+"""Supervised training for the chapter-6 benchmarks: one loop, read top to bottom.
+
+:func:`fit` trains with Adam, evaluates on the validation set after every epoch, keeps the
+best weights (early stopping with ``patience``, or none), saves a checkpoint after every
+epoch and resumes from it, so a killed long run loses at most one epoch. :func:`evaluate`
+returns the mean loss, the task metric and the wall time.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch
+from torch import Tensor, nn
+
+from thesis_lib.outputs import atomic_write
+
+LossFn = Callable[[Tensor, Tensor], Tensor]
+Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]
+#: Training batches for an epoch: shuffled from a seed derived from the epoch, so a resumed
+#: run sees exactly the batches an uninterrupted one would.
+EpochBatches = Callable[[int], Iterator[tuple[Tensor, Tensor]]]
+
+
+@dataclass
+class History:
+    train_loss: list[float] = field(default_factory=list)
+    val_loss: list[float] = field(default_factory=list)
+    val_metric: list[float] = field(default_factory=list)
+    best_epoch: int = -1
+    train_seconds: float = 0.0
+    stopped_early: bool = False
+
+
+def batches(x: Tensor, y: Tensor, batch_size: int, shuffle: bool = False,
+            generator: torch.Generator | None = None) -> Iterator[tuple[Tensor, Tensor]]:
+    """Mini-batches of ``(x, y)`` along the first axis."""
+    n = x.shape[0]
+    order = torch.randperm(n, generator=generator) if shuffle else torch.arange(n)
+    for i in range(0, n, batch_size):
+        idx = order[i:i + batch_size]
+        yield x[idx], y[idx]
+
+
+@torch.no_grad()
+def evaluate(model: nn.Module, data: Batches, loss_fn: LossFn,
+             metric: Callable[[Tensor, Tensor], Tensor], device: str = "cpu"
+             ) -> tuple[float, float, float]:
+    """Mean loss, mean metric (both weighted by batch size) and seconds taken."""
+    model.eval()
+    t0 = time.perf_counter()
+    total_loss = total_metric = count = 0.0
+    for xb, yb in data():
+        xb, yb = xb.to(device), yb.to(device)
+        out = model(xb)
+        n = yb.shape[0]
+        total_loss += float(loss_fn(out, yb)) * n
+        total_metric += float(metric(out, yb)) * n
+        count += n
+    return total_loss / count, total_metric / count, time.perf_counter() - t0
+
+
+def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
+        metric: Callable[[Tensor, Tensor], Tensor], *, epochs: int, lr: float = 1e-3,
+        higher_is_better: bool = True, patience: int | None = None, device: str = "cpu",
+        checkpoint: Path | None = None, clip_grad: float | None = None,
+        progress: Callable | None = None) -> History:
+    """Train ``model`` in place; leave it holding the weights of its best validation epoch."""
+    model.to(device)
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    hist, start = History(), 0
+    best_state, best = copy.deepcopy(model.state_dict()), None
+    if checkpoint is not None and checkpoint.exists():
+        ck = torch.load(checkpoint, weights_only=False)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["opt"])
+        hist, best_state, best, start = ck["history"], ck["best_state"], ck["best"], ck["epoch"]
+    epochs_iter = range(start, epochs)
+    for epoch in progress(epochs_iter, desc="epochs") if progress else epochs_iter:
+        model.train()
+        t0 = time.perf_counter()
+        total = n_seen = 0.0
+        for xb, yb in train(epoch):
+            xb, yb = xb.to(device), yb.to(device)
+            opt.zero_grad(set_to_none=True)
+            loss = loss_fn(model(xb), yb)
+            if not torch.isfinite(loss):
+                raise FloatingPointError(f"loss became {loss.item()} at epoch {epoch}; lower "
+                                         "the learning rate or enable clip_grad")
+            loss.backward()
+            if clip_grad is not None:
+                nn.utils.clip_grad_norm_(model.parameters(), clip_grad)
+            opt.step()
+            total += float(loss.detach()) * yb.shape[0]
+            n_seen += yb.shape[0]
+        hist.train_seconds += time.perf_counter() - t0
+        hist.train_loss.append(total / n_seen)
+        vloss, vmetric, _ = evaluate(model, val, loss_fn, metric, device)
+        hist.val_loss.append(vloss)
+        hist.val_metric.append(vmetric)
+        improved = best is None or (vmetric > best if higher_is_better else vmetric < best)
+        if improved:
+            best, hist.best_epoch = vmetric, epoch
+            best_state = copy.deepcopy(model.state_dict())
+        if checkpoint is not None:
+            state = {"model": model.state_dict(), "opt": opt.state_dict(), "history": hist,
+                     "best_state": best_state, "best": best, "epoch": epoch + 1}
+            atomic_write(checkpoint, lambda p, s=state: torch.save(s, p))
+        if patience is not None and epoch - hist.best_epoch >= patience:
+            hist.stopped_early = True
+            break
+    model.load_state_dict(best_state)
+    return hist
