@@ -85,10 +85,10 @@ _CH6 = {
     "small": _tasks(
         mnist={"n_train": None, "n_val": None, "n_test": None, "epochs": 4},
         fashion_mnist={"n_train": None, "n_val": None, "n_test": None, "epochs": 4},
-        imdb={"n_train": 5000, "n_val": 1000, "n_test": 2000, "epochs": 4, "max_len": 100,
+        imdb={"n_train": 5000, "n_val": 1000, "n_test": 2000, "epochs": 3, "max_len": 100,
               "vocab": 2000},
-        adding={"n_train": 10_000, "n_val": 2000, "n_test": 2000, "epochs": 10, "T": 100},
-        ptb={"n_train": 3000, "n_val": 300, "n_test": 300, "epochs": 4, "bptt": 35,
+        adding={"n_train": 10_000, "n_val": 2000, "n_test": 2000, "epochs": 6, "T": 50},
+        ptb={"n_train": 3000, "n_val": 300, "n_test": 300, "epochs": 3, "bptt": 35,
              "vocab": 2000},
     ),
     # The thesis: Table 6.2's epochs, §6.4's split sizes (None = the whole split).
