@@ -1,0 +1,114 @@
+"""The training loop and the chapter-6 tasks, on tiny problems."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+import torch.nn.functional as F
+
+from thesis_lib import sequence_tasks
+from thesis_lib.budgets import preset
+from thesis_lib.models import LanguageModel, sequence_model
+from thesis_lib.training import batches, evaluate, fit
+
+
+def _problem(seed=0):
+    g = torch.Generator().manual_seed(seed)
+    x = torch.randn(256, 5, 3, generator=g)
+    y = (x[:, :, 0].sum(1) > 0).long()
+    return x, y
+
+
+def _fit(model, x, y, epochs, checkpoint=None, patience=None):
+    def train(epoch):
+        return batches(x, y, 32, shuffle=True, generator=torch.Generator().manual_seed(epoch))
+
+    acc = lambda out, t: (out.argmax(-1) == t).float().mean() * 100  # noqa: E731
+    return fit(model, train, lambda: batches(x, y, 64), F.cross_entropy, acc, epochs=epochs,
+               lr=1e-2, checkpoint=checkpoint, patience=patience)
+
+
+def _model(seed=0):
+    torch.manual_seed(seed)
+    from thesis_lib.models import LastStep
+
+    return LastStep(sequence_model("lstm", 3, 8), 2)
+
+
+def test_fit_learns_and_keeps_the_best_epoch():
+    x, y = _problem()
+    model = _model()
+    hist = _fit(model, x, y, epochs=8)
+    assert hist.val_metric[-1] > 80 and len(hist.train_loss) == 8
+    acc = evaluate(model, lambda: batches(x, y, 64), F.cross_entropy,
+                   lambda o, t: (o.argmax(-1) == t).float().mean() * 100)[1]
+    assert acc == pytest.approx(max(hist.val_metric))
+
+
+def test_resume_from_checkpoint_equals_an_uninterrupted_run(tmp_path):
+    x, y = _problem()
+    straight = _model()
+    h1 = _fit(straight, x, y, epochs=6)
+    resumed = _model()
+    ck = tmp_path / "ck.pt"
+    _fit(resumed, x, y, epochs=3, checkpoint=ck)  # "killed" after epoch 3
+    h2 = _fit(_model(seed=5), x, y, epochs=6, checkpoint=ck)  # resumes, whatever the init
+    assert h2.train_loss == pytest.approx(h1.train_loss, rel=1e-5)
+    assert h2.best_epoch == h1.best_epoch
+
+
+def test_early_stopping_and_nan_loss():
+    x, y = _problem()
+    hist = _fit(_model(), x, y, epochs=200, patience=2)
+    assert hist.stopped_early and len(hist.train_loss) < 200
+    model = _model()
+    with torch.no_grad():
+        model.head.weight.fill_(math.nan)
+    with pytest.raises(FloatingPointError, match="lower the learning rate"):
+        _fit(model, x, y, epochs=1)
+
+
+TINY = {"n_train": 64, "n_val": 32, "n_test": 32, "epochs": 1, "hidden": 16,
+        "batch_size": 32, "lr": 1e-3, "patience": None}
+
+
+@pytest.mark.parametrize(("task", "extra"), [
+    ("adding", {"T": 12}),
+    ("imdb", {"max_len": 20, "vocab": 100}),
+    ("ptb", {"bptt": 10, "vocab": 50}),
+])
+@pytest.mark.parametrize("model", ["lstm", "cglstm", "transformer"])
+def test_tasks_run_end_to_end(task, extra, model):
+    settings = {**TINY, **extra}
+    row = sequence_tasks.run(task, model, 0, settings, hidden=16)
+    metric = sequence_tasks.METRIC[task]
+    assert math.isfinite(row[metric]) and row["epochs_run"] == 1
+    if task in ("imdb", "ptb"):
+        assert "stand-in" in row["data"]
+    if model == "cglstm":
+        assert row["variant"] == ("cell" if task == "ptb" else "published")
+
+
+def test_language_model_refuses_a_non_causal_body():
+    with pytest.raises(ValueError, match="not causal"):
+        LanguageModel(50, 16, sequence_model("cglstm", 16, 16, variant="published"))
+
+
+def test_windows_are_next_token_pairs():
+    x, y = sequence_tasks.windows(torch.arange(23).numpy(), 5)
+    assert x.shape == (4, 5) and torch.equal(y, x + 1)
+
+
+def test_unknown_task():
+    with pytest.raises(ValueError, match="valid: mnist"):
+        sequence_tasks.load("cifar", TINY)
+
+
+def test_full_presets_are_table_6_2():
+    tasks = preset("table_6_8", "full").tasks
+    assert {t: s["epochs"] for t, s in tasks.items()} == {
+        "mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
+    assert {s["hidden"] for s in tasks.values()} == {128}
+    assert preset("table_6_8", "full").seeds == 5
