@@ -143,12 +143,31 @@ def test_model_names():
     assert set(MODEL_NAMES) == set(TABLE_6_1)
 
 
-def test_fast_cell_forward_equals_the_reference_arithmetic():
+def test_fast_cell_equals_the_reference_formula_values_and_gradients():
     from thesis_lib.models.cglstm import _CosineGatedLSTM
 
     torch.manual_seed(0)
-    m = CGLSTM(6, 16)
-    x = torch.randn(3, 9, 6)
-    state = (torch.randn(1, 3, 16), torch.randn(1, 3, 16))
+    m = CGLSTM(6, 16).double()
+    x = torch.randn(3, 9, 6, dtype=torch.float64)
+    state = (torch.randn(1, 3, 16, dtype=torch.float64),
+             torch.randn(1, 3, 16, dtype=torch.float64))
     for s in (None, state):
-        torch.testing.assert_close(m(x, s)[0], _CosineGatedLSTM.forward(m, x, s)[0])
+        fast, ref = m(x, s)[0], _CosineGatedLSTM.forward(m, x, s)[0]
+        torch.testing.assert_close(fast, ref)
+        g_fast = torch.autograd.grad((fast ** 2).sum(), list(m.parameters()))
+        g_ref = torch.autograd.grad((ref ** 2).sum(), list(m.parameters()))
+        for a, b in zip(g_fast, g_ref, strict=True):
+            torch.testing.assert_close(a, b)
+
+
+def test_fused_gate_gradcheck_and_zero_state():
+    from thesis_lib.models.cglstm import _CosineGatedOutput
+
+    torch.manual_seed(1)
+    args = [torch.randn(*s, dtype=torch.float64, requires_grad=True)
+            for s in ((2, 4, 5), (2, 4, 5), (2, 1, 5), (5, 5), (5, 5), (5,))]
+    assert torch.autograd.gradcheck(lambda *a: _CosineGatedOutput.apply(*a, 1e-8), args)
+    zero = torch.zeros(2, 1, 5, dtype=torch.float64, requires_grad=True)
+    y = _CosineGatedOutput.apply(args[0], args[1], zero, *args[3:], 1e-8)
+    (g,) = torch.autograd.grad(y.sum(), zero)
+    assert torch.isfinite(g).all() and g.abs().max() < 1e3  # a zero state passes no blow-up
