@@ -251,3 +251,9 @@ def test_sigterm_stops_the_notebooks(tmp_path):
     time.sleep(3)  # a notebook process left running would now swap its results in
     assert not (tmp_path / "smoke" / "table_7_1").exists()
     assert not (tmp_path / "smoke" / "table_4_1").exists()
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    p = runner.plan("smoke", tmp_path, only=["table_7_1"])
+    with pytest.raises(RuntimeError, match="cannot reach the Dask scheduler"):
+        runner.execute_plan(p, scheduler="tcp://127.0.0.1:9", quiet=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 from functools import lru_cache
 from pathlib import Path
@@ -56,6 +57,8 @@ TABLE_WINDOW = 60  # lines searched above a caption
 @lru_cache(maxsize=1)
 def thesis_lines() -> tuple[str, ...]:
     if not THESIS.is_file():
+        if os.environ.get("CI"):  # CI lays shared/ beside the clone: missing means broken
+            pytest.fail(f"thesis text not found at {THESIS} under CI")
         pytest.skip(f"thesis text not found at {THESIS}; it lives outside the repository")
     return tuple(THESIS.read_text(encoding="utf-8").splitlines())
 

@@ -109,7 +109,12 @@ def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
 
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as e:
+        raise RuntimeError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Is "
+                           "`dask scheduler` running there, and the port open?") from None
+    with client:
         futures = client.map(execute, tasks, pure=False, key=[f"nb-{t.artefact}-{t.cache_key}"
                                                               for t in tasks])
         for f in dask_completed(futures):
