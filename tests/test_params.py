@@ -142,3 +142,13 @@ def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
 
     monkeypatch.delenv("THESIS_OUTPUT_DIR", raising=False)
     assert output_dir("table_7_1", "smoke") == FIGURES_DIR / "smoke" / "interactive" / "table_7_1"
+
+
+def test_missing_dataset_names_the_fetch_command(monkeypatch):
+    import thesis_lib.registry as registry
+
+    monkeypatch.setattr(registry, "dataset_ready", lambda name: False)
+    with pytest.raises(ParameterError, match=r"python -m thesis_lib.data fetch mnist"):
+        REGISTRY.get("table_6_8").validate({"tasks": ["mnist", "adding"]})
+    # A task list without the image sets needs no fetched data.
+    REGISTRY.get("table_6_8").validate({"tasks": ["adding", "ptb"]})
