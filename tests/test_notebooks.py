@@ -56,3 +56,15 @@ def test_skeleton_no_outputs_no_classes(a):
             assert not c.outputs and c.execution_count is None, "commit without outputs"
             assert not any(isinstance(n, ast.ClassDef) for n in ast.walk(ast.parse(c.source)))
     assert "run.finish()" in nb.cells[-1].source
+
+
+def test_readme_index_is_the_registry():
+    from thesis_lib.paths import REPO_ROOT
+    from thesis_lib.registry import markdown_index
+
+    readme = (REPO_ROOT / "README.md").read_text()
+    block = re.search(r"<!-- registry:start.*?-->\n(.*?)\n<!-- registry:end -->", readme,
+                       flags=re.S)
+    assert block, "README lacks the registry block"
+    assert block.group(1) == markdown_index(), (
+        "README's artefact table is stale: paste `python -m thesis_lib.run --list --markdown`")

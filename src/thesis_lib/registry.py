@@ -185,3 +185,12 @@ REGISTRY = Registry((
         ),
     ),
 ))
+
+
+def markdown_index(registry: Registry = REGISTRY) -> str:
+    """The registry as the Markdown table the README shows (kept equal by a test)."""
+    rows = ["| artefact | thesis | what it shows | budgets | notebook |",
+            "| --- | --- | --- | --- | --- |"]
+    rows += [f"| `{a.id}` | {a.section} | {a.title} | {', '.join(a.budgets)} | "
+             f"[{a.notebook}](notebooks/{a.notebook}) |" for a in registry]
+    return "\n".join(rows)

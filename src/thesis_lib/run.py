@@ -62,11 +62,18 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", default=str(FIGURES_DIR), help="output root (default: figures/)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
+    ap.add_argument("--markdown", action="store_true",
+                    help="with --list: the Markdown table the README shows")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if args.list and args.markdown:
+        from thesis_lib.registry import markdown_index
+
+        print(markdown_index())
+        return 0
     if args.list:
         for a in REGISTRY:
             print(f"{a.id:<12} {a.section:<8} {'/'.join(a.budgets):<17} {a.notebook}  {a.title}")
