@@ -29,7 +29,7 @@ from typing import Any
 from thesis_lib.batch.tasks import Task
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
-from thesis_lib.workbook import BATCH_ENV
+from thesis_lib.workbook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
 RESULT, LOG = "result.json", "kernel.log"
@@ -113,6 +113,7 @@ def execute(task: Task) -> dict[str, Any]:
         _swap_in(stage, task.final_dir)
         record["executed_notebook"] = f"{task.artefact}/{task.artefact}.ipynb"
         return record
+    record.setdefault("versions", package_versions())  # the same environment as the notebook's
     failed = task.budget_dir / FAILED
     failed.mkdir(parents=True, exist_ok=True)
     for name, kept in ((f"{task.artefact}.ipynb", f"{task.artefact}.ipynb"),
