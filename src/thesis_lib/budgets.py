@@ -73,13 +73,13 @@ def _tasks(**per_task: dict) -> dict[str, dict]:
 _CH6 = {
     # Every task in seconds, to show the pipeline runs. Not comparable.
     "smoke": _tasks(
-        mnist={"n_train": 1000, "n_val": 500, "n_test": 500, "epochs": 1},
-        fashion_mnist={"n_train": 1000, "n_val": 500, "n_test": 500, "epochs": 1},
-        imdb={"n_train": 500, "n_val": 200, "n_test": 200, "epochs": 1, "max_len": 40,
-              "vocab": 500},
-        adding={"n_train": 500, "n_val": 200, "n_test": 200, "epochs": 1, "T": 30},
-        ptb={"n_train": 100, "n_val": 30, "n_test": 30, "epochs": 1, "bptt": 20,
-             "vocab": 300},
+        mnist={"n_train": 640, "n_val": 256, "n_test": 256, "epochs": 1},
+        fashion_mnist={"n_train": 640, "n_val": 256, "n_test": 256, "epochs": 1},
+        imdb={"n_train": 256, "n_val": 128, "n_test": 128, "epochs": 1, "max_len": 32,
+              "vocab": 300},
+        adding={"n_train": 256, "n_val": 128, "n_test": 128, "epochs": 1, "T": 20},
+        ptb={"n_train": 64, "n_val": 16, "n_test": 16, "epochs": 1, "bptt": 16,
+             "vocab": 200},
     ),
     # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
     "small": _tasks(
