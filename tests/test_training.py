@@ -112,3 +112,13 @@ def test_full_presets_are_table_6_2():
         "mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
     assert {s["hidden"] for s in tasks.values()} == {128}
     assert preset("table_6_8", "full").seeds == 5
+
+
+def test_finished_runs_are_kept_and_skipped(tmp_path):
+    settings = {**TINY, "T": 12}
+    first = sequence_tasks.run("adding", "gru", 0, settings, hidden=16, checkpoint_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.json"))) == 1 and not list(tmp_path.glob("*.pt"))
+    again = sequence_tasks.run("adding", "gru", 0, settings, hidden=16, checkpoint_dir=tmp_path)
+    assert again == first  # read back, not retrained
+    other = sequence_tasks.run("adding", "gru", 1, settings, hidden=16, checkpoint_dir=tmp_path)
+    assert other["seed"] == 1 and len(list(tmp_path.glob("*.json"))) == 2

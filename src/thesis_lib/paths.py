@@ -17,6 +17,8 @@ THESIS_TEXT = REPO_ROOT.parent / "shared" / "thesis.txt"
 
 #: The batch runner points a notebook at a private staging folder through this variable.
 OUTPUT_DIR_ENV = "THESIS_OUTPUT_DIR"
+#: Where the runner keeps long runs' checkpoints (``<budget>/.checkpoints``).
+CHECKPOINT_DIR_ENV = "THESIS_CHECKPOINT_DIR"
 #: Threads torch may use inside one notebook (the runner sets 1 per parallel job).
 TORCH_THREADS_ENV = "THESIS_TORCH_THREADS"
 

@@ -17,6 +17,8 @@ every step and gets the causal ``cell`` (a non-causal layer would read the next 
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -36,6 +38,7 @@ from thesis_lib.models import (
     count_parameters,
     sequence_model,
 )
+from thesis_lib.outputs import write_json
 from thesis_lib.training import batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
@@ -135,9 +138,33 @@ def _objective(task: str):
 
 def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
         device: str = "cpu", variant: str = "published", hidden: int = 128,
-        data: TaskData | None = None, checkpoint: Path | None = None,
+        data: TaskData | None = None, checkpoint_dir: Path | None = None,
         progress=None) -> dict[str, Any]:
-    """Train ``model`` on ``task`` with ``seed``; one row of Table 6.8."""
+    """Train ``model`` on ``task`` with ``seed``; one row of Table 6.8.
+
+    With ``checkpoint_dir``, training saves a checkpoint every epoch and a finished run
+    saves its row: rerunning after a kill resumes mid-run and skips finished runs."""
+    done = ckpt = None
+    if checkpoint_dir is not None:
+        from thesis_lib.batch.tasks import library_hash  # a changed library starts afresh
+
+        key = hashlib.sha256(json.dumps([task, model, seed, dict(settings), variant, hidden,
+                                         library_hash()], sort_keys=True, default=str
+                                        ).encode()).hexdigest()[:16]
+        stem = Path(checkpoint_dir) / f"{task}-{model}-s{seed}-{key}"
+        done, ckpt = stem.with_suffix(".json"), stem.with_suffix(".pt")
+        if done.exists():
+            return json.loads(done.read_text())
+    row = _train(task, model, seed, settings, device, variant, hidden, data, ckpt, progress)
+    if done is not None:
+        write_json(done, row)
+        ckpt.unlink(missing_ok=True)
+    return row
+
+
+def _train(task: str, model: str, seed: int, settings: Mapping[str, Any], device: str,
+           variant: str, hidden: int, data: TaskData | None, checkpoint: Path | None,
+           progress) -> dict[str, Any]:
     data = data or load(task, settings, seed)
     torch.manual_seed(seed)
     net = build(task, model, data, hidden, variant)

@@ -33,7 +33,7 @@ from thesis_lib import tables
 from thesis_lib.budgets import Preset, preset
 from thesis_lib.outputs import atomic_write, write_json, write_text
 from thesis_lib.params import CORE_NAMES
-from thesis_lib.paths import TORCH_THREADS_ENV, output_dir
+from thesis_lib.paths import CHECKPOINT_DIR_ENV, FIGURES_DIR, TORCH_THREADS_ENV, output_dir
 from thesis_lib.registry import REGISTRY, Artefact
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
@@ -108,6 +108,14 @@ class Run:
                                    "use device='cpu' or 'auto'.")
             self._device = wanted
         return self._device
+
+    @property
+    def checkpoints(self) -> Path:
+        """Where long runs keep checkpoints and finished pieces between executions: beside
+        the results, outside the staging folder, so a rerun after a kill resumes."""
+        base = os.environ.get(CHECKPOINT_DIR_ENV)
+        root = Path(base) if base else FIGURES_DIR / self.budget / ".checkpoints"
+        return root / self.artefact.id
 
     @property
     def headless(self) -> bool:

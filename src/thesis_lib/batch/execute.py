@@ -28,7 +28,7 @@ from typing import Any
 
 from thesis_lib.batch.tasks import Task
 from thesis_lib.outputs import write_json
-from thesis_lib.paths import OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
+from thesis_lib.paths import CHECKPOINT_DIR_ENV, OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
 from thesis_lib.workbook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
@@ -60,6 +60,7 @@ def _swap_in(stage: Path, final: Path) -> None:
 def _child_env(task: Task, stage: Path) -> dict[str, str]:
     threads = str(task.torch_threads)
     return {**os.environ, OUTPUT_DIR_ENV: str(stage), TORCH_THREADS_ENV: threads,
+            CHECKPOINT_DIR_ENV: str(task.budget_dir / ".checkpoints"),
             BATCH_ENV: "1", "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads,
             "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
 
