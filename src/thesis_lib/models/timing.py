@@ -35,20 +35,28 @@ def _median(stmt: str, env: dict, threads: int, min_run_time: float) -> float:
 
 
 def benchmark_models(models: dict[str, nn.Module], batch: int = 128, steps: int = 28,
-                     threads: int | None = None, min_run_time: float = 1.0, seed: int = 0
-                     ) -> pd.DataFrame:
+                     threads: int | None = None, min_run_time: float = 1.0, seed: int = 0,
+                     rounds: int = 3) -> pd.DataFrame:
     """One row per model: fwd+bwd ms per batch, its ratio to the first model, and
-    inference latency in ms for a single sequence."""
+    inference latency in ms for a single sequence.
+
+    The models are timed in ``rounds`` interleaved passes and each keeps its fastest
+    median, so a burst of load on a shared machine skews one pass, not the ratios."""
     threads = threads or torch.get_num_threads()
     g = torch.Generator().manual_seed(seed)
-    rows = []
-    for name, m in models.items():
-        x = torch.randn(batch, steps, m.input_size, generator=g)
-        train = _median("m(x)[0].sum().backward()", {"m": m.train(), "x": x}, threads,
-                        min_run_time)
-        with torch.inference_mode():
-            infer = _median("m(x)", {"m": m.eval(), "x": x[:1]}, threads, min_run_time)
-        rows.append({"model": name, "fwd_bwd_ms": 1e3 * train, "latency_ms": 1e3 * infer})
+    inputs = {name: torch.randn(batch, steps, m.input_size, generator=g)
+              for name, m in models.items()}
+    best: dict[str, list[float]] = {name: [float("inf")] * 2 for name in models}
+    for _ in range(rounds):
+        for name, m in models.items():
+            x = inputs[name]
+            train = _median("m(x)[0].sum().backward()", {"m": m.train(), "x": x}, threads,
+                            min_run_time)
+            with torch.inference_mode():
+                infer = _median("m(x)", {"m": m.eval(), "x": x[:1]}, threads, min_run_time)
+            best[name] = [min(best[name][0], train), min(best[name][1], infer)]
+    rows = [{"model": name, "fwd_bwd_ms": 1e3 * t, "latency_ms": 1e3 * i}
+            for name, (t, i) in best.items()]
     df = pd.DataFrame(rows)
     df.insert(2, "x_first", df["fwd_bwd_ms"] / df["fwd_bwd_ms"].iloc[0])
     df.attrs.update(batch=batch, steps=steps, threads=threads)
