@@ -24,6 +24,8 @@ $(BIN)/.installed: environment.txt pyproject.toml
 	$(BIN)/python -m pip install -q -r environment.txt
 	$(BIN)/python -m pip install -q --no-deps -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
+	@# The causal CGLSTM's C++ kernel (~40 s, once); without a compiler it falls back.
+	-$(BIN)/python -m thesis_lib.models build
 	touch $@
 
 venv: $(BIN)/.installed

@@ -143,31 +143,89 @@ def test_model_names():
     assert set(MODEL_NAMES) == set(TABLE_6_1)
 
 
-def test_fast_cell_equals_the_reference_formula_values_and_gradients():
+@pytest.mark.parametrize("fused", [True, False], ids=["cpp-kernels", "pytorch-ops"])
+def test_cell_equals_the_reference_formula_values_and_gradients(fused):
     from thesis_lib.models.cglstm import _CosineGatedLSTM
+    from thesis_lib.models.cosine_gate import fused_kernels
 
+    if fused and fused_kernels() is None:
+        pytest.skip("the C++ kernels cannot be built on this machine")
     torch.manual_seed(0)
     m = CGLSTM(6, 16).double()
+    m.fused = fused
     x = torch.randn(3, 9, 6, dtype=torch.float64)
     state = (torch.randn(1, 3, 16, dtype=torch.float64),
              torch.randn(1, 3, 16, dtype=torch.float64))
     for s in (None, state):
         fast, ref = m(x, s)[0], _CosineGatedLSTM.forward(m, x, s)[0]
         torch.testing.assert_close(fast, ref)
-        g_fast = torch.autograd.grad((fast ** 2).sum(), list(m.parameters()))
-        g_ref = torch.autograd.grad((ref ** 2).sum(), list(m.parameters()))
-        for a, b in zip(g_fast, g_ref, strict=True):
-            torch.testing.assert_close(a, b)
+        # A squared loss (dense gradient) and a plain sum (a broadcast gradient, stride 0).
+        for loss in (lambda y: (y ** 2).sum() + y[:, -1].sum(), torch.sum):
+            g_fast = torch.autograd.grad(loss(fast), list(m.parameters()), retain_graph=True)
+            g_ref = torch.autograd.grad(loss(ref), list(m.parameters()), retain_graph=True)
+            for a, b in zip(g_fast, g_ref, strict=True):
+                torch.testing.assert_close(a, b)
 
 
-def test_fused_gate_gradcheck_and_zero_state():
-    from thesis_lib.models.cglstm import _CosineGatedOutput
+def _gate_args(seed=1, zero_h0=False):
+    torch.manual_seed(seed)
+    shapes = ((2, 4, 5), (2, 4, 5), (2, 1, 5), (5, 5), (5, 5), (5,))
+    args = [torch.randn(*s, dtype=torch.float64, requires_grad=True) for s in shapes]
+    if zero_h0:
+        args[2] = torch.zeros(2, 1, 5, dtype=torch.float64, requires_grad=True)
+    return args
 
-    torch.manual_seed(1)
-    args = [torch.randn(*s, dtype=torch.float64, requires_grad=True)
-            for s in ((2, 4, 5), (2, 4, 5), (2, 1, 5), (5, 5), (5, 5), (5,))]
-    assert torch.autograd.gradcheck(lambda *a: _CosineGatedOutput.apply(*a, 1e-8), args)
-    zero = torch.zeros(2, 1, 5, dtype=torch.float64, requires_grad=True)
-    y = _CosineGatedOutput.apply(args[0], args[1], zero, *args[3:], 1e-8)
-    (g,) = torch.autograd.grad(y.sum(), zero)
+
+def test_pytorch_gate_gradcheck_and_zero_state():
+    from thesis_lib.models.cosine_gate import CosineGatedOutput
+
+    args = _gate_args()
+    assert torch.autograd.gradcheck(lambda *a: CosineGatedOutput.apply(*a, 1e-8), args)
+    args = _gate_args(zero_h0=True)
+    (g,) = torch.autograd.grad(CosineGatedOutput.apply(*args, 1e-8).sum(), args[2])
     assert torch.isfinite(g).all() and g.abs().max() < 1e3  # a zero state passes no blow-up
+
+
+def test_cpp_gate_gradcheck_matches_pytorch_and_survives_a_zero_state():
+    from thesis_lib.models.cosine_gate import CosineGatedOutput, FusedCosineGate, fused_kernels
+
+    if fused_kernels() is None:
+        pytest.skip("the C++ kernels cannot be built on this machine")
+
+    def fused(im, h, h0, w1, w2, b):  # batch-major in and out, like CosineGatedOutput
+        y = FusedCosineGate.apply(im.transpose(0, 1).contiguous(),
+                                  h.transpose(0, 1).contiguous(), h0[:, 0], w1, w2, b, 1e-8)
+        return y.transpose(0, 1)
+
+    args = _gate_args()
+    assert torch.autograd.gradcheck(fused, args)
+    torch.testing.assert_close(fused(*args), CosineGatedOutput.apply(*args, 1e-8))
+    args = _gate_args(zero_h0=True)
+    g_fused = torch.autograd.grad(fused(*args).sum(), args)
+    g_ref = torch.autograd.grad(CosineGatedOutput.apply(*args, 1e-8).sum(), args)
+    for a, b in zip(g_fused, g_ref, strict=True):
+        torch.testing.assert_close(a, b)
+    assert torch.isfinite(g_fused[2]).all() and g_fused[2].abs().max() < 1e3
+
+
+def test_cell_falls_back_to_pytorch_with_a_warning_when_the_kernels_cannot_build(monkeypatch):
+    from torch.utils import cpp_extension
+
+    from thesis_lib.models import cosine_gate
+
+    def no_compiler(*args, **kwargs):
+        raise OSError("c++: command not found")
+
+    monkeypatch.setattr(cpp_extension, "load", no_compiler)
+    monkeypatch.setattr(cosine_gate, "extension_dir", lambda: cosine_gate.Path("/nonexistent"))
+    cosine_gate.fused_kernels.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="could not be built.*c\\+\\+: command not"):
+            assert cosine_gate.fused_kernels() is None
+        m = CGLSTM(4, 8)
+        y = m(torch.randn(2, 3, 4))[0]  # still runs, through the PyTorch ops
+        assert y.shape == (2, 3, 8) and torch.isfinite(y).all()
+    finally:
+        cosine_gate.fused_kernels.cache_clear()
+
+

@@ -32,6 +32,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from thesis_lib.models.base import SequenceModel, shift_right
+from thesis_lib.models.cosine_gate import cosine_gated_output
 
 LSTMState = tuple[Tensor, Tensor]
 
@@ -67,84 +68,24 @@ class _CosineGatedLSTM(SequenceModel):
         return self._gated(x, h, h_prev), (h_n, c_n)
 
 
-class _CosineGatedOutput(torch.autograd.Function):
-    """y = W_o [h̃ ; h] · g_co with h̃ = (IM · g_ic + h) · g_co, the gates cosines over
-    features against h (g_co) and the previous h (g_ic). Fused forward and a hand-written
-    backward: the same values and gradients as autograd on the plain formula (tested with
-    gradcheck), in about half the passes over memory."""
-
-    @staticmethod
-    def forward(ctx, im: Tensor, h: Tensor, h0: Tensor, w1: Tensor, w2: Tensor, b: Tensor,
-                eps: float) -> Tensor:
-        hp = torch.cat([h0, h[:, :-1]], dim=1)
-        a = torch.linalg.vector_norm(im, dim=-1, keepdim=True)
-        nb = torch.linalg.vector_norm(h, dim=-1, keepdim=True)
-        c = torch.cat([torch.linalg.vector_norm(h0, dim=-1, keepdim=True), nb[:, :-1]], dim=1)
-        d_co = torch.linalg.vecdot(im, h, dim=-1).unsqueeze(-1)
-        d_ic = torch.linalg.vecdot(im, hp, dim=-1).unsqueeze(-1)
-        den_co, den_ic = a * nb, a * c
-        m_co, m_ic = den_co > eps, den_ic > eps
-        g_co = d_co / den_co.clamp_min(eps)
-        g_ic = d_ic / den_ic.clamp_min(eps)
-        u = torch.addcmul(h, im, g_ic)
-        ht = u * g_co
-        shape = h.shape
-        z = torch.addmm(b, ht.reshape(-1, shape[-1]), w1.t())
-        z = z.addmm_(h.reshape(-1, shape[-1]), w2.t()).view(shape)
-        ctx.save_for_backward(im, h, hp, a, nb, c, den_co, den_ic, m_co, m_ic, g_co, g_ic,
-                              u, ht, z, w1, w2)
-        ctx.eps = eps
-        return z * g_co
-
-    @staticmethod
-    def backward(ctx, gy: Tensor):
-        (im, h, hp, a, nb, c, den_co, den_ic, m_co, m_ic, g_co, g_ic, u, ht, z, w1,
-         w2) = ctx.saved_tensors
-        eps, H = ctx.eps, h.shape[-1]
-        gz = gy * g_co
-        s_co = torch.linalg.vecdot(gy, z, dim=-1).unsqueeze(-1)
-        gz2 = gz.reshape(-1, H)
-        gw1 = gz2.t() @ ht.reshape(-1, H)
-        gw2 = gz2.t() @ h.reshape(-1, H)
-        gb = gz2.sum(0)
-        ght = (gz2 @ w1).view_as(h)
-        gh = (gz2 @ w2).view_as(h)
-        s_co = s_co + torch.linalg.vecdot(ght, u, dim=-1).unsqueeze(-1)
-        gu = ght * g_co
-        gh += gu
-        s_ic = torch.linalg.vecdot(gu, im, dim=-1).unsqueeze(-1)
-        # Where a vector is (near) zero its gate is held at ~0 and passes no gradient.
-        k_co = torch.where(m_co, s_co / den_co.clamp_min(eps), 0.0)
-        k_ic = torch.where(m_ic, s_ic / den_ic.clamp_min(eps), 0.0)
-        r_co = torch.where(m_co, s_co * g_co, 0.0)
-        r_ic = torch.where(m_ic, s_ic * g_ic, 0.0)
-        a2 = (a * a).clamp_min(1e-30)
-        gim = gu * g_ic
-        gim.addcmul_(h, k_co).addcmul_(hp, k_ic).addcmul_(im, -(r_co + r_ic) / a2)
-        gh.addcmul_(im, k_co).addcmul_(h, -r_co / (nb * nb).clamp_min(1e-30))
-        ghp = torch.addcmul(im * k_ic, hp, -r_ic / (c * c).clamp_min(1e-30))
-        gh[:, :-1] += ghp[:, 1:]
-        return gim, gh, ghp[:, :1], gw1, gw2, gb, None
-
-
 class CGLSTM(_CosineGatedLSTM):
     """Causal CGLSTM: cosine gates over the feature axis, per step (``variant="cell"``).
 
     State ``(h, c)`` is the LSTM's, each ``[1, B, H]`` as ``nn.LSTM`` uses. Everything after
-    the fused LSTM runs in one autograd function with a hand-written backward (same values
-    and gradients as the plain formula in ``_CosineGatedLSTM``, tested), which is what
-    keeps this variant near ``nn.LSTM``'s speed."""
+    the fused LSTM runs in :func:`~thesis_lib.models.cosine_gate.cosine_gated_output` (C++
+    kernels on CPU, a hand-written backward elsewhere; same values and gradients as the
+    plain formula in ``_CosineGatedLSTM``, tested), which keeps this variant near
+    ``nn.LSTM``'s speed. ``fused=False`` forces the PyTorch implementation."""
 
     cosine_dim, eps = -1, 1e-8
     causal, steppable = True, True
+    fused: bool | None = None
 
     def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
         self.check_input(x)
         h, (h_n, c_n) = self.lstm(x, state)
-        h0 = state[0][0].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
-        w, n = self.out.weight, self.hidden_size
-        y = _CosineGatedOutput.apply(self.input_map(x), h, h0, w[:, :n], w[:, n:],
-                                     self.out.bias, self.eps)
+        h0 = state[0][0] if state is not None else h.new_zeros(h.shape[0], h.shape[2])
+        y = cosine_gated_output(x, h, h0, self.input_map, self.out, self.eps, self.fused)
         return y, (h_n, c_n)
 
 

@@ -17,7 +17,10 @@ from thesis_lib.models.transformer import EncoderTransformer
 
 
 def contenders(input_size: int = 28, hidden_size: int = 128) -> dict[str, nn.Module]:
-    """``nn.LSTM`` first (the reference), then every other model at the same sizes."""
+    """``nn.LSTM`` first (the reference), then every other model at the same sizes; the
+    causal cell twice, with its C++ kernels (where they build) and with PyTorch ops only."""
+    pytorch_cell = CGLSTM(input_size, hidden_size)
+    pytorch_cell.fused = False
     return {
         "nn.LSTM": LSTM(input_size, hidden_size),
         "nn.GRU": GRU(input_size, hidden_size),
@@ -25,6 +28,7 @@ def contenders(input_size: int = 28, hidden_size: int = 128) -> dict[str, nn.Mod
         "Encoder Transformer": EncoderTransformer(input_size, hidden_size,
                                                   unused_output=input_size),
         "CGLSTM cell (causal)": CGLSTM(input_size, hidden_size),
+        "CGLSTM cell, PyTorch ops": pytorch_cell,
         "CGLSTM published": CGLSTMPublished(input_size, hidden_size),
     }
 
