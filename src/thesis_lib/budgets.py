@@ -119,6 +119,37 @@ PRESETS["table_6_7"] = {
 }
 
 
+# ----- chapter 6: FallingBall next-state prediction (Fig 6.2-6.9, Tables 6.3-6.6) ---------
+#: Dataset sizes (thesis_lib.data.falling_ball.FallingBallSpec) and training settings. One
+#: spec and one training setting per budget, shared by the FallingBall notebooks, so a
+#: model trained for Table 6.4 is reused (from the checkpoint folder) by Figs 6.3-6.9.
+_FB_DATA = {
+    "smoke": {"episodes": 40, "subset": 300, "test_episodes": 20},
+    "small": {"episodes": 200, "subset": 2_000, "test_episodes": 200},
+    "full": {"episodes": 20_000, "subset": 14_700, "test_episodes": 1_000},  # §6.3
+}
+_FB_TRAIN = {
+    "smoke": {"epochs": 2, "patience": None, "batch_size": 128, "lr": 1e-3},
+    "small": {"epochs": 20, "patience": 5, "batch_size": 128, "lr": 1e-3},
+    "full": {"epochs": 100, "patience": 10, "batch_size": 128, "lr": 1e-3},
+}
+_FB_SEEDS = {"smoke": 1, "small": 3, "full": 3}  # §6.3: three seeds, mean reported
+for _id in ("fig_6_2", "table_6_3", "tables_6_4_6_5", "figs_6_3_6_8", "fig_6_9"):
+    PRESETS[_id] = {b: Preset(1 if _id in ("fig_6_2", "table_6_3") else _FB_SEEDS[b],
+                              {"data": _FB_DATA[b], "train": _FB_TRAIN[b],
+                               "bench_seconds": 0.1 if b == "smoke" else 0.5})
+                    for b in BUDGETS}
+PRESETS["figs_6_3_6_8"] = {b: Preset(1, p.settings) for b, p in PRESETS["fig_6_9"].items()}
+#: Table 6.6: the long run without early stopping, on the full dataset (50 k episodes at
+#: the thesis' scale; the smaller budgets reuse the shared dataset).
+PRESETS["table_6_6"] = {
+    b: Preset(1, {"data": {**_FB_DATA[b], "episodes": 50_000} if b == "full" else _FB_DATA[b],
+                  "train": {**_FB_TRAIN[b], "patience": None,
+                            "epochs": {"smoke": 3, "small": 30, "full": 300}[b]}})
+    for b in BUDGETS
+}
+
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

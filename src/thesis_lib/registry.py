@@ -108,6 +108,21 @@ _VARIANT = Param("cglstm_variant", "str", "published",
                  "Table 6.1) or 'cell' (causal). Per-step tasks always use 'cell'.",
                  choices=("published", "cell"))
 
+_FB_MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")  # next_state.MODELS
+_FB_DATASETS = ("balanced", "unbalanced", "full")
+_FB_MODELS_PARAM = Param("models", "str_list", list(_FB_MODELS[:4]),
+                         "FallingBall predictors: the Table 6.3 four, and 'cglstm_cell' (the "
+                         "causal cell, an extra row).", choices=_FB_MODELS)
+_FB_MODELS_ALL = Param("models", "str_list", list(_FB_MODELS),
+                       "FallingBall predictors: the Table 6.3 four and 'cglstm_cell' (the "
+                       "causal cell, an extra row).", choices=_FB_MODELS)
+_FB_DATASETS_PARAM = Param("datasets", "str_list", list(_FB_DATASETS),
+                           "Training sets to compare.", choices=_FB_DATASETS)
+_BALANCE = Param("balance_by", "str", "bounce",
+                 "How the balanced set is balanced: 'bounce' (windows with / without a "
+                 "bounce, our reading) or 'velocity_sign' (the thesis' wording).",
+                 choices=("bounce", "velocity_sign"))
+
 REGISTRY = Registry((
     Artefact(
         "fig_3_2", "ch3_fig_3_2_gradient_descent.ipynb",
@@ -157,6 +172,41 @@ REGISTRY = Registry((
                   "the reference of the t-tests).", choices=_MODELS),
             _VARIANT,
         ),
+    ),
+    Artefact(
+        "fig_6_2", "ch6_fig_6_2_falling_ball_data.ipynb",
+        "FallingBall trajectories from the full and the balanced datasets", "§6.3",
+        params=(_BALANCE,),
+    ),
+    Artefact(
+        "table_6_3", "ch6_table_6_3_prediction_time.ipynb",
+        "FallingBall predictors: time per prediction and trainable parameters", "§6.4.1",
+        data=(_THESIS + "table_6_3.csv",), params=(_FB_MODELS_ALL,),
+    ),
+    Artefact(
+        "tables_6_4_6_5", "ch6_tables_6_4_6_5_k_step_errors.ipynb",
+        "FallingBall k-step prediction errors (MAE, MSE at k = 1, 3, 5, 10)", "§6.4.1",
+        data=(_THESIS + "table_6_4.csv", _THESIS + "table_6_5.csv"),
+        params=(_FB_MODELS_ALL, _BALANCE,
+                Param("dataset", "str", "balanced", "Which training set the tables use.",
+                      choices=_FB_DATASETS)),
+    ),
+    Artefact(
+        "figs_6_3_6_8", "ch6_figs_6_3_6_8_visual_comparison.ipynb",
+        "FallingBall: current, true and predicted state 10 steps ahead, per model and dataset",
+        "§6.4.1", params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
+    ),
+    Artefact(
+        "fig_6_9", "ch6_fig_6_9_training_curves.ipynb",
+        "FallingBall training and validation losses per model and dataset", "§6.4.1",
+        data=(_THESIS + "prose_fallingball_long_run.csv",),
+        params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
+    ),
+    Artefact(
+        "table_6_6", "ch6_table_6_6_long_run.ipynb",
+        "FallingBall long run without early stopping: final loss and wall-clock", "§6.4.2",
+        data=(_THESIS + "table_6_6.csv", _THESIS + "prose_fallingball_long_run.csv"),
+        params=(_FB_MODELS_PARAM, _BALANCE),
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",

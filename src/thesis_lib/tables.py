@@ -96,7 +96,11 @@ def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], b
 def _fmt(x: float, digits: int) -> str:
     if pd.isna(x):
         return "—"
-    return f"{x:.0f}" if float(x).is_integer() and abs(x) < 1e6 else f"{x:.{digits}f}"
+    if float(x).is_integer() and abs(x) < 1e15:
+        return f"{x:.0f}"
+    if abs(x) < 10.0 ** -digits:  # would print as 0.000: show its magnitude instead
+        return f"{x:.{max(digits - 1, 1)}e}"
+    return f"{x:.{digits}f}"
 
 
 def to_markdown(table: pd.DataFrame, digits: int = 3) -> str:

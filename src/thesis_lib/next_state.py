@@ -1,0 +1,207 @@
+"""Next-state prediction on FallingBall (thesis §6.3–6.4.2): train, roll out, score.
+
+A predictor reads a window of observations ``[x, y, vy]`` and outputs the next one (its
+output at the last step). Two ways to ask for the state ``k`` steps ahead, both reported:
+
+- ``autoregressive``: the one-step model, fed its own predictions ``k`` times (the context
+  slides, so it always sees ``context`` = 16 steps, as in training). This is the mode of
+  the thesis-comparison column: it is what "predicting 10 steps ahead" means for a model
+  trained on next states.
+- ``direct``: a model trained for that ``k`` — input the first ``17 - k`` observations of
+  a training window, target its last — so errors do not compound, but the context shrinks.
+
+Errors are over all three observation components (``x`` is constant), on windows of
+held-out test episodes. Trained models are cached by their settings under the run's
+checkpoint folder, so the Table 6.4/6.5 notebook and the figure notebooks share them, and
+a lock makes two notebooks that want the same model train it once.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from thesis_lib.data.falling_ball import FallingBallData
+from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
+from thesis_lib.outputs import write_json
+from thesis_lib.training import History, batches, fit
+
+KS = (1, 3, 5, 10)
+MODES = ("autoregressive", "direct")
+#: The four models of Tables 6.3–6.6, and the causal CGLSTM cell as an extra row.
+MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
+DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Transformer Model",
+           "cglstm": "CGLSTM", "cglstm_cell": "CGLSTM (causal cell)"}
+
+
+def predictor(name: str) -> nn.Module:
+    """The Table 6.3 configuration of ``name`` (hidden 64, 3 layers; CGLSTM = the
+    ``fallingball`` variant); ``cglstm_cell`` is one causal CGLSTM cell of hidden 64."""
+    if name == "cglstm_cell":
+        return PerStep(CGLSTM(3, 64), 3)
+    if name not in MODELS:
+        raise ValueError(f"unknown FallingBall model {name!r}; valid: {', '.join(MODELS)}")
+    return table_6_3(name)
+
+
+class NextState(nn.Module):
+    """A per-step sequence model read at its last step: window ``[B, T, 3]`` → ``[B, 3]``."""
+
+    def __init__(self, body: nn.Module):
+        super().__init__()
+        self.body = body
+
+    def forward(self, x: Tensor) -> Tensor:
+        return self.body(x)[0][:, -1]
+
+
+@dataclass
+class Trained:
+    model: NextState
+    history: History
+    params: int
+    key: str
+
+
+def _mae(pred: Tensor, target: Tensor) -> Tensor:
+    return (pred - target).abs().mean()
+
+
+@contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def train(name: str, dataset: str, seed: int, data: FallingBallData,
+          settings: Mapping[str, Any], *, k: int = 1, device: str = "cpu",
+          checkpoint_dir: Path | None = None, progress=None) -> Trained:
+    """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context.
+
+    ``settings``: ``epochs``, ``batch_size``, ``lr``, ``patience`` (``None``: no early
+    stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept and a
+    killed run resumes from its last epoch."""
+    from thesis_lib.batch.tasks import library_hash
+
+    s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
+    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()), library_hash()]
+    key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
+    torch.manual_seed(seed)
+    model = NextState(predictor(name))
+    stem = Path(checkpoint_dir) / f"fallingball-{name}-{dataset}-k{k}-s{seed}-{key}" \
+        if checkpoint_dir is not None else None
+    if stem is not None:
+        with _locked(stem.with_suffix(".lock")):
+            if not stem.with_suffix(".pt").exists():
+                _fit(model, dataset, seed, data, s, k, device, stem, progress)
+        saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
+        model.load_state_dict(saved["model"])
+        return Trained(model.to(device), saved["history"], count_parameters(model), key)
+    hist = _fit(model, dataset, seed, data, s, k, device, None, progress)
+    return Trained(model, hist, count_parameters(model), key)
+
+
+def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: dict, k: int,
+         device: str, stem: Path | None, progress) -> History:
+    w = torch.from_numpy(data.dataset(dataset))
+    x, y = w[:, : w.shape[1] - k], w[:, -1]
+    n_val = max(1, int(round(s["val_fraction"] * len(w))))  # windows are already shuffled
+    xv, yv, xt, yt = x[:n_val], y[:n_val], x[n_val:], y[n_val:]
+
+    def epoch_batches(epoch: int):
+        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
+        return batches(xt, yt, s["batch_size"], shuffle=True, generator=g)
+
+    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
+    hist = fit(model, epoch_batches, lambda: batches(xv, yv, 1024), nn.functional.mse_loss,
+               _mae, epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
+               patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
+    if stem is not None:
+        from thesis_lib.outputs import atomic_write
+
+        state = {"model": model.state_dict(), "history": hist}
+        atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
+        write_json(stem.with_suffix(".json"), {"train_seconds": hist.train_seconds,
+                                               "epochs_run": len(hist.train_loss)})
+        ckpt.unlink(missing_ok=True)
+    return hist
+
+
+def test_windows(data: FallingBallData, context: int = 16, horizon: int = max(KS)
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Non-overlapping windows of ``context + horizon`` observations from the test
+    episodes, and whether a bounce happens within each one's future part."""
+    n = context + horizon
+    per = data.test_obs.shape[1] // n
+    w = data.test_obs[:, :per * n].reshape(-1, n, 3)
+    b = data.test_bounced[:, :per * n].reshape(-1, n)[:, context:].any(axis=1)
+    return w, b
+
+
+@torch.no_grad()
+def rollout(model: nn.Module, context: Tensor, k: int) -> Tensor:
+    """``k`` autoregressive predictions ``[B, k, 3]`` from ``context`` ``[B, T, 3]``; the
+    window slides so the model always sees ``T`` steps."""
+    model.eval()
+    seq, out = context, []
+    for _ in range(k):
+        nxt = model(seq)
+        out.append(nxt)
+        seq = torch.cat([seq[:, 1:], nxt[:, None]], dim=1)
+    return torch.stack(out, dim=1)
+
+
+@torch.no_grad()
+def k_step_errors(one_step: nn.Module, windows: np.ndarray, *, context: int = 16,
+                  ks: Sequence[int] = KS, direct: Mapping[int, nn.Module] | None = None,
+                  window: int = 17, device: str = "cpu") -> list[dict[str, Any]]:
+    """MAE and MSE at every ``k``: autoregressive from ``one_step``, and direct from
+    ``direct[k]`` (trained on the first ``window - k`` observations of training windows)
+    where given."""
+    w = torch.from_numpy(windows).to(device)
+    ctx = w[:, :context]
+    preds = rollout(one_step, ctx, max(ks))
+    rows = []
+    for k in ks:
+        target = w[:, context + k - 1]
+        err = preds[:, k - 1] - target
+        rows.append({"mode": "autoregressive", "k": k, "mae": float(err.abs().mean()),
+                     "mse": float((err ** 2).mean())})
+        if direct is not None and k in direct:
+            m = direct[k].eval()
+            err = m(w[:, context - (window - k):context]) - target
+            rows.append({"mode": "direct", "k": k, "mae": float(err.abs().mean()),
+                         "mse": float((err ** 2).mean())})
+    return rows
+
+
+def prediction_seconds(models: Mapping[str, nn.Module], context: int = 16,
+                       min_run_time: float = 0.5, threads: int = 1) -> dict[str, float]:
+    """Median seconds per prediction call (one window of ``context`` steps), all models
+    timed in the same process, interleaved twice, fastest kept."""
+    from torch.utils import benchmark
+
+    x = torch.zeros(1, context, 3)
+    best = dict.fromkeys(models, float("inf"))
+    for _ in range(2):
+        for name, m in models.items():
+            m.eval()
+            with torch.inference_mode():
+                t = benchmark.Timer("m(x)", globals={"m": m, "x": x}, num_threads=threads)
+                best[name] = min(best[name], t.blocked_autorange(min_run_time=min_run_time).median)
+    return best
