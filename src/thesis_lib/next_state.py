@@ -19,6 +19,7 @@ a lock makes two notebooks that want the same model train it once.
 from __future__ import annotations
 
 import fcntl
+import functools
 import hashlib
 import json
 from collections.abc import Iterator, Mapping, Sequence
@@ -73,6 +74,13 @@ class Trained:
     key: str
 
 
+@functools.cache
+def _library_hash() -> str:  # once per process: an edit mid-run must not change the keys
+    from thesis_lib.batch.tasks import library_hash
+
+    return library_hash()
+
+
 def _mae(pred: Tensor, target: Tensor) -> Tensor:
     return (pred - target).abs().mean()
 
@@ -96,10 +104,8 @@ def train(name: str, dataset: str, seed: int, data: FallingBallData,
     ``settings``: ``epochs``, ``batch_size``, ``lr``, ``patience`` (``None``: no early
     stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept and a
     killed run resumes from its last epoch."""
-    from thesis_lib.batch.tasks import library_hash
-
     s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
-    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()), library_hash()]
+    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()), _library_hash()]
     key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
     torch.manual_seed(seed)
     model = NextState(predictor(name))

@@ -98,7 +98,7 @@ def _fmt(x: float, digits: int) -> str:
         return "—"
     if float(x).is_integer() and abs(x) < 1e15:
         return f"{x:.0f}"
-    if abs(x) < 10.0 ** -digits:  # would print as 0.000: show its magnitude instead
+    if 0 < abs(x) < 10.0 ** -(digits - 1):  # too few significant digits: show magnitude
         return f"{x:.{max(digits - 1, 1)}e}"
     return f"{x:.{digits}f}"
 

@@ -117,6 +117,12 @@ class Run:
         root = Path(base) if base else FIGURES_DIR / self.budget / ".checkpoints"
         return root / self.artefact.id
 
+    def shared_checkpoints(self, group: str) -> Path:
+        """A checkpoint folder that several notebooks share (same budget), for finished
+        pieces more than one of them needs: e.g. the FallingBall models that Tables
+        6.4/6.5 and Figures 6.3–6.9 all read. Pieces are keyed by their settings."""
+        return self.checkpoints.parent / f"shared-{group}"
+
     @property
     def headless(self) -> bool:
         return os.environ.get(BATCH_ENV) == "1"

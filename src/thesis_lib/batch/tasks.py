@@ -52,9 +52,12 @@ def _hash_files(h: hashlib._Hash, paths: list[Path], root: Path) -> None:
 
 
 def library_hash() -> str:
-    """A digest of the library's source (every ``.py`` under ``src/thesis_lib``)."""
+    """A digest of the library's source (every ``.py`` and C++ kernel under
+    ``src/thesis_lib``)."""
     h = hashlib.sha256()
-    _hash_files(h, [p for p in SRC_DIR.rglob("*.py") if "__pycache__" not in p.parts], SRC_DIR)
+    files = [p for pattern in ("*.py", "*.cpp") for p in SRC_DIR.rglob(pattern)
+             if "__pycache__" not in p.parts]
+    _hash_files(h, sorted(files), SRC_DIR)
     return h.hexdigest()
 
 
