@@ -22,6 +22,7 @@ $(BIN)/.installed: environment.txt pyproject.toml
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q torch==2.13.0
 	$(BIN)/python -m pip install -q -r environment.txt
+	$(BIN)/python -m pip install -q --no-deps pyrvo==0.4.3
 	$(BIN)/python -m pip install -q --no-deps -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	@# The causal CGLSTM's C++ kernel (~40 s, once); without a compiler it falls back.

@@ -1,0 +1,135 @@
+"""What a social-navigation world is: one dataclass, so a variant is data, not code.
+
+Two configurations are registered (``thesis_lib.envs``): :data:`LITE` — the author's
+LiteSocNavGym of chapter 7 — and :data:`SOCNAV_V1` — the SocNavGym-v1 set-up of chapters
+2, 5 and 6. ``dataclasses.replace(LITE, n_humans=(4, 4), max_humans=4)`` makes a crowded
+one; :meth:`SocNavConfig.from_yaml` reads the same fields from a file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+HUMAN_MODELS = ("linear", "sfm", "orca", "random")
+REWARDS = ("lite", "ch5", "simple", "discomfort")
+ACTIONS = ("continuous", "discrete")
+
+
+@dataclass(frozen=True)
+class SocNavConfig:
+    # world
+    half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
+    dt: float = 0.1
+    max_steps: int = 250
+    spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
+    min_start_goal: float = 2.0  # not in the author's env (0 there): a parameter of ours
+    # robot
+    robot_radius: float = 0.3
+    goal_radius: float = 0.65  # success when the centre is this close to the goal
+    action: str = "continuous"
+    v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
+    w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
+    robot_view: bool = True  # observations in the robot's frame (False: world frame)
+    # humans
+    n_humans: tuple[int, int] = (1, 3)  # sampled uniformly per episode, inclusive
+    max_humans: int = 3  # observation slots (masked when empty)
+    human_radius: float = 0.3
+    human_speed: float = 0.3
+    human_model: str = "linear"
+    humans_see_robot: bool = False
+    human_goal_radius: float = 0.5  # a human gets a new goal once this close
+    human_repulsion: float = 0.4  # linear model: push-away range from other humans
+    table_repulsion: float = 0.65  # linear model: push-away range from tables
+    human_turn_max: float = math.pi / 2  # rad/s, linear model
+    # static objects: axis-aligned (width, height) boxes; plants and laptops are boxes too
+    n_tables: int = 1
+    table_size: tuple[float, float] = (1.0, 0.6)
+    n_plants: int = 0
+    plant_size: tuple[float, float] = (0.4, 0.4)
+    # reward: "lite" (chapter 7), "ch5" (chapter 5), "simple" (±1, §2.5), "discomfort"
+    reward: str = "lite"
+    table_collision: str = "contact"  # or "proximity": within table_repulsion (author's)
+    discomfort_distance: float = 0.5
+    discomfort_factor: float = 0.005
+    alive_reward: float = -0.003
+    goal_reward: float = 1.0
+    collision_reward: float = -0.5
+    out_of_map_reward: float = -0.5
+    timeout_reward: float = -0.3
+    # metrics (thesis §5.3.2 by default; the author's scripts' readings by parameter)
+    personal_space: float = 0.5  # surface distance; author's chapter-5 code: 2.02 centre
+    idle_speed: float = 0.05  # m per step below which the robot counts as idle
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        errors = []
+        for name in ("half_size", "dt", "robot_radius", "human_radius", "goal_radius",
+                     "v_max", "w_max", "human_speed"):
+            if not getattr(self, name) > 0:
+                errors.append(f"{name} must be positive, got {getattr(self, name)}")
+        lo, hi = self.n_humans
+        if not 0 <= lo <= hi <= self.max_humans:
+            errors.append(f"n_humans {self.n_humans} must satisfy 0 <= low <= high <= "
+                          f"max_humans ({self.max_humans})")
+        if self.spawn_half >= self.half_size:
+            errors.append("spawn_half must be inside the map (below half_size)")
+        agents = 2 + self.max_humans  # the robot and its goal, the humans
+        free = (2 * self.spawn_half) ** 2 - self.n_tables * math.prod(self.table_size) * 4
+        if agents * (2 * max(self.robot_radius, self.human_radius)) ** 2 * 4 > free:
+            errors.append(f"{self.max_humans} humans do not fit in a "
+                          f"{2 * self.spawn_half:g} m spawn square with the tables")
+        for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
+                              ("action", ACTIONS),
+                              ("table_collision", ("contact", "proximity"))):
+            if getattr(self, name) not in allowed:
+                errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.max_steps < 1:
+            errors.append("max_steps must be at least 1")
+        if errors:
+            raise ValueError("invalid SocNavConfig: " + "; ".join(errors))
+
+    @property
+    def n_objects(self) -> int:
+        return self.n_tables + self.n_plants
+
+    @property
+    def obs_size(self) -> int:
+        """4 (heading, goal) + 4 per human slot + 4 per object + one mask per slot."""
+        return 4 + 4 * self.max_humans + 4 * self.n_objects + self.max_humans + self.n_objects
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> SocNavConfig:
+        import yaml
+
+        raw = yaml.safe_load(Path(path).read_text()) or {}
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(raw) - known)
+        if unknown:
+            raise ValueError(f"{path}: unknown SocNavConfig fields {unknown}")
+        for key in ("n_humans", "table_size", "plant_size"):
+            if key in raw:
+                raw[key] = tuple(raw[key])
+        return cls(**raw)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 250 ticks, 1–3
+#: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs.
+LITE = SocNavConfig()
+
+#: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
+#: discrete actions (left, right, forward, stop) with 0.14 m advance and 0.3876 rad turns,
+#: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
+#: discomfort within 1 m, factor 0.01).
+SOCNAV_V1 = SocNavConfig(
+    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
+    goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
+    max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
+    discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
+    goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
+)

@@ -1,0 +1,248 @@
+"""The social-navigation simulator: one engine behind LiteSocNavGym-v0 and SocNavGym-v1.
+
+A unicycle robot drives to a goal among humans and static boxes (tables, plants). Each
+step, in this order: the robot moves along its old heading then turns (the author's
+order); the humans move by their model; the outcome is decided; the reward follows from
+the configuration's reward function. Everything the thesis measures per episode is
+accumulated here and returned in ``info["metrics"]`` at the end (:mod:`.metrics`).
+
+Observations (float32) use the LiteSocNavGym layout for every configuration:
+``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
+``[x, y, cos Δθ, sin Δθ]``, per object ``[x, y, w, h]``, then one mask per human slot
+and per object (1 = present). In the robot frame (default) positions are relative to the
+robot and rotated into its heading; in the world frame they are absolute and the headings
+are world headings.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from thesis_lib.envs.socnav import humans as hm
+from thesis_lib.envs.socnav.config import LITE, SocNavConfig
+from thesis_lib.envs.socnav.metrics import EpisodeMetrics
+from thesis_lib.envs.socnav.rewards import reward
+
+#: Discrete actions: (forward speed as a fraction of v_max, turn as a fraction of w_max).
+DISCRETE = ((0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (0.0, 0.0))  # left, right, forward, stop
+
+
+class SocNavEnv(gym.Env):
+    """A social-navigation episode under :class:`SocNavConfig` ``config``.
+
+    Bad actions: a continuous action with NaN or inf is refused (``ValueError``) and one
+    outside [-1, 1] is clipped; a discrete action outside 0..3 is refused."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, config: SocNavConfig = LITE, render_mode: str | None = None,
+                 **overrides: Any):
+        if overrides:
+            from dataclasses import replace
+
+            config = replace(config, **overrides)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.cfg, self.render_mode = config, render_mode
+        n = config.obs_size
+        bound = np.float32(2 * np.sqrt(2) * config.half_size + 10)  # any position, any offset
+        self.observation_space = spaces.Box(-bound, bound, shape=(n,), dtype=np.float32)
+        self.action_space = (spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+                             if config.action == "continuous" else spaces.Discrete(4))
+        self._boxes = np.zeros((0, 4))
+        self._orca: hm.OrcaCrowd | None = None
+
+    # ----- episode ---------------------------------------------------------------------
+    def _free_point(self, taken: list[np.ndarray], clearance: float) -> np.ndarray:
+        c = self.cfg
+        for _ in range(10_000):
+            p = self.np_random.uniform(-c.spawn_half, c.spawn_half, size=2)
+            if len(self._boxes):
+                q = hm.nearest_on_boxes(p[None], self._boxes)[0]
+                if (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any():
+                    continue
+            if all(np.linalg.norm(p - t) >= 2 * clearance + 0.1 for t in taken):
+                return p
+        raise RuntimeError("could not place everything in the map: make the config less "
+                           "crowded (fewer humans or objects, or a larger spawn area)")
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        c, rng = self.cfg, self.np_random
+        boxes = []
+        for k in range(c.n_objects):
+            w, h = c.table_size if k < c.n_tables else c.plant_size
+            lim = c.spawn_half - max(w, h)
+            boxes.append([*rng.uniform(-lim, lim, size=2), w, h])
+        self._boxes = np.asarray(boxes, float).reshape(-1, 4)
+        r = max(c.robot_radius, c.human_radius)
+        self.robot = self._free_point([], r)
+        for _ in range(1000):
+            self.goal = self._free_point([self.robot], r)
+            if np.linalg.norm(self.goal - self.robot) >= c.min_start_goal:
+                break
+        self.theta = float(rng.uniform(-np.pi, np.pi))
+        n = int(rng.integers(c.n_humans[0], c.n_humans[1] + 1))
+        pts: list[np.ndarray] = []
+        for _ in range(n):
+            p = self._free_point([self.robot, self.goal, *pts], r)
+            pts.append(p)
+        self.P = np.asarray(pts, float).reshape(-1, 2)
+        self.G = np.array([self._free_point([], c.human_radius) for _ in range(n)]
+                          ).reshape(-1, 2)
+        self.H = rng.uniform(-np.pi, np.pi, size=n)
+        self.V = np.zeros((n, 2))
+        if c.human_model == "random":
+            self.models = np.where(rng.random(n) < 0.5, "orca", "sfm")
+        else:
+            self.models = np.full(n, c.human_model)
+        kinds = set(self.models.tolist())
+        self._single = kinds.pop() if len(kinds) == 1 else None
+        self._orca = None
+        if (self.models == "orca").any():
+            self._orca = hm.OrcaCrowd(self.P, self._boxes, c,
+                                      self.robot if c.humans_see_robot else None)
+        self.t = 0
+        self.metrics = EpisodeMetrics(c)
+        self.outcome: str | None = None
+        return self._obs(), {"outcome": None, "n_humans": n}
+
+    def _robot_command(self, action) -> tuple[float, float]:
+        c = self.cfg
+        if c.action == "discrete":
+            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < 4):
+                raise ValueError(f"discrete SocNav actions are 0..3 (left, right, forward, "
+                                 f"stop), got {action!r}")
+            f, w = DISCRETE[int(action)]
+            return f * c.v_max, w * c.w_max
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,):
+            raise ValueError(f"continuous SocNav actions have shape (2,), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action {a} is not finite: the policy produced NaN/inf")
+        a = np.clip(a, -1.0, 1.0)
+        return (a[0] + 1) / 2 * c.v_max, a[1] * c.w_max
+
+    def step(self, action):
+        if self.outcome is not None:
+            raise RuntimeError("the episode has ended: call reset() first")
+        c = self.cfg
+        v, w = self._robot_command(action)
+        old = self.robot.copy()
+        self.robot = np.array([old[0] + v * c.dt * math.cos(self.theta),
+                               old[1] + v * c.dt * math.sin(self.theta)])
+        self.theta = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
+        self._move_humans(v)
+        self.t += 1
+        d_h = self._human_distances()
+        d_obj = self._object_distances()
+        outcome = self._outcome(d_h, d_obj)
+        r = reward(c, outcome, d_h)
+        self.metrics.update(old, self.robot, d_h, r, v, c.dt)
+        info: dict[str, Any] = {"outcome": outcome}
+        if outcome is not None:
+            self.outcome = outcome
+            info["metrics"] = self.metrics.finish(outcome, self.t)
+        return self._obs(), float(r), outcome not in (None, "timeout"), outcome == "timeout", info
+
+    def _move_humans(self, robot_speed: float) -> None:
+        c = self.cfg
+        if not len(self.P):
+            return
+        others = self.robot[None] if c.humans_see_robot else None
+        if self._single == "linear":  # one model for everyone: no masks to apply
+            self.P, self.H, self.V = hm.linear_step(self.P, self.H, self.G, self._boxes, c,
+                                                    others)
+        elif self._single == "sfm":
+            self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._boxes, c,
+                                                 others)
+        else:
+            self._move_mixed(robot_speed, others)
+        arrived = hm.norm(self.G - self.P) < c.human_goal_radius
+        if arrived.any():
+            for i in np.flatnonzero(arrived):
+                self.G[i] = self._free_point([], c.human_radius)
+
+    def _move_mixed(self, robot_speed: float, others) -> None:
+        c = self.cfg
+        P, H, V = self.P.copy(), self.H.copy(), self.V.copy()
+        lin = self.models == "linear"
+        if lin.any():
+            P[lin], H[lin], V[lin] = hm.linear_step(self.P[lin], self.H[lin], self.G[lin],
+                                                   self._boxes, c, others)
+        sfm = self.models == "sfm"
+        if sfm.any():
+            P[sfm], H[sfm], V[sfm] = hm.sfm_step(self.P[sfm], self.V[sfm], self.G[sfm],
+                                                self._boxes, c, others)
+        orca = self.models == "orca"
+        if orca.any():
+            rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
+            Po, Vo = self._orca.step(np.where(orca[:, None], self.P, P), self.G,
+                                     np.flatnonzero(orca), self.robot, rv)
+            P[orca], V[orca] = Po[orca], Vo[orca]
+            moving = np.linalg.norm(Vo[orca], axis=1) > 1e-9
+            H[orca] = np.where(moving, np.arctan2(Vo[orca, 1], Vo[orca, 0]), self.H[orca])
+        self.P, self.H, self.V = P, H, V
+
+    def _human_distances(self) -> np.ndarray:
+        """Surface distances robot–human (centre distance minus both radii)."""
+        c = self.cfg
+        return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
+
+    def _object_distances(self) -> np.ndarray:
+        if not len(self._boxes):
+            return np.zeros(0)
+        q = hm.nearest_on_boxes(self.robot[None], self._boxes)[0]
+        return hm.norm(q - self.robot) - self.cfg.robot_radius
+
+    def _outcome(self, d_h: np.ndarray, d_obj: np.ndarray) -> str | None:
+        """First match wins, in LiteSocNavGym's order."""
+        c = self.cfg
+        x, y = self.robot
+        if abs(x) > c.half_size or abs(y) > c.half_size:
+            return "out_of_map"
+        if math.hypot(self.goal[0] - x, self.goal[1] - y) < c.goal_radius:
+            return "success"
+        if (d_h < 0).any():
+            return "human_collision"
+        limit = 0.0 if c.table_collision == "contact" else c.table_repulsion - c.robot_radius
+        if (d_obj < limit).any():
+            return "object_collision"
+        if self.t >= c.max_steps:
+            return "timeout"
+        return None
+
+    # ----- observation and drawing -----------------------------------------------------
+    def _obs(self) -> np.ndarray:
+        c = self.cfg
+        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        out = np.zeros(c.obs_size, np.float32)
+        cos, sin = math.cos(self.theta), math.sin(self.theta)
+        out[0], out[1] = cos, sin
+        goal, P, B, dth = self.goal, self.P, self._boxes[:, :2], self.H
+        if c.robot_view:
+            rot = np.array([[cos, -sin], [sin, cos]])  # world -> robot: (p - r) @ rot
+            goal, P, B = (goal - self.robot) @ rot, (P - self.robot) @ rot, \
+                (B - self.robot) @ rot
+            dth = self.H - self.theta
+        out[2:4] = goal
+        hum = out[4:4 + 4 * m].reshape(m, 4)
+        hum[:n, :2], hum[:n, 2], hum[:n, 3] = P, np.cos(dth), np.sin(dth)
+        obj = out[4 + 4 * m:4 + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
+        obj[:k, :2], obj[:k, 2:] = B, self._boxes[:, 2:]
+        masks = out[4 + 4 * (m + c.n_objects):]
+        masks[:n] = 1
+        masks[m:m + k] = 1
+        return out
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from thesis_lib.envs.socnav.render import draw
+
+        return draw(self)

@@ -1,0 +1,148 @@
+"""How the humans move: ``linear`` (LiteSocNavGym's rule), ``sfm`` (social force, numpy),
+``orca`` (RVO2 through ``pyrvo``), or a ``random`` mix of ORCA and SFM per human.
+
+All models share one state — positions ``P [n, 2]``, headings ``theta [n]``, velocities
+``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy. Static objects
+are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from thesis_lib.envs.socnav.config import SocNavConfig
+
+
+def nearest_on_boxes(p: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """The point of each box nearest to each point: ``[n, k, 2]``."""
+    lo, hi = boxes[:, :2] - boxes[:, 2:] / 2, boxes[:, :2] + boxes[:, 2:] / 2
+    return np.minimum(np.maximum(p[:, None, :], lo[None]), hi[None])
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean length over the last axis (``np.linalg.norm`` costs ~20 µs a call)."""
+    return np.sqrt((v * v).sum(axis=-1))
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _pairwise(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vectors ``p_i - p_j`` ``[n, n, 2]`` and their lengths (inf on the diagonal)."""
+    diff = p[:, None, :] - p[None, :, :]
+    dist = norm(diff)
+    np.fill_diagonal(dist, np.inf)
+    return diff, dist
+
+
+def linear_step(P, theta, G, boxes, cfg: SocNavConfig, others=None):
+    """LiteSocNavGym: walk toward the goal at ``human_speed``, pushed away linearly from
+    humans within ``human_repulsion`` and tables within ``table_repulsion``, turning at
+    most ``human_turn_max``. ``others`` (e.g. the robot) repel like humans."""
+    to_goal = G - P
+    push = to_goal / np.maximum(norm(to_goal)[:, None], 1e-9)
+    allp = P if others is None else np.vstack([P, others])
+    diff, dist = _pairwise(allp)
+    diff, dist = diff[: len(P)], dist[: len(P)]
+    r = cfg.human_repulsion
+    w = np.where(dist < r, (r - dist) / r, 0.0) / np.where(np.isfinite(dist), dist, 1.0)
+    push = push + (diff * w[..., None]).sum(axis=1)
+    if len(boxes):
+        q = P[:, None, :] - nearest_on_boxes(P, boxes)
+        d = norm(q)
+        rt = cfg.table_repulsion
+        w = np.where(d < rt, (rt - d) / rt, 0.0) / np.maximum(d, 1e-9)
+        push = push + (q * w[..., None]).sum(axis=1)
+    turn = _wrap(np.arctan2(push[:, 1], push[:, 0]) - theta)
+    limit = cfg.human_turn_max * cfg.dt
+    theta = _wrap(theta + np.minimum(np.maximum(turn, -limit), limit))
+    V = cfg.human_speed * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return P + V * cfg.dt, theta, V
+
+
+# Social force (Helbing & Molnár) constants: relaxation, interaction strength and range.
+SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
+
+
+def sfm_step(P, V, G, boxes, cfg: SocNavConfig, others=None, substep: float = 0.1):
+    """Social force: ``dv/dt = (v0 e - v)/τ + Σ A exp((r_ij - d_ij)/B) n_ij`` plus the
+    same from walls and boxes, integrated in ``substep`` seconds; speed ≤ 1.3 v0."""
+    n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
+    h = cfg.dt / n_sub
+    v0, r = cfg.human_speed, cfg.human_radius
+    half = cfg.half_size
+    for _ in range(n_sub):
+        to_goal = G - P
+        e = to_goal / np.maximum(norm(to_goal)[:, None], 1e-9)
+        f = (v0 * e - V) / SFM_TAU
+        allp = P if others is None else np.vstack([P, others])
+        diff, dist = _pairwise(allp)
+        diff, dist = diff[: len(P)], dist[: len(P)]
+        mag = SFM_A * np.exp((2 * r - dist) / SFM_B) / np.where(np.isfinite(dist), dist, 1)
+        f = f + (diff * mag[..., None]).sum(axis=1)
+        walls = np.stack([
+            np.stack([P[:, 0] + half, np.zeros(len(P))], 1),  # left wall pushes +x
+            np.stack([P[:, 0] - half, np.zeros(len(P))], 1),  # right wall pushes -x
+            np.stack([np.zeros(len(P)), P[:, 1] + half], 1),
+            np.stack([np.zeros(len(P)), P[:, 1] - half], 1),
+        ], 1)  # [n, 4, 2]: vector from each wall to the human
+        if len(boxes):
+            walls = np.concatenate([walls, P[:, None, :] - nearest_on_boxes(P, boxes)], 1)
+        d = np.maximum(norm(walls), 1e-9)
+        mag = SFM_A_WALL * np.exp((r - d) / SFM_B_WALL) / d
+        f = f + (walls * mag[..., None]).sum(axis=1)
+        V = V + f * h
+        speed = norm(V)[:, None]
+        V = V * np.minimum(1.0, 1.3 * v0 / np.maximum(speed, 1e-9))
+        P = P + V * h
+    return P, np.arctan2(V[:, 1], V[:, 0]), V
+
+
+class OrcaCrowd:
+    """ORCA for one episode: one ``pyrvo`` simulator, built at reset and stepped after,
+    never rebuilt per human per step (which made the original SocNavGym ~50 steps/s).
+    Parameters are CrowdNav's defaults (neighbour distance 10, 10 neighbours, time
+    horizons 5 and 5)."""
+
+    def __init__(self, P: np.ndarray, boxes: np.ndarray, cfg: SocNavConfig,
+                 robot: np.ndarray | None = None):
+        import pyrvo
+
+        self.cfg, self.n = cfg, len(P)
+        self.sim = pyrvo.RVOSimulator(cfg.dt, 10.0, 10, 5.0, 5.0, cfg.human_radius,
+                                      cfg.human_speed)
+        for p in P:
+            self.sim.add_agent((float(p[0]), float(p[1])))
+        self.robot_id = None
+        if robot is not None:
+            self.robot_id = self.sim.add_agent((float(robot[0]), float(robot[1])))
+            self.sim.set_agent_radius(self.robot_id, cfg.robot_radius)
+            self.sim.set_agent_max_speed(self.robot_id, max(cfg.v_max, 1e-6))
+        for cx, cy, w, h in boxes:
+            corners = [(cx - w / 2, cy - h / 2), (cx + w / 2, cy - h / 2),
+                       (cx + w / 2, cy + h / 2), (cx - w / 2, cy + h / 2)]
+            self.sim.add_obstacle([(float(x), float(y)) for x, y in corners])
+        if len(boxes):
+            self.sim.process_obstacles()
+
+    def step(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None):
+        """Advance the humans in ``idx`` by ORCA; the others' (and the robot's) positions
+        are written into the simulator first, so ORCA humans avoid them."""
+        to_goal = G - P
+        dist = np.maximum(norm(to_goal)[:, None], 1e-9)
+        pref = to_goal / dist * np.minimum(self.cfg.human_speed, dist / self.cfg.dt)
+        for i in range(self.n):
+            self.sim.set_agent_position(i, (float(P[i, 0]), float(P[i, 1])))
+            self.sim.set_agent_pref_velocity(i, (float(pref[i, 0]), float(pref[i, 1])))
+        if self.robot_id is not None and robot_pos is not None:
+            self.sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
+            self.sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
+        self.sim.do_step()
+        P, V = P.copy(), np.zeros_like(P)
+        for i in idx:
+            p, v = self.sim.get_agent_position(int(i)), self.sim.get_agent_velocity(int(i))
+            P[i], V[i] = (p.x, p.y), (v.x, v.y)
+        return P, V

@@ -1,0 +1,57 @@
+"""Per-episode metrics of thesis §5.3.2 (and §7.5), measured from positions.
+
+Surface distance ``d = |p_r − p_h| − r_r − r_h``. Defaults are the thesis' definitions:
+
+- ``discomfort_steps`` / ``discomfort_rate``: steps with some ``d`` under the discomfort
+  distance; ``personal_space_compliance``: the fraction of steps with every ``d`` at least
+  ``personal_space`` (0.5 m);
+- ``distance_travelled`` (m), ``simulation_time`` (steps × dt, s), ``idle_time`` (steps
+  moving under ``idle_speed`` m, × dt, s);
+- ``human_collision``, ``max_steps_reached``, ``success`` (bools), ``cumulative_reward``,
+  ``path_length`` (steps), ``outcome``.
+
+The author's chapter-5 scripts measured some of these differently (personal space as a
+2.02 m centre distance, idle as "stop" actions): set ``personal_space`` and ``idle_speed``
+in the config to compare.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from thesis_lib.envs.socnav.config import SocNavConfig
+
+
+class EpisodeMetrics:
+    def __init__(self, c: SocNavConfig):
+        self.c = c
+        self.steps = self.discomfort = self.compliant = self.idle = 0
+        self.distance = self.reward = 0.0
+
+    def update(self, old: np.ndarray, new: np.ndarray, d_humans: np.ndarray, r: float,
+               speed: float, dt: float) -> None:
+        moved = math.hypot(new[0] - old[0], new[1] - old[1])
+        self.steps += 1
+        self.distance += moved
+        self.reward += r
+        self.idle += moved < self.c.idle_speed
+        d_min = float(d_humans.min()) if len(d_humans) else np.inf
+        self.discomfort += d_min < self.c.discomfort_distance
+        self.compliant += d_min >= self.c.personal_space
+
+    def finish(self, outcome: str, steps: int) -> dict[str, Any]:
+        n = max(self.steps, 1)
+        return {
+            "outcome": outcome, "success": outcome == "success",
+            "human_collision": outcome == "human_collision",
+            "object_collision": outcome == "object_collision",
+            "out_of_map": outcome == "out_of_map", "max_steps_reached": outcome == "timeout",
+            "path_length": steps, "simulation_time": steps * self.c.dt,
+            "distance_travelled": self.distance, "cumulative_reward": self.reward,
+            "discomfort_steps": self.discomfort, "discomfort_rate": self.discomfort / n,
+            "idle_time": self.idle * self.c.dt,
+            "personal_space_compliance": self.compliant / n,
+        }

@@ -1,0 +1,214 @@
+"""The social-navigation engine: both registered configurations, every human model."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import thesis_lib.envs  # noqa: F401  (registers the envs)
+from thesis_lib.envs.socnav import LITE, OUTCOMES, SOCNAV_V1, SocNavConfig, SocNavEnv
+from thesis_lib.envs.socnav import humans as hm
+
+IDS = ("LiteSocNavGym-v0", "SocNavGym-v1")
+MODELS = ("linear", "sfm", "orca", "random")
+METRIC_RANGES = {"discomfort_rate": (0, 1), "personal_space_compliance": (0, 1),
+                 "distance_travelled": (0, np.inf), "idle_time": (0, np.inf),
+                 "simulation_time": (0, np.inf)}
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_and_render(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8
+
+
+def test_observation_sizes_match_the_author_env():
+    assert LITE.obs_size == 24  # 3 human slots, one table
+    assert replace(LITE, n_humans=(1, 4), max_humans=4).obs_size == 29
+    assert SocNavEnv(SOCNAV_V1).observation_space.shape == (SOCNAV_V1.obs_size,)
+
+
+def _episodes(env: SocNavEnv, n_steps: int, rng: np.random.Generator):
+    """Random actions for ``n_steps``; yields each finished episode's final info."""
+    env.reset(seed=int(rng.integers(1 << 30)))
+    ended = 0
+    for _ in range(n_steps):
+        obs, r, terminated, truncated, info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs) and np.isfinite(r)
+        assert terminated + truncated <= 1
+        if terminated or truncated:
+            assert info["outcome"] in OUTCOMES and truncated == (info["outcome"] == "timeout")
+            ended += 1
+            yield info
+            env.reset()
+        else:
+            assert info["outcome"] is None
+    assert ended > 0
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("config", [LITE, SOCNAV_V1], ids=["lite", "v1"])
+def test_random_actions_one_outcome_per_episode_and_metrics_in_range(config, model):
+    env = SocNavEnv(replace(config, human_model=model, n_humans=(0, config.max_humans)))
+    env.action_space.seed(1)
+    for info in _episodes(env, 12_500, np.random.default_rng(0)):  # 8 × 12.5k = 10⁵ steps
+        m = info["metrics"]
+        assert sum(m[k] for k in ("success", "human_collision", "object_collision",
+                                  "out_of_map", "max_steps_reached")) == 1
+        for key, (lo, hi) in METRIC_RANGES.items():
+            assert lo <= m[key] <= hi, (key, m[key])
+        assert m["simulation_time"] == pytest.approx(m["path_length"] * config.dt)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True, width=32),
+                          st.floats(allow_nan=True, allow_infinity=True, width=32)),
+                min_size=1, max_size=20), st.integers(0, 1000))
+def test_any_action_is_clipped_or_refused(actions, seed):
+    env = SocNavEnv(LITE)
+    env.reset(seed=seed)
+    for a in actions:
+        a = np.array(a, np.float32)
+        if not np.isfinite(a).all():
+            with pytest.raises(ValueError, match="not finite"):
+                env.step(a)
+            continue
+        obs, *_, terminated, truncated, _ = env.step(a)  # out of range: clipped
+        assert env.observation_space.contains(obs)
+        if terminated or truncated:
+            env.reset()
+
+
+def test_discrete_actions_and_their_errors():
+    env = SocNavEnv(SOCNAV_V1)
+    env.reset(seed=0)
+    x0, th0 = env.robot.copy(), env.theta
+    env.step(2)  # forward: 0.14 m along the heading
+    assert np.linalg.norm(env.robot - x0) == pytest.approx(0.14)
+    env.step(0)  # rotate left
+    assert env.theta == pytest.approx((th0 + 0.3876 + np.pi) % (2 * np.pi) - np.pi)
+    for bad in (4, -1, 1.5):
+        with pytest.raises(ValueError, match="0..3"):
+            env.step(bad)
+
+
+def test_continuous_action_mapping_moves_then_turns():
+    env = SocNavEnv(replace(LITE, n_humans=(0, 0)))
+    env.reset(seed=0)
+    x0, th0 = env.robot.copy(), env.theta
+    env.step(np.array([1.0, 1.0], np.float32))  # full speed, full left turn
+    step = 1.4 * 0.1 * np.array([np.cos(th0), np.sin(th0)])  # along the *old* heading
+    np.testing.assert_allclose(env.robot, x0 + step)
+    assert env.theta == pytest.approx((th0 + np.pi / 2 * 0.1 + np.pi) % (2 * np.pi) - np.pi)
+
+
+@pytest.mark.parametrize("config", [LITE, SOCNAV_V1], ids=["lite", "v1"])
+def test_seeding_reproducible_and_instances_independent(config):
+    def roll(env, seed):
+        obs = [env.reset(seed=seed)[0]]
+        env.action_space.seed(seed)
+        for _ in range(30):
+            o, *_ , te, tr, _ = env.step(env.action_space.sample())
+            obs.append(o)
+            if te or tr:
+                break
+        return np.stack(obs)
+
+    a, b = SocNavEnv(config), SocNavEnv(config)
+    np.testing.assert_array_equal(roll(a, 7), roll(b, 7))
+    assert not np.array_equal(roll(a, 7)[0], roll(a, 8)[0])
+    a.reset(seed=1)
+    b.reset(seed=2)
+    before = a.P.copy()
+    for _ in range(5):
+        b.step(b.action_space.sample())
+    np.testing.assert_array_equal(a.P, before)
+
+
+def test_robot_and_world_frame_observations_agree():
+    world = SocNavEnv(replace(LITE, robot_view=False))
+    robot = SocNavEnv(LITE)
+    ow, _ = world.reset(seed=3)
+    orb, _ = robot.reset(seed=3)
+    goal_world = ow[2:4] - world.robot
+    dist = np.linalg.norm(goal_world)
+    assert np.linalg.norm(orb[2:4]) == pytest.approx(dist, rel=1e-5)  # rotation keeps length
+    c, s = np.cos(robot.theta), np.sin(robot.theta)
+    np.testing.assert_allclose(orb[2:4], [c * goal_world[0] + s * goal_world[1],
+                                          -s * goal_world[0] + c * goal_world[1]], atol=1e-5)
+
+
+def test_orca_head_on_swap_keeps_two_humans_apart():
+    cfg = replace(LITE, human_model="orca", n_tables=0, human_speed=0.5)
+    P = np.array([[-2.0, 0.02], [2.0, -0.02]])  # exact symmetry stalls ORCA; 2 cm breaks it
+    G = P[::-1].copy()
+    crowd = hm.OrcaCrowd(P, np.zeros((0, 4)), cfg)
+    closest = np.inf
+    for _ in range(200):
+        P, _ = crowd.step(P, G, np.arange(2))
+        closest = min(closest, np.linalg.norm(P[0] - P[1]))
+    assert closest >= 2 * cfg.human_radius - 1e-3  # they pass without touching
+    assert np.linalg.norm(P - G, axis=1).max() < 0.5  # and they do get across
+
+
+def test_lite_reward_order_and_values():
+    from thesis_lib.envs.socnav.rewards import reward
+
+    d = np.array([0.2, 3.0])
+    assert reward(LITE, "out_of_map", d) == -0.5 and reward(LITE, "success", d) == 1.0
+    assert reward(LITE, "human_collision", d) == -0.5 and reward(LITE, "timeout", d) == -0.3
+    assert reward(LITE, None, d) == pytest.approx(-0.003 + 0.005 * (0.2 - 0.5))
+    assert reward(LITE, None, np.array([0.9])) == pytest.approx(-0.003)
+    v1 = SOCNAV_V1
+    assert reward(v1, "timeout", d) == -1.0
+    assert reward(v1, None, d) == pytest.approx(-0.0005 + 0.01 * (0.2 - 1.0))
+    simple = replace(v1, reward="simple")
+    assert reward(simple, None, d) == 0.0 and reward(simple, "success", d) == 1.0
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("robot_radius", -0.1, "robot_radius must be positive"),
+    ("n_humans", (2, 9), "max_humans"),
+    ("human_model", "boids", "human_model must be one of"),
+    ("max_humans", 400, "do not fit"),
+])
+def test_invalid_configs_are_refused(field, value, message):
+    kwargs = {field: value}
+    if field == "max_humans":
+        kwargs["n_humans"] = (1, 400)
+    with pytest.raises(ValueError, match=message):
+        replace(LITE, **kwargs)
+
+
+def test_config_from_yaml(tmp_path):
+    path = tmp_path / "crowded.yaml"
+    path.write_text("n_humans: [4, 4]\nmax_humans: 4\nhuman_model: sfm\n")
+    cfg = SocNavConfig.from_yaml(path)
+    assert cfg.n_humans == (4, 4) and cfg.obs_size == 29
+    path.write_text("n_humanz: 3\n")
+    with pytest.raises(ValueError, match="unknown SocNavConfig fields"):
+        SocNavConfig.from_yaml(path)
+
+
+def test_vector_envs():
+    envs = gym.vector.SyncVectorEnv([lambda: gym.make("LiteSocNavGym-v0") for _ in range(3)])
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (3, 24)
+    for _ in range(300):  # autoreset carries on through episode ends
+        obs, *_ = envs.step(envs.action_space.sample())
+    envs.close()
+    from stable_baselines3.common.env_util import make_vec_env
+
+    vec = make_vec_env("SocNavGym-v1", n_envs=2, seed=0)
+    assert vec.reset().shape == (2, SOCNAV_V1.obs_size)
+    vec.step(np.array([2, 3]))
+    vec.close()
