@@ -120,13 +120,15 @@ class SocNavEnv(gym.Env):
                                  f"stop), got {action!r}")
             f, w = DISCRETE[int(action)]
             return f * c.v_max, w * c.w_max
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (2,):
-            raise ValueError(f"continuous SocNav actions have shape (2,), got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action {a} is not finite: the policy produced NaN/inf")
-        a = np.clip(a, -1.0, 1.0)
-        return (a[0] + 1) / 2 * c.v_max, a[1] * c.w_max
+        try:
+            a0, a1 = (float(v) for v in np.ravel(action))
+        except (TypeError, ValueError):
+            raise ValueError(f"continuous SocNav actions have shape (2,), got "
+                             f"{np.shape(action)}") from None
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            raise ValueError(f"action {action} is not finite: the policy produced NaN/inf")
+        a0, a1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)  # out of range: clipped
+        return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
 
     def step(self, action):
         if self.outcome is not None:

@@ -30,11 +30,14 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def _pairwise(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vectors ``p_i - p_j`` ``[n, n, 2]`` and their lengths (inf on the diagonal)."""
-    diff = p[:, None, :] - p[None, :, :]
+def _pairwise(p: np.ndarray, others: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Vectors ``p_i - q_j`` ``[n, m, 2]`` from each of ``p`` to each of ``p`` and then
+    ``others``, and their lengths (inf where ``i = j``)."""
+    q = p if others is None else np.concatenate([p, others])
+    diff = p[:, None, :] - q[None, :, :]
     dist = norm(diff)
-    np.fill_diagonal(dist, np.inf)
+    dist[np.arange(len(p)), np.arange(len(p))] = np.inf
     return diff, dist
 
 
@@ -44,17 +47,15 @@ def linear_step(P, theta, G, boxes, cfg: SocNavConfig, others=None):
     most ``human_turn_max``. ``others`` (e.g. the robot) repel like humans."""
     to_goal = G - P
     push = to_goal / np.maximum(norm(to_goal)[:, None], 1e-9)
-    allp = P if others is None else np.vstack([P, others])
-    diff, dist = _pairwise(allp)
-    diff, dist = diff[: len(P)], dist[: len(P)]
+    diff, dist = _pairwise(P, others)
     r = cfg.human_repulsion
-    w = np.where(dist < r, (r - dist) / r, 0.0) / np.where(np.isfinite(dist), dist, 1.0)
+    w = np.maximum(r - dist, 0.0) / (r * np.maximum(dist, 1e-9))  # 0 beyond r (and i = j)
     push = push + (diff * w[..., None]).sum(axis=1)
     if len(boxes):
         q = P[:, None, :] - nearest_on_boxes(P, boxes)
         d = norm(q)
         rt = cfg.table_repulsion
-        w = np.where(d < rt, (rt - d) / rt, 0.0) / np.maximum(d, 1e-9)
+        w = np.maximum(rt - d, 0.0) / (rt * np.maximum(d, 1e-9))
         push = push + (q * w[..., None]).sum(axis=1)
     turn = _wrap(np.arctan2(push[:, 1], push[:, 0]) - theta)
     limit = cfg.human_turn_max * cfg.dt
@@ -78,10 +79,8 @@ def sfm_step(P, V, G, boxes, cfg: SocNavConfig, others=None, substep: float = 0.
         to_goal = G - P
         e = to_goal / np.maximum(norm(to_goal)[:, None], 1e-9)
         f = (v0 * e - V) / SFM_TAU
-        allp = P if others is None else np.vstack([P, others])
-        diff, dist = _pairwise(allp)
-        diff, dist = diff[: len(P)], dist[: len(P)]
-        mag = SFM_A * np.exp((2 * r - dist) / SFM_B) / np.where(np.isfinite(dist), dist, 1)
+        diff, dist = _pairwise(P, others)
+        mag = SFM_A * np.exp((2 * r - dist) / SFM_B) / np.maximum(dist, 1e-9)  # 0 at i = j
         f = f + (diff * mag[..., None]).sum(axis=1)
         walls = np.stack([
             np.stack([P[:, 0] + half, np.zeros(len(P))], 1),  # left wall pushes +x
