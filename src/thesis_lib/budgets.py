@@ -51,6 +51,7 @@ PRESETS: dict[str, dict[str, Preset]] = {
     "table_7_1": TABULATION,
     "table_7_2": TABULATION,
     "eq_7_6": TABULATION,
+    "figs_2_1_7_10": TABULATION,
     # Figure 3.2: (stochastic) gradient descent on a one-dimensional loss.
     "fig_3_2": {
         "smoke": Preset(seeds=3, settings={"steps": 60, "grad_noise": 0.2}),

@@ -137,6 +137,11 @@ REGISTRY = Registry((
         ),
     ),
     Artefact(
+        "figs_2_1_7_10", "ch2_figs_2_1_7_10_socnav_snapshots.ipynb",
+        "The two social-navigation worlds, rendered, and what the robot observes",
+        "§2.4, §7.4.2",
+    ),
+    Artefact(
         "table_4_1", "ch4_table_4_1_algorithms.ipynb",
         "The RL algorithms of the thesis: model type and policy type", "§4.6",
         data=(_THESIS + "table_4_1.csv",),
