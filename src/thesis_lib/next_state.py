@@ -74,11 +74,17 @@ class Trained:
     key: str
 
 
+#: What a trained FallingBall model depends on: a change elsewhere in the library (another
+#: chapter's code) keeps the models that are already trained.
+TRAINING_SOURCES = ("next_state.py", "training.py", "models", "data/falling_ball.py",
+                    "envs/falling_ball.py")
+
+
 @functools.cache
 def _library_hash() -> str:  # once per process: an edit mid-run must not change the keys
     from thesis_lib.batch.tasks import library_hash
 
-    return library_hash()
+    return library_hash(*TRAINING_SOURCES)
 
 
 def _mae(pred: Tensor, target: Tensor) -> Tensor:

@@ -51,11 +51,15 @@ def _hash_files(h: hashlib._Hash, paths: list[Path], root: Path) -> None:
         h.update(b"\0")
 
 
-def library_hash() -> str:
-    """A digest of the library's source (every ``.py`` and C++ kernel under
-    ``src/thesis_lib``)."""
+def library_hash(*parts: str) -> str:
+    """A digest of the library's source: every ``.py`` and C++ kernel under
+    ``src/thesis_lib``, or only under ``parts`` (files or folders relative to it), for
+    caches that depend on a few modules only."""
     h = hashlib.sha256()
-    files = [p for pattern in ("*.py", "*.cpp") for p in SRC_DIR.rglob(pattern)
+    roots = [SRC_DIR / p for p in parts] or [SRC_DIR]
+    files = [p for root in roots for p in
+             ([root] if root.is_file() else
+              [f for pattern in ("*.py", "*.cpp") for f in root.rglob(pattern)])
              if "__pycache__" not in p.parts]
     _hash_files(h, sorted(files), SRC_DIR)
     return h.hexdigest()
