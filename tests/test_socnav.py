@@ -212,3 +212,39 @@ def test_vector_envs():
     assert vec.reset().shape == (2, SOCNAV_V1.obs_size)
     vec.step(np.array([2, 3]))
     vec.close()
+
+
+def _drive(cfg, controller, episodes=20):
+    from thesis_lib.envs.socnav.recorder import EpisodeRecorder
+
+    env = EpisodeRecorder(SocNavEnv(cfg), controller=type(controller).__name__)
+    for ep in range(episodes):
+        env.reset(seed=ep)
+        while True:
+            *_, terminated, truncated, _ = env.step(controller(env.unwrapped))
+            if terminated or truncated:
+                break
+    return env.frame()
+
+
+def test_baseline_controllers_reach_the_goal_and_avoid_humans_better_than_a_straight_line():
+    from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot, go_to_goal
+
+    empty = replace(LITE, n_humans=(0, 0))
+    assert _drive(empty, ORCARobot())["success"].all()
+    crowd = replace(LITE, n_humans=(3, 3))
+    straight = _drive(crowd, go_to_goal)
+    for controller in (ORCARobot(), SFMRobot()):
+        df = _drive(crowd, controller)
+        assert len(df) == 20 and set(df["controller"]) == {type(controller).__name__}
+        assert df["human_collision"].sum() < straight["human_collision"].sum()
+        assert df["success"].sum() > straight["success"].sum()
+
+
+def test_controllers_speak_the_discrete_action_space_too():
+    from thesis_lib.envs.socnav.controllers import ORCARobot, go_to_goal
+
+    env = SocNavEnv(SOCNAV_V1)
+    env.reset(seed=0)
+    for controller in (go_to_goal, ORCARobot()):
+        assert env.action_space.contains(controller(env))
