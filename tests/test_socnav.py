@@ -206,6 +206,12 @@ def test_vector_envs():
     for _ in range(300):  # autoreset carries on through episode ends
         obs, *_ = envs.step(envs.action_space.sample())
     envs.close()
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("SocNavGym-v1") for _ in range(2)])
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, SOCNAV_V1.obs_size)
+    for _ in range(50):
+        envs.step(envs.action_space.sample())
+    envs.close()
     from stable_baselines3.common.env_util import make_vec_env
 
     vec = make_vec_env("SocNavGym-v1", n_envs=2, seed=0)

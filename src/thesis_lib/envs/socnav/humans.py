@@ -82,12 +82,9 @@ def sfm_step(P, V, G, boxes, cfg: SocNavConfig, others=None, substep: float = 0.
         diff, dist = _pairwise(P, others)
         mag = SFM_A * np.exp((2 * r - dist) / SFM_B) / np.maximum(dist, 1e-9)  # 0 at i = j
         f = f + (diff * mag[..., None]).sum(axis=1)
-        walls = np.stack([
-            np.stack([P[:, 0] + half, np.zeros(len(P))], 1),  # left wall pushes +x
-            np.stack([P[:, 0] - half, np.zeros(len(P))], 1),  # right wall pushes -x
-            np.stack([np.zeros(len(P)), P[:, 1] + half], 1),
-            np.stack([np.zeros(len(P)), P[:, 1] - half], 1),
-        ], 1)  # [n, 4, 2]: vector from each wall to the human
+        walls = np.zeros((len(P), 4, 2))  # from each wall (left, right, bottom, top) to P
+        walls[:, 0, 0], walls[:, 1, 0] = P[:, 0] + half, P[:, 0] - half
+        walls[:, 2, 1], walls[:, 3, 1] = P[:, 1] + half, P[:, 1] - half
         if len(boxes):
             walls = np.concatenate([walls, P[:, None, :] - nearest_on_boxes(P, boxes)], 1)
         d = np.maximum(norm(walls), 1e-9)
