@@ -254,3 +254,20 @@ def test_controllers_speak_the_discrete_action_space_too():
     env.reset(seed=0)
     for controller in (go_to_goal, ORCARobot()):
         assert env.action_space.contains(controller(env))
+
+
+def test_author_metric_readings_differ_where_they_should():
+    def metrics(variant):
+        env = SocNavEnv(replace(SOCNAV_V1, metric_variant=variant, max_steps=40,
+                                n_humans=(0, 0)))
+        env.reset(seed=4)
+        for t in range(40):  # turn on the spot, then stop: both idle, only one a "stop"
+            *_, terminated, truncated, info = env.step(0 if t < 20 else 3)
+            if terminated or truncated:
+                return info["metrics"]
+        raise AssertionError("episode did not end")
+
+    thesis, author = metrics("thesis"), metrics("author")
+    assert thesis["idle_time"] == 40.0 and author["idle_time"] == 20.0  # dt = 1 s
+    with pytest.raises(ValueError, match="metric_variant"):
+        replace(LITE, metric_variant="paper")

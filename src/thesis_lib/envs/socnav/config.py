@@ -60,8 +60,11 @@ class SocNavConfig:
     out_of_map_reward: float = -0.5
     timeout_reward: float = -0.3
     # metrics (thesis §5.3.2 by default; the author's scripts' readings by parameter)
-    personal_space: float = 0.5  # surface distance; author's chapter-5 code: 2.02 centre
+    personal_space: float = 0.5  # surface distance, m
     idle_speed: float = 0.05  # m per step below which the robot counts as idle
+    #: "thesis" (§5.3.2) or "author": the chapter-5 scripts' readings — personal space as
+    #: a 2.02 m *centre* distance, idle time as the steps the robot was told to stop
+    metric_variant: str = "thesis"
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -83,7 +86,8 @@ class SocNavConfig:
                           f"{2 * self.spawn_half:g} m spawn square with the tables")
         for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
                               ("action", ACTIONS),
-                              ("table_collision", ("contact", "proximity"))):
+                              ("table_collision", ("contact", "proximity")),
+                              ("metric_variant", ("thesis", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.max_steps < 1:

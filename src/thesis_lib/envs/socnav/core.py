@@ -145,7 +145,7 @@ class SocNavEnv(gym.Env):
         d_obj = self._object_distances()
         outcome = self._outcome(d_h, d_obj)
         r = reward(c, outcome, d_h)
-        self.metrics.update(old, self.robot, d_h, r, v, c.dt)
+        self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
         info: dict[str, Any] = {"outcome": outcome}
         if outcome is not None:
             self.outcome = outcome

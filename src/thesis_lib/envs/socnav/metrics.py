@@ -10,9 +10,9 @@ Surface distance ``d = |p_r − p_h| − r_r − r_h``. Defaults are the thesis'
 - ``human_collision``, ``max_steps_reached``, ``success`` (bools), ``cumulative_reward``,
   ``path_length`` (steps), ``outcome``.
 
-The author's chapter-5 scripts measured some of these differently (personal space as a
-2.02 m centre distance, idle as "stop" actions): set ``personal_space`` and ``idle_speed``
-in the config to compare.
+The author's chapter-5 scripts measured two of these differently: personal space as a
+2.02 m *centre* distance, and idle time as the steps with a "stop" command. Set
+``metric_variant="author"`` in the config to get those readings.
 """
 
 from __future__ import annotations
@@ -32,15 +32,19 @@ class EpisodeMetrics:
         self.distance = self.reward = 0.0
 
     def update(self, old: np.ndarray, new: np.ndarray, d_humans: np.ndarray, r: float,
-               speed: float, dt: float) -> None:
+               stopped: bool) -> None:
         moved = math.hypot(new[0] - old[0], new[1] - old[1])
         self.steps += 1
         self.distance += moved
         self.reward += r
-        self.idle += moved < self.c.idle_speed
         d_min = float(d_humans.min()) if len(d_humans) else np.inf
         self.discomfort += d_min < self.c.discomfort_distance
-        self.compliant += d_min >= self.c.personal_space
+        if self.c.metric_variant == "author":
+            self.idle += stopped
+            self.compliant += d_min + self.c.robot_radius + self.c.human_radius >= 2.02
+        else:
+            self.idle += moved < self.c.idle_speed
+            self.compliant += d_min >= self.c.personal_space
 
     def finish(self, outcome: str, steps: int) -> dict[str, Any]:
         n = max(self.steps, 1)
