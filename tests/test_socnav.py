@@ -271,3 +271,19 @@ def test_author_metric_readings_differ_where_they_should():
     assert thesis["idle_time"] == 40.0 and author["idle_time"] == 20.0  # dt = 1 s
     with pytest.raises(ValueError, match="metric_variant"):
         replace(LITE, metric_variant="paper")
+
+
+def test_episode_to_gif(tmp_path):
+    from PIL import Image
+
+    from thesis_lib.envs.socnav.render import save_gif
+
+    env = SocNavEnv(LITE, render_mode="rgb_array")
+    env.reset(seed=0)
+    frames = [env.render()]
+    for _ in range(2):
+        env.step(np.array([0.0, 0.2], np.float32))
+        frames.append(env.render())
+    path = save_gif(frames, tmp_path / "episode.gif")
+    with Image.open(path) as gif:
+        assert gif.n_frames == 3 and gif.size == frames[0].shape[1::-1]
