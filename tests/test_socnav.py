@@ -287,3 +287,13 @@ def test_episode_to_gif(tmp_path):
     path = save_gif(frames, tmp_path / "episode.gif")
     with Image.open(path) as gif:
         assert gif.n_frames == 3 and gif.size == frames[0].shape[1::-1]
+
+
+def test_discomfort_reward_pays_for_progress_and_charges_for_closeness():
+    from thesis_lib.envs.socnav.rewards import reward
+
+    c = replace(SOCNAV_V1, reward="discomfort")
+    far = np.array([5.0])
+    assert reward(c, None, far, progress=0.5) > reward(c, None, far, progress=0.0)
+    assert reward(c, None, np.array([0.1]), 0.0) < reward(c, None, far, 0.0)
+    assert reward(c, "human_collision", far) == -1.0

@@ -52,6 +52,8 @@ PRESETS: dict[str, dict[str, Preset]] = {
     "table_7_2": TABULATION,
     "eq_7_6": TABULATION,
     "figs_2_1_7_10": TABULATION,
+    # Figure 2.3: scripted episodes (a few seconds each).
+    "fig_2_3": {b: Preset(seeds=n) for b, n in (("smoke", 2), ("small", 5), ("full", 10))},
     # Figure 3.2: (stochastic) gradient descent on a one-dimensional loss.
     "fig_3_2": {
         "smoke": Preset(seeds=3, settings={"steps": 60, "grad_noise": 0.2}),

@@ -142,6 +142,10 @@ REGISTRY = Registry((
         "§2.4, §7.4.2",
     ),
     Artefact(
+        "fig_2_3", "ch2_fig_2_3_joystick_reward.ipynb",
+        "The reward along a scripted drive to the goal, for each reward function", "§2.5",
+    ),
+    Artefact(
         "table_4_1", "ch4_table_4_1_algorithms.ipynb",
         "The RL algorithms of the thesis: model type and policy type", "§4.6",
         data=(_THESIS + "table_4_1.csv",),

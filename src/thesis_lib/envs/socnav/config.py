@@ -59,6 +59,7 @@ class SocNavConfig:
     collision_reward: float = -0.5
     out_of_map_reward: float = -0.5
     timeout_reward: float = -0.3
+    progress_factor: float = 0.1  # "discomfort" reward only: per metre of progress
     # metrics (thesis §5.3.2 by default; the author's scripts' readings by parameter)
     personal_space: float = 0.5  # surface distance, m
     idle_speed: float = 0.05  # m per step below which the robot counts as idle

@@ -144,7 +144,8 @@ class SocNavEnv(gym.Env):
         d_h = self._human_distances()
         d_obj = self._object_distances()
         outcome = self._outcome(d_h, d_obj)
-        r = reward(c, outcome, d_h)
+        progress = math.hypot(*(self.goal - old)) - math.hypot(*(self.goal - self.robot))
+        r = reward(c, outcome, d_h, progress)
         self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
         info: dict[str, Any] = {"outcome": outcome}
         if outcome is not None:

@@ -6,9 +6,11 @@
 - ``ch5`` (chapter 5): goal +1; collision, out of map and timeout −1; −0.0005 per step;
   ``0.01 · (d_min − 1.0)`` when ``d_min`` is under 1 m.
 - ``simple`` (§2.5): +1 at the goal, −1 for a collision or leaving the map, 0 otherwise.
-- ``discomfort``: the chapter-5 terminal values with a per-step discomfort cost summed over
-  every human within ``discomfort_distance``. It stands in for SocNavGym's SNGNN reward,
-  whose trained graph network is not available: it is *not* that reward.
+- ``discomfort``: the chapter-5 terminal values, a per-step discomfort cost summed over
+  every human within ``discomfort_distance``, and a progress term
+  ``progress_factor · (previous − current goal distance)``, as SocNavGym's SNGNN-based
+  reward combines discomfort with progress. It stands in for that reward, whose trained
+  graph network is not available: it is *not* SNGNN.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ from thesis_lib.envs.socnav.config import SocNavConfig
 OUTCOMES = ("success", "human_collision", "object_collision", "out_of_map", "timeout")
 
 
-def reward(c: SocNavConfig, outcome: str | None, d_humans: np.ndarray) -> float:
-    """The step's reward for ``outcome`` (``None`` while the episode goes on)."""
+def reward(c: SocNavConfig, outcome: str | None, d_humans: np.ndarray,
+           progress: float = 0.0) -> float:
+    """The step's reward for ``outcome`` (``None`` while the episode goes on);
+    ``progress`` is how much closer to its goal the robot got this step (m)."""
     if c.reward == "simple":
         return {"success": 1.0, "human_collision": -1.0, "object_collision": -1.0,
                 "out_of_map": -1.0}.get(outcome or "", 0.0)
@@ -32,7 +36,8 @@ def reward(c: SocNavConfig, outcome: str | None, d_humans: np.ndarray) -> float:
         return float(terminal[outcome])
     dd, r = c.discomfort_distance, c.alive_reward
     if c.reward == "discomfort":
-        return float(r - c.discomfort_factor * np.clip(dd - d_humans, 0, None).sum() / dd)
+        cost = c.discomfort_factor * np.clip(dd - d_humans, 0, None).sum() / dd
+        return float(r - cost + c.progress_factor * progress)
     d_min = float(d_humans.min()) if len(d_humans) else np.inf
     if d_min < dd:
         r += c.discomfort_factor * (d_min - dd)
