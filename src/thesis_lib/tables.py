@@ -98,7 +98,7 @@ def _fmt(x: float, digits: int) -> str:
         return "—"
     if float(x).is_integer() and abs(x) < 1e15:
         return f"{x:.0f}"
-    if 0 < abs(x) < 10.0 ** -(digits - 1):  # too few significant digits: show magnitude
+    if 0 < abs(x) < 10.0 ** -(max(digits, 3) - 1):  # too few significant digits: magnitude
         return f"{x:.{max(digits - 1, 1)}e}"
     return f"{x:.{digits}f}"
 
