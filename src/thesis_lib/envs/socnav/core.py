@@ -80,6 +80,8 @@ class SocNavEnv(gym.Env):
             lim = c.spawn_half - max(w, h)
             boxes.append([*rng.uniform(-lim, lim, size=2), w, h])
         self._boxes = np.asarray(boxes, float).reshape(-1, 4)
+        self._lo = self._boxes[:, :2] - self._boxes[:, 2:] / 2
+        self._hi = self._boxes[:, :2] + self._boxes[:, 2:] / 2
         r = max(c.robot_radius, c.human_radius)
         self.robot = self._free_point([], r)
         for _ in range(1000):
@@ -200,7 +202,7 @@ class SocNavEnv(gym.Env):
     def _object_distances(self) -> np.ndarray:
         if not len(self._boxes):
             return np.zeros(0)
-        q = hm.nearest_on_boxes(self.robot[None], self._boxes)[0]
+        q = np.minimum(np.maximum(self.robot, self._lo), self._hi)  # nearest box points
         return hm.norm(q - self.robot) - self.cfg.robot_radius
 
     def _outcome(self, d_h: np.ndarray, d_obj: np.ndarray) -> str | None:
@@ -227,17 +229,16 @@ class SocNavEnv(gym.Env):
         out = np.zeros(c.obs_size, np.float32)
         cos, sin = math.cos(self.theta), math.sin(self.theta)
         out[0], out[1] = cos, sin
-        goal, P, B, dth = self.goal, self.P, self._boxes[:, :2], self.H
-        if c.robot_view:
-            rot = np.array([[cos, -sin], [sin, cos]])  # world -> robot: (p - r) @ rot
-            goal, P, B = (goal - self.robot) @ rot, (P - self.robot) @ rot, \
-                (B - self.robot) @ rot
+        pts = np.concatenate([self.goal[None], self.P, self._boxes[:, :2]])  # [1 + n + k, 2]
+        dth = self.H
+        if c.robot_view:  # world -> robot frame: (p - r) @ rot
+            pts = (pts - self.robot) @ np.array([[cos, -sin], [sin, cos]])
             dth = self.H - self.theta
-        out[2:4] = goal
+        out[2:4] = pts[0]
         hum = out[4:4 + 4 * m].reshape(m, 4)
-        hum[:n, :2], hum[:n, 2], hum[:n, 3] = P, np.cos(dth), np.sin(dth)
+        hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         obj = out[4 + 4 * m:4 + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
-        obj[:k, :2], obj[:k, 2:] = B, self._boxes[:, 2:]
+        obj[:k, :2], obj[:k, 2:] = pts[1 + n:], self._boxes[:, 2:]
         masks = out[4 + 4 * (m + c.n_objects):]
         masks[:n] = 1
         masks[m:m + k] = 1

@@ -37,7 +37,7 @@ def _pairwise(p: np.ndarray, others: np.ndarray | None = None
     q = p if others is None else np.concatenate([p, others])
     diff = p[:, None, :] - q[None, :, :]
     dist = norm(diff)
-    dist[np.arange(len(p)), np.arange(len(p))] = np.inf
+    np.fill_diagonal(dist, np.inf)  # [i, i] for i < len(p): each point and itself
     return diff, dist
 
 
