@@ -34,7 +34,7 @@ from torch import Tensor, nn
 
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
-from thesis_lib.outputs import write_json
+from thesis_lib.outputs import atomic_write, write_json
 from thesis_lib.training import History, batches, fit
 
 KS = (1, 3, 5, 10)
@@ -144,8 +144,6 @@ def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: di
                _mae, epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
                patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
     if stem is not None:
-        from thesis_lib.outputs import atomic_write
-
         state = {"model": model.state_dict(), "history": hist}
         atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
         write_json(stem.with_suffix(".json"), {"train_seconds": hist.train_seconds,

@@ -64,7 +64,7 @@ class SFMRobot:
             gap = dist - c.robot_radius - c.human_radius
             f = f + ((self.A * np.exp(-gap / self.B) / dist)[:, None] * diff).sum(axis=0)
         if len(env._boxes):
-            q = p - hm.nearest_on_boxes(p[None], env._boxes)[0]
+            q = p - hm.nearest_on_boxes(p[None], env._bounds)[0]
             dist = np.maximum(hm.norm(q), 1e-9)
             f = f + ((self.A * np.exp(-(dist - c.robot_radius) / self.B) / dist)[:, None]
                      * q).sum(axis=0)

@@ -17,6 +17,7 @@ are world headings.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -43,8 +44,6 @@ class SocNavEnv(gym.Env):
     def __init__(self, config: SocNavConfig = LITE, render_mode: str | None = None,
                  **overrides: Any):
         if overrides:
-            from dataclasses import replace
-
             config = replace(config, **overrides)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
@@ -55,6 +54,7 @@ class SocNavEnv(gym.Env):
         self.action_space = (spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
                              if config.action == "continuous" else spaces.Discrete(4))
         self._boxes = np.zeros((0, 4))
+        self._bounds = hm.box_bounds(self._boxes)
         self._orca: hm.OrcaCrowd | None = None
 
     # ----- episode ---------------------------------------------------------------------
@@ -63,7 +63,7 @@ class SocNavEnv(gym.Env):
         for _ in range(10_000):
             p = self.np_random.uniform(-c.spawn_half, c.spawn_half, size=2)
             if len(self._boxes):
-                q = hm.nearest_on_boxes(p[None], self._boxes)[0]
+                q = hm.nearest_on_boxes(p[None], self._bounds)[0]
                 if (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any():
                     continue
             if all(np.linalg.norm(p - t) >= 2 * clearance + 0.1 for t in taken):
@@ -80,8 +80,7 @@ class SocNavEnv(gym.Env):
             lim = c.spawn_half - max(w, h)
             boxes.append([*rng.uniform(-lim, lim, size=2), w, h])
         self._boxes = np.asarray(boxes, float).reshape(-1, 4)
-        self._lo = self._boxes[:, :2] - self._boxes[:, 2:] / 2
-        self._hi = self._boxes[:, :2] + self._boxes[:, 2:] / 2
+        self._bounds = hm.box_bounds(self._boxes)
         r = max(c.robot_radius, c.human_radius)
         self.robot = self._free_point([], r)
         for _ in range(1000):
@@ -161,10 +160,10 @@ class SocNavEnv(gym.Env):
             return
         others = self.robot[None] if c.humans_see_robot else None
         if self._single == "linear":  # one model for everyone: no masks to apply
-            self.P, self.H, self.V = hm.linear_step(self.P, self.H, self.G, self._boxes, c,
+            self.P, self.H, self.V = hm.linear_step(self.P, self.H, self.G, self._bounds, c,
                                                     others)
         elif self._single == "sfm":
-            self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._boxes, c,
+            self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._bounds, c,
                                                  others)
         else:
             self._move_mixed(robot_speed, others)
@@ -179,11 +178,11 @@ class SocNavEnv(gym.Env):
         lin = self.models == "linear"
         if lin.any():
             P[lin], H[lin], V[lin] = hm.linear_step(self.P[lin], self.H[lin], self.G[lin],
-                                                   self._boxes, c, others)
+                                                   self._bounds, c, others)
         sfm = self.models == "sfm"
         if sfm.any():
             P[sfm], H[sfm], V[sfm] = hm.sfm_step(self.P[sfm], self.V[sfm], self.G[sfm],
-                                                self._boxes, c, others)
+                                                self._bounds, c, others)
         orca = self.models == "orca"
         if orca.any():
             rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
@@ -202,7 +201,7 @@ class SocNavEnv(gym.Env):
     def _object_distances(self) -> np.ndarray:
         if not len(self._boxes):
             return np.zeros(0)
-        q = np.minimum(np.maximum(self.robot, self._lo), self._hi)  # nearest box points
+        q = hm.nearest_on_boxes(self.robot[None], self._bounds)[0]
         return hm.norm(q - self.robot) - self.cfg.robot_radius
 
     def _outcome(self, d_h: np.ndarray, d_obj: np.ndarray) -> str | None:

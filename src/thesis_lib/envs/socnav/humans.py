@@ -3,7 +3,8 @@
 
 All models share one state — positions ``P [n, 2]``, headings ``theta [n]``, velocities
 ``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy. Static objects
-are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height).
+are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height); the motion
+models take their :func:`box_bounds`.
 """
 
 from __future__ import annotations
@@ -14,10 +15,18 @@ import numpy as np
 
 from thesis_lib.envs.socnav.config import SocNavConfig
 
+Bounds = tuple[np.ndarray, np.ndarray]  # the boxes' lower-left and upper-right corners
 
-def nearest_on_boxes(p: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+
+def box_bounds(boxes: np.ndarray) -> Bounds:
+    """Corners ``([k, 2], [k, 2])`` of boxes given as (centre x, centre y, width, height);
+    computed once per episode, used every step."""
+    return boxes[:, :2] - boxes[:, 2:] / 2, boxes[:, :2] + boxes[:, 2:] / 2
+
+
+def nearest_on_boxes(p: np.ndarray, bounds: Bounds) -> np.ndarray:
     """The point of each box nearest to each point: ``[n, k, 2]``."""
-    lo, hi = boxes[:, :2] - boxes[:, 2:] / 2, boxes[:, :2] + boxes[:, 2:] / 2
+    lo, hi = bounds
     return np.minimum(np.maximum(p[:, None, :], lo[None]), hi[None])
 
 
@@ -41,7 +50,7 @@ def _pairwise(p: np.ndarray, others: np.ndarray | None = None
     return diff, dist
 
 
-def linear_step(P, theta, G, boxes, cfg: SocNavConfig, others=None):
+def linear_step(P, theta, G, bounds: Bounds, cfg: SocNavConfig, others=None):
     """LiteSocNavGym: walk toward the goal at ``human_speed``, pushed away linearly from
     humans within ``human_repulsion`` and tables within ``table_repulsion``, turning at
     most ``human_turn_max``. ``others`` (e.g. the robot) repel like humans."""
@@ -51,8 +60,8 @@ def linear_step(P, theta, G, boxes, cfg: SocNavConfig, others=None):
     r = cfg.human_repulsion
     w = np.maximum(r - dist, 0.0) / (r * np.maximum(dist, 1e-9))  # 0 beyond r (and i = j)
     push = push + (diff * w[..., None]).sum(axis=1)
-    if len(boxes):
-        q = P[:, None, :] - nearest_on_boxes(P, boxes)
+    if len(bounds[0]):
+        q = P[:, None, :] - nearest_on_boxes(P, bounds)
         d = norm(q)
         rt = cfg.table_repulsion
         w = np.maximum(rt - d, 0.0) / (rt * np.maximum(d, 1e-9))
@@ -68,7 +77,8 @@ def linear_step(P, theta, G, boxes, cfg: SocNavConfig, others=None):
 SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
 
 
-def sfm_step(P, V, G, boxes, cfg: SocNavConfig, others=None, substep: float = 0.1):
+def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
+             substep: float = 0.1):
     """Social force: ``dv/dt = (v0 e - v)/τ + Σ A exp((r_ij - d_ij)/B) n_ij`` plus the
     same from walls and boxes, integrated in ``substep`` seconds; speed ≤ 1.3 v0."""
     n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
@@ -85,8 +95,8 @@ def sfm_step(P, V, G, boxes, cfg: SocNavConfig, others=None, substep: float = 0.
         walls = np.zeros((len(P), 4, 2))  # from each wall (left, right, bottom, top) to P
         walls[:, 0, 0], walls[:, 1, 0] = P[:, 0] + half, P[:, 0] - half
         walls[:, 2, 1], walls[:, 3, 1] = P[:, 1] + half, P[:, 1] - half
-        if len(boxes):
-            walls = np.concatenate([walls, P[:, None, :] - nearest_on_boxes(P, boxes)], 1)
+        if len(bounds[0]):
+            walls = np.concatenate([walls, P[:, None, :] - nearest_on_boxes(P, bounds)], 1)
         d = np.maximum(norm(walls), 1e-9)
         mag = SFM_A_WALL * np.exp((r - d) / SFM_B_WALL) / d
         f = f + (walls * mag[..., None]).sum(axis=1)
