@@ -111,6 +111,7 @@ class SocNavEnv(gym.Env):
         self.t = 0
         self.metrics = EpisodeMetrics(c)
         self.outcome: str | None = None
+        self._template = self._obs_template()
         return self._obs(), {"outcome": None, "n_humans": n}
 
     def _robot_command(self, action) -> tuple[float, float]:
@@ -145,7 +146,8 @@ class SocNavEnv(gym.Env):
         d_h = self._human_distances()
         d_obj = self._object_distances()
         outcome = self._outcome(d_h, d_obj)
-        progress = math.hypot(*(self.goal - old)) - math.hypot(*(self.goal - self.robot))
+        (gx, gy), (x, y) = self.goal, self.robot
+        progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
         r = reward(c, outcome, d_h, progress)
         self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
         info: dict[str, Any] = {"outcome": outcome}
@@ -189,7 +191,7 @@ class SocNavEnv(gym.Env):
             Po, Vo = self._orca.step(np.where(orca[:, None], self.P, P), self.G,
                                      np.flatnonzero(orca), self.robot, rv)
             P[orca], V[orca] = Po[orca], Vo[orca]
-            moving = np.linalg.norm(Vo[orca], axis=1) > 1e-9
+            moving = hm.norm(Vo[orca]) > 1e-9
             H[orca] = np.where(moving, np.arctan2(Vo[orca, 1], Vo[orca, 0]), self.H[orca])
         self.P, self.H, self.V = P, H, V
 
@@ -222,25 +224,36 @@ class SocNavEnv(gym.Env):
         return None
 
     # ----- observation and drawing -----------------------------------------------------
-    def _obs(self) -> np.ndarray:
+    def _obs_template(self) -> np.ndarray:
+        """What stays fixed for an episode: masks, object sizes (and, in the world frame,
+        object positions). ``_obs`` copies it and fills in the rest."""
         c = self.cfg
         n, k, m = len(self.P), len(self._boxes), c.max_humans
         out = np.zeros(c.obs_size, np.float32)
-        cos, sin = math.cos(self.theta), math.sin(self.theta)
-        out[0], out[1] = cos, sin
-        pts = np.concatenate([self.goal[None], self.P, self._boxes[:, :2]])  # [1 + n + k, 2]
-        dth = self.H
-        if c.robot_view:  # world -> robot frame: (p - r) @ rot
-            pts = (pts - self.robot) @ np.array([[cos, -sin], [sin, cos]])
-            dth = self.H - self.theta
-        out[2:4] = pts[0]
-        hum = out[4:4 + 4 * m].reshape(m, 4)
-        hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         obj = out[4 + 4 * m:4 + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
-        obj[:k, :2], obj[:k, 2:] = pts[1 + n:], self._boxes[:, 2:]
+        obj[:k] = self._boxes
         masks = out[4 + 4 * (m + c.n_objects):]
         masks[:n] = 1
         masks[m:m + k] = 1
+        return out
+
+    def _obs(self) -> np.ndarray:
+        c = self.cfg
+        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        out = self._template.copy()
+        cos, sin = math.cos(self.theta), math.sin(self.theta)
+        out[0], out[1] = cos, sin
+        if c.robot_view:  # world -> robot frame: (p - r) @ rot
+            pts = np.concatenate([self.goal[None], self.P, self._boxes[:, :2]])
+            pts = (pts - self.robot) @ np.array([[cos, -sin], [sin, cos]])
+            dth = self.H - self.theta
+        else:  # the objects' world positions are in the template already
+            pts, dth = np.concatenate([self.goal[None], self.P]), self.H
+        out[2:4] = pts[0]
+        hum = out[4:4 + 4 * m].reshape(m, 4)
+        hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
+        if c.robot_view and k:
+            out[4 + 4 * m:4 + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
         return out
 
     def render(self) -> np.ndarray | None:

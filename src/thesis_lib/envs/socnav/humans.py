@@ -31,8 +31,9 @@ def nearest_on_boxes(p: np.ndarray, bounds: Bounds) -> np.ndarray:
 
 
 def norm(v: np.ndarray) -> np.ndarray:
-    """Euclidean length over the last axis (``np.linalg.norm`` costs ~20 µs a call)."""
-    return np.sqrt((v * v).sum(axis=-1))
+    """Length of 2-D vectors over the last axis (``np.linalg.norm`` costs ~20 µs a call,
+    this ~2 µs)."""
+    return np.hypot(v[..., 0], v[..., 1])
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -92,14 +93,14 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
         diff, dist = _pairwise(P, others)
         mag = SFM_A * np.exp((2 * r - dist) / SFM_B) / np.maximum(dist, 1e-9)  # 0 at i = j
         f = f + (diff * mag[..., None]).sum(axis=1)
-        walls = np.zeros((len(P), 4, 2))  # from each wall (left, right, bottom, top) to P
-        walls[:, 0, 0], walls[:, 1, 0] = P[:, 0] + half, P[:, 0] - half
-        walls[:, 2, 1], walls[:, 3, 1] = P[:, 1] + half, P[:, 1] - half
+        # The four walls push along their normals: |force| = A exp((r - d) / B), d the
+        # distance to the wall (left/bottom: half + p; right/top: half - p).
+        f = f + SFM_A_WALL * (np.exp((r - half - P) / SFM_B_WALL)
+                              - np.exp((r - half + P) / SFM_B_WALL))
         if len(bounds[0]):
-            walls = np.concatenate([walls, P[:, None, :] - nearest_on_boxes(P, bounds)], 1)
-        d = np.maximum(norm(walls), 1e-9)
-        mag = SFM_A_WALL * np.exp((r - d) / SFM_B_WALL) / d
-        f = f + (walls * mag[..., None]).sum(axis=1)
+            q = P[:, None, :] - nearest_on_boxes(P, bounds)
+            d = np.maximum(norm(q), 1e-9)
+            f = f + (q * (SFM_A_WALL * np.exp((r - d) / SFM_B_WALL) / d)[..., None]).sum(1)
         V = V + f * h
         speed = norm(V)[:, None]
         V = V * np.minimum(1.0, 1.3 * v0 / np.maximum(speed, 1e-9))
