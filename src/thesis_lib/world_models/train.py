@@ -1,0 +1,171 @@
+"""Training the world models on random-policy episodes, with a shared on-disk cache.
+
+Both trainers use the chapter-6 loop (:func:`thesis_lib.training.fit`: Adam, the best
+validation epoch kept, a checkpoint every epoch so a killed run resumes). A trained model
+is stored under ``checkpoint_dir`` by a key that hashes its training data, its settings
+and the library modules it depends on, behind a file lock, so notebooks that need the
+same model (the §2.6 grid, Fig 2.5, chapter 5's agents) train it once.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import functools
+import hashlib
+import json
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from thesis_lib.outputs import atomic_write, write_json
+from thesis_lib.training import History, batches, fit
+from thesis_lib.world_models.rnn import LSTMWorldModel
+from thesis_lib.world_models.vae import VAE, vae_loss
+
+#: What a trained world model depends on; edits elsewhere keep the cached models.
+TRAINING_SOURCES = ("world_models", "training.py", "data/socnav_rollouts.py", "envs/socnav")
+VAE_DEFAULTS = {"latent": 16, "epochs": 20, "batch_size": 128, "lr": 1e-3, "patience": None,
+                "beta": 1.0, "val_fraction": 0.1}
+LSTM_DEFAULTS = {"hidden": 256, "epochs": 20, "batch_size": 128, "lr": 6e-4,
+                 "patience": None, "val_fraction": 0.1}
+
+
+@dataclass
+class Trained:
+    model: nn.Module
+    history: History
+    key: str
+
+
+@functools.cache
+def _library_hash() -> str:  # once per process: an edit mid-run must not change the keys
+    from thesis_lib.batch.tasks import library_hash
+
+    return library_hash(*TRAINING_SOURCES)
+
+
+@contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _key(kind: str, arrays: tuple[np.ndarray, ...], settings: Mapping, seed: int) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+        h.update(str(a.shape).encode())
+    h.update(json.dumps([kind, sorted(settings.items()), seed, _library_hash()],
+                        default=str).encode())
+    return h.hexdigest()[:16]
+
+
+def _cached(kind: str, model: nn.Module, arrays: tuple[np.ndarray, ...], s: dict, seed: int,
+            checkpoint_dir: Path | None, train: Callable[[Path | None], History]) -> Trained:
+    key = _key(kind, arrays, s, seed)
+    if checkpoint_dir is None:
+        return Trained(model, train(None), key)
+    stem = Path(checkpoint_dir) / f"{kind}-s{seed}-{key}"
+    with _locked(stem.with_suffix(".lock")):
+        if not stem.with_suffix(".pt").exists():
+            ckpt = stem.with_suffix(".ckpt")
+            hist = train(ckpt)
+            state = {"model": model.state_dict(), "history": hist}
+            atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
+            write_json(stem.with_suffix(".json"), {"settings": s, "seed": seed,
+                                                   "train_seconds": hist.train_seconds,
+                                                   "epochs_run": len(hist.train_loss)})
+            ckpt.unlink(missing_ok=True)
+    saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
+    model.load_state_dict(saved["model"])
+    return Trained(model, saved["history"], key)
+
+
+def _split(n: int, val_fraction: float, seed: int) -> tuple[Tensor, Tensor]:
+    order = torch.randperm(n, generator=torch.Generator().manual_seed(seed))
+    n_val = max(1, int(round(val_fraction * n)))
+    return order[n_val:], order[:n_val]
+
+
+def _epoch_batches(x: Tensor, y: Tensor, batch_size: int, seed: int):
+    def make(epoch: int):
+        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
+        return batches(x, y, batch_size, shuffle=True, generator=g)
+    return make
+
+
+def train_vae(obs: np.ndarray, *, seed: int = 0, settings: Mapping[str, Any] | None = None,
+              checkpoint_dir: Path | None = None, progress=None, device: str = "cpu"
+              ) -> Trained:
+    """A :class:`VAE` on observations ``[n, obs_size]``; the validation metric is the
+    reconstruction MSE per component (from ``μ``)."""
+    s = {**VAE_DEFAULTS, **(settings or {})}
+    torch.manual_seed(seed)
+    model = VAE(obs.shape[1], s["latent"])
+    x = torch.from_numpy(np.asarray(obs, np.float32))
+    tr, va = _split(len(x), s["val_fraction"], seed)
+
+    def loss(out, target):
+        return vae_loss(out, target, s["beta"])
+
+    def mse(out, target):
+        return ((out[0] - target) ** 2).mean()
+
+    def train(ckpt: Path | None) -> History:
+        return fit(model, _epoch_batches(x[tr], x[tr], s["batch_size"], seed),
+                   lambda: batches(x[va], x[va], 1024), loss, mse, epochs=s["epochs"],
+                   lr=s["lr"], higher_is_better=False, patience=s["patience"],
+                   device=device, checkpoint=ckpt, progress=progress)
+
+    return _cached("vae", model, (obs,), s, seed, checkpoint_dir, train)
+
+
+class _LastStep(nn.Module):
+    """Reads a world model at the last step of its window: the next-state prediction."""
+
+    def __init__(self, wm: LSTMWorldModel):
+        super().__init__()
+        self.wm = wm
+
+    def forward(self, x: Tensor) -> Tensor:
+        return self.wm(x)[:, -1]
+
+
+def train_world_model(x: np.ndarray, y: np.ndarray, *, seed: int = 0,
+                      settings: Mapping[str, Any] | None = None,
+                      checkpoint_dir: Path | None = None, progress=None, device: str = "cpu"
+                      ) -> Trained:
+    """An :class:`LSTMWorldModel` on windows ``x`` ``[m, w, state + action]`` with targets
+    ``y`` ``[m, w, state]`` (the state after each step). It predicts the state after the
+    window's last step from the whole window (so ``w`` is the context, as in §2.6); the
+    loss is L1 (the author's), the validation metric MSE."""
+    s = {**LSTM_DEFAULTS, **(settings or {})}
+    torch.manual_seed(seed)
+    state_size = y.shape[-1]
+    model = LSTMWorldModel(state_size, x.shape[-1] - state_size, s["hidden"])
+    xt = torch.from_numpy(np.asarray(x, np.float32))
+    yt = torch.from_numpy(np.asarray(y[:, -1], np.float32))
+    tr, va = _split(len(xt), s["val_fraction"], seed)
+    net = _LastStep(model)
+
+    def mse(out, target):
+        return ((out - target) ** 2).mean()
+
+    def train(ckpt: Path | None) -> History:
+        return fit(net, _epoch_batches(xt[tr], yt[tr], s["batch_size"], seed),
+                   lambda: batches(xt[va], yt[va], 1024), nn.functional.l1_loss, mse,
+                   epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
+                   patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
+
+    return _cached("lstm_wm", model, (x, y), s, seed, checkpoint_dir, train)
