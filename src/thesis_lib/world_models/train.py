@@ -33,7 +33,7 @@ TRAINING_SOURCES = ("world_models", "training.py", "data/socnav_rollouts.py", "e
 VAE_DEFAULTS = {"latent": 16, "epochs": 20, "batch_size": 128, "lr": 1e-3, "patience": None,
                 "beta": 1.0, "val_fraction": 0.1}
 LSTM_DEFAULTS = {"hidden": 256, "epochs": 20, "batch_size": 128, "lr": 6e-4,
-                 "patience": None, "val_fraction": 0.1}
+                 "patience": None, "val_fraction": 0.1, "targets": "last"}
 
 
 @dataclass
@@ -142,22 +142,30 @@ class _LastStep(nn.Module):
         return self.wm(x)[:, -1]
 
 
+TARGETS = ("last", "all")
+
+
 def train_world_model(x: np.ndarray, y: np.ndarray, *, seed: int = 0,
                       settings: Mapping[str, Any] | None = None,
                       checkpoint_dir: Path | None = None, progress=None, device: str = "cpu"
                       ) -> Trained:
     """An :class:`LSTMWorldModel` on windows ``x`` ``[m, w, state + action]`` with targets
-    ``y`` ``[m, w, state]`` (the state after each step). It predicts the state after the
-    window's last step from the whole window (so ``w`` is the context, as in §2.6); the
-    loss is L1 (the author's), the validation metric MSE."""
+    ``y`` ``[m, w, state]`` (the state after each step). With ``targets="last"`` it
+    learns the state after the window's last step from the whole window (so ``w`` is the
+    context, as in §2.6); with ``"all"`` it is teacher-forced at every step (chapter 5's
+    world model, stepped through whole episodes). The loss is L1 (the author's), the
+    validation metric MSE."""
     s = {**LSTM_DEFAULTS, **(settings or {})}
+    if s["targets"] not in TARGETS:
+        raise ValueError(f"targets must be one of {TARGETS}, got {s['targets']!r}")
     torch.manual_seed(seed)
     state_size = y.shape[-1]
     model = LSTMWorldModel(state_size, x.shape[-1] - state_size, s["hidden"])
     xt = torch.from_numpy(np.asarray(x, np.float32))
-    yt = torch.from_numpy(np.asarray(y[:, -1], np.float32))
+    last = s["targets"] == "last"
+    yt = torch.from_numpy(np.asarray(y[:, -1] if last else y, np.float32))
     tr, va = _split(len(xt), s["val_fraction"], seed)
-    net = _LastStep(model)
+    net = _LastStep(model) if last else model
 
     def mse(out, target):
         return ((out - target) ** 2).mean()
