@@ -5,8 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import torch
 
 from thesis_lib.batch import runner
+
+# The suite shares two cores with the notebooks it executes (two at a time, in their own
+# processes): one torch thread here avoids oversubscription, which slows training 10x.
+torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="session")
