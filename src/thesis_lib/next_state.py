@@ -18,12 +18,9 @@ a lock makes two notebooks that want the same model train it once.
 
 from __future__ import annotations
 
-import fcntl
-import functools
 import hashlib
 import json
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +29,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from thesis_lib.cache import locked, sources_hash
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
 from thesis_lib.outputs import atomic_write, write_json
@@ -80,26 +78,8 @@ TRAINING_SOURCES = ("next_state.py", "training.py", "models", "data/falling_ball
                     "envs/falling_ball.py")
 
 
-@functools.cache
-def _library_hash() -> str:  # once per process: an edit mid-run must not change the keys
-    from thesis_lib.batch.tasks import library_hash
-
-    return library_hash(*TRAINING_SOURCES)
-
-
 def _mae(pred: Tensor, target: Tensor) -> Tensor:
     return (pred - target).abs().mean()
-
-
-@contextmanager
-def _locked(path: Path) -> Iterator[None]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
@@ -111,14 +91,15 @@ def train(name: str, dataset: str, seed: int, data: FallingBallData,
     stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept and a
     killed run resumes from its last epoch."""
     s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
-    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()), _library_hash()]
+    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()),
+            sources_hash(*TRAINING_SOURCES)]
     key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
     torch.manual_seed(seed)
     model = NextState(predictor(name))
     stem = Path(checkpoint_dir) / f"fallingball-{name}-{dataset}-k{k}-s{seed}-{key}" \
         if checkpoint_dir is not None else None
     if stem is not None:
-        with _locked(stem.with_suffix(".lock")):
+        with locked(stem.with_suffix(".lock")):
             if not stem.with_suffix(".pt").exists():
                 _fit(model, dataset, seed, data, s, k, device, stem, progress)
         saved = torch.load(stem.with_suffix(".pt"), weights_only=False)

@@ -45,13 +45,13 @@ class WorldModel:
     def encode(self, obs: np.ndarray | Tensor) -> Tensor:
         """``μ`` of the VAE for observations ``[..., obs_size]``."""
         x = torch.as_tensor(np.asarray(obs, np.float32))
-        return self.vae.eval().encode(x)[0]
+        return self.vae.encode(x)[0]  # deterministic: no sampling, no dropout
 
     @torch.no_grad()
     def step(self, z: Tensor, action: Tensor, state: State | None = None
              ) -> tuple[Tensor, State]:
         """Next latent and LSTM state for latents ``[B, latent]`` and one-hot actions."""
-        return self.lstm.eval().step(z, action, state)
+        return self.lstm.step(z, action, state)
 
 
 def fit(data: Rollouts, *, seed: int = 0, vae_settings: Mapping[str, Any] | None = None,

@@ -9,12 +9,9 @@ same model (the §2.6 grid, Fig 2.5, chapter 5's agents) train it once.
 
 from __future__ import annotations
 
-import fcntl
-import functools
 import hashlib
 import json
-from collections.abc import Callable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +20,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from thesis_lib.cache import locked, sources_hash
 from thesis_lib.outputs import atomic_write, write_json
 from thesis_lib.training import History, batches, fit
 from thesis_lib.world_models.rnn import LSTMWorldModel
@@ -43,30 +41,12 @@ class Trained:
     key: str
 
 
-@functools.cache
-def _library_hash() -> str:  # once per process: an edit mid-run must not change the keys
-    from thesis_lib.batch.tasks import library_hash
-
-    return library_hash(*TRAINING_SOURCES)
-
-
-@contextmanager
-def _locked(path: Path) -> Iterator[None]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-
-
 def _key(kind: str, arrays: tuple[np.ndarray, ...], settings: Mapping, seed: int) -> str:
     h = hashlib.sha256()
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
         h.update(str(a.shape).encode())
-    h.update(json.dumps([kind, sorted(settings.items()), seed, _library_hash()],
+    h.update(json.dumps([kind, sorted(settings.items()), seed, sources_hash(*TRAINING_SOURCES)],
                         default=str).encode())
     return h.hexdigest()[:16]
 
@@ -77,7 +57,7 @@ def _cached(kind: str, model: nn.Module, arrays: tuple[np.ndarray, ...], s: dict
     if checkpoint_dir is None:
         return Trained(model, train(None), key)
     stem = Path(checkpoint_dir) / f"{kind}-s{seed}-{key}"
-    with _locked(stem.with_suffix(".lock")):
+    with locked(stem.with_suffix(".lock")):
         if not stem.with_suffix(".pt").exists():
             ckpt = stem.with_suffix(".ckpt")
             hist = train(ckpt)

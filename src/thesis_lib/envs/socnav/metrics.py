@@ -59,3 +59,22 @@ class EpisodeMetrics:
             "idle_time": self.idle * self.c.dt,
             "personal_space_compliance": self.compliant / n,
         }
+
+
+#: The nine metrics of Figs 5.6/5.7 and which way is better (+1: higher, −1: lower).
+NINE_METRICS = {"discomfort_rate": -1, "distance_travelled": -1, "simulation_time": -1,
+                "human_collision": -1, "max_steps_reached": -1, "cumulative_reward": +1,
+                "success": +1, "idle_time": -1, "personal_space_compliance": +1}
+
+
+def dominated_by(means: Any, directions: dict[str, int] | None = None) -> dict[str, list[str]]:
+    """Pareto check over methods: for each row of ``means`` (a DataFrame, one row per
+    method, one column per metric), the methods at least as good on every metric and
+    better on one. An empty list means the method is non-dominated."""
+    directions = directions or NINE_METRICS
+    signed = means[list(directions)].astype(float) * np.array(list(directions.values()))
+    out: dict[str, list[str]] = {}
+    for a, ra in signed.iterrows():
+        out[a] = [b for b, rb in signed.iterrows()
+                  if b != a and (rb >= ra).all() and (rb > ra).any()]
+    return out

@@ -1,0 +1,262 @@
+"""Next-state prediction in SocNavGym-v1 (thesis §6.4.8–6.4.9, Table 6.9, Fig 6.14).
+
+A predictor reads ``context`` steps of ``[observation, action]`` (the 34-D robot-frame
+observation of four humans, a table and a plant, and the one-hot discrete action taken
+from it) and outputs the next observation. Decisions:
+
+- **What is predicted**: the *change*. :class:`NextObs` standardises the inputs, scales
+  the network's output by the spread of the one-step change and adds it to the last
+  observation: zero output is the persistence forecast, and what never changes in
+  training (object sizes, masks) stays fixed.
+- **Models**: the FallingBall predictors of Table 6.3 at hidden 128 (§6.4.8) with
+  ``layers`` layers (1 by default; the thesis gives no count). CGLSTM is the author's
+  ``fallingball`` layer, read at its last step only, so its use of ``c_T`` leaks nothing;
+  ``cglstm_cell`` is the causal cell.
+- **k steps ahead**: autoregressive, fed its own predicted observations with the
+  *recorded* actions of the test episode (the robot's choice, not a thing to predict); the
+  window slides, so the model always reads ``context`` steps.
+- **Errors**: MAE and MSE over the 24 components that change (heading, goal, humans,
+  object positions); the constant sizes and masks are left out.
+- **Caching**: a trained model is kept under the checkpoint folder, keyed by its settings,
+  the dataset's key and a hash of :data:`TRAINING_SOURCES` (not the env's code: the
+  dataset's key decides when episodes are regenerated); a killed run resumes its epoch.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from thesis_lib.cache import locked, sources_hash
+from thesis_lib.data.socnav_rollouts import Rollouts
+from thesis_lib.envs.socnav import SocNavConfig
+from thesis_lib.models import (
+    CGLSTM,
+    GRU,
+    LSTM,
+    CGLSTMFallingBall,
+    EncoderTransformer,
+    PerStep,
+    count_parameters,
+)
+from thesis_lib.outputs import atomic_write, write_json
+from thesis_lib.training import History, batches, fit
+
+KS = (1, 3, 5, 10)
+MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
+DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Encoder Transformer",
+           "cglstm": "CGLSTM", "cglstm_cell": "CGLSTM (causal cell)"}
+DEFAULTS = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3,
+            "patience": None, "val_share": 0.1}
+#: What a trained model depends on (paths under src/thesis_lib).
+TRAINING_SOURCES = ("socnav_prediction.py", "training.py", "models", "data/socnav_rollouts.py")
+
+
+def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
+    """Indices of the observation that can change within an episode: heading, goal, the
+    human slots and (in the robot frame) the object positions; not sizes or masks."""
+    m = cfg.max_humans
+    idx = list(range(4 + 4 * m))
+    if cfg.robot_view:
+        idx += [4 + 4 * m + 4 * j + i for j in range(cfg.n_objects) for i in (0, 1)]
+    return np.asarray(idx)
+
+
+def predictor(name: str, input_size: int, obs_size: int, hidden: int = 128,
+              layers: int = 1) -> nn.Module:
+    """``name`` as a sequence model ``[B, T, input_size] → [B, T, obs_size]``."""
+    if name == "cglstm":
+        return CGLSTMFallingBall(input_size, hidden, obs_size, num_layers=layers)
+    body = {"lstm": lambda: LSTM(input_size, hidden, num_layers=layers, xavier=True),
+            "gru": lambda: GRU(input_size, hidden, num_layers=layers),
+            "transformer": lambda: EncoderTransformer(input_size, hidden, num_layers=layers,
+                                                      nhead=4, causal=True, max_len=256),
+            "cglstm_cell": lambda: CGLSTM(input_size, hidden)}
+    if name not in body:
+        raise ValueError(f"unknown SocNavGym predictor {name!r}; valid: {', '.join(MODELS)}")
+    return PerStep(body[name](), obs_size)
+
+
+class NextObs(nn.Module):
+    """Window ``[B, T, obs + action]`` → next observation ``[B, obs]``: the last
+    observation plus the change the body predicts at the last step (``body=None``: no
+    change, the persistence baseline).
+
+    The body reads standardised inputs and its output is scaled by the spread of the
+    one-step change (statistics of the training windows, kept as buffers; see
+    :func:`scales`): components that never change in training (sizes, masks) stay fixed."""
+
+    def __init__(self, body: nn.Module | None, obs_size: int, input_size: int | None = None):
+        super().__init__()
+        self.body, self.obs_size = body, obs_size
+        n = input_size or obs_size
+        self.register_buffer("in_mean", torch.zeros(n))
+        self.register_buffer("in_std", torch.ones(n))
+        self.register_buffer("delta_std", torch.ones(obs_size))
+
+    def forward(self, x: Tensor) -> Tensor:
+        last = x[:, -1, :self.obs_size]
+        if self.body is None:
+            return last
+        z = (x - self.in_mean) / self.in_std
+        return last + self.body(z)[0][:, -1] * self.delta_std
+
+
+def scales(x: Tensor, y: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Input mean and spread (1 where constant) and the spread of the change, from
+    training windows ``x [m, T, obs + action]`` and their next observations ``y [m, obs]``."""
+    flat = x.reshape(-1, x.shape[-1])
+    std = flat.std(0)
+    delta = y - x[:, -1, :y.shape[-1]]
+    return flat.mean(0), torch.where(std > 1e-6, std, torch.ones_like(std)), delta.std(0)
+
+
+@dataclass
+class Trained:
+    model: NextObs
+    history: History
+    params: int
+    key: str
+
+
+def split(data: Rollouts, val_share: float = 0.1, min_length: int = 1
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Train, validation and test episodes: the dataset's test split, and ``val_share``
+    of its training episodes (drawn, seeded by the dataset, among those of at least
+    ``min_length`` steps) for early stopping."""
+    train_eps, test_eps = data.split()
+    lengths = np.bincount(data.episode, minlength=data.n_episodes)
+    rng = np.random.default_rng([data.spec.seed, 3])
+    order = rng.permutation(train_eps)
+    order = order[lengths[order] >= min_length]
+    val = order[:max(1, round(val_share * len(train_eps)))]
+    return np.setdiff1d(train_eps, val), np.sort(val), test_eps
+
+
+def _mae(pred: Tensor, target: Tensor) -> Tensor:
+    return (pred - target).abs().mean()
+
+
+def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
+          device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
+    """Train ``name`` on one-step windows of ``data``'s training episodes.
+
+    ``settings``: ``epochs`` and any of :data:`DEFAULTS` (``patience=None``: no early
+    stopping). With ``checkpoint_dir`` the finished model is kept (and read back by any
+    later call with the same settings) and a killed run resumes from its last epoch."""
+    s = {**DEFAULTS, **settings}
+    blob = [name, seed, data.spec.key(), sorted(s.items()), sources_hash(*TRAINING_SOURCES)]
+    key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
+    obs = data.obs.shape[1]
+    torch.manual_seed(seed)
+    n_in = obs + data.actions.shape[1]
+    model = NextObs(predictor(name, n_in, obs, s["hidden"], s["layers"]), obs, n_in)
+    if checkpoint_dir is None:
+        return Trained(model, _fit(model, seed, data, s, device, None, progress),
+                       count_parameters(model), key)
+    stem = Path(checkpoint_dir) / f"socnav-{name}-s{seed}-{key}"
+    with locked(stem.with_suffix(".lock")):
+        if not stem.with_suffix(".pt").exists():
+            _fit(model, seed, data, s, device, stem, progress)
+    saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
+    model.load_state_dict(saved["model"])
+    return Trained(model.to(device), saved["history"], count_parameters(model), key)
+
+
+def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str, stem: Path | None,
+         progress) -> History:
+    train_eps, val_eps, _ = split(data, s["val_share"], s["context"])
+    xt, yt = (torch.from_numpy(a) for a in data.windows(s["context"], train_eps))
+    xv, yv = (torch.from_numpy(a) for a in data.windows(s["context"], val_eps))
+    yt, yv = yt[:, -1], yv[:, -1]
+    for buf, value in zip(("in_mean", "in_std", "delta_std"), scales(xt, yt), strict=True):
+        getattr(model, buf).copy_(value)
+
+    def epoch_batches(epoch: int):
+        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
+        return batches(xt, yt, s["batch_size"], shuffle=True, generator=g)
+
+    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
+    hist = fit(model, epoch_batches, lambda: batches(xv, yv, 1024), nn.functional.mse_loss,
+               _mae, epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
+               patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
+    if stem is not None:
+        state = {"model": model.state_dict(), "history": hist}
+        atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
+        write_json(stem.with_suffix(".json"), {"train_seconds": hist.train_seconds,
+                                               "epochs_run": len(hist.train_loss)})
+        ckpt.unlink(missing_ok=True)
+    return hist
+
+
+def test_windows(data: Rollouts, context: int, horizon: int = max(KS),
+                 episodes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Windows of ``context + horizon - 1`` steps from the test episodes (or
+    ``episodes``): inputs ``[m, n, obs + action]`` and next observations ``[m, n, obs]``.
+    The first ``context`` inputs are the context; the later ones carry the recorded
+    actions of the rollout; ``y[:, context + k - 2]`` is the state ``k`` steps ahead."""
+    eps = data.split()[1] if episodes is None else episodes
+    return data.windows(context + horizon - 1, eps)
+
+
+@torch.no_grad()
+def rollout(model: nn.Module, context: Tensor, actions: Tensor) -> Tensor:
+    """``1 + len(actions)`` autoregressive predictions ``[B, k, obs]`` from ``context``
+    ``[B, T, obs + action]``: each prediction is appended with the next recorded action
+    ``actions[:, i]`` (``[B, k - 1, action]``) and the window slides by one step."""
+    model.eval()
+    seq, out = context, []
+    for i in range(actions.shape[1] + 1):
+        nxt = model(seq)
+        out.append(nxt)
+        if i < actions.shape[1]:
+            step = torch.cat([nxt, actions[:, i]], dim=-1)[:, None]
+            seq = torch.cat([seq[:, 1:], step], dim=1)
+    return torch.stack(out, dim=1)
+
+
+def rollout_windows(model: nn.Module, x: np.ndarray | Tensor, obs_size: int, context: int,
+                    horizon: int, device: str = "cpu") -> Tensor:
+    """Predictions ``[m, horizon, obs]`` for :func:`test_windows` inputs ``x``."""
+    x = torch.as_tensor(x, device=device)
+    return rollout(model, x[:, :context], x[:, context:context + horizon - 1, obs_size:])
+
+
+def k_step_errors(model: nn.Module, x: np.ndarray, y: np.ndarray, context: int,
+                  components: Sequence[int] | None = None, ks: Sequence[int] = KS,
+                  device: str = "cpu") -> list[dict[str, Any]]:
+    """MAE and MSE ``k`` steps ahead (autoregressive, recorded actions) over
+    ``components`` of the observation (all when ``None``)."""
+    preds = rollout_windows(model, x, y.shape[-1], context, max(ks), device).cpu().numpy()
+    cols = slice(None) if components is None else np.asarray(components)
+    rows = []
+    for k in ks:
+        err = (preds[:, k - 1] - y[:, context + k - 2])[:, cols]
+        rows.append({"k": k, "mae": float(np.abs(err).mean()), "mse": float((err ** 2).mean())})
+    return rows
+
+
+def prediction_seconds(models: Mapping[str, nn.Module], input_size: int, context: int = 8,
+                       min_run_time: float = 0.5, threads: int = 1) -> dict[str, float]:
+    """Median seconds per prediction call (one window ``[1, context, input_size]``), as
+    :func:`thesis_lib.next_state.prediction_seconds` times them: all models in the same
+    process, interleaved twice, fastest kept; on the CPU (the models are moved there)."""
+    from torch.utils import benchmark
+
+    x = torch.zeros(1, context, input_size)
+    best = dict.fromkeys(models, float("inf"))
+    for _ in range(2):
+        for name, m in models.items():
+            m = m.cpu().eval()
+            with torch.inference_mode():
+                t = benchmark.Timer("m(x)", globals={"m": m, "x": x}, num_threads=threads)
+                best[name] = min(best[name], t.blocked_autorange(min_run_time=min_run_time).median)
+    return best

@@ -1,0 +1,71 @@
+"""Chapter 5's experiment plumbing: settings per agent, the agent cache, the test tables and
+the Pareto check."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+import torch
+
+from thesis_lib.agents import world_model_agents as W
+from thesis_lib.envs.socnav import SOCNAV_V1
+from thesis_lib.envs.socnav.metrics import NINE_METRICS, dominated_by
+from thesis_lib.world_models import VAE, LSTMWorldModel
+from thesis_lib.world_models.latent import WorldModel
+
+PRESET = {"agent": {"steps": 120, "learning_starts": 32, "train_freq": 4}}
+
+
+def test_hyperparameters_follow_the_author_per_model():
+    base = W.hyperparameters("vanilla")
+    assert base["gamma"] == 0.99 and base["policy_kwargs"]["net_arch"] == [512, 128]
+    maspm = W.hyperparameters("maspm", net_arch=(128, 128))
+    assert maspm["gamma"] == 0.98 and maspm["policy_kwargs"]["net_arch"] == [128, 128]
+    two = W.hyperparameters("2stepahead")
+    assert two["policy_kwargs"]["optimizer_class"] is torch.optim.AdamW
+    assert W.hyperparameters("maspm", use_author_overrides=False)["gamma"] == 0.99
+
+
+def test_agents_are_cached_by_input_trunk_seed_and_world_model(tmp_path, monkeypatch):
+    torch.manual_seed(0)
+    wm = WorldModel(VAE(SOCNAV_V1.obs_size).eval(), LSTMWorldModel(16).eval())
+    wm.lstm_run = type("Run", (), {"key": "abc"})()
+    paths = {W.checkpoint(b, wm, s, tmp_path, arch) for b in ("vanilla", "maspm")
+             for s in (0, 1) for arch in ((512, 128), (128, 128))}
+    assert len(paths) == 8
+    assert "wmabc" in W.checkpoint("maspm", wm, 0, tmp_path).name
+    assert "wmnone" in W.checkpoint("vanilla", wm, 0, tmp_path).name  # needs no model
+
+    model = W.train_agent("maspm", wm, PRESET, 0, tmp_path)
+    assert model.num_timesteps >= 120 and W.training_seconds("maspm", wm, 0, tmp_path) > 0
+    curve = W.training_curve("maspm", wm, 0, tmp_path)
+    assert list(curve.columns) == ["step", "return", "length", "outcome"]
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("a trained agent must be loaded, not retrained")
+
+    monkeypatch.setattr("stable_baselines3.dqn.dqn.DQN.learn", no_training)
+    again = W.train_agent("maspm", wm, PRESET, 0, tmp_path)
+    obs = torch.zeros(1, 80)
+    with torch.no_grad():
+        assert torch.equal(model.q_net(obs), again.q_net(obs))
+    with pytest.raises(ValueError, match="unknown agent input"):
+        W.train_agent("dreamer", wm, PRESET, 0, tmp_path)
+
+
+def test_evaluation_tables_have_the_nine_metrics_per_episode():
+    table = W.evaluate_controller("SFM", 3)
+    assert len(table) == 3 and set(NINE_METRICS) <= set(table.columns)
+    assert (table["agent"] == "SFM").all()
+    assert table["outcome"].notna().all()
+    with pytest.raises(ValueError, match="unknown controller"):
+        W.evaluate_controller("joystick", 1)
+
+
+def test_pareto_check():
+    means = pd.DataFrame({"success": [0.9, 0.5, 0.9], "human_collision": [0.1, 0.3, 0.05]},
+                         index=["a", "b", "c"])
+    dirs = {"success": +1, "human_collision": -1}
+    assert dominated_by(means, dirs) == {"a": ["c"], "b": ["a", "c"], "c": []}
+    tie = pd.DataFrame({"success": [0.5, 0.5]}, index=["x", "y"])
+    assert dominated_by(tie, {"success": +1}) == {"x": [], "y": []}  # equal is not better
