@@ -63,6 +63,55 @@ PRESETS: dict[str, dict[str, Preset]] = {
 }
 
 
+# ----- chapter 2: §2.5.1, SAC in the world and the robot frame -------------------------
+#: SAC env steps per frame and seed (the same for both frames), SB3's ``learning_starts``,
+#: greedy test episodes per trained model, steps between resumable checkpoints. The
+#: thesis counted episodes (100,000 and 3.5 million), out of reach here at ~50 steps/s.
+PRESETS["sec_2_5_1"] = {
+    "smoke": Preset(1, {"steps": 200, "learning_starts": 100, "test_episodes": 3,
+                        "save_every": 100}),
+    "small": Preset(2, {"steps": 12_000, "learning_starts": 100, "test_episodes": 50,
+                        "save_every": 2_000}),
+    "full": Preset(3, {"steps": 1_000_000, "learning_starts": 100, "test_episodes": 500,
+                       "save_every": 50_000}),
+}
+
+# ----- chapter 2: the §2.6 world-model grid (and Figs 2.4/2.5) --------------------------
+#: Random-policy episodes per timestep; the LSTM world model's training (L1, Adam 6e-4,
+#: hidden 256) and the VAE's. ``max_windows`` caps the training windows per model.
+PRESETS["sec_2_6"] = {
+    "smoke": Preset(1, {"episodes": 8, "train": {"epochs": 1, "max_windows": 256},
+                        "vae": {"epochs": 1}}),
+    "small": Preset(2, {"episodes": 150, "train": {"epochs": 25, "patience": 4,
+                                                  "max_windows": 6_000},
+                        "vae": {"epochs": 20, "patience": 4}}),
+    "full": Preset(3, {"episodes": 1_000,  # §2.6: 1,000 episodes
+                       "train": {"epochs": 100, "patience": 10, "max_windows": None},
+                       "vae": {"epochs": 100, "patience": 10}}),
+}
+
+# ----- chapter 5: world models + Dueling DQN (§5.3, Figs 5.5-5.7) ----------------------
+#: One world model (VAE + LSTM on random-policy episodes) shared by the agents; each agent
+#: trains for ``steps`` env steps. The thesis trained 200,000 episodes (§5.3), far beyond
+#: ``full`` here. ``train_freq`` 4 at smoke/small (one update per 4 steps, 3x faster), 1
+#: (the workbook's reading of the author's code) at full.
+_CH5 = {
+    "smoke": {"world_model": {"episodes": 10, "vae": {"epochs": 1}, "lstm": {"epochs": 1}},
+              "agent": {"steps": 300, "learning_starts": 64, "train_freq": 4},
+              "test_episodes": 3, "smooth": 5},
+    "small": {"world_model": {"episodes": 200, "vae": {"epochs": 20, "patience": 4},
+                              "lstm": {"epochs": 15, "patience": 4}},
+              "agent": {"steps": 30_000, "learning_starts": 1_000, "train_freq": 4},
+              "test_episodes": 50, "smooth": 50},
+    "full": {"world_model": {"episodes": 1_000, "vae": {"epochs": 100, "patience": 10},
+                             "lstm": {"epochs": 100, "patience": 10}},
+             "agent": {"steps": 2_000_000, "learning_starts": 10_000, "train_freq": 1},
+             "test_episodes": 500, "smooth": 500},  # §5.3.2: 500 test episodes
+}
+_CH5_SEEDS = {"smoke": 1, "small": 2, "full": 3}
+for _id in ("sec_5_3", "fig_5_5", "figs_5_6_5_7"):
+    PRESETS[_id] = {b: Preset(_CH5_SEEDS[b], _CH5[b]) for b in BUDGETS}
+
 # ----- chapter 6: sequence-model benchmarks (Tables 6.2, 6.7, 6.8) --------------------------
 #: Table 6.2's settings (the thesis' full scale): hidden 128, batch 128, Adam 1e-3 for all.
 _THESIS_EPOCHS = {"mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
@@ -150,6 +199,22 @@ PRESETS["table_6_6"] = {
                   "train": {**_FB_TRAIN[b], "patience": None,
                             "epochs": {"smoke": 3, "small": 30, "full": 300}[b]}})
     for b in BUDGETS
+}
+
+# ----- chapter 6: SocNavGym next-state prediction (Table 6.9, Fig 6.14) -------------------
+#: Random-policy episodes of the four-human world (thesis_lib.data.socnav_rollouts), the
+#: training settings of thesis_lib.socnav_prediction (hidden 128, Adam 1e-3, early
+#: stopping: §6.4.8), seconds per timing round, and how many test windows the Fig 6.14
+#: overlap score averages over.
+_SN_COMMON = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3}
+PRESETS["table_6_9"] = {
+    "smoke": Preset(1, {"episodes": 20, "train": {**_SN_COMMON, "epochs": 1, "patience": None},
+                        "bench_seconds": 0.05, "iou_windows": 32}),
+    "small": Preset(3, {"episodes": 250, "train": {**_SN_COMMON, "epochs": 30, "patience": 5},
+                        "bench_seconds": 0.5, "iou_windows": 256}),
+    "full": Preset(3, {"episodes": 1_000,  # §2.6's dataset: 1,000 episodes
+                       "train": {**_SN_COMMON, "epochs": 100, "patience": 10},
+                       "bench_seconds": 1.0, "iou_windows": 1_024}),
 }
 
 

@@ -146,9 +146,34 @@ REGISTRY = Registry((
         "The reward along a scripted drive to the goal, for each reward function", "§2.5",
     ),
     Artefact(
+        "sec_2_5_1", "ch2_sec_2_5_1_sac_frames.ipynb",
+        "SAC with the simple reward: world-frame against robot-frame observations", "§2.5.1",
+        data=(_THESIS + "prose_sac_rewards.csv",),
+    ),
+    Artefact(
+        "sec_2_6", "ch2_sec_2_6_timestep_window.ipynb",
+        "Timestep × window of the LSTM world model; the VAE (Fig 2.4) and a next state "
+        "(Fig 2.5)", "§2.6", data=(_THESIS + "prose_timestep_window_loss.csv",),
+    ),
+    Artefact(
         "table_4_1", "ch4_table_4_1_algorithms.ipynb",
         "The RL algorithms of the thesis: model type and policy type", "§4.6",
         data=(_THESIS + "table_4_1.csv",),
+    ),
+    Artefact(
+        "sec_5_3", "ch5_sec_5_3_trunk_comparison.ipynb",
+        "Dueling DQN trunk 128-128 vs 512-128: final reward and time per episode", "§5.3",
+        data=(_THESIS + "prose_world_model_rewards.csv",),
+    ),
+    Artefact(
+        "fig_5_5", "ch5_fig_5_5_training_curves.ipynb",
+        "Training curves of the five chapter-5 agents (Dueling DQN and world-model inputs)",
+        "§5.3.1", data=(_THESIS + "prose_world_model_rewards.csv",),
+    ),
+    Artefact(
+        "figs_5_6_5_7", "ch5_figs_5_6_5_7_test_metrics.ipynb",
+        "The nine test metrics of the agents and the scripted robots, and a Pareto check",
+        "§5.3.2",
     ),
     Artefact(
         "table_6_1", "ch6_table_6_1_parameters.ipynb",
@@ -216,6 +241,17 @@ REGISTRY = Registry((
         "FallingBall long run without early stopping: final loss and wall-clock", "§6.4.2",
         data=(_THESIS + "table_6_6.csv", _THESIS + "prose_fallingball_long_run.csv"),
         params=(_FB_MODELS_PARAM, _BALANCE),
+    ),
+    Artefact(
+        "table_6_9", "ch6_table_6_9_socnav_prediction.ipynb",
+        "SocNavGym next-state prediction: MAE at k = 1, 3, 5, 10 and time per prediction "
+        "(Table 6.9), and the overlay of Fig 6.14", "§6.4.8–6.4.9",
+        data=(_THESIS + "table_6_9.csv", _THESIS + "prose_socnavgym_prediction.csv"),
+        params=(Param("models", "str_list", ["lstm", "gru", "transformer", "cglstm",
+                                             "cglstm_cell"],
+                      "SocNavGym predictors: the Table 6.9 four and 'cglstm_cell' (the causal "
+                      "cell, an extra row).",
+                      choices=("lstm", "gru", "transformer", "cglstm", "cglstm_cell")),),
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
