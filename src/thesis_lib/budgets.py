@@ -218,6 +218,29 @@ PRESETS["table_6_9"] = {
 }
 
 
+# ----- chapter 7: window-slide study (Figs 7.5 / 7.6) -------------------------------------
+#: Transitions of LunarLander-v3 (continuous) from a behaviour policy ("random" or SB3 SAC
+#: trained for ``sac_steps`` with the rl-zoo hyper-parameters below), split by episode;
+#: then one causal-CGLSTM predictor per window, same updates and batches for all
+#: (thesis_lib.agents.window_study). ``patience``: early stopping in validation rounds.
+_SAC_ZOO = {"learning_rate": 7.3e-4, "batch_size": 256, "tau": 0.01, "learning_starts": 1_000}
+_WS_COMMON = {"windows": (16, 32, 64), "hidden": 64, "learning_rate": 1e-3}
+PRESETS["figs_7_5_7_6"] = {
+    "smoke": Preset(1, {**_WS_COMMON, "behaviour": "random", "sac_steps": 0, "sac": {},
+                        "train_episodes": 20, "val_episodes": 5, "updates": 150,
+                        "batch_size": 32, "eval_every": 25, "val_windows": 256,
+                        "patience": None}),
+    "small": Preset(2, {**_WS_COMMON, "behaviour": "sac", "sac_steps": 5_000, "sac": _SAC_ZOO,
+                        "train_episodes": 40, "val_episodes": 10, "updates": 1_500,
+                        "batch_size": 64, "eval_every": 50, "val_windows": 512,
+                        "patience": 10}),
+    "full": Preset(3, {**_WS_COMMON, "behaviour": "sac", "sac_steps": 200_000,
+                       "sac": {**_SAC_ZOO, "learning_starts": 10_000},
+                       "train_episodes": 400, "val_episodes": 100, "updates": 20_000,
+                       "batch_size": 64, "eval_every": 100, "val_windows": 2_048,
+                       "patience": 20}),
+}
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

@@ -254,6 +254,12 @@ REGISTRY = Registry((
                       choices=("lstm", "gru", "transformer", "cglstm", "cglstm_cell")),),
     ),
     Artefact(
+        "figs_7_5_7_6", "ch7_figs_7_5_7_6_window_size.ipynb",
+        "CGLSTM predictor training and validation loss for window slides 16, 32 and 64 "
+        "(LunarLander)", "§7.4.1",
+        data=(_THESIS + "prose_horizon_preliminary.csv",),
+    ),
+    Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
         "Entropy ranges mapped to prediction horizons", "§7.3.2",
         data=(_THESIS + "table_7_1.csv",),
