@@ -241,6 +241,38 @@ PRESETS["figs_7_5_7_6"] = {
                        "patience": 20}),
 }
 
+# ----- chapter 7: adaptive vs fixed horizon (Figs 7.7 / 7.8) ------------------------------
+#: SAC + CGLSTM on LunarLander-v3 (continuous), one run per horizon rule (set A, set B,
+#: fixed 8), same seeds and steps (thesis_lib.agents.adaptive_sac). ``predictor``,
+#: ``trainer``, ``wrapper`` and ``sac`` are keyword arguments of SequencePredictor,
+#: PredictorTrainer, PredictiveHorizonWrapper and SB3's SAC. ``full``: the thesis' 500k
+#: steps, batch 64 and hidden 256 (§7.4); rl-zoo values for the rest.
+_AH_WRAPPER = {"n_candidates": 4, "noise_std": 0.1}
+PRESETS["figs_7_7_7_8"] = {
+    "smoke": Preset(1, {"steps": 300, "fixed_horizon": 8, "smooth": 2,
+                        "predictor": {"window": 8, "hidden": 8},
+                        "trainer": {"train_every": 20, "gradient_steps": 2, "batch_size": 16,
+                                    "learning_starts": 100},
+                        "wrapper": {**_AH_WRAPPER, "min_train_steps": 2},
+                        "sac": {"learning_starts": 100, "batch_size": 32,
+                                "policy_kwargs": {"net_arch": [32, 32]}}}),
+    "small": Preset(1, {"steps": 5_000, "fixed_horizon": 8, "smooth": 5,
+                        "predictor": {"window": 32, "hidden": 32},
+                        "trainer": {"train_every": 10, "gradient_steps": 5, "batch_size": 64,
+                                    "learning_starts": 500},
+                        "wrapper": {**_AH_WRAPPER, "min_train_steps": 20},
+                        "sac": {**_SAC_ZOO, "learning_starts": 500,
+                                "policy_kwargs": {"net_arch": [64, 64]}}}),
+    "full": Preset(1, {"steps": 500_000, "fixed_horizon": 8, "smooth": 20,
+                       "predictor": {"window": 32, "hidden": 256},
+                       "trainer": {"train_every": 10, "gradient_steps": 10, "batch_size": 64,
+                                   "learning_starts": 10_000},
+                       "wrapper": {**_AH_WRAPPER, "min_train_steps": 100},
+                       "sac": {**_SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
+                               "policy_kwargs": {"net_arch": [256, 256]}}}),
+}
+
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

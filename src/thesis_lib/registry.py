@@ -260,6 +260,12 @@ REGISTRY = Registry((
         data=(_THESIS + "prose_horizon_preliminary.csv",),
     ),
     Artefact(
+        "figs_7_7_7_8", "ch7_figs_7_7_7_8_adaptive_horizon.ipynb",
+        "SAC + CGLSTM on LunarLander: adaptive horizon sets A vs B (Fig 7.7), adaptive B vs "
+        "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
+        data=(_THESIS + "prose_horizon_preliminary.csv",),
+    ),
+    Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
         "Entropy ranges mapped to prediction horizons", "§7.3.2",
         data=(_THESIS + "table_7_1.csv",),

@@ -1,0 +1,193 @@
+"""Train SB3 SAC on a :class:`PredictiveHorizonWrapper`, logging what the horizon rule did.
+
+    result = train_adaptive_sac(AdaptiveHorizon(SET_B), steps=5_000, seed=0,
+                                checkpoint=run.checkpoints / "set_b_seed0.zip")
+    result.episodes   # one row per training episode: step, return, length, wall_s, horizons
+    result.steps      # one row per env step: step, wall_s, horizon, entropy
+
+One run = the wrapper (holding a fresh :class:`SequencePredictor`), SAC built on it and
+attached to it, and two callbacks: :class:`PredictorTrainer` (online predictor training)
+and :class:`RunRecorder` (per-step horizon/entropy and wall time, per-episode return).
+
+Beside ``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
+(the settings and the measured times; any difference in the settings retrains from
+scratch), ``<name>_episodes.csv`` and ``<name>_steps.csv``. A finished run with the same
+settings is loaded instead of retrained. There is no mid-run resume: a killed run restarts.
+
+Wall time is measured from the start of ``learn`` (SAC updates, predictor training and the
+wrapper's look-ahead included), with ``time.perf_counter``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+
+from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
+from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor, predictor_path
+from thesis_lib.outputs import atomic_write, write_json
+
+ENV_ID = "LunarLander-v3"
+ENV_KWARGS: Mapping[str, Any] = {"continuous": True}
+#: Settings of the predictor, its online trainer and the wrapper, when not given.
+PREDICTOR = {"window": 32, "hidden": 64, "cell": "cglstm", "target": "delta"}
+TRAINER = {"train_every": 10, "gradient_steps": 10, "batch_size": 64, "learning_rate": 1e-3,
+           "learning_starts": 0}
+WRAPPER = {"n_candidates": 4, "noise_std": 0.1, "min_train_steps": 0}
+
+
+class RunRecorder(BaseCallback):
+    """Per env step: wall time, the horizon and entropy the wrapper used for the new
+    observation (``info["horizon"]``, 0 while it is not predicting); per finished episode:
+    return, length, wall time and the mean horizon/entropy over its steps."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.t0 = 0.0
+        self.step_rows: list[tuple[int, float, int, float]] = []
+        self.episode_rows: list[dict[str, Any]] = []
+        self._ret, self._len, self._first = 0.0, 0, 0
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        wall = time.perf_counter() - self.t0
+        info = self.locals["infos"][0]
+        self.step_rows.append((self.num_timesteps, wall, int(info.get("horizon", 0)),
+                               float(info.get("entropy", np.nan))))
+        self._ret += float(np.asarray(self.locals["rewards"]).reshape(-1)[0])
+        self._len += 1
+        if bool(np.asarray(self.locals["dones"]).reshape(-1)[0]):
+            h = np.array([r[2] for r in self.step_rows[self._first:]], dtype=float)
+            e = np.array([r[3] for r in self.step_rows[self._first:]], dtype=float)
+            used = h > 0
+            self.episode_rows.append({
+                "episode": len(self.episode_rows) + 1, "step": self.num_timesteps,
+                "return": self._ret, "length": self._len, "wall_s": wall,
+                "horizon_mean": h[used].mean() if used.any() else np.nan,
+                "entropy_mean": np.nanmean(e) if np.isfinite(e).any() else np.nan})
+            self._ret, self._len, self._first = 0.0, 0, len(self.step_rows)
+        return True
+
+    def steps_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(self.step_rows, columns=["step", "wall_s", "horizon", "entropy"])
+
+    def episodes_frame(self) -> pd.DataFrame:
+        cols = ["episode", "step", "return", "length", "wall_s", "horizon_mean",
+                "entropy_mean"]
+        return pd.DataFrame(self.episode_rows, columns=cols)
+
+
+@dataclass
+class AdaptiveRun:
+    """A trained (or loaded) run and its logs."""
+
+    model: SAC
+    predictor: SequencePredictor
+    episodes: pd.DataFrame
+    steps: pd.DataFrame
+    meta: dict[str, Any]
+    loaded: bool  # True when read from the checkpoint rather than trained now
+
+    @property
+    def train_seconds(self) -> float:
+        return float(self.meta["train_seconds"])
+
+    @property
+    def predictor_ms_per_step(self) -> float:
+        """Mean wall time of the wrapper's look-ahead (candidates + rollouts) per step."""
+        return float(self.meta["predictor_ms_per_step"])
+
+    def horizon_usage(self) -> dict[int, float]:
+        """Fraction of predicted steps that used each horizon (0 = not predicting, left
+        out)."""
+        h = self.steps["horizon"]
+        h = h[h > 0]
+        return (h.value_counts(normalize=True).sort_index().to_dict() if len(h) else {})
+
+
+def _files(checkpoint: Path) -> dict[str, Path]:
+    stem = checkpoint.name.removesuffix(".zip")
+    return {"model": checkpoint.with_name(stem + ".zip"),
+            "predictor": predictor_path(checkpoint),
+            "meta": checkpoint.with_name(stem + ".json"),
+            "episodes": checkpoint.with_name(stem + "_episodes.csv"),
+            "steps": checkpoint.with_name(stem + "_steps.csv")}
+
+
+def make_env(env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> gym.Env:
+    return gym.make(env_id, **dict(env_kwargs))
+
+
+def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
+                       checkpoint: str | Path, *, env_id: str = ENV_ID,
+                       env_kwargs: Mapping[str, Any] = ENV_KWARGS,
+                       predictor: Mapping[str, Any] | None = None,
+                       trainer: Mapping[str, Any] | None = None,
+                       wrapper: Mapping[str, Any] | None = None,
+                       sac: Mapping[str, Any] | None = None, device: str = "cpu",
+                       force: bool = False) -> AdaptiveRun:
+    """SAC + CGLSTM with horizon ``rule`` for ``steps`` env steps, or the finished run.
+
+    ``predictor`` / ``trainer`` / ``wrapper`` override :data:`PREDICTOR` / :data:`TRAINER` /
+    :data:`WRAPPER` (keyword arguments of :class:`SequencePredictor`,
+    :class:`PredictorTrainer` and :class:`PredictiveHorizonWrapper`); ``sac`` goes to SB3's
+    ``SAC`` (``policy`` defaults to ``"MlpPolicy"``, ``buffer_size`` to ``steps``)."""
+    checkpoint = Path(checkpoint)
+    files = _files(checkpoint)
+    pred_kw = {**PREDICTOR, **(predictor or {})}
+    train_kw = {**TRAINER, **(trainer or {})}
+    wrap_kw = {**WRAPPER, **(wrapper or {})}
+    # deep copies: SB3 writes into policy_kwargs, which would change the caller's settings
+    sac_kw = copy.deepcopy({"policy": "MlpPolicy", "buffer_size": steps, **(sac or {})})
+    settings = json.loads(json.dumps(
+        {"rule": repr(rule), "steps": steps, "seed": seed, "env_id": env_id,
+         "env_kwargs": dict(env_kwargs), "predictor": pred_kw, "trainer": train_kw,
+         "wrapper": wrap_kw, "sac": sac_kw}, default=str))
+    if not force and all(p.exists() for p in files.values()):
+        meta = json.loads(files["meta"].read_text())
+        if meta.get("settings") == settings:
+            env = PredictiveHorizonWrapper(make_env(env_id, env_kwargs),
+                                           SequencePredictor.load(files["predictor"]), rule,
+                                           seed=seed, **wrap_kw)
+            model = SAC.load(files["model"], env=env, device=device)
+            env.attach(model)
+            return AdaptiveRun(model, env.predictor, pd.read_csv(files["episodes"]),
+                               pd.read_csv(files["steps"]), meta, loaded=True)
+
+    base = make_env(env_id, env_kwargs)
+    pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
+                             **pred_kw)
+    env = PredictiveHorizonWrapper(base, pred, rule, seed=seed, **wrap_kw)
+    model = SAC(env=env, seed=seed, device=device, verbose=0, **copy.deepcopy(sac_kw))
+    env.attach(model)
+    callback = PredictorTrainer(pred, seed=seed, **train_kw)
+    recorder = RunRecorder()
+    t0 = time.perf_counter()
+    model.learn(steps, callback=[callback, recorder])
+    train_seconds = time.perf_counter() - t0
+    meta = {"settings": settings, "train_seconds": train_seconds,
+            "predictor_seconds": env.timing.total_s, "predicted_steps": env.timing.steps,
+            "predictor_ms_per_step": 1e3 * env.timing.per_step_s,
+            "predictor_updates": int(pred.n_updates),
+            "predictor_final_loss": callback.losses[-1] if callback.losses else None,
+            "horizon_counts": {str(k): v for k, v in sorted(env.horizon_counts.items())}}
+    episodes, step_log = recorder.episodes_frame(), recorder.steps_frame()
+    atomic_write(files["model"], model.save)
+    atomic_write(files["predictor"], pred.save)
+    atomic_write(files["episodes"], lambda p: episodes.to_csv(p, index=False))
+    atomic_write(files["steps"], lambda p: step_log.to_csv(p, index=False))
+    write_json(files["meta"], meta)  # last: its presence marks a finished run
+    return AdaptiveRun(model, pred, episodes, step_log, meta, loaded=False)
