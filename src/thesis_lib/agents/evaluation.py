@@ -1,0 +1,94 @@
+"""Chapter 7's evaluation harness (thesis §7.5, Tables 7.3–7.6): greedy test episodes of
+any agent with a ``predict(obs, deterministic=True)`` face, per-episode rows, and the
+table's summary.
+
+Success (spec decision): in ``LunarLander-v3``, the episode ends with the lander at rest
+(gymnasium's terminal +100 landing reward, not a crash or leaving the screen); in the
+social-navigation envs, ``info["outcome"] == "success"``. Observation noise (σ = 0.085 for
+the thesis' noisy LunarLander tables) is added at test time only, by
+:class:`ObservationNoise`, from its own seeded generator.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+
+from thesis_lib import metrics
+
+LANDED_REWARD = 100.0  # gymnasium's LunarLander reward when the lander comes to rest
+
+
+class ObservationNoise(gym.ObservationWrapper):
+    """Adds ``N(0, std²)`` to every observation; the generator is reseeded on
+    ``reset(seed=...)``, so a noisy evaluation is reproducible."""
+
+    def __init__(self, env: gym.Env, std: float):
+        super().__init__(env)
+        if not std >= 0:
+            raise ValueError(f"noise std must be >= 0, got {std}")
+        self.std, self.rng = float(std), np.random.default_rng()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self.rng = np.random.default_rng([seed, 7])
+        return super().reset(seed=seed, options=options)
+
+    def observation(self, observation):
+        noisy = observation + self.rng.normal(0.0, self.std, np.shape(observation))
+        return noisy.astype(np.asarray(observation).dtype)
+
+
+def succeeded(reward: float, terminated: bool, info: dict[str, Any]) -> bool:
+    """Whether an episode that just ended was a success (see the module docstring)."""
+    if "outcome" in info:
+        return info["outcome"] == "success"
+    return bool(terminated and reward == LANDED_REWARD)
+
+
+def evaluate(model, env: gym.Env, episodes: int, seed: int, noise_std: float = 0.0,
+             deterministic: bool = True, **labels: Any) -> pd.DataFrame:
+    """``episodes`` greedy episodes (episode ``i`` reset with ``seed + i``), one row each:
+    ``labels``, episode, return, length, success, and the milliseconds per step spent in
+    the agent (``inference_ms``) and in the environment (``simulation_ms``)."""
+    if noise_std:
+        env = ObservationNoise(env, noise_std)
+    rows = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        ret, steps, infer, sim, done = 0.0, 0, 0.0, 0.0, False
+        while not done:
+            t0 = time.perf_counter()
+            action, _ = model.predict(obs, deterministic=deterministic)
+            t1 = time.perf_counter()
+            obs, reward, terminated, truncated, info = env.step(action)
+            sim += time.perf_counter() - t1
+            infer += t1 - t0
+            ret, steps, done = ret + float(reward), steps + 1, terminated or truncated
+        rows.append({**labels, "episode": i, "return": ret, "length": steps,
+                     "success": succeeded(float(reward), terminated, info),
+                     "inference_ms": 1e3 * infer / steps, "simulation_ms": 1e3 * sim / steps,
+                     "seconds": infer + sim})
+    return pd.DataFrame(rows)
+
+
+def summarise(episodes: pd.DataFrame) -> dict[str, float]:
+    """The columns of Tables 7.3–7.6 from per-episode rows: success rate (%), average
+    return, average successful path length, the Eq. 7.6 score, inference and simulation
+    ms per step, and the evaluation's total hours."""
+    rate = metrics.success_rate(episodes["success"])
+    path = metrics.average_successful_path_length(episodes["length"], episodes["success"])
+    weighted = (float(metrics.weighted_success_efficiency(rate, path))
+                if np.isfinite(path) else float("nan"))
+    steps = episodes["length"].sum()
+    return {"success_rate": rate, "average_return": metrics.average_return(episodes["return"]),
+            "average_successful_path_length": path, "weighted_score": weighted,
+            "inference_ms_per_step": float((episodes["inference_ms"] * episodes["length"]).sum()
+                                           / steps),
+            "simulation_ms_per_step": float((episodes["simulation_ms"] * episodes["length"])
+                                            .sum() / steps),
+            "evaluation_hours": float(episodes["seconds"].sum() / 3600)}
