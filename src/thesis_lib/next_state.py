@@ -32,8 +32,7 @@ from torch import Tensor, nn
 from thesis_lib.cache import locked, sources_hash
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
-from thesis_lib.outputs import atomic_write, write_json
-from thesis_lib.training import History, batches, fit
+from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
 
 KS = (1, 3, 5, 10)
 MODES = ("autoregressive", "direct")
@@ -116,20 +115,13 @@ def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: di
     n_val = max(1, int(round(s["val_fraction"] * len(w))))  # windows are already shuffled
     xv, yv, xt, yt = x[:n_val], y[:n_val], x[n_val:], y[n_val:]
 
-    def epoch_batches(epoch: int):
-        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
-        return batches(xt, yt, s["batch_size"], shuffle=True, generator=g)
-
     ckpt = stem.with_suffix(".ckpt") if stem is not None else None
-    hist = fit(model, epoch_batches, lambda: batches(xv, yv, 1024), nn.functional.mse_loss,
-               _mae, epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
+    hist = fit(model, seeded_batches(xt, yt, s["batch_size"], seed),
+               lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
+               epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
                patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
     if stem is not None:
-        state = {"model": model.state_dict(), "history": hist}
-        atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
-        write_json(stem.with_suffix(".json"), {"train_seconds": hist.train_seconds,
-                                               "epochs_run": len(hist.train_loss)})
-        ckpt.unlink(missing_ok=True)
+        keep_trained(stem, model, hist)
     return hist
 
 

@@ -47,8 +47,7 @@ from thesis_lib.models import (
     PerStep,
     count_parameters,
 )
-from thesis_lib.outputs import atomic_write, write_json
-from thesis_lib.training import History, batches, fit
+from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
 
 KS = (1, 3, 5, 10)
 MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
@@ -180,20 +179,13 @@ def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str, stem: 
     for buf, value in zip(("in_mean", "in_std", "delta_std"), scales(xt, yt), strict=True):
         getattr(model, buf).copy_(value)
 
-    def epoch_batches(epoch: int):
-        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
-        return batches(xt, yt, s["batch_size"], shuffle=True, generator=g)
-
     ckpt = stem.with_suffix(".ckpt") if stem is not None else None
-    hist = fit(model, epoch_batches, lambda: batches(xv, yv, 1024), nn.functional.mse_loss,
-               _mae, epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
+    hist = fit(model, seeded_batches(xt, yt, s["batch_size"], seed),
+               lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
+               epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
                patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
     if stem is not None:
-        state = {"model": model.state_dict(), "history": hist}
-        atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
-        write_json(stem.with_suffix(".json"), {"train_seconds": hist.train_seconds,
-                                               "epochs_run": len(hist.train_loss)})
-        ckpt.unlink(missing_ok=True)
+        keep_trained(stem, model, hist)
     return hist
 
 

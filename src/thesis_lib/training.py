@@ -17,7 +17,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.outputs import atomic_write
+from thesis_lib.outputs import atomic_write, write_json
 
 LossFn = Callable[[Tensor, Tensor], Tensor]
 Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]
@@ -44,6 +44,26 @@ def batches(x: Tensor, y: Tensor, batch_size: int, shuffle: bool = False,
     for i in range(0, n, batch_size):
         idx = order[i:i + batch_size]
         yield x[idx], y[idx]
+
+
+def seeded_batches(x: Tensor, y: Tensor, batch_size: int, seed: int) -> EpochBatches:
+    """Training batches of ``(x, y)``, reshuffled every epoch from ``seed`` and the epoch
+    number, so a resumed run sees the batches an uninterrupted one would."""
+    def make(epoch: int) -> Iterator[tuple[Tensor, Tensor]]:
+        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
+        return batches(x, y, batch_size, shuffle=True, generator=g)
+    return make
+
+
+def keep_trained(stem: Path, model: nn.Module, history: History, **meta) -> None:
+    """Store a finished model as ``<stem>.pt`` (weights and history) with ``<stem>.json``
+    (training time, epochs run and ``meta``), and drop its resume checkpoint
+    ``<stem>.ckpt``."""
+    state = {"model": model.state_dict(), "history": history}
+    atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
+    write_json(stem.with_suffix(".json"), {**meta, "train_seconds": history.train_seconds,
+                                           "epochs_run": len(history.train_loss)})
+    stem.with_suffix(".ckpt").unlink(missing_ok=True)
 
 
 @torch.no_grad()

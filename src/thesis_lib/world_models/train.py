@@ -21,8 +21,7 @@ import torch
 from torch import Tensor, nn
 
 from thesis_lib.cache import locked, sources_hash
-from thesis_lib.outputs import atomic_write, write_json
-from thesis_lib.training import History, batches, fit
+from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss
 
@@ -59,14 +58,7 @@ def _cached(kind: str, model: nn.Module, arrays: tuple[np.ndarray, ...], s: dict
     stem = Path(checkpoint_dir) / f"{kind}-s{seed}-{key}"
     with locked(stem.with_suffix(".lock")):
         if not stem.with_suffix(".pt").exists():
-            ckpt = stem.with_suffix(".ckpt")
-            hist = train(ckpt)
-            state = {"model": model.state_dict(), "history": hist}
-            atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
-            write_json(stem.with_suffix(".json"), {"settings": s, "seed": seed,
-                                                   "train_seconds": hist.train_seconds,
-                                                   "epochs_run": len(hist.train_loss)})
-            ckpt.unlink(missing_ok=True)
+            keep_trained(stem, model, train(stem.with_suffix(".ckpt")), settings=s, seed=seed)
     saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
     model.load_state_dict(saved["model"])
     return Trained(model, saved["history"], key)
@@ -76,13 +68,6 @@ def _split(n: int, val_fraction: float, seed: int) -> tuple[Tensor, Tensor]:
     order = torch.randperm(n, generator=torch.Generator().manual_seed(seed))
     n_val = max(1, int(round(val_fraction * n)))
     return order[n_val:], order[:n_val]
-
-
-def _epoch_batches(x: Tensor, y: Tensor, batch_size: int, seed: int):
-    def make(epoch: int):
-        g = torch.Generator().manual_seed(10_000 + 1_000 * seed + epoch)
-        return batches(x, y, batch_size, shuffle=True, generator=g)
-    return make
 
 
 def train_vae(obs: np.ndarray, *, seed: int = 0, settings: Mapping[str, Any] | None = None,
@@ -103,7 +88,7 @@ def train_vae(obs: np.ndarray, *, seed: int = 0, settings: Mapping[str, Any] | N
         return ((out[0] - target) ** 2).mean()
 
     def train(ckpt: Path | None) -> History:
-        return fit(model, _epoch_batches(x[tr], x[tr], s["batch_size"], seed),
+        return fit(model, seeded_batches(x[tr], x[tr], s["batch_size"], seed),
                    lambda: batches(x[va], x[va], 1024), loss, mse, epochs=s["epochs"],
                    lr=s["lr"], higher_is_better=False, patience=s["patience"],
                    device=device, checkpoint=ckpt, progress=progress)
@@ -151,7 +136,7 @@ def train_world_model(x: np.ndarray, y: np.ndarray, *, seed: int = 0,
         return ((out - target) ** 2).mean()
 
     def train(ckpt: Path | None) -> History:
-        return fit(net, _epoch_batches(xt[tr], yt[tr], s["batch_size"], seed),
+        return fit(net, seeded_batches(xt[tr], yt[tr], s["batch_size"], seed),
                    lambda: batches(xt[va], yt[va], 1024), nn.functional.l1_loss, mse,
                    epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
                    patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
