@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
 from thesis_lib.agents.evaluation import ObservationNoise, evaluate, succeeded, summarise
@@ -17,8 +18,21 @@ class Constant:
     def __init__(self, action):
         self.action = action
 
-    def predict(self, obs, deterministic=True):
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return self.action, None
+
+
+class Counting(Constant):
+    """A recurrent stand-in: its state counts the steps since the episode started."""
+
+    def __init__(self, action):
+        super().__init__(action)
+        self.seen: list[int] = []
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        state = 0 if state is None or episode_start[0] else state + 1
+        self.seen.append(state)
+        return self.action, state
 
 
 def test_success_readings():
@@ -55,6 +69,51 @@ def test_evaluate_rows_are_reproducible():
     soc = evaluate(Constant(np.array([1.0, 0.0], np.float32)), gym.make("LiteSocNavGym-v0"),
                    2, seed=0)
     assert len(soc) == 2 and soc["length"].min() >= 1
+
+
+def test_recurrent_state_is_carried_and_reset_per_episode():
+    agent = Counting(np.zeros(2, np.float32))
+    rows = evaluate(agent, gym.make("LunarLander-v3", continuous=True), 2, seed=0)
+    first = rows["length"][0]
+    assert agent.seen[:first] == list(range(first))
+    assert agent.seen[first] == 0 and len(agent.seen) == rows["length"].sum()
+
+
+def test_noise_outside_a_predictive_wrapper_is_refused():
+    env = gym.make("LunarLander-v3", continuous=True)
+    env.agent_seconds = 0.0  # what a wrapper acting for the agent exposes
+    with pytest.raises(ValueError, match="noise must reach"):
+        evaluate(Constant(np.zeros(2, np.float32)), env, 1, seed=0, noise_std=0.085)
+
+
+def test_look_ahead_counts_as_inference_adaptive_vs_fixed_in_one_run():
+    """The same SAC and predictor tested with fixed-8 and with the adaptive rule: the
+    look-ahead shows up in inference time, and the adaptive rule at low entropy (horizon
+    1) costs less than fixed-8."""
+    from stable_baselines3 import SAC
+
+    from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
+    from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
+    from thesis_lib.agents.predictor import SequencePredictor
+
+    base = gym.make("LunarLander-v3", continuous=True)
+    pred = SequencePredictor(8, 2, window=8, hidden=32)
+    sac = SAC("MlpPolicy", PredictiveHorizonWrapper(base, pred), seed=0,
+              policy_kwargs={"net_arch": [16]})
+    with torch.no_grad():  # a confident actor: entropy near 0 → set B's horizon 1
+        sac.actor.log_std.bias.fill_(-10.0)
+    ms = {}
+    for name, rule in (("fixed8", FixedHorizon(8)), ("adaptive", AdaptiveHorizon(SET_B))):
+        env = PredictiveHorizonWrapper(gym.make("LunarLander-v3", continuous=True), pred,
+                                       rule, seed=0).attach(sac)
+        rows = evaluate(sac, env, 2, seed=0)
+        assert env.agent_seconds > env.timing.total_s > 0
+        ms[name] = float((rows["inference_ms"] * rows["length"]).sum() / rows["length"].sum())
+        if name == "adaptive":
+            assert set(env.horizon_counts) == {1}
+    plain = evaluate(sac, PredictiveHorizonWrapper(base, pred), 2, seed=0)  # not attached
+    assert ms["adaptive"] < ms["fixed8"], ms
+    assert plain["inference_ms"].mean() < ms["adaptive"]
 
 
 def test_summary_by_hand():

@@ -23,7 +23,9 @@ from thesis_lib.params import Param
 from thesis_lib.paths import REPO_ROOT
 from thesis_lib.registry import REGISTRY, Artefact, Registry
 
-pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
+# 1200 s: the first test pays for the smoke execution of every notebook (about 7 min on
+# CI's 2 cores, more on a busy machine)
+pytestmark = [pytest.mark.notebook, pytest.mark.timeout(1200)]
 
 
 def _partial_files(root: Path) -> list[Path]:

@@ -273,6 +273,40 @@ PRESETS["figs_7_7_7_8"] = {
 }
 
 
+# ----- chapter 7: the comparison (Tables 7.3–7.6, Figs 7.11 / 7.12) ----------------------
+#: Every model for ``steps`` env steps per seed (thesis_lib.agents.comparison): ``sb3[ALGO]``
+#: are SB3 keyword arguments (``action_noise_std``: Gaussian exploration noise for TD3 and
+#: DDPG, which SB3 leaves at none); the hybrids take ``predictor`` / ``trainer`` /
+#: ``wrapper`` / ``sac`` as in Figs 7.7/7.8, and SAC has the same settings alone and in the
+#: hybrids. ``test_episodes`` per seed. ``full``: the thesis' 500k (LunarLander) and 5M
+#: (LiteSocNavGym) steps, batch 64 and hidden 256 for all models (§7.5), one seed.
+def _comparison(budget: str, steps: int) -> Preset:
+    net = {"smoke": [32, 32], "small": [64, 64], "full": [256, 256]}[budget]
+    start = {"smoke": 100, "small": 1_000, "full": 10_000}[budget]
+    batch = {"smoke": 32, "small": 256, "full": 64}[budget]
+    off = {"batch_size": batch, "learning_starts": start, "policy_kwargs": {"net_arch": net}}
+    sac = {**_SAC_ZOO, **off}
+    ppo = {"n_steps": {"smoke": 128, "small": 1_024, "full": 1_024}[budget],
+           "batch_size": min(batch, 64), "n_epochs": {"smoke": 2, "small": 4, "full": 4}[budget],
+           "gamma": 0.999, "gae_lambda": 0.98, "ent_coef": 0.01,
+           "policy_kwargs": {"net_arch": net}}
+    hybrid = PRESETS["figs_7_7_7_8"][budget].settings
+    return Preset({"smoke": 1, "small": 3, "full": 1}[budget], {
+        "steps": steps, "fixed_horizon": 8, "test_episodes": {"smoke": 2, "small": 10,
+                                                              "full": 500}[budget],
+        "smooth": {"smoke": 2, "small": 5, "full": 20}[budget],
+        "sb3": {"SAC": sac, "PPO": ppo,
+                "TD3": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1},
+                "DDPG": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1}},
+        "predictor": hybrid["predictor"], "trainer": hybrid["trainer"],
+        "wrapper": hybrid["wrapper"], "sac": sac})
+
+
+PRESETS["tables_7_3_7_4"] = {b: _comparison(b, {"smoke": 300, "small": 15_000,
+                                                 "full": 500_000}[b]) for b in BUDGETS}
+PRESETS["tables_7_5_7_6"] = {b: _comparison(b, {"smoke": 300, "small": 15_000,
+                                                 "full": 5_000_000}[b]) for b in BUDGETS}
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

@@ -110,6 +110,10 @@ _VARIANT = Param("cglstm_variant", "str", "published",
 
 _FB_MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")  # next_state.MODELS
 _FB_DATASETS = ("balanced", "unbalanced", "full")
+_CH7 = ("sac", "ppo", "td3", "ddpg", "sac_cglstm_fixed", "sac_cglstm_adaptive")
+_CH7_MODELS = Param("models", "str_list", list(_CH7),
+                    "Chapter-7 models to train and test (thesis_lib.agents.comparison.MODELS).",
+                    choices=_CH7)
 _FB_MODELS_PARAM = Param("models", "str_list", list(_FB_MODELS[:4]),
                          "FallingBall predictors: the Table 6.3 four, and 'cglstm_cell' (the "
                          "causal cell, an extra row).", choices=_FB_MODELS)
@@ -264,6 +268,20 @@ REGISTRY = Registry((
         "SAC + CGLSTM on LunarLander: adaptive horizon sets A vs B (Fig 7.7), adaptive B vs "
         "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv",),
+    ),
+    Artefact(
+        "tables_7_3_7_4", "ch7_tables_7_3_7_4_lunarlander.ipynb",
+        "LunarLander (continuous, noisy test): success, return, path length, Eq. 7.6 score "
+        "and timings of every model (Tables 7.3/7.4), training curves (Fig 7.12)", "§7.6",
+        data=(_THESIS + "table_7_3.csv", _THESIS + "table_7_4.csv"),
+        params=(_CH7_MODELS,),
+    ),
+    Artefact(
+        "tables_7_5_7_6", "ch7_tables_7_5_7_6_litesocnavgym.ipynb",
+        "LiteSocNavGym: success, return, path length, Eq. 7.6 score and timings of every "
+        "model (Tables 7.5/7.6), training curves (Fig 7.11)", "§7.6",
+        data=(_THESIS + "table_7_5.csv", _THESIS + "table_7_6.csv"),
+        params=(_CH7_MODELS,),
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",

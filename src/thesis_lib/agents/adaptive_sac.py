@@ -24,7 +24,7 @@ import copy
 import json
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,7 @@ import pandas as pd
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
+from thesis_lib.agents.evaluation import ObservationNoise
 from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
 from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor, predictor_path
 from thesis_lib.outputs import atomic_write, write_json
@@ -100,6 +101,23 @@ class AdaptiveRun:
     steps: pd.DataFrame
     meta: dict[str, Any]
     loaded: bool  # True when read from the checkpoint rather than trained now
+    rule: Callable[[float], int] | None = None
+    env_id: str = ENV_ID
+    env_kwargs: Mapping[str, Any] = field(default_factory=lambda: dict(ENV_KWARGS))
+    wrapper_kwargs: Mapping[str, Any] | None = None
+
+    def test_env(self, noise_std: float = 0.0, seed: int = 0) -> PredictiveHorizonWrapper:
+        """A fresh wrapper around a fresh env, holding this run's predictor and rule and
+        attached to its model, for test episodes; ``noise_std`` > 0 puts
+        :class:`~thesis_lib.agents.evaluation.ObservationNoise` *under* the wrapper, so the
+        predictor and the policy both see the noisy observation (as a noisy sensor would).
+        Its look-ahead and horizon log start empty."""
+        env = make_env(self.env_id, self.env_kwargs)
+        if noise_std:
+            env = ObservationNoise(env, noise_std)
+        wrapped = PredictiveHorizonWrapper(env, self.predictor, self.rule, seed=seed,
+                                           **dict(self.wrapper_kwargs or {}))
+        return wrapped.attach(self.model)
 
     @property
     def train_seconds(self) -> float:
@@ -165,7 +183,8 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
             model = SAC.load(files["model"], env=env, device=device)
             env.attach(model)
             return AdaptiveRun(model, env.predictor, pd.read_csv(files["episodes"]),
-                               pd.read_csv(files["steps"]), meta, loaded=True)
+                               pd.read_csv(files["steps"]), meta, True, rule, env_id,
+                               env_kwargs, wrap_kw)
 
     base = make_env(env_id, env_kwargs)
     pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
@@ -190,4 +209,5 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
     atomic_write(files["episodes"], lambda p: episodes.to_csv(p, index=False))
     atomic_write(files["steps"], lambda p: step_log.to_csv(p, index=False))
     write_json(files["meta"], meta)  # last: its presence marks a finished run
-    return AdaptiveRun(model, pred, episodes, step_log, meta, loaded=False)
+    return AdaptiveRun(model, pred, episodes, step_log, meta, False, rule, env_id, env_kwargs,
+                       wrap_kw)

@@ -79,6 +79,7 @@ class ComparedModel:
 
 
 _A = ALGORITHMS
+_HYBRID = "thesis_lib.agents.adaptive_sac (SB3 SAC + PredictiveHorizonWrapper)"
 CH7_MODELS: tuple[ComparedModel, ...] = (
     ComparedModel("SAC", _A["SAC"], implementation=_A["SAC"].implementation),
     ComparedModel("PPO", _A["PPO"], implementation=_A["PPO"].implementation),
@@ -88,7 +89,7 @@ CH7_MODELS: tuple[ComparedModel, ...] = (
     ComparedModel("DreamerV3", _A["DreamerV3"], FixedHorizon(15), "GRU"),
     ComparedModel("DreamerV3 + CGLSTM", _A["DreamerV3"], FixedHorizon(15), "CGLSTM"),
     ComparedModel("SAC + CGLSTM (Fixed Horizon)", _A["SAC"], FixedHorizon(8), "CGLSTM",
-                  predictor=True),
+                  predictor=True, implementation=_HYBRID),
     ComparedModel("Proposed: SAC + CGLSTM (Adaptive Horizon)", _A["SAC"],
-                  AdaptiveHorizon(SET_B), "CGLSTM", predictor=True),
+                  AdaptiveHorizon(SET_B), "CGLSTM", predictor=True, implementation=_HYBRID),
 )

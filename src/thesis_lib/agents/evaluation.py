@@ -1,6 +1,12 @@
 """Chapter 7's evaluation harness (thesis §7.5, Tables 7.3–7.6): greedy test episodes of
-any agent with a ``predict(obs, deterministic=True)`` face, per-episode rows, and the
-table's summary.
+any agent with SB3's ``predict(obs, state, episode_start, deterministic)`` face (recurrent
+agents such as DreamerV3 carry their state through it), per-episode rows, and the table's
+summary.
+
+Timing: ``inference_ms`` is the agent's time per step, ``simulation_ms`` the environment's.
+An env wrapper that acts for the agent inside ``step`` (the predictive look-ahead of SAC +
+CGLSTM) reports that time in a cumulative ``agent_seconds`` attribute; it is moved from
+simulation to inference.
 
 Success (spec decision): in ``LunarLander-v3``, the episode ends with the lander at rest
 (gymnasium's terminal +100 landing reward, not a crash or leaving the screen); in the
@@ -50,24 +56,35 @@ def succeeded(reward: float, terminated: bool, info: dict[str, Any]) -> bool:
     return bool(terminated and reward == LANDED_REWARD)
 
 
-def evaluate(model, env: gym.Env, episodes: int, seed: int, noise_std: float = 0.0,
+def evaluate(agent, env: gym.Env, /, episodes: int, seed: int, noise_std: float = 0.0,
              deterministic: bool = True, **labels: Any) -> pd.DataFrame:
     """``episodes`` greedy episodes (episode ``i`` reset with ``seed + i``), one row each:
     ``labels``, episode, return, length, success, and the milliseconds per step spent in
     the agent (``inference_ms``) and in the environment (``simulation_ms``)."""
+    if noise_std and hasattr(env, "agent_seconds"):
+        raise ValueError("observation noise must reach the agent's own wrapper from inside: "
+                         "build the env with the noise under it (AdaptiveRun.test_env) and "
+                         "pass noise_std=0")
     if noise_std:
         env = ObservationNoise(env, noise_std)
     rows = []
     for i in range(episodes):
+        t0 = time.perf_counter()
+        agent0 = getattr(env, "agent_seconds", 0.0)
         obs, _ = env.reset(seed=seed + i)
-        ret, steps, infer, sim, done = 0.0, 0, 0.0, 0.0, False
+        reset_agent = getattr(env, "agent_seconds", 0.0) - agent0
+        ret, steps, state, done = 0.0, 0, None, False
+        infer, sim = reset_agent, time.perf_counter() - t0 - reset_agent
         while not done:
             t0 = time.perf_counter()
-            action, _ = model.predict(obs, deterministic=deterministic)
+            action, state = agent.predict(obs, state=state, episode_start=np.array([steps == 0]),
+                                          deterministic=deterministic)
             t1 = time.perf_counter()
+            agent0 = getattr(env, "agent_seconds", 0.0)
             obs, reward, terminated, truncated, info = env.step(action)
-            sim += time.perf_counter() - t1
-            infer += t1 - t0
+            in_env = getattr(env, "agent_seconds", 0.0) - agent0
+            sim += time.perf_counter() - t1 - in_env
+            infer += t1 - t0 + in_env
             ret, steps, done = ret + float(reward), steps + 1, terminated or truncated
         rows.append({**labels, "episode": i, "return": ret, "length": steps,
                      "success": succeeded(float(reward), terminated, info),

@@ -32,7 +32,9 @@ Decisions, each a named parameter:
 ``info["horizon"]`` and ``info["entropy"]`` hold each step's horizon and entropy (the reset's
 are in ``last_horizon`` / ``last_entropy``); ``horizon_counts`` counts the horizons used
 (reset and step, for the horizon-usage figure); ``timing`` the wall time of the predictor
-part (candidates + rollouts), per predicted step.
+part (candidates + rollouts), per predicted step. ``agent_seconds`` adds up all the time
+``step``/``reset`` spend acting for the agent (the policy call, the entropy and the
+look-ahead), so that an evaluation can count it as inference, not simulation.
 """
 
 from __future__ import annotations
@@ -119,6 +121,7 @@ class PredictiveHorizonWrapper(gym.Wrapper):
         self._appended: np.ndarray | None = None
         self.horizon_counts: Counter[int] = Counter()
         self.timing = InferenceTiming()
+        self.agent_seconds = 0.0
         self.last_horizon, self.last_entropy = 0, float("nan")
 
     # -- the policy ------------------------------------------------------------------------
@@ -164,14 +167,17 @@ class PredictiveHorizonWrapper(gym.Wrapper):
             self.last_horizon, self.last_entropy = 0, float("nan")
             self._appended = repeat
             return np.concatenate([self._obs, repeat])
+        start = time.perf_counter()
         prev = self._appended if self.policy_input == "previous" and \
             self._appended is not None else repeat
         action, entropy = self.policy_fn(np.concatenate([self._obs, prev]))
         horizon = int(self.horizon_rule(entropy))
         t0 = time.perf_counter()
         preds = self.predict_candidates(action, horizon)
-        self.timing.total_s += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        self.timing.total_s += t1 - t0
         self.timing.steps += 1
+        self.agent_seconds += t1 - start
         self.horizon_counts[horizon] += 1
         self.last_horizon, self.last_entropy = horizon, float(entropy)
         self._appended = preds.reshape(-1)

@@ -57,7 +57,9 @@ def _describe(env: gym.Env) -> Any:
     cfg = getattr(env.unwrapped, "cfg", None)
     if is_dataclass(cfg):
         return asdict(cfg)
-    return env.spec.id if env.spec is not None else type(env.unwrapped).__name__
+    if env.spec is not None:  # the id and its keyword arguments (continuous=True, ...)
+        return {"id": env.spec.id, "kwargs": dict(env.spec.kwargs)}
+    return type(env.unwrapped).__name__
 
 
 class _LatestPart(BaseCallback):

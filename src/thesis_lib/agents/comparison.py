@@ -1,0 +1,193 @@
+"""Chapter 7's comparison (thesis §7.4–7.6): every model trained for the same steps and
+seeds in one environment, tested by :mod:`thesis_lib.agents.evaluation`, and summarised as
+the rows of Tables 7.3–7.6 and the curves of Figs 7.11 / 7.12.
+
+    env = ENVIRONMENTS["lunarlander"]
+    trained = train_model("sac_cglstm_adaptive", env, 20_000, seed=0,
+                          folder=run.checkpoints, settings=run.preset)
+    episodes = trained.evaluate(episodes=50, seed=TEST_SEED, noise_std=env.test_noise)
+    table = per_seed_table(episodes)  # Tables 7.3–7.6 columns per (model, seed)
+
+The models (:data:`MODELS`, keys → the thesis' row names):
+
+- ``sac``, ``ppo``, ``td3``, ``ddpg``: SB3's algorithms through
+  :func:`thesis_lib.agents.sb3_runs.train` (checkpointed, resumable), with
+  ``settings["sb3"][ALGO]`` as their keyword arguments (``action_noise_std``: SB3's
+  ``NormalActionNoise`` of that σ, for TD3 and DDPG);
+- ``sac_cglstm_fixed`` / ``sac_cglstm_adaptive``: SAC on the predictive wrapper through
+  :func:`thesis_lib.agents.adaptive_sac.train_adaptive_sac`, with a
+  ``FixedHorizon(settings["fixed_horizon"])`` or the thesis' ``AdaptiveHorizon(SET_B)``,
+  and ``settings["predictor" | "trainer" | "wrapper" | "sac"]``.
+
+Every model of one seed sees the same training seed; every model is tested on the same
+episodes (episode ``i`` reset with ``seed + i``) with the same observation noise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+from stable_baselines3.common.noise import NormalActionNoise
+
+import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
+from thesis_lib.agents import evaluation, sb3_runs
+from thesis_lib.agents.adaptive_sac import AdaptiveRun, train_adaptive_sac
+from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
+
+
+@dataclass(frozen=True)
+class Environment:
+    """One environment of chapter 7 and how it is tested."""
+
+    env_id: str
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    test_noise: float = 0.0  # σ of the test-time observation noise (§7.6.2)
+
+    def make(self) -> gym.Env:
+        return gym.make(self.env_id, **dict(self.env_kwargs))
+
+
+ENVIRONMENTS: dict[str, Environment] = {
+    # The thesis used LunarLander-v2 (continuous), which gymnasium 1.x renamed v3.
+    "lunarlander": Environment("LunarLander-v3", {"continuous": True}, test_noise=0.085),
+    "litesocnav": Environment("LiteSocNavGym-v0"),
+}
+
+SB3_BASELINES = ("sac", "ppo", "td3", "ddpg")
+HYBRIDS = ("sac_cglstm_fixed", "sac_cglstm_adaptive")
+#: The models of Tables 7.3–7.6 built here, as the tables name them.
+MODELS: dict[str, str] = {
+    "sac": "SAC", "ppo": "PPO", "td3": "TD3", "ddpg": "DDPG",
+    "sac_cglstm_fixed": "SAC + CGLSTM (Fixed Horizon)",
+    "sac_cglstm_adaptive": "SAC + CGLSTM (Adaptive Prediction Horizon)",
+}
+#: Row names the thesis prints differently in some tables.
+_THESIS_ALIASES = {"DreamerV3": "DreamerV3 (GRU)"}
+
+
+@dataclass
+class TrainedModel:
+    """A trained (or loaded) model of the comparison, with its training log."""
+
+    key: str
+    seed: int
+    environment: Environment
+    agent: Any  # anything with SB3's ``predict``
+    curve: pd.DataFrame  # one row per training episode: step, return
+    train_seconds: float
+    run: AdaptiveRun | None = None  # the hybrids' run (predictor, horizon log)
+
+    @property
+    def name(self) -> str:
+        return MODELS[self.key]
+
+    def evaluate(self, episodes: int, seed: int, noise_std: float = 0.0) -> pd.DataFrame:
+        """Greedy test episodes (:func:`thesis_lib.agents.evaluation.evaluate`), labelled
+        with ``model`` (the thesis' name) and ``train_seed``. For the hybrids the noise
+        goes under the predictive wrapper, and the look-ahead counts as inference."""
+        labels = {"model": self.name, "train_seed": self.seed}
+        if self.run is not None:
+            env = self.run.test_env(noise_std, seed=seed)
+            return evaluation.evaluate(self.agent, env, episodes, seed, **labels)
+        return evaluation.evaluate(self.agent, self.environment.make(), episodes, seed,
+                                   noise_std=noise_std, **labels)
+
+
+def check_models(keys: Iterable[str]) -> list[str]:
+    """``keys`` as a list; a clear error names an unknown one and lists the valid ones."""
+    keys = list(keys)
+    unknown = [k for k in keys if k not in MODELS]
+    if unknown:
+        raise ValueError(f"unknown model(s) {', '.join(map(repr, unknown))}; valid: "
+                         f"{', '.join(MODELS)}")
+    return keys
+
+
+def horizon_rule(key: str, settings: Mapping[str, Any]) -> FixedHorizon | AdaptiveHorizon:
+    """The horizon rule of a hybrid: the thesis' set B, or the fixed baseline's horizon."""
+    if key == "sac_cglstm_adaptive":
+        return AdaptiveHorizon(SET_B)
+    return FixedHorizon(int(settings["fixed_horizon"]))
+
+
+def train_model(key: str, environment: Environment, steps: int, seed: int,
+                folder: str | Path, settings: Mapping[str, Any],
+                device: str = "cpu") -> TrainedModel:
+    """Train model ``key`` for ``steps`` env steps (or load the finished run) into
+    ``folder/<key>_seed<seed>.zip``; ``settings`` as in the module docstring."""
+    check_models([key])
+    checkpoint = Path(folder) / f"{key}_seed{seed}.zip"
+    if key in SB3_BASELINES:
+        algo = key.upper()
+        kwargs = dict(settings["sb3"][algo])
+        if std := kwargs.pop("action_noise_std", None):  # SB3 takes a noise object
+            n = environment.make().action_space.shape[0]
+            kwargs["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, float(std)))
+        model = sb3_runs.train(algo, environment.make, steps, seed, checkpoint,
+                               device=device, **kwargs)
+        curve = sb3_runs.training_curve(checkpoint)[["step", "return"]]
+        return TrainedModel(key, seed, environment, model, curve,
+                            sb3_runs.training_seconds(checkpoint))
+    run = train_adaptive_sac(horizon_rule(key, settings), steps, seed, checkpoint,
+                             env_id=environment.env_id, env_kwargs=environment.env_kwargs,
+                             predictor=settings["predictor"], trainer=settings["trainer"],
+                             wrapper=settings["wrapper"], sac=settings["sac"], device=device)
+    return TrainedModel(key, seed, environment, run.model,
+                        run.episodes[["step", "return"]], run.train_seconds, run)
+
+
+#: The columns of Tables 7.3–7.6 (as transcribed in data/thesis) → the keys of
+#: :func:`thesis_lib.agents.evaluation.summarise`.
+TABLE_COLUMNS: dict[str, str] = {
+    "success_rate_pct": "success_rate", "avg_return": "average_return",
+    "avg_path_length": "average_successful_path_length",
+    "weighted_success_efficiency": "weighted_score",
+    "avg_inference_time_ms": "inference_ms_per_step",
+    "avg_simulation_time_ms": "simulation_ms_per_step",
+    "computational_efficiency_h": "evaluation_hours",
+}
+
+
+def per_seed_table(episodes: pd.DataFrame) -> pd.DataFrame:
+    """One row per (model, training seed), in :data:`MODELS` order: the Tables 7.3–7.6
+    columns (:data:`TABLE_COLUMNS`) over that seed's test episodes."""
+    order = {n: i for i, n in enumerate(MODELS.values())}
+    rows = []
+    for (name, seed), ep in episodes.groupby(["model", "train_seed"], sort=False):
+        summary = evaluation.summarise(ep)
+        rows.append({"model": name, "seed": seed,
+                     **{col: summary[key] for col, key in TABLE_COLUMNS.items()}})
+    table = pd.DataFrame(rows)
+    return table.sort_values(["model", "seed"], key=lambda c: c.map(order) if c.name ==
+                             "model" else c, kind="stable").reset_index(drop=True)
+
+
+def thesis_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """A thesis table (``model`` column) indexed by the names :data:`MODELS` uses."""
+    return table.assign(model=table["model"].replace(_THESIS_ALIASES)).set_index("model")
+
+
+def curve_band(curves: Sequence[pd.DataFrame], steps: int, smooth: int,
+               points: int = 60) -> pd.DataFrame:
+    """Training curves of several seeds on one step grid: each seed's episode return,
+    rolling mean of ``smooth`` episodes, interpolated at ``points`` steps in ``(0, steps]``
+    (NaN before the seed's first finished episode, held at its last value after its last
+    one); then the mean, min and max over seeds."""
+    grid = np.linspace(steps / points, steps, points)
+    lines = []
+    for c in curves:
+        if len(c) == 0:
+            lines.append(np.full(points, np.nan))
+            continue
+        y = c["return"].rolling(smooth, min_periods=1).mean().to_numpy()
+        x = c["step"].to_numpy()
+        lines.append(np.where(grid >= x[0], np.interp(grid, x, y), np.nan))
+    seeds = pd.DataFrame(np.vstack(lines).T)  # NaN-skipping statistics over seeds
+    return pd.DataFrame({"step": grid, "mean": seeds.mean(axis=1), "min": seeds.min(axis=1),
+                         "max": seeds.max(axis=1)})

@@ -1,0 +1,93 @@
+"""Chapter 7's comparison (thesis_lib.agents.comparison): training every kind of model,
+testing it through the harness, and the Tables 7.3–7.6 / Figs 7.11–7.12 reductions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from stable_baselines3.common.noise import NormalActionNoise
+
+from thesis_lib import thesis
+from thesis_lib.agents import comparison as C
+from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
+from thesis_lib.budgets import preset
+from thesis_lib.registry import REGISTRY
+
+SMOKE = preset("tables_7_3_7_4", "smoke")
+
+
+def test_unknown_model_lists_the_valid_ones(tmp_path):
+    with pytest.raises(ValueError, match="unknown model.*'sacc'.*valid: sac, ppo"):
+        C.train_model("sacc", C.ENVIRONMENTS["lunarlander"], 10, 0, tmp_path, SMOKE)
+
+
+def test_registry_offers_exactly_the_built_models():
+    for artefact in ("tables_7_3_7_4", "tables_7_5_7_6"):
+        param = {p.name: p for p in REGISTRY.get(artefact).params}["models"]
+        assert tuple(param.choices) == tuple(C.MODELS) == tuple(param.default)
+
+
+def test_horizon_rules():
+    assert C.horizon_rule("sac_cglstm_adaptive", SMOKE) == AdaptiveHorizon(SET_B)
+    assert C.horizon_rule("sac_cglstm_fixed", {"fixed_horizon": 8}) == FixedHorizon(8)
+
+
+def test_every_thesis_row_has_a_name_we_use():
+    for t in ("table_7_3", "table_7_4", "table_7_5", "table_7_6"):
+        rows = C.thesis_rows(thesis.load(t))
+        assert set(C.MODELS.values()) <= set(rows.index), t
+        assert set(C.TABLE_COLUMNS) >= set(rows.columns), t
+
+
+def test_td3_gets_gaussian_action_noise_and_reloads(tmp_path):
+    env = C.ENVIRONMENTS["lunarlander"]
+    first = C.train_model("td3", env, 150, 0, tmp_path, SMOKE)
+    assert isinstance(first.agent.action_noise, NormalActionNoise)
+    assert first.train_seconds > 0 and list(first.curve.columns) == ["step", "return"]
+    again = C.train_model("td3", env, 150, 0, tmp_path, SMOKE)
+    assert again.train_seconds == first.train_seconds  # loaded, not retrained
+
+
+def test_hybrid_is_tested_with_noise_under_its_wrapper(tmp_path):
+    env = C.ENVIRONMENTS["lunarlander"]
+    trained = C.train_model("sac_cglstm_adaptive", env, 250, 0, tmp_path, SMOKE)
+    assert trained.run is not None and trained.name.endswith("(Adaptive Prediction Horizon)")
+    noisy = trained.evaluate(2, seed=100, noise_std=0.085)
+    again = trained.evaluate(2, seed=100, noise_std=0.085)
+    clean = trained.evaluate(2, seed=100)
+    assert list(noisy["model"].unique()) == [trained.name]
+    pd.testing.assert_series_equal(noisy["return"], again["return"])
+    assert not np.allclose(noisy["return"], clean["return"])
+    # the look-ahead runs inside the wrapper's step and is counted as inference
+    assert (noisy["inference_ms"] > noisy["simulation_ms"]).all()
+
+
+def test_per_seed_table_by_hand():
+    def ep(model, seed, ret, length, success):
+        return {"model": model, "train_seed": seed, "return": ret, "length": length,
+                "success": success, "inference_ms": 1.0, "simulation_ms": 2.0,
+                "seconds": 36.0}
+
+    rows = pd.DataFrame([ep("PPO", 0, 1.0, 10, True), ep("SAC", 1, -1.0, 30, False),
+                         ep("SAC", 0, 3.0, 20, True), ep("SAC", 0, 1.0, 40, False)])
+    table = C.per_seed_table(rows)
+    pairs = list(zip(table["model"], table["seed"], strict=True))
+    assert pairs == [("SAC", 0), ("SAC", 1), ("PPO", 0)]
+    sac0 = table.iloc[0]
+    assert sac0["success_rate_pct"] == 50 and sac0["avg_return"] == 2.0
+    assert sac0["avg_path_length"] == 20 and sac0["computational_efficiency_h"] == 0.02
+    assert np.isnan(table.iloc[1]["avg_path_length"])
+    assert set(C.TABLE_COLUMNS) <= set(table.columns)
+
+
+def test_curve_band_by_hand():
+    a = pd.DataFrame({"step": [10, 20], "return": [0.0, 2.0]})
+    b = pd.DataFrame({"step": [5, 20], "return": [4.0, 4.0]})
+    band = C.curve_band([a, b], steps=20, smooth=1, points=4)  # grid 5, 10, 15, 20
+    assert list(band["step"]) == [5, 10, 15, 20]
+    assert band["mean"][0] == band["min"][0] == 4.0  # a has not finished an episode yet
+    assert band["mean"][2] == pytest.approx((1.0 + 4.0) / 2)
+    assert band["min"][3] == 2.0 and band["max"][3] == 4.0
+    empty = C.curve_band([a.iloc[:0]], steps=20, smooth=1, points=4)
+    assert empty["mean"].isna().all()
