@@ -91,3 +91,15 @@ def test_curve_band_by_hand():
     assert band["min"][3] == 2.0 and band["max"][3] == 4.0
     empty = C.curve_band([a.iloc[:0]], steps=20, smooth=1, points=4)
     assert empty["mean"].isna().all()
+
+
+def test_dreamer_is_trained_reloaded_and_tested_through_the_harness(tmp_path):
+    env = C.ENVIRONMENTS["litesocnav"]
+    trained = C.train_model("dreamer_cglstm", env, 120, 0, tmp_path, SMOKE)
+    assert trained.agent.cell == "cglstm"
+    rows = trained.evaluate(2, seed=5)
+    assert list(rows["model"].unique()) == ["DreamerV3 + CGLSTM"] and len(rows) == 2
+    again = C.train_model("dreamer_cglstm", env, 120, 0, tmp_path, SMOKE)
+    assert again.train_seconds == trained.train_seconds  # loaded, not retrained
+    pd.testing.assert_frame_equal(again.evaluate(2, seed=5)[["return", "length"]],
+                                  rows[["return", "length"]])

@@ -278,7 +278,8 @@ PRESETS["figs_7_7_7_8"] = {
 #: are SB3 keyword arguments (``action_noise_std``: Gaussian exploration noise for TD3 and
 #: DDPG, which SB3 leaves at none); the hybrids take ``predictor`` / ``trainer`` /
 #: ``wrapper`` / ``sac`` as in Figs 7.7/7.8, and SAC has the same settings alone and in the
-#: hybrids. ``test_episodes`` per seed. ``full``: the thesis' 500k (LunarLander) and 5M
+#: hybrids. ``dreamer``: the DreamerConfig preset (and ``overrides``) of both DreamerV3
+#: variants. ``test_episodes`` per seed. ``full``: the thesis' 500k (LunarLander) and 5M
 #: (LiteSocNavGym) steps, batch 64 and hidden 256 for all models (§7.5), one seed.
 def _comparison(budget: str, steps: int) -> Preset:
     net = {"smoke": [32, 32], "small": [64, 64], "full": [256, 256]}[budget]
@@ -299,7 +300,8 @@ def _comparison(budget: str, steps: int) -> Preset:
                 "TD3": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1},
                 "DDPG": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1}},
         "predictor": hybrid["predictor"], "trainer": hybrid["trainer"],
-        "wrapper": hybrid["wrapper"], "sac": sac})
+        "wrapper": hybrid["wrapper"], "sac": sac,
+        "dreamer": {"preset": {"smoke": "tiny", "small": "small", "full": "full"}[budget]}})
 
 
 PRESETS["tables_7_3_7_4"] = {b: _comparison(b, {"smoke": 300, "small": 15_000,

@@ -110,7 +110,8 @@ _VARIANT = Param("cglstm_variant", "str", "published",
 
 _FB_MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")  # next_state.MODELS
 _FB_DATASETS = ("balanced", "unbalanced", "full")
-_CH7 = ("sac", "ppo", "td3", "ddpg", "sac_cglstm_fixed", "sac_cglstm_adaptive")
+_CH7 = ("sac", "ppo", "td3", "ddpg", "dreamer_gru", "dreamer_cglstm", "sac_cglstm_fixed",
+        "sac_cglstm_adaptive")
 _CH7_MODELS = Param("models", "str_list", list(_CH7),
                     "Chapter-7 models to train and test (thesis_lib.agents.comparison.MODELS).",
                     choices=_CH7)

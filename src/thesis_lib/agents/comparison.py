@@ -14,6 +14,10 @@ The models (:data:`MODELS`, keys → the thesis' row names):
   :func:`thesis_lib.agents.sb3_runs.train` (checkpointed, resumable), with
   ``settings["sb3"][ALGO]`` as their keyword arguments (``action_noise_std``: SB3's
   ``NormalActionNoise`` of that σ, for TD3 and DDPG);
+- ``dreamer_gru`` / ``dreamer_cglstm``: :class:`thesis_lib.agents.dreamer.DreamerV3` with
+  the GRU or the CGLSTM as its RSSM cell, through
+  :func:`thesis_lib.agents.dreamer.train_dreamer`, with the config preset
+  ``settings["dreamer"]["preset"]`` and its ``overrides``;
 - ``sac_cglstm_fixed`` / ``sac_cglstm_adaptive``: SAC on the predictive wrapper through
   :func:`thesis_lib.agents.adaptive_sac.train_adaptive_sac`, with a
   ``FixedHorizon(settings["fixed_horizon"])`` or the thesis' ``AdaptiveHorizon(SET_B)``,
@@ -38,6 +42,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
 from thesis_lib.agents import evaluation, sb3_runs
 from thesis_lib.agents.adaptive_sac import AdaptiveRun, train_adaptive_sac
+from thesis_lib.agents.dreamer import DreamerConfig, train_dreamer
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
 
 
@@ -60,10 +65,12 @@ ENVIRONMENTS: dict[str, Environment] = {
 }
 
 SB3_BASELINES = ("sac", "ppo", "td3", "ddpg")
+DREAMERS = {"dreamer_gru": "gru", "dreamer_cglstm": "cglstm"}  # key → RSSM cell
 HYBRIDS = ("sac_cglstm_fixed", "sac_cglstm_adaptive")
 #: The models of Tables 7.3–7.6 built here, as the tables name them.
 MODELS: dict[str, str] = {
     "sac": "SAC", "ppo": "PPO", "td3": "TD3", "ddpg": "DDPG",
+    "dreamer_gru": "DreamerV3 (GRU)", "dreamer_cglstm": "DreamerV3 + CGLSTM",
     "sac_cglstm_fixed": "SAC + CGLSTM (Fixed Horizon)",
     "sac_cglstm_adaptive": "SAC + CGLSTM (Adaptive Prediction Horizon)",
 }
@@ -133,6 +140,15 @@ def train_model(key: str, environment: Environment, steps: int, seed: int,
                                device=device, **kwargs)
         curve = sb3_runs.training_curve(checkpoint)[["step", "return"]]
         return TrainedModel(key, seed, environment, model, curve,
+                            sb3_runs.training_seconds(checkpoint))
+    if key in DREAMERS:
+        cfg = settings["dreamer"]
+        config = DreamerConfig.preset(cfg["preset"], **dict(cfg.get("overrides", {})))
+        checkpoint = checkpoint.with_suffix(".pt")
+        agent = train_dreamer(environment.make, steps, seed, checkpoint, DREAMERS[key],
+                              config, device=device)
+        curve = sb3_runs.training_curve(checkpoint)[["step", "return"]]
+        return TrainedModel(key, seed, environment, agent, curve,
                             sb3_runs.training_seconds(checkpoint))
     run = train_adaptive_sac(horizon_rule(key, settings), steps, seed, checkpoint,
                              env_id=environment.env_id, env_kwargs=environment.env_kwargs,
