@@ -131,3 +131,19 @@ def test_summary_by_hand():
     assert s["evaluation_hours"] == pytest.approx(0.4)
     none = summarise(episodes.assign(success=False))
     assert np.isnan(none["average_successful_path_length"]) and np.isnan(none["weighted_score"])
+
+
+def test_random_agent_and_trajectories_are_reproducible():
+    from thesis_lib.agents.evaluation import RandomAgent, trajectories
+
+    env = gym.make("CartPole-v1")
+    obs, acts = trajectories(RandomAgent(env.action_space, seed=1), env, 6, seed=0, length=8)
+    again, acts2 = trajectories(RandomAgent(env.action_space, seed=1), env, 6, seed=0,
+                                length=8)
+    assert obs.shape[1:] == (8, 4) and acts.shape[1:] == (8,) and 1 <= len(obs) <= 6
+    np.testing.assert_array_equal(obs, again)
+    np.testing.assert_array_equal(acts, acts2)
+    first, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(obs[0, 0], first)  # seed 0: episode 0 outlasts 8 steps
+    none, _ = trajectories(RandomAgent(env.action_space), env, 2, seed=0, length=600)
+    assert none.shape == (0, 600, 4)  # CartPole-v1 ends at 500 steps

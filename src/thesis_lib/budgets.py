@@ -309,6 +309,23 @@ PRESETS["tables_7_3_7_4"] = {b: _comparison(b, {"smoke": 300, "small": 15_000,
 PRESETS["tables_7_5_7_6"] = {b: _comparison(b, {"smoke": 300, "small": 15_000,
                                                  "full": 5_000_000}[b]) for b in BUDGETS}
 
+# ----- chapter 7: DreamerV3's RSSM cell, GRU vs CGLSTM (§7.3.4) --------------------------
+#: Both cells trained on ``env_id`` for ``steps`` env steps with the DreamerConfig preset
+#: ``config`` (thesis_lib.agents.dreamer); greedy tests; open-loop imagination of
+#: ``imagine`` steps after ``context`` observed ones, on ``quality_episodes`` test
+#: trajectories per agent.
+PRESETS["sec_7_3_4"] = {
+    "smoke": Preset(1, {"env_id": "CartPole-v1", "steps": 300, "config": "tiny",
+                        "test_episodes": 2, "smooth": 3, "quality_episodes": 3,
+                        "context": 3, "imagine": 4}),
+    "small": Preset(1, {"env_id": "CartPole-v1", "steps": 8_000, "config": "small",
+                        "test_episodes": 10, "smooth": 10, "quality_episodes": 10,
+                        "context": 15, "imagine": 30}),
+    "full": Preset(3, {"env_id": "CartPole-v1", "steps": 100_000, "config": "full",
+                       "test_episodes": 100, "smooth": 20, "quality_episodes": 50,
+                       "context": 25, "imagine": 50}),
+}
+
 def preset(experiment: str, budget: str) -> Preset:
     """The preset of ``experiment`` at ``budget``; a clear error names what exists."""
     if experiment not in PRESETS:

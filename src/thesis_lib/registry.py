@@ -285,6 +285,11 @@ REGISTRY = Registry((
         params=(_CH7_MODELS,),
     ),
     Artefact(
+        "sec_7_3_4", "ch7_sec_7_3_4_dreamer_cglstm.ipynb",
+        "DreamerV3 with a GRU or a CGLSTM RSSM cell (Fig 7.4) on CartPole: learning curves, "
+        "open-loop imagination error, test return", "§7.3.4",
+    ),
+    Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
         "Entropy ranges mapped to prediction horizons", "§7.3.2",
         data=(_THESIS + "table_7_1.csv",),

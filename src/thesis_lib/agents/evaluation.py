@@ -109,3 +109,40 @@ def summarise(episodes: pd.DataFrame) -> dict[str, float]:
             "simulation_ms_per_step": float((episodes["simulation_ms"] * episodes["length"])
                                             .sum() / steps),
             "evaluation_hours": float(episodes["seconds"].sum() / 3600)}
+
+
+class RandomAgent:
+    """A uniformly random policy with SB3's ``predict`` face (the baseline of a learning
+    curve); its action space is seeded once, so its episodes are reproducible."""
+
+    def __init__(self, action_space: gym.Space, seed: int = 0):
+        self.action_space = action_space
+        self.action_space.seed(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.action_space.sample(), None
+
+
+def trajectories(agent, env: gym.Env, episodes: int, seed: int, length: int,
+                 deterministic: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``length`` steps of ``episodes`` episodes (episode ``i`` reset with
+    ``seed + i``) as ``obs [N, length, O]`` and ``actions [N, length, ...]`` (``actions[t]``
+    taken at ``obs[t]``); episodes that end sooner are left out, so ``N ≤ episodes``."""
+    obs_out, act_out = [], []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        o, a, state, done = [obs], [], None, False
+        while not done and len(a) < length:
+            action, state = agent.predict(obs, state=state, episode_start=np.array([not a]),
+                                          deterministic=deterministic)
+            obs, _, terminated, truncated, _ = env.step(action)
+            a.append(action)
+            o.append(obs)
+            done = terminated or truncated
+        if len(a) == length:
+            obs_out.append(np.asarray(o[:length]))
+            act_out.append(np.asarray(a))
+    if not obs_out:
+        shape = env.observation_space.shape
+        return np.zeros((0, length, *shape), np.float32), np.zeros((0, length))
+    return np.stack(obs_out), np.stack(act_out)
