@@ -50,7 +50,8 @@ ALGORITHMS: dict[str, Algorithm] = {
     "DDPG": sb3_algorithm(DDPG, "Deep Deterministic Policy Gradient"),
     "TD3": sb3_algorithm(TD3, "Twin Delayed DDPG"),
     # DreamerV3 learns from replayed experience inside a learned world model (§4.5.6).
-    "DreamerV3": Algorithm("DreamerV3", "DreamerV3", "Model-Based", "Off-Policy", NOT_YET),
+    "DreamerV3": Algorithm("DreamerV3", "DreamerV3", "Model-Based", "Off-Policy",
+                           "thesis_lib.agents.dreamer.DreamerV3"),
 }
 
 #: The algorithms of Table 4.1, in the thesis' order.
@@ -86,8 +87,10 @@ CH7_MODELS: tuple[ComparedModel, ...] = (
     ComparedModel("TD3", _A["TD3"], implementation=_A["TD3"].implementation),
     ComparedModel("DDPG", _A["DDPG"], implementation=_A["DDPG"].implementation),
     # DreamerV3 imagines a fixed 15 steps ahead (Hafner et al.); its RSSM cell is a GRU.
-    ComparedModel("DreamerV3", _A["DreamerV3"], FixedHorizon(15), "GRU"),
-    ComparedModel("DreamerV3 + CGLSTM", _A["DreamerV3"], FixedHorizon(15), "CGLSTM"),
+    ComparedModel("DreamerV3", _A["DreamerV3"], FixedHorizon(15), "GRU",
+                  implementation=_A["DreamerV3"].implementation + "(cell='gru')"),
+    ComparedModel("DreamerV3 + CGLSTM", _A["DreamerV3"], FixedHorizon(15), "CGLSTM",
+                  implementation=_A["DreamerV3"].implementation + "(cell='cglstm')"),
     ComparedModel("SAC + CGLSTM (Fixed Horizon)", _A["SAC"], FixedHorizon(8), "CGLSTM",
                   predictor=True, implementation=_HYBRID),
     ComparedModel("Proposed: SAC + CGLSTM (Adaptive Horizon)", _A["SAC"],
