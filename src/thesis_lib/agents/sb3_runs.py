@@ -108,6 +108,44 @@ class _Curve(BaseCallback):
         return True
 
 
+class RunFiles:
+    """The files beside a checkpoint that make a run cached and resumable (shared with
+    :func:`thesis_lib.agents.dreamer.train_dreamer`): ``<stem>.json`` (settings, then
+    ``train_seconds``), ``<stem>_curve.csv`` and ``<stem>_parts/``."""
+
+    def __init__(self, checkpoint: Path):
+        self.checkpoint = Path(checkpoint)
+        self.meta = self.checkpoint.with_suffix(".json")
+        self.parts = self.checkpoint.with_name(self.checkpoint.stem + "_parts")
+        self.curve = self.checkpoint.with_name(self.checkpoint.stem + "_curve.csv")
+
+    def open(self, settings: dict[str, Any], versions: dict[str, str]) -> bool:
+        """True when a finished run with these ``settings`` exists. Otherwise, for other or
+        unknown settings, clear everything and start afresh (parts of the same settings
+        are kept, to resume from)."""
+        recorded = json.loads(self.meta.read_text()) if self.meta.exists() else {}
+        if recorded.get("settings") == settings:
+            return self.checkpoint.exists()
+        self.checkpoint.unlink(missing_ok=True)
+        shutil.rmtree(self.parts, ignore_errors=True)
+        write_text(self.curve, "step,return,length,outcome\n")
+        write_json(self.meta, {"settings": settings, **versions, "finished": False})
+        return False
+
+    def resumed_at(self, step: int) -> None:
+        """Cut the training curve back to the part the run resumes from."""
+        rows = training_curve(self.checkpoint)
+        atomic_write(self.curve, lambda p: rows[rows["step"] <= step].to_csv(p, index=False))
+
+    def finish(self, settings: dict[str, Any], versions: dict[str, str], device: str,
+               seconds: float, resumed_at: int | None) -> None:
+        """Record the finished run (after the checkpoint is written) and drop the parts."""
+        write_json(self.meta, {"settings": settings, **versions, "finished": True,
+                               "device": device, "train_seconds": seconds,
+                               "resumed_at": resumed_at})
+        shutil.rmtree(self.parts, ignore_errors=True)
+
+
 def _buffer(parts: Path, steps: int | str) -> Path:
     return parts / f"part_replay_buffer_{steps}_steps.pkl"
 
@@ -148,17 +186,10 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         {"algo": algo, "total_timesteps": total_timesteps, "seed": seed, "env": _describe(env),
          "algo_kwargs": {k: v for k, v in kwargs.items() if k not in _NOT_SETTINGS}},
         default=str))
-    meta = checkpoint.with_suffix(".json")
-    parts = checkpoint.with_name(checkpoint.stem + "_parts")
-    curve = checkpoint.with_name(checkpoint.stem + "_curve.csv")
-    recorded = json.loads(meta.read_text()) if meta.exists() else {}
+    files = RunFiles(checkpoint)
+    parts, versions = files.parts, {"sb3": sb3.__version__}
     device = kwargs.pop("device", "auto")
-    if recorded.get("settings") != settings:  # unknown or other settings: start afresh
-        checkpoint.unlink(missing_ok=True)
-        shutil.rmtree(parts, ignore_errors=True)
-        write_text(curve, "step,return,length,outcome\n")
-        write_json(meta, {"settings": settings, "sb3": sb3.__version__, "finished": False})
-    elif checkpoint.exists():
+    if files.open(settings, versions):
         return cls.load(checkpoint, env=env, device=device)
     done = sorted(int(m[1]) for p in parts.glob("part_*_steps.zip") if (m := _PART.search(p.name))
                   and (not off_policy or _buffer(parts, m[1]).exists()))
@@ -167,22 +198,18 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         model.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
         if off_policy:
             model.load_replay_buffer(_buffer(parts, done[-1]))
-        rows = training_curve(checkpoint)
-        atomic_write(curve, lambda p: rows[rows["step"] <= done[-1]].to_csv(p, index=False))
+        files.resumed_at(done[-1])
     else:
         policy = kwargs.pop("policy")
         model = cls(policy, env, seed=seed, device=device, **copy.deepcopy(kwargs))
     every = save_every or max(total_timesteps // 10, 1)
-    callbacks = [_LatestPart(every, parts), _Curve(curve)]
+    callbacks = [_LatestPart(every, parts), _Curve(files.curve)]
     t0 = time.perf_counter()
     model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
                 reset_num_timesteps=not done, progress_bar=progress)
     seconds = time.perf_counter() - t0
     atomic_write(checkpoint, lambda p: model.save(p))
-    write_json(meta, {"settings": settings, "sb3": sb3.__version__, "finished": True,
-                      "device": str(model.device), "train_seconds": seconds,
-                      "resumed_at": done[-1] if done else None})
-    shutil.rmtree(parts, ignore_errors=True)
+    files.finish(settings, versions, str(model.device), seconds, done[-1] if done else None)
     return model
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict
@@ -28,8 +27,8 @@ import gymnasium as gym
 import torch
 
 from thesis_lib.agents.dreamer.agent import DreamerConfig, DreamerV3
-from thesis_lib.agents.sb3_runs import _describe, training_curve, training_seconds
-from thesis_lib.outputs import atomic_write, write_json, write_text
+from thesis_lib.agents.sb3_runs import RunFiles, _describe, training_curve, training_seconds
+from thesis_lib.outputs import atomic_write
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
 
@@ -58,16 +57,9 @@ def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: i
     settings = json.loads(json.dumps(
         {"algo": "DreamerV3", "cell": cell, "total_timesteps": total_timesteps, "seed": seed,
          "env": _describe(env), "config": asdict(config)}, default=str))
-    meta = checkpoint.with_suffix(".json")
-    parts = checkpoint.with_name(checkpoint.stem + "_parts")
-    curve = checkpoint.with_name(checkpoint.stem + "_curve.csv")
-    recorded = json.loads(meta.read_text()) if meta.exists() else {}
-    if recorded.get("settings") != settings:  # unknown or other settings: start afresh
-        checkpoint.unlink(missing_ok=True)
-        shutil.rmtree(parts, ignore_errors=True)
-        write_text(curve, "step,return,length,outcome\n")
-        write_json(meta, {"settings": settings, "torch": torch.__version__, "finished": False})
-    elif checkpoint.exists():
+    files = RunFiles(checkpoint)
+    parts, curve, versions = files.parts, files.curve, {"torch": torch.__version__}
+    if files.open(settings, versions):
         return DreamerV3.load(checkpoint, env=env, device=device)
 
     done = sorted(int(m[1]) for p in parts.glob("part_*_steps.pt")
@@ -77,8 +69,7 @@ def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: i
         agent = DreamerV3.load(agent_path, env=env, device=device)
         agent.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
         agent.load_replay_buffer(buffer_path)
-        rows = training_curve(checkpoint)
-        atomic_write(curve, lambda p: rows[rows["step"] <= done[-1]].to_csv(p, index=False))
+        files.resumed_at(done[-1])
     else:
         agent = DreamerV3(env, cell, config, seed, device)
 
@@ -105,8 +96,5 @@ def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: i
     agent.learn(total_timesteps - agent.num_timesteps, callback=callback, progress_bar=progress)
     seconds = time.perf_counter() - t0
     atomic_write(checkpoint, agent.save)
-    write_json(meta, {"settings": settings, "torch": torch.__version__, "finished": True,
-                      "device": str(agent.device), "train_seconds": seconds,
-                      "resumed_at": done[-1] if done else None})
-    shutil.rmtree(parts, ignore_errors=True)
+    files.finish(settings, versions, str(agent.device), seconds, done[-1] if done else None)
     return agent
