@@ -66,7 +66,6 @@ ENVIRONMENTS: dict[str, Environment] = {
 
 SB3_BASELINES = ("sac", "ppo", "td3", "ddpg")
 DREAMERS = {"dreamer_gru": "gru", "dreamer_cglstm": "cglstm"}  # key → RSSM cell
-HYBRIDS = ("sac_cglstm_fixed", "sac_cglstm_adaptive")
 #: The models of Tables 7.3–7.6 built here, as the tables name them.
 MODELS: dict[str, str] = {
     "sac": "SAC", "ppo": "PPO", "td3": "TD3", "ddpg": "DDPG",
