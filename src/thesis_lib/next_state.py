@@ -32,7 +32,7 @@ from torch import Tensor, nn
 from thesis_lib.cache import locked, sources_hash
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
-from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
+from thesis_lib.training import History, fit_regression
 
 KS = (1, 3, 5, 10)
 MODES = ("autoregressive", "direct")
@@ -77,10 +77,6 @@ TRAINING_SOURCES = ("next_state.py", "training.py", "models", "data/falling_ball
                     "envs/falling_ball.py")
 
 
-def _mae(pred: Tensor, target: Tensor) -> Tensor:
-    return (pred - target).abs().mean()
-
-
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
           settings: Mapping[str, Any], *, k: int = 1, device: str = "cpu",
           checkpoint_dir: Path | None = None, progress=None) -> Trained:
@@ -115,14 +111,7 @@ def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: di
     n_val = max(1, int(round(s["val_fraction"] * len(w))))  # windows are already shuffled
     xv, yv, xt, yt = x[:n_val], y[:n_val], x[n_val:], y[n_val:]
 
-    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
-    hist = fit(model, seeded_batches(xt, yt, s["batch_size"], seed),
-               lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
-               epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
-               patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
-    if stem is not None:
-        keep_trained(stem, model, hist)
-    return hist
+    return fit_regression(model, xt, yt, xv, yv, s, seed, stem, device, progress)
 
 
 def test_windows(data: FallingBallData, context: int = 16, horizon: int = max(KS)

@@ -47,7 +47,7 @@ from thesis_lib.models import (
     PerStep,
     count_parameters,
 )
-from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
+from thesis_lib.training import History, fit_regression
 
 KS = (1, 3, 5, 10)
 MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
@@ -140,10 +140,6 @@ def split(data: Rollouts, val_share: float = 0.1, min_length: int = 1
     return np.setdiff1d(train_eps, val), np.sort(val), test_eps
 
 
-def _mae(pred: Tensor, target: Tensor) -> Tensor:
-    return (pred - target).abs().mean()
-
-
 def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
           device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on one-step windows of ``data``'s training episodes.
@@ -179,14 +175,7 @@ def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str, stem: 
     for buf, value in zip(("in_mean", "in_std", "delta_std"), scales(xt, yt), strict=True):
         getattr(model, buf).copy_(value)
 
-    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
-    hist = fit(model, seeded_batches(xt, yt, s["batch_size"], seed),
-               lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
-               epochs=s["epochs"], lr=s["lr"], higher_is_better=False,
-               patience=s["patience"], device=device, checkpoint=ckpt, progress=progress)
-    if stem is not None:
-        keep_trained(stem, model, hist)
-    return hist
+    return fit_regression(model, xt, yt, xv, yv, s, seed, stem, device, progress)
 
 
 def test_windows(data: Rollouts, context: int, horizon: int = max(KS),

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import copy
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import torch
 from torch import Tensor, nn
@@ -134,4 +135,26 @@ def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
             hist.stopped_early = True
             break
     model.load_state_dict(best_state)
+    return hist
+
+
+def _mae(pred: Tensor, target: Tensor) -> Tensor:
+    return (pred - target).abs().mean()
+
+
+def fit_regression(model: nn.Module, xt: Tensor, yt: Tensor, xv: Tensor, yv: Tensor,
+                   settings: Mapping[str, Any], seed: int, stem: Path | None, device: str = "cpu",
+                   progress: bool = False) -> History:
+    """The next-state predictors' training (FallingBall, Table 6.9): MSE loss, validation
+    MAE (lower is better), seeded epoch shuffles, ``settings`` giving ``batch_size``,
+    ``epochs``, ``lr`` and ``patience``; with a ``stem``, checkpointed at ``<stem>.ckpt``
+    and the trained model kept (:func:`keep_trained`)."""
+    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
+    hist = fit(model, seeded_batches(xt, yt, settings["batch_size"], seed),
+               lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
+               epochs=settings["epochs"], lr=settings["lr"], higher_is_better=False,
+               patience=settings["patience"], device=device, checkpoint=ckpt,
+               progress=progress)
+    if stem is not None:
+        keep_trained(stem, model, hist)
     return hist
