@@ -1,4 +1,4 @@
-"""Chapter 7's comparison (thesis_lib.agents.comparison): training every kind of model,
+"""Chapter 7's comparison (thesis_lib.experiments.ch7_comparison): training every kind of model,
 testing it through the harness, and the Tables 7.3–7.6 / Figs 7.11–7.12 reductions."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ import pandas as pd
 import pytest
 from stable_baselines3.common.noise import NormalActionNoise
 
-from thesis_lib import thesis
-from thesis_lib.agents import comparison as C
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
-from thesis_lib.budgets import preset
-from thesis_lib.registry import REGISTRY
+from thesis_lib.experiments import ch7_comparison as C
+from thesis_lib.workbook import thesis
+from thesis_lib.workbook.budgets import preset
+from thesis_lib.workbook.registry import REGISTRY
 
 SMOKE = preset("tables_7_3_7_4", "smoke")
 

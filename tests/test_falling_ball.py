@@ -8,11 +8,11 @@ import pytest
 import torch
 from gymnasium.utils.env_checker import check_env
 
-from thesis_lib import next_state
 from thesis_lib.data import falling_ball as fb
 from thesis_lib.envs import FallingBallEnv
 from thesis_lib.envs.falling_ball import EPISODE_STEPS
-from thesis_lib.tables import _fmt
+from thesis_lib.experiments import ch6_falling_ball as next_state
+from thesis_lib.workbook.tables import _fmt
 
 
 def test_registered_and_check_env_clean():

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from thesis_lib import thesis
 from thesis_lib.agents import SET_A, SET_B, AdaptiveHorizon, FixedHorizon
+from thesis_lib.workbook import thesis
 
 
 @pytest.mark.parametrize(

@@ -8,9 +8,9 @@ import re
 import nbformat
 import pytest
 
-from thesis_lib.params import CORE
 from thesis_lib.paths import NOTEBOOKS_DIR
-from thesis_lib.registry import REGISTRY
+from thesis_lib.workbook.params import CORE
+from thesis_lib.workbook.registry import REGISTRY
 
 SKELETON = ("## The question", "## The thesis' claim", "## Setup", "## Run",
             "## Beside the thesis", "## Verdict")
@@ -60,7 +60,7 @@ def test_skeleton_no_outputs_no_classes(a):
 
 def test_readme_index_is_the_registry():
     from thesis_lib.paths import REPO_ROOT
-    from thesis_lib.registry import markdown_index
+    from thesis_lib.workbook.registry import markdown_index
 
     readme = (REPO_ROOT / "README.md").read_text()
     block = re.search(r"<!-- registry:start.*?-->\n(.*?)\n<!-- registry:end -->", readme,

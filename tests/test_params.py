@@ -8,9 +8,9 @@ import pytest
 
 from thesis_lib import workbook
 from thesis_lib.batch import runner
-from thesis_lib.params import CORE, Param, ParameterError, validate
-from thesis_lib.registry import REGISTRY, Artefact
 from thesis_lib.run import main
+from thesis_lib.workbook.params import CORE, Param, ParameterError, validate
+from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 
 def test_defaults_are_valid():
@@ -145,7 +145,7 @@ def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
 
 
 def test_missing_dataset_names_the_fetch_command(monkeypatch):
-    import thesis_lib.registry as registry
+    import thesis_lib.workbook.registry as registry
 
     monkeypatch.setattr(registry, "dataset_ready", lambda name: False)
     with pytest.raises(ParameterError, match=r"python -m thesis_lib.data fetch mnist"):

@@ -10,10 +10,10 @@ import pytest
 import torch
 from torch import nn
 
-from thesis_lib import socnav_overlay as so
-from thesis_lib import socnav_prediction as sp
 from thesis_lib.data.socnav_rollouts import RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1
+from thesis_lib.envs.socnav import overlay as so
+from thesis_lib.experiments import ch6_socnav_prediction as sp
 
 CFG = dataclasses.replace(SOCNAV_V1, n_humans=(4, 4), max_humans=4, n_tables=1, n_plants=1)
 TINY = {"epochs": 2, "hidden": 8, "context": 4, "batch_size": 64}

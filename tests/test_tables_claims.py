@@ -7,9 +7,10 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from thesis_lib import claims, metrics, tables
-from thesis_lib import gradient_descent as gd
-from thesis_lib.budgets import default_seeds, preset
+from thesis_lib.agents import metrics
+from thesis_lib.experiments import ch3_gradient_descent as gd
+from thesis_lib.workbook import claims, tables
+from thesis_lib.workbook.budgets import default_seeds, preset
 
 
 def test_mean_ci95_matches_scipy():

@@ -8,10 +8,10 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from thesis_lib import sequence_tasks
-from thesis_lib.budgets import preset
+from thesis_lib.experiments import ch6_sequence_tasks as sequence_tasks
 from thesis_lib.models import LanguageModel, sequence_model
 from thesis_lib.training import batches, evaluate, fit
+from thesis_lib.workbook.budgets import preset
 
 
 def _problem(seed=0):

@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from thesis_lib.agents.window_study import (
+from thesis_lib.experiments.ch7_window_study import (
     HISTORY_COLUMNS,
     behaviour_policy,
     collect,

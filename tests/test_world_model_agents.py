@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 import torch
 
-from thesis_lib.agents import world_model_agents as W
 from thesis_lib.envs.socnav import SOCNAV_V1
 from thesis_lib.envs.socnav.metrics import NINE_METRICS, dominated_by
+from thesis_lib.experiments import ch5_world_model_agents as W
 from thesis_lib.world_models import VAE, LSTMWorldModel
 from thesis_lib.world_models.latent import WorldModel
 

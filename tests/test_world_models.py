@@ -10,9 +10,9 @@ import torch
 
 from thesis_lib.data.socnav_rollouts import RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1
+from thesis_lib.experiments.ch2_timestep_window import config as grid_config
 from thesis_lib.world_models import VAE, LSTMWorldModel, vae_loss
 from thesis_lib.world_models import train as wm_train
-from thesis_lib.world_models.timestep_grid import config as grid_config
 
 
 @pytest.fixture(scope="module")

@@ -1,16 +1,171 @@
-"""What the cached trainers share (FallingBall and Table 6.9 predictors, world models,
-chapter-5 agents): a file lock, so two notebooks that need the same model train it once,
-and a hash of the library modules a trained model depends on, for its cache key."""
+"""Train once, keep the result: the one cache every trainer of the workbook uses.
+
+A trained model (or a finished table row) is kept under a *stem*, a path without suffix,
+beside which live
+
+- ``<stem>.json``: the run's key, its settings and, once finished, ``"finished": true``
+  with whatever the trainer records (training time, the device, a result row);
+- ``<stem>_parts/``: resumable pieces while it trains (the last epoch, the latest SB3 or
+  DreamerV3 model and replay buffer), dropped when it finishes;
+- ``<stem>.lock``: held while the run is checked or trained, so that two notebooks that
+  need the same model train it once;
+- the trainer's own outputs (``<stem>.pt``, ``<stem>.zip``, ...), written atomically
+  *before* the JSON says ``finished``.
+
+The key hashes the settings and the library source files the trainer really depends on,
+which are derived from the imports of the trainer's module (:func:`module_sources`), not
+typed by hand: an edit to a module the trainer imports retrains, an edit elsewhere (another
+chapter, the runner, a notebook) keeps the model.
+
+    run = CachedRun.keyed(folder, "fallingball-cglstm-s0", settings, [__name__])
+    with run.locked():
+        if not run.finished():
+            run.begin()
+            ... train, resuming from run.parts ...
+            atomic_write(run.path(".pt"), ...)
+            run.finish(train_seconds=...)
+"""
 
 from __future__ import annotations
 
+import ast
 import fcntl
 import functools
-from collections.abc import Iterator
+import hashlib
+import json
+import shutil
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
+
+from thesis_lib.outputs import write_json
+from thesis_lib.paths import SRC_DIR
+
+PACKAGE = "thesis_lib"
+#: Files that modules read besides their imports (the causal CGLSTM's C++ kernels); a test
+#: checks that every listed path exists, so a rename cannot drop one from a key silently.
+DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
+    "thesis_lib.models.cosine_gate": ("models/csrc/cosine_gate.cpp",),
+}
 
 
+# ----- hashing files ------------------------------------------------------------------------
+def hash_files(h: Any, paths: Iterable[Path], root: Path) -> None:
+    """Feed each file's path (relative to ``root``) and bytes into the hash ``h``."""
+    for p in sorted(paths):
+        h.update(str(p.relative_to(root) if p.is_relative_to(root) else p).encode())
+        h.update(b"\0")
+        h.update(p.read_bytes() if p.exists() else b"<missing>")
+        h.update(b"\0")
+
+
+def library_hash(*parts: str) -> str:
+    """A digest of the library's source: every ``.py`` and C++ kernel under
+    ``src/thesis_lib``, or only under ``parts`` (files or folders relative to it). The
+    batch runner keys notebooks on the whole library."""
+    h = hashlib.sha256()
+    roots = [SRC_DIR / p for p in parts] or [SRC_DIR]
+    files = [p for root in roots for p in
+             ([root] if root.is_file() else
+              [f for pattern in ("*.py", "*.cpp") for f in root.rglob(pattern)])
+             if "__pycache__" not in p.parts]
+    hash_files(h, files, SRC_DIR)
+    return h.hexdigest()
+
+
+# ----- which files a module depends on --------------------------------------------------------
+def _module_file(name: str) -> Path | None:
+    """The source file of library module ``name`` (a package's ``__init__.py``), or None
+    when ``name`` is no module (e.g. a class imported with ``from pkg import Class``)."""
+    rel = Path(*name.split(".")[1:])
+    for cand in (SRC_DIR / rel.with_suffix(".py"), SRC_DIR / rel / "__init__.py"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _imports(name: str, file: Path) -> set[str]:
+    """The library modules that ``file`` (module ``name``) imports, anywhere in it."""
+    is_pkg = file.name == "__init__.py"
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(file.read_text(), str(file))):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.split(".")[0] == PACKAGE)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:  # relative: resolve against this module's package
+                pkg = name.split(".") if is_pkg else name.split(".")[:-1]
+                pkg = pkg[: len(pkg) - node.level + 1]
+                base = ".".join([*pkg, *([base] if base else [])])
+            if base.split(".")[0] != PACKAGE:
+                continue
+            out.add(base)
+            # `from thesis_lib.x import y`: y may be a submodule
+            out.update(f"{base}.{a.name}" for a in node.names
+                       if _module_file(f"{base}.{a.name}") is not None)
+    return out
+
+
+@functools.cache
+def module_sources(*modules: str) -> tuple[Path, ...]:
+    """The library files that importing ``modules`` executes: each module, every library
+    module it imports (transitively, function-level imports included), their packages'
+    ``__init__.py``, and the files of :data:`DATA_SOURCES`. A name that resolves to no file
+    is an error, so a renamed module cannot silently fall out of a key. Computed once per
+    process."""
+    seen: dict[str, Path] = {}
+    todo = list(modules)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        file = _module_file(name)
+        if file is None:
+            raise ModuleNotFoundError(f"{name!r} is not a module of {PACKAGE} "
+                                      f"(no file under {SRC_DIR})")
+        seen[name] = file
+        parts = name.split(".")
+        todo.extend(".".join(parts[:i]) for i in range(1, len(parts)))  # parent packages
+        todo.extend(_imports(name, file))
+    files = set(seen.values())
+    for name in seen:
+        files.update(SRC_DIR / rel for rel in DATA_SOURCES.get(name, ()))
+    return tuple(sorted(files))
+
+
+@functools.cache
+def sources_hash(*modules: str) -> str:
+    """A digest of :func:`module_sources`, once per process: an edit mid-run must not
+    change a running job's keys."""
+    h = hashlib.sha256()
+    hash_files(h, module_sources(*modules), SRC_DIR)
+    return h.hexdigest()
+
+
+def class_modules(*objects: Any) -> tuple[str, ...]:
+    """The library modules that define the classes of ``objects`` and of the environments
+    they wrap (``.env`` chains of gymnasium wrappers): what an env-trained model depends
+    on beside its trainer. Classes from outside the library are left out (their versions
+    are pinned in ``environment.txt``)."""
+    names: set[str] = set()
+    for obj in objects:
+        while obj is not None:
+            module = type(obj).__module__
+            if module.split(".")[0] == PACKAGE:
+                names.add(module)
+            obj = getattr(obj, "env", None)
+    return tuple(sorted(names))
+
+
+def run_key(settings: Any, sources: Sequence[str]) -> str:
+    """The key of a run: its settings (JSON, keys sorted) and its sources' hash."""
+    blob = json.dumps([settings, sources_hash(*sorted(set(sources)))], sort_keys=True,
+                      default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+# ----- one cached run ----------------------------------------------------------------------
 @contextmanager
 def locked(path: Path) -> Iterator[None]:
     """Hold an exclusive lock on ``path`` (created if missing) for the ``with`` block."""
@@ -24,10 +179,62 @@ def locked(path: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-@functools.cache
-def sources_hash(*sources: str) -> str:
-    """Hash of the library files under ``sources`` (paths relative to ``thesis_lib``),
-    computed once per process: an edit mid-run must not change a running job's keys."""
-    from thesis_lib.batch.tasks import library_hash
+class CachedRun:
+    """One run kept under ``stem`` (see the module docstring), keyed by ``settings`` and
+    the sources of ``modules``. A stem named by the caller holds one run at a time (other
+    settings clear it); :meth:`keyed` puts the key in the name, so runs with different
+    settings live side by side."""
 
-    return library_hash(*sources)
+    def __init__(self, stem: Path, settings: Any, modules: Sequence[str]):
+        self.stem = Path(stem)
+        self.settings = json.loads(json.dumps(settings, sort_keys=True, default=str))
+        self.key = run_key(self.settings, modules)
+        self.meta_path = self.path(".json")
+        self.parts = self.stem.with_name(self.stem.name + "_parts")
+
+    @classmethod
+    def keyed(cls, folder: Path, name: str, settings: Any, modules: Sequence[str]
+              ) -> CachedRun:
+        """A run at ``<folder>/<name>-<key>``."""
+        probe = cls(Path(folder) / name, settings, modules)
+        return cls(Path(folder) / f"{name}-{probe.key}", settings, modules)
+
+    def path(self, suffix: str) -> Path:
+        """``<stem><suffix>``: ``path(".pt")``, ``path("_curve.csv")``."""
+        return self.stem.with_name(self.stem.name + suffix)
+
+    @contextmanager
+    def locked(self) -> Iterator[CachedRun]:
+        with locked(self.path(".lock")):
+            yield self
+
+    @property
+    def meta(self) -> dict[str, Any]:
+        """What ``<stem>.json`` records (empty when there is none)."""
+        return json.loads(self.meta_path.read_text()) if self.meta_path.exists() else {}
+
+    def finished(self, *outputs: str) -> bool:
+        """Whether a run with this key finished here (and its ``outputs`` suffixes exist)."""
+        meta = self.meta
+        return (meta.get("key") == self.key and bool(meta.get("finished"))
+                and all(self.path(s).exists() for s in outputs))
+
+    def begin(self, outputs: Sequence[str] = ()) -> bool:
+        """Start (or resume) the run: returns True when parts of a run with this key are
+        there to resume from. A run with another key is cleared first: its ``outputs``
+        suffixes and its parts."""
+        if self.meta.get("key") == self.key:
+            return self.parts.is_dir() and any(self.parts.iterdir())
+        for suffix in outputs:
+            self.path(suffix).unlink(missing_ok=True)
+        shutil.rmtree(self.parts, ignore_errors=True)
+        write_json(self.meta_path, {"key": self.key, "settings": self.settings,
+                                    "finished": False})
+        return False
+
+    def finish(self, **meta: Any) -> None:
+        """Mark the run finished (call it after its outputs are written) and drop its
+        parts. ``meta`` is recorded beside the key and settings."""
+        write_json(self.meta_path, {"key": self.key, "settings": self.settings,
+                                    "finished": True, **meta})
+        shutil.rmtree(self.parts, ignore_errors=True)

@@ -18,9 +18,9 @@ import sys
 
 import yaml
 
-from thesis_lib.params import BUDGETS, ParameterError
 from thesis_lib.paths import FIGURES_DIR
-from thesis_lib.registry import REGISTRY
+from thesis_lib.workbook.params import BUDGETS, ParameterError
+from thesis_lib.workbook.registry import REGISTRY
 
 
 def _seeds(text: str) -> list[int]:
@@ -70,7 +70,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.list and args.markdown:
-        from thesis_lib.registry import markdown_index
+        from thesis_lib.workbook.registry import markdown_index
 
         print(markdown_index())
         return 0

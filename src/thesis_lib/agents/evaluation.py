@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 import pandas as pd
 
-from thesis_lib import metrics
+from thesis_lib.agents import metrics
 
 LANDED_REWARD = 100.0  # gymnasium's LunarLander reward when the lander comes to rest
 

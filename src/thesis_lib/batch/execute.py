@@ -29,7 +29,7 @@ from typing import Any
 from thesis_lib.batch.tasks import Task
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import CHECKPOINT_DIR_ENV, OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
-from thesis_lib.workbook import BATCH_ENV, package_versions
+from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
 RESULT, LOG = "result.json", "kernel.log"

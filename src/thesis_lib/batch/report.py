@@ -8,9 +8,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from thesis_lib import claims as claims_mod
 from thesis_lib.outputs import write_text
-from thesis_lib.registry import Registry
+from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.workbook.registry import Registry
 
 _SMOKE = ("> ⚠ **smoke budget.** Rows marked ⚠ only show that the notebook runs end to end; "
           "they are not comparable with the thesis (use `BUDGET=small` or `full`). Tables of "

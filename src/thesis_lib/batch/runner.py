@@ -24,9 +24,10 @@ from typing import Any
 from thesis_lib.batch import report
 from thesis_lib.batch.execute import STAGING, execute, terminate_children
 from thesis_lib.batch.manifest import Manifest, git_state
-from thesis_lib.batch.tasks import Task, library_hash, make_task
-from thesis_lib.params import ParameterError
-from thesis_lib.registry import REGISTRY, Registry
+from thesis_lib.batch.tasks import Task, make_task
+from thesis_lib.cache import library_hash
+from thesis_lib.workbook.params import ParameterError
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 
 @dataclass

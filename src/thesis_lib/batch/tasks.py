@@ -13,8 +13,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.paths import REPO_ROOT, SRC_DIR
-from thesis_lib.registry import Artefact
+from thesis_lib.cache import hash_files
+from thesis_lib.paths import REPO_ROOT
+from thesis_lib.workbook.registry import Artefact
 
 
 @dataclass(frozen=True)
@@ -43,35 +44,13 @@ class Task:
         return asdict(self)
 
 
-def _hash_files(h: hashlib._Hash, paths: list[Path], root: Path) -> None:
-    for p in sorted(paths):
-        h.update(str(p.relative_to(root) if p.is_relative_to(root) else p).encode())
-        h.update(b"\0")
-        h.update(p.read_bytes() if p.exists() else b"<missing>")
-        h.update(b"\0")
-
-
-def library_hash(*parts: str) -> str:
-    """A digest of the library's source: every ``.py`` and C++ kernel under
-    ``src/thesis_lib``, or only under ``parts`` (files or folders relative to it), for
-    caches that depend on a few modules only."""
-    h = hashlib.sha256()
-    roots = [SRC_DIR / p for p in parts] or [SRC_DIR]
-    files = [p for root in roots for p in
-             ([root] if root.is_file() else
-              [f for pattern in ("*.py", "*.cpp") for f in root.rglob(pattern)])
-             if "__pycache__" not in p.parts]
-    _hash_files(h, sorted(files), SRC_DIR)
-    return h.hexdigest()
-
-
 def cache_key(artefact: Artefact, params: dict[str, Any], lib_hash: str) -> str:
     h = hashlib.sha256()
     h.update(json.dumps(params, sort_keys=True).encode())
     h.update(lib_hash.encode())
     files = [artefact.path, REPO_ROOT / "environment.txt",
              *(REPO_ROOT / d for d in artefact.data)]
-    _hash_files(h, files, REPO_ROOT)
+    hash_files(h, files, REPO_ROOT)
     return h.hexdigest()[:20]
 
 

@@ -12,7 +12,8 @@ Free fall dominates raw trajectories, so the thesis rebalances them. The rules h
 - ``unbalanced``: ``subset`` windows drawn uniformly from ``full`` — the control.
 
 A window's first ``window - 1`` observations are the input; the model predicts what comes
-next (see :mod:`thesis_lib.next_state`). Evaluation uses separate ``test_episodes``.
+next (see :mod:`thesis_lib.experiments.ch6_falling_ball`). Evaluation uses separate
+``test_episodes``.
 
 Built once into ``data/cache/falling_ball/<key>.npz`` (a compressed NumPy archive) and
 reused; the key hashes the spec and :data:`GENERATOR_VERSION`, so changing either

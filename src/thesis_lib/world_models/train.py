@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import locked, sources_hash
+from thesis_lib.cache import library_hash, locked
 from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss
@@ -45,7 +45,7 @@ def _key(kind: str, arrays: tuple[np.ndarray, ...], settings: Mapping, seed: int
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
         h.update(str(a.shape).encode())
-    h.update(json.dumps([kind, sorted(settings.items()), seed, sources_hash(*TRAINING_SOURCES)],
+    h.update(json.dumps([kind, sorted(settings.items()), seed, library_hash(*TRAINING_SOURCES)],
                         default=str).encode())
     return h.hexdigest()[:16]
 

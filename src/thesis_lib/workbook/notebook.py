@@ -28,13 +28,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from thesis_lib import claims as claims_mod
-from thesis_lib import tables
-from thesis_lib.budgets import Preset, preset
 from thesis_lib.outputs import atomic_write, write_json, write_text
-from thesis_lib.params import CORE_NAMES
 from thesis_lib.paths import CHECKPOINT_DIR_ENV, FIGURES_DIR, TORCH_THREADS_ENV, output_dir
-from thesis_lib.registry import REGISTRY, Artefact
+from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.workbook import tables
+from thesis_lib.workbook.budgets import Preset, preset
+from thesis_lib.workbook.params import CORE_NAMES
+from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
 _IPYTHON_NAMES = frozenset({"In", "Out", "get_ipython", "exit", "quit", "open"})

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 
-from thesis_lib.params import BUDGETS
+from thesis_lib.workbook.params import BUDGETS
 
 HOLDS, FAILS, NOT_COMPARABLE = "holds", "fails", "not comparable"
 

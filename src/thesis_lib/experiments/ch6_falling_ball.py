@@ -29,7 +29,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import locked, sources_hash
+from thesis_lib.cache import library_hash, locked
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
 from thesis_lib.training import History, fit_regression
@@ -73,7 +73,8 @@ class Trained:
 
 #: What a trained FallingBall model depends on: a change elsewhere in the library (another
 #: chapter's code) keeps the models that are already trained.
-TRAINING_SOURCES = ("next_state.py", "training.py", "models", "data/falling_ball.py",
+TRAINING_SOURCES = ("experiments/ch6_falling_ball.py", "training.py", "models",
+                    "data/falling_ball.py",
                     "envs/falling_ball.py")
 
 
@@ -87,7 +88,7 @@ def train(name: str, dataset: str, seed: int, data: FallingBallData,
     killed run resumes from its last epoch."""
     s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
     blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()),
-            sources_hash(*TRAINING_SOURCES)]
+            library_hash(*TRAINING_SOURCES)]
     key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
     torch.manual_seed(seed)
     model = NextState(predictor(name))

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import locked, sources_hash
+from thesis_lib.cache import library_hash, locked
 from thesis_lib.data.socnav_rollouts import Rollouts
 from thesis_lib.envs.socnav import SocNavConfig
 from thesis_lib.models import (
@@ -56,7 +56,8 @@ DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Encoder Transfo
 DEFAULTS = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3,
             "patience": None, "val_share": 0.1}
 #: What a trained model depends on (paths under src/thesis_lib).
-TRAINING_SOURCES = ("socnav_prediction.py", "training.py", "models", "data/socnav_rollouts.py")
+TRAINING_SOURCES = ("experiments/ch6_socnav_prediction.py", "training.py", "models",
+                    "data/socnav_rollouts.py")
 
 
 def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
@@ -148,7 +149,7 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
     stopping). With ``checkpoint_dir`` the finished model is kept (and read back by any
     later call with the same settings) and a killed run resumes from its last epoch."""
     s = {**DEFAULTS, **settings}
-    blob = [name, seed, data.spec.key(), sorted(s.items()), sources_hash(*TRAINING_SOURCES)]
+    blob = [name, seed, data.spec.key(), sorted(s.items()), library_hash(*TRAINING_SOURCES)]
     key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
     obs = data.obs.shape[1]
     torch.manual_seed(seed)
@@ -228,8 +229,9 @@ def k_step_errors(model: nn.Module, x: np.ndarray, y: np.ndarray, context: int,
 def prediction_seconds(models: Mapping[str, nn.Module], input_size: int, context: int = 8,
                        min_run_time: float = 0.5, threads: int = 1) -> dict[str, float]:
     """Median seconds per prediction call (one window ``[1, context, input_size]``), as
-    :func:`thesis_lib.next_state.prediction_seconds` times them: all models in the same
-    process, interleaved twice, fastest kept; on the CPU (the models are moved there)."""
+    :func:`thesis_lib.experiments.ch6_falling_ball.prediction_seconds` times them: all
+    models in the same process, interleaved twice, fastest kept; on the CPU (the models
+    are moved there)."""
     from torch.utils import benchmark
 
     x = torch.zeros(1, context, input_size)

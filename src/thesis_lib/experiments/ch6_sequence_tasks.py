@@ -146,7 +146,7 @@ def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
     saves its row: rerunning after a kill resumes mid-run and skips finished runs."""
     done = ckpt = None
     if checkpoint_dir is not None:
-        from thesis_lib.batch.tasks import library_hash  # a changed library starts afresh
+        from thesis_lib.cache import library_hash  # a changed library starts afresh
 
         key = hashlib.sha256(json.dumps([task, model, seed, dict(settings), variant, hidden,
                                          library_hash()], sort_keys=True, default=str

@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from thesis_lib.next_state import rollout
+from thesis_lib.experiments.ch6_falling_ball import rollout
 from thesis_lib.training import History
 
 CURRENT, TRUE_FUTURE, PREDICTED, WRONG = "#f2c300", "#87ceeb", "#1f4e9c", "#d62728"

@@ -2,7 +2,7 @@
 
 This one file is the index the batch runner, the tests and the report are built from.
 Adding a notebook = write it (copy the skeleton of an existing one), add an
-:class:`Artefact` here, add its presets to :mod:`thesis_lib.budgets`. The test suite then
+:class:`Artefact` here, add its presets to :mod:`thesis_lib.workbook.budgets`. The test suite then
 executes it at the smoke budget and checks its ``parameters`` cell against ``params``.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from thesis_lib.params import BUDGETS, Param, ParameterError, validate
 from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT
+from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class Artefact:
         return self.experiment or self.id
 
     def validate(self, values: dict) -> dict:
-        """Validate parameters for this artefact (see :func:`thesis_lib.params.validate`)
+        """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`)
         and check that its data files exist."""
         out = validate(values, self.params, where=f"{self.id} ({self.notebook})",
                        allowed_budgets=self.budgets)
@@ -113,7 +113,8 @@ _FB_DATASETS = ("balanced", "unbalanced", "full")
 _CH7 = ("sac", "ppo", "td3", "ddpg", "dreamer_gru", "dreamer_cglstm", "sac_cglstm_fixed",
         "sac_cglstm_adaptive")
 _CH7_MODELS = Param("models", "str_list", list(_CH7),
-                    "Chapter-7 models to train and test (thesis_lib.agents.comparison.MODELS).",
+                    "Chapter-7 models to train and test "
+                    "(thesis_lib.experiments.ch7_comparison.MODELS).",
                     choices=_CH7)
 _FB_MODELS_PARAM = Param("models", "str_list", list(_FB_MODELS[:4]),
                          "FallingBall predictors: the Table 6.3 four, and 'cglstm_cell' (the "

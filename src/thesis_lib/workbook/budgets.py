@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from thesis_lib.params import BUDGETS
+from thesis_lib.workbook.params import BUDGETS
 
 
 @dataclass(frozen=True)
@@ -203,7 +203,7 @@ PRESETS["table_6_6"] = {
 
 # ----- chapter 6: SocNavGym next-state prediction (Table 6.9, Fig 6.14) -------------------
 #: Random-policy episodes of the four-human world (thesis_lib.data.socnav_rollouts), the
-#: training settings of thesis_lib.socnav_prediction (hidden 128, Adam 1e-3, early
+#: training settings of thesis_lib.experiments.ch6_socnav_prediction (hidden 128, Adam 1e-3, early
 #: stopping: §6.4.8), seconds per timing round, and how many test windows the Fig 6.14
 #: overlap score averages over.
 _SN_COMMON = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3}
@@ -222,7 +222,7 @@ PRESETS["table_6_9"] = {
 #: Transitions of LunarLander-v3 (continuous) from a behaviour policy ("random" or SB3 SAC
 #: trained for ``sac_steps`` with the rl-zoo hyper-parameters below), split by episode;
 #: then one causal-CGLSTM predictor per window, same updates and batches for all
-#: (thesis_lib.agents.window_study). ``patience``: early stopping in validation rounds.
+#: (thesis_lib.experiments.ch7_window_study). ``patience``: early stopping in validation rounds.
 _SAC_ZOO = {"learning_rate": 7.3e-4, "batch_size": 256, "tau": 0.01, "learning_starts": 1_000}
 _WS_COMMON = {"windows": (16, 32, 64), "hidden": 64, "learning_rate": 1e-3}
 PRESETS["figs_7_5_7_6"] = {
@@ -274,9 +274,9 @@ PRESETS["figs_7_7_7_8"] = {
 
 
 # ----- chapter 7: the comparison (Tables 7.3–7.6, Figs 7.11 / 7.12) ----------------------
-#: Every model for ``steps`` env steps per seed (thesis_lib.agents.comparison): ``sb3[ALGO]``
-#: are SB3 keyword arguments (``action_noise_std``: Gaussian exploration noise for TD3 and
-#: DDPG, which SB3 leaves at none); the hybrids take ``predictor`` / ``trainer`` /
+#: Every model for ``steps`` env steps per seed (thesis_lib.experiments.ch7_comparison):
+#: ``sb3[ALGO]`` are SB3 keyword arguments (``action_noise_std``: Gaussian exploration
+#: noise for TD3 and DDPG, which SB3 leaves at none); the hybrids take ``predictor`` / ``trainer`` /
 #: ``wrapper`` / ``sac`` as in Figs 7.7/7.8, and SAC has the same settings alone and in the
 #: hybrids. ``dreamer``: the DreamerConfig preset (and ``overrides``) of both DreamerV3
 #: variants. ``test_episodes`` per seed. ``full``: the thesis' 500k (LunarLander) and 5M

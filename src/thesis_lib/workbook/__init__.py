@@ -1,0 +1,21 @@
+"""What a notebook calls: its validated run, its settings, the thesis' numbers beside ours,
+and the thesis' claims as checks.
+
+Every notebook's second code cell is::
+
+    from thesis_lib import workbook
+    run = workbook.start("table_7_1", globals())
+
+- ``notebook``  :func:`start` and :class:`Run`: validated parameters, seeds, atomic outputs
+- ``params``    the parameters every notebook takes, and their validation
+- ``budgets``   the settings of every experiment at each budget
+- ``registry``  every thesis artefact (table or figure) and the notebook that makes it
+- ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
+- ``tables``    our results beside the thesis' numbers
+- ``claims``    the thesis' qualitative claims as checks on our results
+"""
+
+from thesis_lib.workbook.claims import Claim
+from thesis_lib.workbook.notebook import Run, start
+
+__all__ = ["Claim", "Run", "start"]
