@@ -44,11 +44,11 @@ list: venv
 	$(BIN)/python -m thesis_lib.run --list
 
 test: venv data
-	$(BIN)/python -m ruff check src tests benchmarks
+	$(BIN)/python -m ruff check src tests benchmarks scripts
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
 lint: venv
-	$(BIN)/python -m ruff check src tests benchmarks
+	$(BIN)/python -m ruff check src tests benchmarks scripts
 
 clean-outputs:
 	rm -rf figures/smoke figures/small figures/full

@@ -38,3 +38,17 @@ def test_tiny_run_records_horizons_and_reloads(tmp_path):
 
     other = train_adaptive_sac(rule, 260, 0, ckpt, **TINY)  # other settings: retrain
     assert not other.loaded and len(other.steps) == 260
+
+
+def test_a_run_depends_on_its_seed_not_on_what_ran_before(tmp_path):
+    """The predictor's first weights come from the seed: a run after other torch work (or in
+    a fresh process) gives the same episodes."""
+    import torch
+
+    rule, runs = AdaptiveHorizon(SET_A), []
+    for i, state in enumerate((1, 2)):
+        torch.manual_seed(state)  # whatever ran before in the process
+        runs.append(train_adaptive_sac(rule, 150, 0, tmp_path / f"run{i}.zip", **TINY))
+    a, b = (r.predictor.state_dict() for r in runs)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert runs[0].steps["entropy"].equals(runs[1].steps["entropy"])

@@ -31,6 +31,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pandas as pd
+import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -187,6 +188,7 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
                                env_kwargs, wrap_kw)
 
     base = make_env(env_id, env_kwargs)
+    torch.manual_seed(seed)  # the predictor's first weights: from the seed, not the process
     pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
                              **pred_kw)
     env = PredictiveHorizonWrapper(base, pred, rule, seed=seed, **wrap_kw)
