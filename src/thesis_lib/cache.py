@@ -78,7 +78,10 @@ def library_hash(*parts: str) -> str:
 def _module_file(name: str) -> Path | None:
     """The source file of library module ``name`` (a package's ``__init__.py``), or None
     when ``name`` is no module (e.g. a class imported with ``from pkg import Class``)."""
-    rel = Path(*name.split(".")[1:])
+    parts = name.split(".")[1:]
+    if not parts:  # the package itself
+        return SRC_DIR / "__init__.py"
+    rel = Path(*parts)
     for cand in (SRC_DIR / rel.with_suffix(".py"), SRC_DIR / rel / "__init__.py"):
         if cand.is_file():
             return cand
@@ -219,11 +222,11 @@ class CachedRun:
         return (meta.get("key") == self.key and bool(meta.get("finished"))
                 and all(self.path(s).exists() for s in outputs))
 
-    def begin(self, outputs: Sequence[str] = ()) -> bool:
+    def begin(self, outputs: Sequence[str] = (), fresh: bool = False) -> bool:
         """Start (or resume) the run: returns True when parts of a run with this key are
-        there to resume from. A run with another key is cleared first: its ``outputs``
-        suffixes and its parts."""
-        if self.meta.get("key") == self.key:
+        there to resume from. A run with another key (or any run, with ``fresh``) is
+        cleared first: its ``outputs`` suffixes and its parts."""
+        if not fresh and self.meta.get("key") == self.key:
             return self.parts.is_dir() and any(self.parts.iterdir())
         for suffix in outputs:
             self.path(suffix).unlink(missing_ok=True)

@@ -18,7 +18,8 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.outputs import atomic_write, write_json
+from thesis_lib.cache import CachedRun
+from thesis_lib.outputs import atomic_write
 
 LossFn = Callable[[Tensor, Tensor], Tensor]
 Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]
@@ -56,15 +57,30 @@ def seeded_batches(x: Tensor, y: Tensor, batch_size: int, seed: int) -> EpochBat
     return make
 
 
-def keep_trained(stem: Path, model: nn.Module, history: History, **meta) -> None:
-    """Store a finished model as ``<stem>.pt`` (weights and history) with ``<stem>.json``
-    (training time, epochs run and ``meta``), and drop its resume checkpoint
-    ``<stem>.ckpt``."""
+def keep_trained(run: CachedRun, model: nn.Module, history: History, **meta: Any) -> None:
+    """Store a finished model as ``<stem>.pt`` (weights and history) and mark its
+    :class:`~thesis_lib.cache.CachedRun` finished, with the training time, the epochs run
+    and ``meta``; its resume checkpoint goes with its parts."""
     state = {"model": model.state_dict(), "history": history}
-    atomic_write(stem.with_suffix(".pt"), lambda p: torch.save(state, p))
-    write_json(stem.with_suffix(".json"), {**meta, "train_seconds": history.train_seconds,
-                                           "epochs_run": len(history.train_loss)})
-    stem.with_suffix(".ckpt").unlink(missing_ok=True)
+    atomic_write(run.path(".pt"), lambda p: torch.save(state, p))
+    run.finish(train_seconds=history.train_seconds, epochs_run=len(history.train_loss), **meta)
+
+
+def train_once(run: CachedRun | None, model: nn.Module,
+               train: Callable[[Path | None], History]) -> History:
+    """``train(checkpoint)`` once per key: without a ``run``, train now (no checkpoint);
+    with one, under its lock, load the finished model into ``model``, or train it
+    (resuming from ``<stem>_parts/fit.ckpt``) and keep it (:func:`keep_trained`)."""
+    if run is None:
+        return train(None)
+    with run.locked():
+        if not run.finished(".pt"):
+            run.begin(outputs=(".pt",))
+            run.parts.mkdir(parents=True, exist_ok=True)
+            keep_trained(run, model, train(run.parts / "fit.ckpt"))
+    saved = torch.load(run.path(".pt"), weights_only=False)
+    model.load_state_dict(saved["model"])
+    return saved["history"]
 
 
 @torch.no_grad()
@@ -143,18 +159,13 @@ def _mae(pred: Tensor, target: Tensor) -> Tensor:
 
 
 def fit_regression(model: nn.Module, xt: Tensor, yt: Tensor, xv: Tensor, yv: Tensor,
-                   settings: Mapping[str, Any], seed: int, stem: Path | None, device: str = "cpu",
-                   progress: bool = False) -> History:
+                   settings: Mapping[str, Any], seed: int, checkpoint: Path | None,
+                   device: str = "cpu", progress: Callable | None = None) -> History:
     """The next-state predictors' training (FallingBall, Table 6.9): MSE loss, validation
     MAE (lower is better), seeded epoch shuffles, ``settings`` giving ``batch_size``,
-    ``epochs``, ``lr`` and ``patience``; with a ``stem``, checkpointed at ``<stem>.ckpt``
-    and the trained model kept (:func:`keep_trained`)."""
-    ckpt = stem.with_suffix(".ckpt") if stem is not None else None
-    hist = fit(model, seeded_batches(xt, yt, settings["batch_size"], seed),
+    ``epochs``, ``lr`` and ``patience``; resumable from ``checkpoint``."""
+    return fit(model, seeded_batches(xt, yt, settings["batch_size"], seed),
                lambda: batches(xv, yv, 1024), nn.functional.mse_loss, _mae,
                epochs=settings["epochs"], lr=settings["lr"], higher_is_better=False,
-               patience=settings["patience"], device=device, checkpoint=ckpt,
+               patience=settings["patience"], device=device, checkpoint=checkpoint,
                progress=progress)
-    if stem is not None:
-        keep_trained(stem, model, hist)
-    return hist

@@ -9,10 +9,11 @@ One run = the wrapper (holding a fresh :class:`SequencePredictor`), SAC built on
 attached to it, and two callbacks: :class:`PredictorTrainer` (online predictor training)
 and :class:`RunRecorder` (per-step horizon/entropy and wall time, per-episode return).
 
-Beside ``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
-(the settings and the measured times; any difference in the settings retrains from
-scratch), ``<name>_episodes.csv`` and ``<name>_steps.csv``. A finished run with the same
-settings is loaded instead of retrained. There is no mid-run resume: a killed run restarts.
+A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
+(its key: the settings and the sources of this module and of the env's classes; then the
+measured times), ``<name>_episodes.csv`` and ``<name>_steps.csv``. A finished run with
+the same key is loaded instead of retrained. There is no mid-run resume: a killed run restarts.
 
 Wall time is measured from the start of ``learn`` (SAC updates, predictor training and the
 wrapper's look-ahead included), with ``time.perf_counter``.
@@ -37,8 +38,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from thesis_lib.agents.evaluation import ObservationNoise
 from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
-from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor, predictor_path
-from thesis_lib.outputs import atomic_write, write_json
+from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor
+from thesis_lib.cache import CachedRun, class_modules
+from thesis_lib.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"
 ENV_KWARGS: Mapping[str, Any] = {"continuous": True}
@@ -137,13 +139,8 @@ class AdaptiveRun:
         return (h.value_counts(normalize=True).sort_index().to_dict() if len(h) else {})
 
 
-def _files(checkpoint: Path) -> dict[str, Path]:
-    stem = checkpoint.name.removesuffix(".zip")
-    return {"model": checkpoint.with_name(stem + ".zip"),
-            "predictor": predictor_path(checkpoint),
-            "meta": checkpoint.with_name(stem + ".json"),
-            "episodes": checkpoint.with_name(stem + "_episodes.csv"),
-            "steps": checkpoint.with_name(stem + "_steps.csv")}
+#: What a finished run leaves beside its stem (``<stem>.json`` marks it finished).
+OUTPUTS = (".zip", ".predictor.pt", "_episodes.csv", "_steps.csv")
 
 
 def make_env(env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> gym.Env:
@@ -164,8 +161,6 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
     :data:`WRAPPER` (keyword arguments of :class:`SequencePredictor`,
     :class:`PredictorTrainer` and :class:`PredictiveHorizonWrapper`); ``sac`` goes to SB3's
     ``SAC`` (``policy`` defaults to ``"MlpPolicy"``, ``buffer_size`` to ``steps``)."""
-    checkpoint = Path(checkpoint)
-    files = _files(checkpoint)
     pred_kw = {**PREDICTOR, **(predictor or {})}
     train_kw = {**TRAINER, **(trainer or {})}
     wrap_kw = {**WRAPPER, **(wrapper or {})}
@@ -175,41 +170,41 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
         {"rule": repr(rule), "steps": steps, "seed": seed, "env_id": env_id,
          "env_kwargs": dict(env_kwargs), "predictor": pred_kw, "trainer": train_kw,
          "wrapper": wrap_kw, "sac": sac_kw}, default=str))
-    if not force and all(p.exists() for p in files.values()):
-        meta = json.loads(files["meta"].read_text())
-        if meta.get("settings") == settings:
-            env = PredictiveHorizonWrapper(make_env(env_id, env_kwargs),
-                                           SequencePredictor.load(files["predictor"]), rule,
-                                           seed=seed, **wrap_kw)
-            model = SAC.load(files["model"], env=env, device=device)
-            env.attach(model)
-            return AdaptiveRun(model, env.predictor, pd.read_csv(files["episodes"]),
-                               pd.read_csv(files["steps"]), meta, True, rule, env_id,
-                               env_kwargs, wrap_kw)
-
     base = make_env(env_id, env_kwargs)
-    torch.manual_seed(seed)  # the predictor's first weights: from the seed, not the process
-    pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
-                             **pred_kw)
-    env = PredictiveHorizonWrapper(base, pred, rule, seed=seed, **wrap_kw)
-    model = SAC(env=env, seed=seed, device=device, verbose=0, **copy.deepcopy(sac_kw))
-    env.attach(model)
-    callback = PredictorTrainer(pred, seed=seed, **train_kw)
-    recorder = RunRecorder()
-    t0 = time.perf_counter()
-    model.learn(steps, callback=[callback, recorder])
-    train_seconds = time.perf_counter() - t0
-    meta = {"settings": settings, "train_seconds": train_seconds,
-            "predictor_seconds": env.timing.total_s, "predicted_steps": env.timing.steps,
-            "predictor_ms_per_step": 1e3 * env.timing.per_step_s,
-            "predictor_updates": int(pred.n_updates),
-            "predictor_final_loss": callback.losses[-1] if callback.losses else None,
-            "horizon_counts": {str(k): v for k, v in sorted(env.horizon_counts.items())}}
-    episodes, step_log = recorder.episodes_frame(), recorder.steps_frame()
-    atomic_write(files["model"], model.save)
-    atomic_write(files["predictor"], pred.save)
-    atomic_write(files["episodes"], lambda p: episodes.to_csv(p, index=False))
-    atomic_write(files["steps"], lambda p: step_log.to_csv(p, index=False))
-    write_json(files["meta"], meta)  # last: its presence marks a finished run
-    return AdaptiveRun(model, pred, episodes, step_log, meta, False, rule, env_id, env_kwargs,
-                       wrap_kw)
+    stem = Path(checkpoint).with_name(Path(checkpoint).name.removesuffix(".zip"))
+    run = CachedRun(stem, settings, [__name__, *class_modules(base)])
+    with run.locked():
+        if not force and run.finished(*OUTPUTS):
+            env = PredictiveHorizonWrapper(base, SequencePredictor.load(run.path(".predictor.pt")),
+                                           rule, seed=seed, **wrap_kw)
+            model = SAC.load(run.path(".zip"), env=env, device=device)
+            env.attach(model)
+            return AdaptiveRun(model, env.predictor, pd.read_csv(run.path("_episodes.csv")),
+                               pd.read_csv(run.path("_steps.csv")), run.meta, True, rule,
+                               env_id, env_kwargs, wrap_kw)
+        run.begin(OUTPUTS, fresh=True)  # no mid-run resume: a killed run restarts
+        torch.manual_seed(seed)  # the predictor's first weights: from the seed, not the process
+        pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
+                                 **pred_kw)
+        env = PredictiveHorizonWrapper(base, pred, rule, seed=seed, **wrap_kw)
+        model = SAC(env=env, seed=seed, device=device, verbose=0, **copy.deepcopy(sac_kw))
+        env.attach(model)
+        callback = PredictorTrainer(pred, seed=seed, **train_kw)
+        recorder = RunRecorder()
+        t0 = time.perf_counter()
+        model.learn(steps, callback=[callback, recorder])
+        train_seconds = time.perf_counter() - t0
+        meta = {"train_seconds": train_seconds,
+                "predictor_seconds": env.timing.total_s, "predicted_steps": env.timing.steps,
+                "predictor_ms_per_step": 1e3 * env.timing.per_step_s,
+                "predictor_updates": int(pred.n_updates),
+                "predictor_final_loss": callback.losses[-1] if callback.losses else None,
+                "horizon_counts": {str(k): v for k, v in sorted(env.horizon_counts.items())}}
+        episodes, step_log = recorder.episodes_frame(), recorder.steps_frame()
+        atomic_write(run.path(".zip"), model.save)
+        atomic_write(run.path(".predictor.pt"), pred.save)
+        atomic_write(run.path("_episodes.csv"), lambda p: episodes.to_csv(p, index=False))
+        atomic_write(run.path("_steps.csv"), lambda p: step_log.to_csv(p, index=False))
+        run.finish(**meta)  # last: it marks the run finished
+    return AdaptiveRun(model, pred, episodes, step_log, run.meta, False, rule, env_id,
+                       env_kwargs, wrap_kw)

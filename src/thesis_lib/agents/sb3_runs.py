@@ -4,10 +4,12 @@
                   checkpoint=run.checkpoints / "sac_seed0.zip", learning_starts=100)
     table = evaluate(model, SocNavEnv(cfg), episodes=50, seed=10_000, frame="robot")
 
-Beside ``<name>.zip`` live ``<name>.json`` (the settings the model was trained with: any
-difference retrains from scratch), ``<name>_curve.csv`` (one row per training episode)
-and, while training, ``<name>_parts/`` (the latest intermediate model and, for off-policy
-algorithms, its replay buffer). A run killed mid-way resumes from the latest part; it
+A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+``<name>.zip`` live ``<name>.json`` (its key: the settings the model was trained with and
+the sources of this module and of the env's classes; any difference retrains from
+scratch), ``<name>_curve.csv`` (one row per training episode) and, while training,
+``<name>_parts/`` (the latest intermediate model and, for off-policy algorithms, its
+replay buffer). A run killed mid-way resumes from the latest part; it
 reaches the same step count, but not bit for bit the same model as an uninterrupted run
 (the environment starts a new episode and the generators are reseeded from the seed and
 the step). On-policy algorithms count whole rollouts, so PPO may pass the total a little.
@@ -19,7 +21,6 @@ import copy
 import inspect
 import json
 import re
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict, is_dataclass
@@ -35,8 +36,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from thesis_lib.agents.dueling_dqn import DuelingDoubleDQN
+from thesis_lib.cache import CachedRun, class_modules
 from thesis_lib.envs.socnav.recorder import EpisodeRecorder
-from thesis_lib.outputs import atomic_write, write_json, write_text
+from thesis_lib.outputs import atomic_write, write_text
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
                                               "DDPG": DDPG, "DQN": DQN,
@@ -53,7 +55,7 @@ def algorithm(name: str) -> type[BaseAlgorithm]:
     return ALGORITHMS[name]
 
 
-def _describe(env: gym.Env) -> Any:
+def describe_env(env: gym.Env) -> Any:
     cfg = getattr(env.unwrapped, "cfg", None)
     if is_dataclass(cfg):
         return asdict(cfg)
@@ -108,42 +110,15 @@ class _Curve(BaseCallback):
         return True
 
 
-class RunFiles:
-    """The files beside a checkpoint that make a run cached and resumable (shared with
-    :func:`thesis_lib.agents.dreamer.train_dreamer`): ``<stem>.json`` (settings, then
-    ``train_seconds``), ``<stem>_curve.csv`` and ``<stem>_parts/``."""
-
-    def __init__(self, checkpoint: Path):
-        self.checkpoint = Path(checkpoint)
-        self.meta = self.checkpoint.with_suffix(".json")
-        self.parts = self.checkpoint.with_name(self.checkpoint.stem + "_parts")
-        self.curve = self.checkpoint.with_name(self.checkpoint.stem + "_curve.csv")
-
-    def open(self, settings: dict[str, Any], versions: dict[str, str]) -> bool:
-        """True when a finished run with these ``settings`` exists. Otherwise, for other or
-        unknown settings, clear everything and start afresh (parts of the same settings
-        are kept, to resume from)."""
-        recorded = json.loads(self.meta.read_text()) if self.meta.exists() else {}
-        if recorded.get("settings") == settings:
-            return self.checkpoint.exists()
-        self.checkpoint.unlink(missing_ok=True)
-        shutil.rmtree(self.parts, ignore_errors=True)
-        write_text(self.curve, "step,return,length,outcome\n")
-        write_json(self.meta, {"settings": settings, **versions, "finished": False})
-        return False
-
-    def resumed_at(self, step: int) -> None:
-        """Cut the training curve back to the part the run resumes from."""
-        rows = training_curve(self.checkpoint)
-        atomic_write(self.curve, lambda p: rows[rows["step"] <= step].to_csv(p, index=False))
-
-    def finish(self, settings: dict[str, Any], versions: dict[str, str], device: str,
-               seconds: float, resumed_at: int | None) -> None:
-        """Record the finished run (after the checkpoint is written) and drop the parts."""
-        write_json(self.meta, {"settings": settings, **versions, "finished": True,
-                               "device": device, "train_seconds": seconds,
-                               "resumed_at": resumed_at})
-        shutil.rmtree(self.parts, ignore_errors=True)
+def start_curve(run: CachedRun, resumed_at: int | None) -> None:
+    """The training curve ``<stem>_curve.csv`` of a run that starts now: empty, or cut back
+    to the part it resumes from (shared with :func:`thesis_lib.agents.dreamer.train_dreamer`)."""
+    curve = run.path("_curve.csv")
+    if resumed_at is None or not curve.exists():
+        write_text(curve, "step,return,length,outcome\n")
+        return
+    rows = pd.read_csv(curve, keep_default_na=False)
+    atomic_write(curve, lambda p: rows[rows["step"] <= resumed_at].to_csv(p, index=False))
 
 
 def _buffer(parts: Path, steps: int | str) -> Path:
@@ -183,33 +158,37 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         default = inspect.signature(cls).parameters["buffer_size"].default
         kwargs["buffer_size"] = min(default, total_timesteps)
     settings = json.loads(json.dumps(
-        {"algo": algo, "total_timesteps": total_timesteps, "seed": seed, "env": _describe(env),
+        {"algo": algo, "total_timesteps": total_timesteps, "seed": seed, "env": describe_env(env),
          "algo_kwargs": {k: v for k, v in kwargs.items() if k not in _NOT_SETTINGS}},
         default=str))
-    files = RunFiles(checkpoint)
-    parts, versions = files.parts, {"sb3": sb3.__version__}
+    run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
     device = kwargs.pop("device", "auto")
-    if files.open(settings, versions):
-        return cls.load(checkpoint, env=env, device=device)
-    done = sorted(int(m[1]) for p in parts.glob("part_*_steps.zip") if (m := _PART.search(p.name))
-                  and (not off_policy or _buffer(parts, m[1]).exists()))
-    if done:  # resume from the latest complete part (model and, off-policy, its buffer)
-        model = cls.load(parts / f"part_{done[-1]}_steps.zip", env=env, device=device)
-        model.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
-        if off_policy:
-            model.load_replay_buffer(_buffer(parts, done[-1]))
-        files.resumed_at(done[-1])
-    else:
-        policy = kwargs.pop("policy")
-        model = cls(policy, env, seed=seed, device=device, **copy.deepcopy(kwargs))
-    every = save_every or max(total_timesteps // 10, 1)
-    callbacks = [_LatestPart(every, parts), _Curve(files.curve)]
-    t0 = time.perf_counter()
-    model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
-                reset_num_timesteps=not done, progress_bar=progress)
-    seconds = time.perf_counter() - t0
-    atomic_write(checkpoint, lambda p: model.save(p))
-    files.finish(settings, versions, str(model.device), seconds, done[-1] if done else None)
+    with run.locked():
+        if run.finished(".zip"):
+            return cls.load(checkpoint, env=env, device=device)
+        run.begin(outputs=(".zip", "_curve.csv"))
+        parts = run.parts
+        done = sorted(int(m[1]) for p in parts.glob("part_*_steps.zip")
+                      if (m := _PART.search(p.name))
+                      and (not off_policy or _buffer(parts, m[1]).exists()))
+        if done:  # resume from the latest complete part (model and, off-policy, its buffer)
+            model = cls.load(parts / f"part_{done[-1]}_steps.zip", env=env, device=device)
+            model.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
+            if off_policy:
+                model.load_replay_buffer(_buffer(parts, done[-1]))
+        else:
+            policy = kwargs.pop("policy")
+            model = cls(policy, env, seed=seed, device=device, **copy.deepcopy(kwargs))
+        start_curve(run, done[-1] if done else None)
+        every = save_every or max(total_timesteps // 10, 1)
+        callbacks = [_LatestPart(every, parts), _Curve(run.path("_curve.csv"))]
+        t0 = time.perf_counter()
+        model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
+                    reset_num_timesteps=not done, progress_bar=progress)
+        seconds = time.perf_counter() - t0
+        atomic_write(checkpoint, lambda p: model.save(p))
+        run.finish(sb3=sb3.__version__, device=str(model.device), train_seconds=seconds,
+                   resumed_at=done[-1] if done else None)
     return model
 
 

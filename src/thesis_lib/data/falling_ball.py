@@ -16,24 +16,22 @@ next (see :mod:`thesis_lib.experiments.ch6_falling_ball`). Evaluation uses separ
 ``test_episodes``.
 
 Built once into ``data/cache/falling_ball/<key>.npz`` (a compressed NumPy archive) and
-reused; the key hashes the spec and :data:`GENERATOR_VERSION`, so changing either
-rebuilds.
+reused (a :class:`~thesis_lib.cache.CachedRun`); the key hashes the spec and the sources
+this module imports (the simulation included), so changing either rebuilds.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.falling_ball import EPISODE_STEPS, VY0, Y0_RANGE, X, step_dynamics
-from thesis_lib.outputs import atomic_write, write_json
+from thesis_lib.outputs import atomic_write
 
-GENERATOR_VERSION = 1  # bump when the simulation or the windowing changes
 DATASETS = ("balanced", "unbalanced", "full")
 BALANCE_RULES = ("bounce", "velocity_sign")
 
@@ -58,8 +56,8 @@ class FallingBallSpec:
             raise ValueError(f"window must be in [2, {EPISODE_STEPS + 1}], not {self.window}")
 
     def key(self) -> str:
-        blob = json.dumps([asdict(self), GENERATOR_VERSION], sort_keys=True).encode()
-        return hashlib.sha256(blob).hexdigest()[:12]
+        """The cache key: the spec's fields and the sources this module imports."""
+        return run_key(asdict(self), [__name__])
 
 
 def simulate(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -138,17 +136,21 @@ def build(spec: FallingBallSpec) -> FallingBallData:
 
 def load(spec: FallingBallSpec, cache_dir: Path | None = None) -> FallingBallData:
     """The datasets of ``spec``, from the cache or built now (and cached)."""
-    path = Path(cache_dir or CACHE_DIR / "falling_ball") / f"{spec.key()}.npz"
-    if path.exists():
-        z = np.load(path)
-        subsets = {name: z[f"subset_{name}"] for name in DATASETS}
-        return FallingBallData(spec, z["windows"], z["has_bounce"], subsets, z["test_obs"],
-                               z["test_bounced"], path)
-    data = build(spec)
-    arrays = {"windows": data.windows, "has_bounce": data.has_bounce,
-              "test_obs": data.test_obs, "test_bounced": data.test_bounced,
-              **{f"subset_{k}": v for k, v in data.subsets.items()}}
-    atomic_write(path, lambda p: np.savez_compressed(p.open("wb"), **arrays))
-    write_json(path.with_suffix(".json"), asdict(spec))
+    run = CachedRun(Path(cache_dir or CACHE_DIR / "falling_ball") / spec.key(), asdict(spec),
+                    [__name__])
+    path = run.path(".npz")
+    with run.locked():
+        if run.finished(".npz"):
+            z = np.load(path)
+            subsets = {name: z[f"subset_{name}"] for name in DATASETS}
+            return FallingBallData(spec, z["windows"], z["has_bounce"], subsets, z["test_obs"],
+                                   z["test_bounced"], path)
+        run.begin((".npz",))
+        data = build(spec)
+        arrays = {"windows": data.windows, "has_bounce": data.has_bounce,
+                  "test_obs": data.test_obs, "test_bounced": data.test_bounced,
+                  **{f"subset_{k}": v for k, v in data.subsets.items()}}
+        atomic_write(path, lambda p: np.savez_compressed(p.open("wb"), **arrays))
+        run.finish()
     data.path = path
     return data

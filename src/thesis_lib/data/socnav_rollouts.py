@@ -9,25 +9,23 @@ predictors (§6.4.8).
 
 Episodes are stored flat (``obs[i]`` is the observation before ``actions[i]``, and
 ``next_obs[i]`` the one after), with ``episode[i]`` saying which episode a step belongs
-to. The key hashes the spec and :data:`GENERATOR_VERSION`, so a changed config, seed or
-generator rebuilds.
+to. The cache is a :class:`~thesis_lib.cache.CachedRun`: its key hashes the spec and the
+sources this module imports (the env's included), so a changed config, seed or engine
+rebuilds.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.socnav import SocNavConfig, SocNavEnv
-from thesis_lib.outputs import atomic_write, write_json
-
-GENERATOR_VERSION = 1
+from thesis_lib.outputs import atomic_write
 
 
 @dataclass(frozen=True)
@@ -53,9 +51,8 @@ class RolloutSpec:
         return SocNavConfig(**self.config)
 
     def key(self) -> str:
-        blob = json.dumps([asdict(self), GENERATOR_VERSION], sort_keys=True,
-                          default=list).encode()
-        return hashlib.sha256(blob).hexdigest()[:12]
+        """The cache key: the spec's fields and the sources this module imports."""
+        return run_key(asdict(self), [__name__])
 
 
 @dataclass
@@ -125,15 +122,19 @@ def build(spec: RolloutSpec) -> Rollouts:
 
 def load(spec: RolloutSpec, cache_dir: Path | None = None) -> Rollouts:
     """The episodes of ``spec``, from the cache or simulated now (and cached)."""
-    path = Path(cache_dir or CACHE_DIR / "socnav_rollouts") / f"{spec.key()}.npz"
-    if path.exists():
-        z = np.load(path)
-        return Rollouts(spec, z["obs"], z["actions"], z["next_obs"], z["episode"],
-                        z["outcomes"].tolist(), path)
-    data = build(spec)
-    arrays = {"obs": data.obs, "actions": data.actions, "next_obs": data.next_obs,
-              "episode": data.episode, "outcomes": np.asarray(data.outcomes)}
-    atomic_write(path, lambda p: np.savez_compressed(p.open("wb"), **arrays))
-    write_json(path.with_suffix(".json"), {**asdict(spec), "version": GENERATOR_VERSION})
+    run = CachedRun(Path(cache_dir or CACHE_DIR / "socnav_rollouts") / spec.key(),
+                    asdict(spec), [__name__])
+    path = run.path(".npz")
+    with run.locked():
+        if run.finished(".npz"):
+            z = np.load(path)
+            return Rollouts(spec, z["obs"], z["actions"], z["next_obs"], z["episode"],
+                            z["outcomes"].tolist(), path)
+        run.begin((".npz",))
+        data = build(spec)
+        arrays = {"obs": data.obs, "actions": data.actions, "next_obs": data.next_obs,
+                  "episode": data.episode, "outcomes": np.asarray(data.outcomes)}
+        atomic_write(path, lambda p: np.savez_compressed(p.open("wb"), **arrays))
+        run.finish()
     data.path = path
     return data

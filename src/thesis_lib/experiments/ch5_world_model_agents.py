@@ -24,7 +24,6 @@ import torch
 from thesis_lib.agents import sb3_runs
 from thesis_lib.agents.dueling_dqn import THESIS_HYPERPARAMETERS, THESIS_MODEL_OVERRIDES
 from thesis_lib.agents.predictive_inputs import BUILDERS, PredictiveObservation
-from thesis_lib.cache import locked
 from thesis_lib.data.socnav_rollouts import RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot
@@ -88,10 +87,9 @@ def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], 
     hp = hyperparameters(builder, net_arch, a.get("author_overrides", True),
                          learning_starts=a["learning_starts"], train_freq=a["train_freq"])
     hp["buffer_size"] = min(hp["buffer_size"], a["steps"])
-    with locked(path.with_suffix(".lock")):
-        torch.manual_seed(seed)
-        return sb3_runs.train("DuelingDoubleDQN", lambda: make_env(builder, wm), a["steps"],
-                              seed, path, progress=progress, device=device, **hp)
+    torch.manual_seed(seed)
+    return sb3_runs.train("DuelingDoubleDQN", lambda: make_env(builder, wm), a["steps"], seed,
+                          path, progress=progress, device=device, **hp)
 
 
 def training_curve(builder: str, wm: WorldModel | None, seed: int, checkpoint_dir: Path,

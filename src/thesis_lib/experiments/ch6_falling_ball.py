@@ -18,8 +18,6 @@ a lock makes two notebooks that want the same model train it once.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,10 +27,10 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import library_hash, locked
+from thesis_lib.cache import CachedRun
 from thesis_lib.data.falling_ball import FallingBallData
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
-from thesis_lib.training import History, fit_regression
+from thesis_lib.training import History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)
 MODES = ("autoregressive", "direct")
@@ -71,48 +69,34 @@ class Trained:
     key: str
 
 
-#: What a trained FallingBall model depends on: a change elsewhere in the library (another
-#: chapter's code) keeps the models that are already trained.
-TRAINING_SOURCES = ("experiments/ch6_falling_ball.py", "training.py", "models",
-                    "data/falling_ball.py",
-                    "envs/falling_ball.py")
-
-
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
           settings: Mapping[str, Any], *, k: int = 1, device: str = "cpu",
           checkpoint_dir: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context.
 
     ``settings``: ``epochs``, ``batch_size``, ``lr``, ``patience`` (``None``: no early
-    stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept and a
-    killed run resumes from its last epoch."""
+    stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept (keyed
+    by the settings, the dataset and this module's sources) and a killed run resumes from
+    its last epoch."""
     s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
-    blob = [name, dataset, seed, k, data.spec.key(), sorted(s.items()),
-            library_hash(*TRAINING_SOURCES)]
-    key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
+    run = CachedRun.keyed(checkpoint_dir or Path("."), f"fallingball-{name}-{dataset}-k{k}-s{seed}",
+                          {"model": name, "dataset": dataset, "seed": seed, "k": k,
+                           "data": data.spec.key(), "settings": s}, [__name__])
     torch.manual_seed(seed)
     model = NextState(predictor(name))
-    stem = Path(checkpoint_dir) / f"fallingball-{name}-{dataset}-k{k}-s{seed}-{key}" \
-        if checkpoint_dir is not None else None
-    if stem is not None:
-        with locked(stem.with_suffix(".lock")):
-            if not stem.with_suffix(".pt").exists():
-                _fit(model, dataset, seed, data, s, k, device, stem, progress)
-        saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
-        model.load_state_dict(saved["model"])
-        return Trained(model.to(device), saved["history"], count_parameters(model), key)
-    hist = _fit(model, dataset, seed, data, s, k, device, None, progress)
-    return Trained(model, hist, count_parameters(model), key)
+    hist = train_once(run if checkpoint_dir is not None else None, model,
+                      lambda ckpt: _fit(model, dataset, seed, data, s, k, device, ckpt,
+                                        progress))
+    return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
 def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: dict, k: int,
-         device: str, stem: Path | None, progress) -> History:
+         device: str, checkpoint: Path | None, progress) -> History:
     w = torch.from_numpy(data.dataset(dataset))
     x, y = w[:, : w.shape[1] - k], w[:, -1]
     n_val = max(1, int(round(s["val_fraction"] * len(w))))  # windows are already shuffled
     xv, yv, xt, yt = x[:n_val], y[:n_val], x[n_val:], y[n_val:]
-
-    return fit_regression(model, xt, yt, xv, yv, s, seed, stem, device, progress)
+    return fit_regression(model, xt, yt, xv, yv, s, seed, checkpoint, device, progress)
 
 
 def test_windows(data: FallingBallData, context: int = 16, horizon: int = max(KS)

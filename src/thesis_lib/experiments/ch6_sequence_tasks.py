@@ -17,8 +17,6 @@ every step and gets the causal ``cell`` (a non-causal layer would read the next 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -30,6 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from thesis_lib.cache import CachedRun
 from thesis_lib.models import (
     DISPLAY,
     LanguageModel,
@@ -38,7 +37,6 @@ from thesis_lib.models import (
     count_parameters,
     sequence_model,
 )
-from thesis_lib.outputs import write_json
 from thesis_lib.training import batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
@@ -143,23 +141,23 @@ def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
     """Train ``model`` on ``task`` with ``seed``; one row of Table 6.8.
 
     With ``checkpoint_dir``, training saves a checkpoint every epoch and a finished run
-    saves its row: rerunning after a kill resumes mid-run and skips finished runs."""
-    done = ckpt = None
-    if checkpoint_dir is not None:
-        from thesis_lib.cache import library_hash  # a changed library starts afresh
-
-        key = hashlib.sha256(json.dumps([task, model, seed, dict(settings), variant, hidden,
-                                         library_hash()], sort_keys=True, default=str
-                                        ).encode()).hexdigest()[:16]
-        stem = Path(checkpoint_dir) / f"{task}-{model}-s{seed}-{key}"
-        done, ckpt = stem.with_suffix(".json"), stem.with_suffix(".pt")
-        if done.exists():
-            return json.loads(done.read_text())
-    row = _train(task, model, seed, settings, device, variant, hidden, data, ckpt, progress)
-    if done is not None:
-        write_json(done, row)
-        ckpt.unlink(missing_ok=True)
-    return row
+    saves its row (keyed by the arguments and the sources this module imports): rerunning
+    after a kill resumes mid-run and skips finished runs."""
+    if checkpoint_dir is None:
+        return _train(task, model, seed, settings, device, variant, hidden, data, None, progress)
+    run_ = CachedRun.keyed(checkpoint_dir, f"{task}-{model}-s{seed}",
+                           {"task": task, "model": model, "seed": seed,
+                            "settings": dict(settings), "variant": variant, "hidden": hidden},
+                           [__name__])
+    with run_.locked():
+        if run_.finished():
+            return run_.meta["row"]
+        run_.begin()
+        run_.parts.mkdir(parents=True, exist_ok=True)
+        row = _train(task, model, seed, settings, device, variant, hidden, data,
+                     run_.parts / "fit.ckpt", progress)
+        run_.finish(row=row)
+        return row
 
 
 def _train(task: str, model: str, seed: int, settings: Mapping[str, Any], device: str,

@@ -18,14 +18,12 @@ from it) and outputs the next observation. Decisions:
 - **Errors**: MAE and MSE over the 24 components that change (heading, goal, humans,
   object positions); the constant sizes and masks are left out.
 - **Caching**: a trained model is kept under the checkpoint folder, keyed by its settings,
-  the dataset's key and a hash of :data:`TRAINING_SOURCES` (not the env's code: the
+  the dataset's key and the sources this module imports (not the env's code: the
   dataset's key decides when episodes are regenerated); a killed run resumes its epoch.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +33,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import library_hash, locked
+from thesis_lib.cache import CachedRun
 from thesis_lib.data.socnav_rollouts import Rollouts
 from thesis_lib.envs.socnav import SocNavConfig
 from thesis_lib.models import (
@@ -47,7 +45,7 @@ from thesis_lib.models import (
     PerStep,
     count_parameters,
 )
-from thesis_lib.training import History, fit_regression
+from thesis_lib.training import History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)
 MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
@@ -55,9 +53,6 @@ DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Encoder Transfo
            "cglstm": "CGLSTM", "cglstm_cell": "CGLSTM (causal cell)"}
 DEFAULTS = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3,
             "patience": None, "val_share": 0.1}
-#: What a trained model depends on (paths under src/thesis_lib).
-TRAINING_SOURCES = ("experiments/ch6_socnav_prediction.py", "training.py", "models",
-                    "data/socnav_rollouts.py")
 
 
 def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
@@ -146,37 +141,31 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
     """Train ``name`` on one-step windows of ``data``'s training episodes.
 
     ``settings``: ``epochs`` and any of :data:`DEFAULTS` (``patience=None``: no early
-    stopping). With ``checkpoint_dir`` the finished model is kept (and read back by any
-    later call with the same settings) and a killed run resumes from its last epoch."""
+    stopping). With ``checkpoint_dir`` the finished model is kept (keyed by the settings,
+    the dataset and this module's sources, not the env's code: the dataset's key covers the
+    env) and a killed run resumes from its last epoch."""
     s = {**DEFAULTS, **settings}
-    blob = [name, seed, data.spec.key(), sorted(s.items()), library_hash(*TRAINING_SOURCES)]
-    key = hashlib.sha256(json.dumps(blob, default=str).encode()).hexdigest()[:16]
+    run = CachedRun.keyed(checkpoint_dir or Path("."), f"socnav-{name}-s{seed}",
+                          {"model": name, "seed": seed, "data": data.spec.key(),
+                           "settings": s}, [__name__])
     obs = data.obs.shape[1]
     torch.manual_seed(seed)
     n_in = obs + data.actions.shape[1]
     model = NextObs(predictor(name, n_in, obs, s["hidden"], s["layers"]), obs, n_in)
-    if checkpoint_dir is None:
-        return Trained(model, _fit(model, seed, data, s, device, None, progress),
-                       count_parameters(model), key)
-    stem = Path(checkpoint_dir) / f"socnav-{name}-s{seed}-{key}"
-    with locked(stem.with_suffix(".lock")):
-        if not stem.with_suffix(".pt").exists():
-            _fit(model, seed, data, s, device, stem, progress)
-    saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
-    model.load_state_dict(saved["model"])
-    return Trained(model.to(device), saved["history"], count_parameters(model), key)
+    hist = train_once(run if checkpoint_dir is not None else None, model,
+                      lambda ckpt: _fit(model, seed, data, s, device, ckpt, progress))
+    return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
-def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str, stem: Path | None,
-         progress) -> History:
+def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str,
+         checkpoint: Path | None, progress) -> History:
     train_eps, val_eps, _ = split(data, s["val_share"], s["context"])
     xt, yt = (torch.from_numpy(a) for a in data.windows(s["context"], train_eps))
     xv, yv = (torch.from_numpy(a) for a in data.windows(s["context"], val_eps))
     yt, yv = yt[:, -1], yv[:, -1]
     for buf, value in zip(("in_mean", "in_std", "delta_std"), scales(xt, yt), strict=True):
         getattr(model, buf).copy_(value)
-
-    return fit_regression(model, xt, yt, xv, yv, s, seed, stem, device, progress)
+    return fit_regression(model, xt, yt, xv, yv, s, seed, checkpoint, device, progress)
 
 
 def test_windows(data: Rollouts, context: int, horizon: int = max(KS),

@@ -10,7 +10,6 @@ same model (the §2.6 grid, Fig 2.5, chapter 5's agents) train it once.
 from __future__ import annotations
 
 import hashlib
-import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,13 +19,11 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import library_hash, locked
-from thesis_lib.training import History, batches, fit, keep_trained, seeded_batches
+from thesis_lib.cache import CachedRun
+from thesis_lib.training import History, batches, fit, seeded_batches, train_once
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss
 
-#: What a trained world model depends on; edits elsewhere keep the cached models.
-TRAINING_SOURCES = ("world_models", "training.py", "data/socnav_rollouts.py", "envs/socnav")
 VAE_DEFAULTS = {"latent": 16, "epochs": 20, "batch_size": 128, "lr": 1e-3, "patience": None,
                 "beta": 1.0, "val_fraction": 0.1}
 LSTM_DEFAULTS = {"hidden": 256, "epochs": 20, "batch_size": 128, "lr": 6e-4,
@@ -40,28 +37,23 @@ class Trained:
     key: str
 
 
-def _key(kind: str, arrays: tuple[np.ndarray, ...], settings: Mapping, seed: int) -> str:
+def _digest(arrays: tuple[np.ndarray, ...]) -> str:
     h = hashlib.sha256()
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
         h.update(str(a.shape).encode())
-    h.update(json.dumps([kind, sorted(settings.items()), seed, library_hash(*TRAINING_SOURCES)],
-                        default=str).encode())
-    return h.hexdigest()[:16]
+    return h.hexdigest()
 
 
 def _cached(kind: str, model: nn.Module, arrays: tuple[np.ndarray, ...], s: dict, seed: int,
             checkpoint_dir: Path | None, train: Callable[[Path | None], History]) -> Trained:
-    key = _key(kind, arrays, s, seed)
-    if checkpoint_dir is None:
-        return Trained(model, train(None), key)
-    stem = Path(checkpoint_dir) / f"{kind}-s{seed}-{key}"
-    with locked(stem.with_suffix(".lock")):
-        if not stem.with_suffix(".pt").exists():
-            keep_trained(stem, model, train(stem.with_suffix(".ckpt")), settings=s, seed=seed)
-    saved = torch.load(stem.with_suffix(".pt"), weights_only=False)
-    model.load_state_dict(saved["model"])
-    return Trained(model, saved["history"], key)
+    """``train`` once per key: the training data's bytes, the settings, the seed and the
+    sources this module imports (the data's bytes cover the env that made them)."""
+    run = CachedRun.keyed(checkpoint_dir or Path("."), f"{kind}-s{seed}",
+                          {"kind": kind, "data": _digest(arrays), "settings": s, "seed": seed},
+                          [__name__])
+    hist = train_once(run if checkpoint_dir is not None else None, model, train)
+    return Trained(model, hist, run.key)
 
 
 def _split(n: int, val_fraction: float, seed: int) -> tuple[Tensor, Tensor]:

@@ -4,8 +4,10 @@
                           checkpoint=run.checkpoints / "dreamer_cglstm_seed0.pt",
                           cell="cglstm", config="small")
 
-Beside ``<name>.pt`` live ``<name>.json`` (the settings: any difference retrains from
-scratch; ``train_seconds`` once finished), ``<name>_curve.csv`` (``step,return,length,
+A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+``<name>.pt`` live ``<name>.json`` (its key: the settings and the sources of this module
+and of the env's classes; any difference retrains from scratch; ``train_seconds`` once
+finished), ``<name>_curve.csv`` (``step,return,length,
 outcome``, one row per training episode; read it with :func:`training_curve`) and, while
 training, ``<name>_parts/`` (the latest intermediate agent and its replay buffer, every
 ``save_every`` steps). A killed run resumes from the latest part: same step count, not bit
@@ -27,7 +29,8 @@ import gymnasium as gym
 import torch
 
 from thesis_lib.agents.dreamer.agent import DreamerConfig, DreamerV3
-from thesis_lib.agents.sb3_runs import RunFiles, _describe, training_curve, training_seconds
+from thesis_lib.agents.sb3_runs import describe_env, start_curve, training_curve, training_seconds
+from thesis_lib.cache import CachedRun, class_modules
 from thesis_lib.outputs import atomic_write
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
@@ -56,45 +59,48 @@ def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: i
     checkpoint, env = Path(checkpoint), make_env()
     settings = json.loads(json.dumps(
         {"algo": "DreamerV3", "cell": cell, "total_timesteps": total_timesteps, "seed": seed,
-         "env": _describe(env), "config": asdict(config)}, default=str))
-    files = RunFiles(checkpoint)
-    parts, curve, versions = files.parts, files.curve, {"torch": torch.__version__}
-    if files.open(settings, versions):
-        return DreamerV3.load(checkpoint, env=env, device=device)
+         "env": describe_env(env), "config": asdict(config)}, default=str))
+    run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
+    with run.locked():
+        if run.finished(".pt"):
+            return DreamerV3.load(checkpoint, env=env, device=device)
+        run.begin(outputs=(".pt", "_curve.csv"))
+        parts, curve = run.parts, run.path("_curve.csv")
+        done = sorted(int(m[1]) for p in parts.glob("part_*_steps.pt")
+                      if (m := _PART.search(p.name)) and _part(parts, m[1])[1].exists())
+        if done:  # resume from the latest complete part (agent and its replay buffer)
+            agent_path, buffer_path = _part(parts, done[-1])
+            agent = DreamerV3.load(agent_path, env=env, device=device)
+            agent.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
+            agent.load_replay_buffer(buffer_path)
+        else:
+            agent = DreamerV3(env, cell, config, seed, device)
+        start_curve(run, done[-1] if done else None)
 
-    done = sorted(int(m[1]) for p in parts.glob("part_*_steps.pt")
-                  if (m := _PART.search(p.name)) and _part(parts, m[1])[1].exists())
-    if done:  # resume from the latest complete part (agent and its replay buffer)
-        agent_path, buffer_path = _part(parts, done[-1])
-        agent = DreamerV3.load(agent_path, env=env, device=device)
-        agent.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
-        agent.load_replay_buffer(buffer_path)
-        files.resumed_at(done[-1])
-    else:
-        agent = DreamerV3(env, cell, config, seed, device)
+        every = save_every or max(total_timesteps // 10, 1)
+        last = agent.num_timesteps
 
-    every = save_every or max(total_timesteps // 10, 1)
-    last = agent.num_timesteps
+        def callback(step: dict[str, Any]) -> None:
+            nonlocal last
+            if step["episode"] is not None:
+                ep = step["episode"]
+                with curve.open("a") as f:
+                    f.write(f"{step['num_timesteps']},{ep['r']},{ep['l']},"
+                            f"{step['info'].get('outcome') or ''}\n")
+            if step["num_timesteps"] - last >= every:
+                last = step["num_timesteps"]
+                keep = _part(parts, last)
+                atomic_write(keep[0], agent.save)
+                atomic_write(keep[1], agent.save_replay_buffer)
+                for old in parts.iterdir():
+                    if old not in keep:
+                        old.unlink()
 
-    def callback(step: dict[str, Any]) -> None:
-        nonlocal last
-        if step["episode"] is not None:
-            ep = step["episode"]
-            with curve.open("a") as f:
-                f.write(f"{step['num_timesteps']},{ep['r']},{ep['l']},"
-                        f"{step['info'].get('outcome') or ''}\n")
-        if step["num_timesteps"] - last >= every:
-            last = step["num_timesteps"]
-            keep = _part(parts, last)
-            atomic_write(keep[0], agent.save)
-            atomic_write(keep[1], agent.save_replay_buffer)
-            for old in parts.iterdir():
-                if old not in keep:
-                    old.unlink()
-
-    t0 = time.perf_counter()
-    agent.learn(total_timesteps - agent.num_timesteps, callback=callback, progress_bar=progress)
-    seconds = time.perf_counter() - t0
-    atomic_write(checkpoint, agent.save)
-    files.finish(settings, versions, str(agent.device), seconds, done[-1] if done else None)
+        t0 = time.perf_counter()
+        agent.learn(total_timesteps - agent.num_timesteps, callback=callback,
+                    progress_bar=progress)
+        seconds = time.perf_counter() - t0
+        atomic_write(checkpoint, agent.save)
+        run.finish(torch=torch.__version__, device=str(agent.device), train_seconds=seconds,
+                   resumed_at=done[-1] if done else None)
     return agent
