@@ -1,7 +1,7 @@
 """DreamerV3 learns CartPole-v1, with the GRU or the CGLSTM in its RSSM, on one CPU core.
 
     .venv/bin/python benchmarks/dreamer_cartpole.py --cell cglstm --steps 20000 --seed 0 \\
-        --preset small --out /tmp/dreamer [--set train_ratio=128 model_lr=3e-4]
+        --budget small --out /tmp/dreamer [--set train_ratio=128 model_lr=3e-4]
 
 Prints the mean return of the last 10 training episodes beside a uniformly random policy's
 (~22 on CartPole-v1), the training wall and CPU times (they differ on a shared machine; the
@@ -22,8 +22,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from thesis_lib.agents.dreamer import DreamerConfig, train_dreamer, training_curve
+from thesis_lib.agents.dreamer import train_dreamer, training_curve
 from thesis_lib.agents.sb3_runs import training_seconds
+from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
 
 ENV = "CartPole-v1"
 
@@ -45,7 +46,8 @@ def main() -> None:
     ap.add_argument("--cell", choices=["gru", "cglstm"], default="gru")
     ap.add_argument("--steps", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--preset", default="small")
+    ap.add_argument("--budget", default="small", choices=list(DREAMER),
+                    help="DreamerV3's sizes at this budget (experiments.ch7_dreamer_cell)")
     ap.add_argument("--out", type=Path, default=Path("/tmp/dreamer_cartpole"))
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--device", default="cpu")
@@ -54,8 +56,8 @@ def main() -> None:
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     overrides = {k: ast.literal_eval(v) for k, v in (s.split("=", 1) for s in a.set)}
-    config = DreamerConfig.preset(a.preset, **overrides)
-    ckpt = a.out / f"dreamer_{a.cell}_{a.preset}_seed{a.seed}.pt"
+    config = DREAMER[a.budget].replace(**overrides)
+    ckpt = a.out / f"dreamer_{a.cell}_{a.budget}_seed{a.seed}.pt"
     cpu = time.process_time()
     agent = train_dreamer(lambda: gym.make(ENV), a.steps, a.seed, ckpt, cell=a.cell,
                           config=config, device=a.device)
@@ -67,7 +69,7 @@ def main() -> None:
         if len(rows):
             print(f"steps {lo:>6}-{lo + window:<6} episodes {len(rows):>4} "
                   f"mean return {rows['return'].mean():7.1f}")
-    summary = {"cell": a.cell, "preset": a.preset, "overrides": overrides, "steps": a.steps,
+    summary = {"cell": a.cell, "budget": a.budget, "overrides": overrides, "steps": a.steps,
                "seed": a.seed, "updates": agent.num_updates,
                "last10_return": float(curve["return"].tail(10).mean()),
                "random_return": random_return(), "train_seconds": training_seconds(ckpt),

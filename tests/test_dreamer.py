@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -27,9 +28,10 @@ from thesis_lib.agents.dreamer import (
     train_dreamer,
     training_curve,
 )
+from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
 from thesis_lib.models import CGLSTM
 
-TINY = DreamerConfig.preset("tiny")
+TINY = DREAMER["smoke"]  # seconds per run
 
 
 # -- numerics ---------------------------------------------------------------------------
@@ -206,7 +208,7 @@ def _rollout(agent: DreamerV3, env: gym.Env, steps: int, seed: int) -> list:
 @pytest.mark.parametrize("env_id,cell", [("CartPole-v1", "cglstm"), ("Pendulum-v1", "gru")])
 def test_predict_sb3_recurrent_protocol(env_id, cell):
     env = gym.make(env_id)
-    agent = DreamerV3(env, cell=cell, config=DreamerConfig.preset("tiny", learning_starts=40),
+    agent = DreamerV3(env, cell=cell, config=TINY.replace(learning_starts=40),
                       seed=0, device="cpu")
     agent.learn(50)  # a few updates on either action space
     assert agent.num_timesteps == 50 and agent.num_updates == 5
@@ -258,7 +260,7 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_same_seed_same_run():
-    config = DreamerConfig.preset("tiny", learning_starts=200)
+    config = TINY.replace(learning_starts=200)
 
     def run(seed, steps):
         return DreamerV3(gym.make("CartPole-v1"), cell="gru", config=config, seed=seed,
@@ -302,13 +304,16 @@ def test_agent_open_loop_on_an_env_trajectory():
                        np.array(actions) / 2.0, atol=1e-6)  # Pendulum torque in [-2, 2]
 
 
-def test_config_presets():
-    full = DreamerConfig.preset("full")
+def test_config_per_budget():
+    assert set(DREAMER) == {"smoke", "small", "full"}
+    full = DREAMER["full"]
     assert (full.deter, full.classes, full.groups, full.units) == (512, 32, 32, 512)
     assert (full.model_lr, full.actor_lr, full.critic_lr) == (1e-4, 3e-5, 3e-5)
-    assert DreamerConfig.preset("tiny", seq_len=8).seq_len == 8
-    with pytest.raises(ValueError, match="valid: tiny, small, full"):
-        DreamerConfig.preset("huge")
+    assert DREAMER["small"] == DreamerConfig()  # the CPU-sized defaults
+    assert DreamerConfig.of({"seq_len": 8}).seq_len == 8
+    with pytest.raises(TypeError, match="no setting seq_length"):
+        DreamerConfig.of({"seq_length": 8})
+    assert set(DreamerConfig.docs()) == {f.name for f in dataclasses.fields(DreamerConfig)}
 
 
 # -- train_dreamer ----------------------------------------------------------------------
@@ -327,7 +332,7 @@ class KilledAt(gym.Wrapper):
 
 
 def test_train_dreamer_loads_and_resumes(tmp_path, monkeypatch):
-    ckpt, config = tmp_path / "dreamer.pt", DreamerConfig.preset("tiny", learning_starts=140)
+    ckpt, config = tmp_path / "dreamer.pt", TINY.replace(learning_starts=140)
     with pytest.raises(KeyboardInterrupt):
         train_dreamer(lambda: KilledAt(150), 200, 0, ckpt, "gru", config, save_every=100)
     assert not ckpt.exists()

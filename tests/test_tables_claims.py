@@ -11,6 +11,7 @@ from thesis_lib.agents import metrics
 from thesis_lib.experiments import ch3_gradient_descent as gd
 from thesis_lib.workbook import claims, tables
 from thesis_lib.workbook.budgets import default_seeds, preset
+from thesis_lib.workbook.params import ParameterError
 
 
 def test_mean_ci95_matches_scipy():
@@ -96,7 +97,7 @@ def test_gradient_descent_study_is_seeded_and_behaves():
 def test_budget_presets():
     assert default_seeds("fig_3_2", "smoke") == [0, 1, 2]
     assert preset("fig_3_2", "full").steps > preset("fig_3_2", "smoke").steps
-    with pytest.raises(KeyError, match="known"):
+    with pytest.raises(ParameterError, match="unknown artefact 'nope'"):
         preset("nope", "smoke")
     with pytest.raises(AttributeError):
         _ = preset("fig_3_2", "smoke").no_such_setting

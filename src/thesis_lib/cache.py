@@ -29,6 +29,7 @@ chapter, the runner, a notebook) keeps the model.
 from __future__ import annotations
 
 import ast
+import dataclasses
 import fcntl
 import functools
 import hashlib
@@ -161,10 +162,20 @@ def class_modules(*objects: Any) -> tuple[str, ...]:
     return tuple(sorted(names))
 
 
+def _jsonable(value: Any) -> Any:
+    """JSON for what ``json`` cannot write itself: mappings (typed settings) as dicts,
+    dataclasses as their fields, anything else as its ``str``."""
+    if isinstance(value, Mapping):
+        return dict(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    return str(value)
+
+
 def run_key(settings: Any, sources: Sequence[str]) -> str:
     """The key of a run: its settings (JSON, keys sorted) and its sources' hash."""
     blob = json.dumps([settings, sources_hash(*sorted(set(sources)))], sort_keys=True,
-                      default=str)
+                      default=_jsonable)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -190,7 +201,7 @@ class CachedRun:
 
     def __init__(self, stem: Path, settings: Any, modules: Sequence[str]):
         self.stem = Path(stem)
-        self.settings = json.loads(json.dumps(settings, sort_keys=True, default=str))
+        self.settings = json.loads(json.dumps(settings, sort_keys=True, default=_jsonable))
         self.key = run_key(self.settings, modules)
         self.meta_path = self.path(".json")
         self.parts = self.stem.with_name(self.stem.name + "_parts")

@@ -8,6 +8,7 @@ Examples::
     python -m thesis_lib.run --only fig_3_2 -p learning_rates=[0.1,0.5]
     python -m thesis_lib.run --scheduler tcp://10.0.0.5:8786   # a Dask cluster
     python -m thesis_lib.run --list
+    python -m thesis_lib.run --describe table_6_8 --budget full   # parameters and settings
 """
 
 from __future__ import annotations
@@ -64,7 +65,33 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
     ap.add_argument("--markdown", action="store_true",
                     help="with --list: the Markdown table the README shows")
+    ap.add_argument("--describe", metavar="ID",
+                    help="print an artefact's parameters and its settings at --budget")
     return ap
+
+
+def describe(artefact_id: str, budget: str) -> str:
+    """An artefact's notebook parameters (type, default, allowed values) and its settings at
+    ``budget`` (each field's type, value and doc), as plain text."""
+    from thesis_lib.workbook.budgets import preset
+    from thesis_lib.workbook.params import CORE
+    from thesis_lib.workbook.registry import REGISTRY
+
+    a = REGISTRY.get(artefact_id)
+    lines = [f"{a.id}: {a.title} (thesis {a.section})", f"notebook: notebooks/{a.notebook}",
+             f"settings: thesis_lib.{a.settings}",
+             f"budgets: {', '.join(a.budgets)}", "", "parameters (-p NAME=VALUE):"]
+    for p in (*CORE, *a.params):
+        allowed = f"; one of {', '.join(p.choices)}" if p.choices else ""
+        lines.append(f"  {p.name:<16} {p.kind:<10} default {p.default!r}{allowed}")
+        lines.append(f"  {'':<16} {p.help}")
+    settings = preset(a.id, budget)
+    lines += ["", f"settings at budget {budget!r} ({type(settings).__name__}, "
+                  f"run.preset in the notebook):"]
+    for row in type(settings).describe(settings):
+        lines.append(f"  {row['name']:<24} {row['type']:<22} {row['value']}")
+        lines.append(f"  {'':<24} {row['doc']}")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,6 +100,13 @@ def main(argv: list[str] | None = None) -> int:
         from thesis_lib.workbook.registry import markdown_index
 
         print(markdown_index())
+        return 0
+    if args.describe:
+        try:
+            print(describe(args.describe, args.budget))
+        except ParameterError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         return 0
     if args.list:
         for a in REGISTRY:

@@ -52,6 +52,23 @@ class Settings(Mapping[str, Any]):
     def keys(self) -> tuple[str, ...]:  # type: ignore[override]
         return tuple(f.name for f in dataclasses.fields(self))
 
+    @classmethod
+    def of(cls: type[S], value: Mapping[str, Any] | None = None, **changes: Any) -> S:
+        """``value`` as this class: an instance (or a subclass's) as it is, a mapping of some
+        fields (the others keep their defaults), or ``None`` for all defaults; then
+        ``changes``. An unknown name is an error that lists the known ones."""
+        if isinstance(value, cls):
+            return value.replace(**changes) if changes else value
+        if value is not None and not isinstance(value, Mapping):
+            raise TypeError(f"{cls.__name__}.of takes a mapping, not {type(value).__name__}")
+        given = {**dict(value or {}), **changes}
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(given) - names)
+        if unknown:
+            raise TypeError(f"{cls.__name__} has no setting {', '.join(unknown)}; it has "
+                            f"{', '.join(sorted(names))}")
+        return cls(**given)
+
     def replace(self: S, **changes: Any) -> S:
         """A copy with ``changes`` (unknown names are an error)."""
         return dataclasses.replace(self, **changes)
@@ -110,7 +127,8 @@ def _default(f: dataclasses.Field) -> Any:
 def _type_name(hint: Any) -> str:
     if hint is None:
         return ""
-    return hint.__name__ if isinstance(hint, type) else str(hint).replace("typing.", "")
+    name = hint.__name__ if isinstance(hint, type) else str(hint)
+    return name.replace("typing.", "").replace("collections.abc.", "")
 
 
 @functools.cache
@@ -154,5 +172,5 @@ class ExperimentSettings(Settings):
     """The settings of one experiment at one budget (what a notebook reads as
     ``run.preset``): at least how many seeds it takes by default."""
 
-    seeds: int = 1
+    seeds: int
     """seeds a run takes by default (0 .. n-1); the notebook's ``seeds`` parameter overrides it"""

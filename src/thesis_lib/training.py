@@ -20,12 +20,29 @@ from torch import Tensor, nn
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.outputs import atomic_write
+from thesis_lib.settings import Settings
 
 LossFn = Callable[[Tensor, Tensor], Tensor]
 Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]
 #: Training batches for an epoch: shuffled from a seed derived from the epoch, so a resumed
 #: run sees exactly the batches an uninterrupted one would.
 EpochBatches = Callable[[int], Iterator[tuple[Tensor, Tensor]]]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitSettings(Settings):
+    """A next-state predictor's training (:func:`fit_regression`)."""
+
+    epochs: int
+    """passes over the training windows (at most, with ``patience``)"""
+    batch_size: int = 128
+    """windows per Adam step"""
+    lr: float = 1e-3
+    """Adam's learning rate"""
+    patience: int | None = None
+    """epochs without a better validation MAE before stopping (None: never stop early)"""
+    val_fraction: float = 0.1
+    """share of the training windows held out for validation"""
 
 
 @dataclass

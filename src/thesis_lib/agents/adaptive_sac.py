@@ -44,11 +44,6 @@ from thesis_lib.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"
 ENV_KWARGS: Mapping[str, Any] = {"continuous": True}
-#: Settings of the predictor, its online trainer and the wrapper, when not given.
-PREDICTOR = {"window": 32, "hidden": 64, "cell": "cglstm", "target": "delta"}
-TRAINER = {"train_every": 10, "gradient_steps": 10, "batch_size": 64, "learning_rate": 1e-3,
-           "learning_starts": 0}
-WRAPPER = {"n_candidates": 4, "noise_std": 0.1, "min_train_steps": 0}
 
 
 class RunRecorder(BaseCallback):
@@ -157,13 +152,11 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
                        force: bool = False) -> AdaptiveRun:
     """SAC + CGLSTM with horizon ``rule`` for ``steps`` env steps, or the finished run.
 
-    ``predictor`` / ``trainer`` / ``wrapper`` override :data:`PREDICTOR` / :data:`TRAINER` /
-    :data:`WRAPPER` (keyword arguments of :class:`SequencePredictor`,
-    :class:`PredictorTrainer` and :class:`PredictiveHorizonWrapper`); ``sac`` goes to SB3's
+    ``predictor`` / ``trainer`` / ``wrapper`` are keyword arguments of
+    :class:`SequencePredictor`, :class:`PredictorTrainer` and
+    :class:`PredictiveHorizonWrapper` (their own defaults for the rest); ``sac`` goes to SB3's
     ``SAC`` (``policy`` defaults to ``"MlpPolicy"``, ``buffer_size`` to ``steps``)."""
-    pred_kw = {**PREDICTOR, **(predictor or {})}
-    train_kw = {**TRAINER, **(trainer or {})}
-    wrap_kw = {**WRAPPER, **(wrapper or {})}
+    pred_kw, train_kw, wrap_kw = dict(predictor or {}), dict(trainer or {}), dict(wrapper or {})
     # deep copies: SB3 writes into policy_kwargs, which would change the caller's settings
     sac_kw = copy.deepcopy({"policy": "MlpPolicy", "buffer_size": steps, **(sac or {})})
     settings = json.loads(json.dumps(

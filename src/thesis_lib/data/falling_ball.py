@@ -31,19 +31,28 @@ from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.falling_ball import EPISODE_STEPS, VY0, Y0_RANGE, X, step_dynamics
 from thesis_lib.outputs import atomic_write
+from thesis_lib.settings import Settings
 
 DATASETS = ("balanced", "unbalanced", "full")
 BALANCE_RULES = ("bounce", "velocity_sign")
 
 
 @dataclass(frozen=True)
-class FallingBallSpec:
+class FallingBallSpec(Settings):
+    """The FallingBall datasets (thesis §6.3); the defaults are the thesis' sizes."""
+
     episodes: int = 20_000
+    """simulated episodes of the full set"""
     subset: int = 14_700
+    """windows in the balanced and the unbalanced subset (even: half bounce, half not)"""
     test_episodes: int = 1_000
+    """simulated test episodes, apart from the training ones"""
     window: int = 17
-    seed: int = 0  # the data's seed; model seeds are separate
+    """observations per window: the context and the one to predict"""
+    seed: int = 0
+    """the data's seed (model seeds are separate)"""
     balance_by: str = "bounce"
+    """how the balanced set is balanced: 'bounce' (our reading) or 'velocity_sign'"""
 
     def __post_init__(self):
         if self.balance_by not in BALANCE_RULES:

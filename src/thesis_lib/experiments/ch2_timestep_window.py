@@ -16,7 +16,7 @@ consecutive observations closer and the task easier by itself.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +26,45 @@ import torch
 
 from thesis_lib.data.socnav_rollouts import Rollouts, RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig
-from thesis_lib.world_models.train import Trained, train_world_model
+from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.world_models.train import LSTMSettings, Trained, VAESettings, train_world_model
 
 TIMESTEPS = (0.25, 0.5, 1.0, 2.0)
 WINDOWS = (1, 4, 8, 16)
 EPISODE_SECONDS = 200.0  # SocNavGym-v1: 200 steps of 1 s
+
+
+@dataclass(frozen=True, kw_only=True)
+class GridTraining(LSTMSettings):
+    """The LSTM world model's training in one cell of the grid."""
+
+    max_windows: int | None = None
+    """training windows per model, drawn at random (None: all of them)"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TimestepWindowSettings(ExperimentSettings):
+    """The §2.6 grid (and the VAE of Fig 2.4)."""
+
+    episodes: int
+    """random-policy episodes simulated per timestep (§2.6: 1,000)"""
+    train: GridTraining
+    """the LSTM world model of every (timestep, window) cell"""
+    vae: VAESettings
+    """the VAE of Fig 2.4"""
+
+
+SETTINGS = per_budget(
+    smoke=TimestepWindowSettings(seeds=1, episodes=8,
+                                 train=GridTraining(epochs=1, max_windows=256),
+                                 vae=VAESettings(epochs=1)),
+    small=TimestepWindowSettings(seeds=2, episodes=150,
+                                 train=GridTraining(epochs=25, patience=4, max_windows=6_000),
+                                 vae=VAESettings(epochs=20, patience=4)),
+    full=TimestepWindowSettings(seeds=3, episodes=1_000,
+                                train=GridTraining(epochs=100, patience=10),
+                                vae=VAESettings(epochs=100, patience=10)),
+)
 
 
 def config(dt: float, base: SocNavConfig = SOCNAV_V1) -> SocNavConfig:

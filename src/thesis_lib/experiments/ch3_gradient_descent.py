@@ -10,13 +10,33 @@ Both use torch's autograd and ``torch.optim``, as the rest of the workbook does.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 import torch
 
+from thesis_lib.settings import ExperimentSettings, per_budget
+
 W_STAR = 2.0
 TOL = 0.05  # |w - w*| below which the minimum counts as reached
+
+
+@dataclass(frozen=True, kw_only=True)
+class GradientDescentSettings(ExperimentSettings):
+    """Figure 3.2: how long each optimiser descends, and how noisy its gradients are."""
+
+    steps: int
+    """optimisation steps per run"""
+    grad_noise: float = 0.2
+    """standard deviation of the Gaussian noise added to each gradient (a mini-batch's)"""
+
+
+SETTINGS = per_budget(
+    smoke=GradientDescentSettings(seeds=3, steps=60),
+    small=GradientDescentSettings(seeds=10, steps=200),
+    full=GradientDescentSettings(seeds=30, steps=500),
+)
 
 
 def loss(w: torch.Tensor) -> torch.Tensor:

@@ -14,7 +14,7 @@ killed mid-run resumes from its last saved part (:func:`thesis_lib.agents.sb3_ru
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +28,9 @@ from thesis_lib.data.socnav_rollouts import RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot
 from thesis_lib.envs.socnav.recorder import EpisodeRecorder
+from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.world_models.latent import WorldModel, fit
+from thesis_lib.world_models.train import LSTMSettings, VAESettings
 
 #: The five agents of Fig 5.5, by the thesis' names.
 AGENTS = {"Dueling DQN": "vanilla", "WM Dueling DQN": "wm", "2StepAhead": "2stepahead",
@@ -36,6 +38,68 @@ AGENTS = {"Dueling DQN": "vanilla", "WM Dueling DQN": "wm", "2StepAhead": "2step
 CONTROLLERS = {"RVO2": ORCARobot, "SFM": SFMRobot}
 #: The first test episode's seed: far from every training seed.
 TEST_SEED = 1_000_000
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldModelTraining(Settings):
+    """The world model the agents look through (§5.2): a VAE and an LSTM on random-policy
+    episodes of SocNavGym-v1."""
+
+    episodes: int
+    """random-policy episodes to train on (§2.6: 1,000)"""
+    vae: VAESettings
+    """the VAE's training"""
+    lstm: LSTMSettings
+    """the LSTM's training (teacher-forced at every step)"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class AgentTraining(Settings):
+    """Each Dueling Double DQN agent's training. The thesis trained 200,000 episodes
+    (§5.3), far beyond what steps at ``full`` reach here."""
+
+    steps: int
+    """env steps per agent and seed"""
+    learning_starts: int
+    """env steps of random actions before the first update"""
+    train_freq: int
+    """env steps per gradient update (1: the author's code; 4: three times faster)"""
+    author_overrides: bool = True
+    """apply the per-model changes of the author's code to the baseline hyper-parameters"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldModelAgentsSettings(ExperimentSettings):
+    """Chapter 5 (§5.3, Figs 5.5-5.7): one world model shared by the five agents."""
+
+    world_model: WorldModelTraining
+    """the shared world model"""
+    agent: AgentTraining
+    """every agent's training"""
+    test_episodes: int
+    """greedy test episodes per agent and seed (§5.3.2: 500)"""
+    smooth: int
+    """training episodes in the rolling mean of the curves"""
+
+
+SETTINGS = per_budget(
+    smoke=WorldModelAgentsSettings(
+        seeds=1, test_episodes=3, smooth=5,
+        world_model=WorldModelTraining(episodes=10, vae=VAESettings(epochs=1),
+                                       lstm=LSTMSettings(epochs=1)),
+        agent=AgentTraining(steps=300, learning_starts=64, train_freq=4)),
+    small=WorldModelAgentsSettings(
+        seeds=2, test_episodes=50, smooth=50,
+        world_model=WorldModelTraining(episodes=200, vae=VAESettings(epochs=20, patience=4),
+                                       lstm=LSTMSettings(epochs=15, patience=4)),
+        agent=AgentTraining(steps=30_000, learning_starts=1_000, train_freq=4)),
+    full=WorldModelAgentsSettings(
+        seeds=3, test_episodes=500, smooth=500,
+        world_model=WorldModelTraining(episodes=1_000,
+                                       vae=VAESettings(epochs=100, patience=10),
+                                       lstm=LSTMSettings(epochs=100, patience=10)),
+        agent=AgentTraining(steps=2_000_000, learning_starts=10_000, train_freq=1)),
+)
 
 
 def name_of(builder: str) -> str:
@@ -82,9 +146,9 @@ def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], 
     ``preset["agent"]["steps"]`` environment steps."""
     if builder not in BUILDERS:
         raise ValueError(f"unknown agent input {builder!r}; valid: {', '.join(BUILDERS)}")
-    a = preset["agent"]
+    a = AgentTraining.of(preset["agent"])
     path = checkpoint(builder, wm, seed, checkpoint_dir, net_arch)
-    hp = hyperparameters(builder, net_arch, a.get("author_overrides", True),
+    hp = hyperparameters(builder, net_arch, a["author_overrides"],
                          learning_starts=a["learning_starts"], train_freq=a["train_freq"])
     hp["buffer_size"] = min(hp["buffer_size"], a["steps"])
     torch.manual_seed(seed)

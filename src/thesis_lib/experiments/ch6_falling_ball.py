@@ -28,9 +28,10 @@ import torch
 from torch import Tensor, nn
 
 from thesis_lib.cache import CachedRun
-from thesis_lib.data.falling_ball import FallingBallData
+from thesis_lib.data.falling_ball import FallingBallData, FallingBallSpec
 from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
-from thesis_lib.training import History, fit_regression, train_once
+from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.training import FitSettings, History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)
 MODES = ("autoregressive", "direct")
@@ -61,6 +62,55 @@ class NextState(nn.Module):
         return self.body(x)[0][:, -1]
 
 
+@dataclass(frozen=True, kw_only=True)
+class FallingBallRun(ExperimentSettings):
+    """A FallingBall study: the datasets and the predictors' training. The notebooks of one
+    budget share one dataset and one training, so a model trained for Table 6.4 is read
+    back by Figs 6.3-6.9."""
+
+    data: FallingBallSpec
+    """the full, balanced and unbalanced sets and the test episodes"""
+    train: FitSettings
+    """every predictor's training"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class FallingBallSettings(FallingBallRun):
+    """A FallingBall study that also times the predictors."""
+
+    bench_seconds: float
+    """seconds per timing measurement of one prediction"""
+
+
+_DATA = {"smoke": FallingBallSpec(episodes=40, subset=300, test_episodes=20),
+         "small": FallingBallSpec(episodes=200, subset=2_000, test_episodes=200),
+         "full": FallingBallSpec()}  # §6.3
+_TRAIN = {"smoke": FitSettings(epochs=2),
+          "small": FitSettings(epochs=20, patience=5),
+          "full": FitSettings(epochs=100, patience=10)}
+_SEEDS = {"smoke": 1, "small": 3, "full": 3}  # §6.3: three seeds, mean reported
+_BENCH = {"smoke": 0.1, "small": 0.5, "full": 0.5}
+
+
+def _study(seeds: dict[str, int]) -> dict[str, FallingBallSettings]:
+    return per_budget(**{b: FallingBallSettings(seeds=seeds[b], data=_DATA[b], train=_TRAIN[b],
+                                                bench_seconds=_BENCH[b]) for b in _SEEDS})
+
+
+#: Tables 6.4/6.5 and Fig 6.9: every model on every set, over seeds.
+SEEDED = _study(_SEEDS)
+#: Fig 6.2, Table 6.3 and Figs 6.3-6.8: one seed shows the data, the timing, the pictures.
+ONE_SEED = _study(dict.fromkeys(_SEEDS, 1))
+#: Table 6.6: the long run without early stopping, on the full dataset (50,000 episodes at
+#: the thesis' scale; the smaller budgets reuse the shared dataset).
+LONG_RUN = per_budget(**{
+    b: FallingBallRun(seeds=1,
+                      data=_DATA[b].replace(episodes=50_000) if b == "full" else _DATA[b],
+                      train=_TRAIN[b].replace(patience=None,
+                                              epochs={"smoke": 3, "small": 30, "full": 300}[b]))
+    for b in _SEEDS})
+
+
 @dataclass
 class Trained:
     model: NextState
@@ -70,15 +120,15 @@ class Trained:
 
 
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
-          settings: Mapping[str, Any], *, k: int = 1, device: str = "cpu",
+          settings: FitSettings | Mapping[str, Any], *, k: int = 1, device: str = "cpu",
           checkpoint_dir: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context.
 
-    ``settings``: ``epochs``, ``batch_size``, ``lr``, ``patience`` (``None``: no early
-    stopping), ``val_fraction``. With ``checkpoint_dir`` the finished model is kept (keyed
+    ``settings``: a :class:`~thesis_lib.training.FitSettings` (or a mapping of some of its
+    fields). With ``checkpoint_dir`` the finished model is kept (keyed
     by the settings, the dataset and this module's sources) and a killed run resumes from
     its last epoch."""
-    s = {"batch_size": 128, "lr": 1e-3, "patience": None, "val_fraction": 0.1, **settings}
+    s = FitSettings.of(settings)
     run = CachedRun.keyed(checkpoint_dir or Path("."), f"fallingball-{name}-{dataset}-k{k}-s{seed}",
                           {"model": name, "dataset": dataset, "seed": seed, "k": k,
                            "data": data.spec.key(), "settings": s}, [__name__])
@@ -90,7 +140,8 @@ def train(name: str, dataset: str, seed: int, data: FallingBallData,
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
-def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: dict, k: int,
+def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: FitSettings,
+         k: int,
          device: str, checkpoint: Path | None, progress) -> History:
     w = torch.from_numpy(data.dataset(dataset))
     x, y = w[:, : w.shape[1] - k], w[:, -1]

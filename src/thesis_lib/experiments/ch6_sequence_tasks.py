@@ -37,6 +37,7 @@ from thesis_lib.models import (
     count_parameters,
     sequence_model,
 )
+from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training import batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
@@ -48,6 +49,105 @@ METRIC = {"mnist": "test_accuracy_pct", "fashion_mnist": "test_accuracy_pct",
 HIGHER_IS_BETTER = {"test_accuracy_pct": True, "test_perplexity": False, "test_mae": False}
 
 Split = tuple[Tensor, Tensor]
+
+
+@dataclass(frozen=True, kw_only=True)
+class TaskSettings(Settings):
+    """One task's data sizes and training (Table 6.2: hidden 128, batch 128, Adam 1e-3 for
+    every task at the thesis' scale)."""
+
+    epochs: int
+    """passes over the training set (at most, with ``patience``)"""
+    n_train: int | None = None
+    """training examples (None: the whole split)"""
+    n_val: int | None = None
+    """validation examples (None: the whole split)"""
+    n_test: int | None = None
+    """test examples (None: the whole split)"""
+    hidden: int = 128
+    """hidden units of every model"""
+    batch_size: int = 128
+    """examples per Adam step"""
+    lr: float = 1e-3
+    """Adam's learning rate"""
+    patience: int | None = None
+    """epochs without a better validation metric before stopping (None: never stop early)"""
+    clip_grad: float | None = None
+    """gradient-norm clip (None: no clipping)"""
+    T: int | None = None
+    """adding problem: sequence length (the thesis: 1,000)"""
+    max_len: int | None = None
+    """IMDB: tokens kept per review"""
+    vocab: int | None = None
+    """IMDB and PTB: vocabulary size"""
+    bptt: int | None = None
+    """PTB: steps per back-propagation-through-time window"""
+
+
+#: Table 6.2's epochs per task (the thesis' full scale).
+THESIS_EPOCHS = {"mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
+
+TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
+    # Every task in seconds, to show the pipeline runs. Not comparable.
+    "smoke": {
+        "mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
+        "fashion_mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
+        "imdb": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, max_len=32,
+                             vocab=300),
+        "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20),
+        "ptb": TaskSettings(n_train=64, n_val=16, n_test=16, epochs=1, bptt=16, vocab=200),
+    },
+    # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
+    "small": {
+        "mnist": TaskSettings(epochs=4),
+        "fashion_mnist": TaskSettings(epochs=4),
+        "imdb": TaskSettings(n_train=5000, n_val=1000, n_test=2000, epochs=3, max_len=100,
+                             vocab=2000),
+        "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50),
+        "ptb": TaskSettings(n_train=3000, n_val=300, n_test=300, epochs=3, bptt=35,
+                            vocab=2000),
+    },
+    # The thesis: Table 6.2's epochs, §6.4's split sizes (None = the whole split).
+    "full": {
+        "mnist": TaskSettings(epochs=THESIS_EPOCHS["mnist"]),
+        "fashion_mnist": TaskSettings(epochs=THESIS_EPOCHS["fashion_mnist"]),
+        "imdb": TaskSettings(n_train=25_000, n_val=10_000, n_test=15_000,
+                             epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000),
+        "adding": TaskSettings(n_train=100_000, n_val=50_000, n_test=50_000,
+                               epochs=THESIS_EPOCHS["adding"], T=1000),
+        "ptb": TaskSettings(epochs=THESIS_EPOCHS["ptb"], bptt=35, vocab=10_000),
+    },
+}
+#: Seeds per budget (Table 6.8: "five runs").
+_SEEDS = {"smoke": 1, "small": 3, "full": 5}
+
+
+@dataclass(frozen=True, kw_only=True)
+class BenchmarkSettings(ExperimentSettings):
+    """Table 6.8: every model on every task."""
+
+    tasks: Mapping[str, TaskSettings]
+    """each task's data sizes and training"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class EqualCapacitySettings(BenchmarkSettings):
+    """Table 6.7: CGLSTM against an LSTM of about its parameter count."""
+
+    lstm_hidden: int = 160
+    """the LSTM's hidden size: about CGLSTM's parameter count at hidden 128 (§6.4.4)"""
+    bench_seconds: float
+    """seconds per timing measurement of a training step"""
+
+
+TABLE_6_8 = per_budget(**{b: BenchmarkSettings(seeds=_SEEDS[b], tasks=TASK_SETTINGS[b])
+                          for b in _SEEDS})
+TABLE_6_7 = per_budget(**{
+    b: EqualCapacitySettings(
+        seeds=3 if b == "full" else _SEEDS[b],  # §6.3: the mean of three seeds
+        tasks={t: TASK_SETTINGS[b][t] for t in ("mnist", "fashion_mnist")},
+        bench_seconds=0.2 if b == "smoke" else 1.0)
+    for b in _SEEDS})
 
 
 @dataclass
@@ -73,12 +173,13 @@ def windows(ids: np.ndarray, bptt: int, n: int | None = None) -> Split:
     return x, y
 
 
-def load(task: str, settings: Mapping[str, Any], seed: int = 0,
+def load(task: str, settings: TaskSettings | Mapping[str, Any], seed: int = 0,
          root: Path | None = None) -> TaskData:
     """The task's train/val/test tensors at the sizes ``settings`` asks for."""
     from thesis_lib.data import adding, imdb, mnist, ptb
 
-    n_tr, n_va, n_te = (settings.get(k) for k in ("n_train", "n_val", "n_test"))
+    settings = TaskSettings.of(settings)
+    n_tr, n_va, n_te = settings.n_train, settings.n_val, settings.n_test
     if task in ("mnist", "fashion_mnist"):
         splits = [mnist.load(task, s, root) for s in ("train", "val", "test")]
         return TaskData(*(_take(x, y, n) for (x, y), n in zip(splits, (n_tr, n_va, n_te),
@@ -134,20 +235,23 @@ def _objective(task: str):
     return F.cross_entropy, lambda out, y: (out.argmax(-1) == y).float().mean() * 100, True
 
 
-def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
-        device: str = "cpu", variant: str = "published", hidden: int = 128,
+def run(task: str, model: str, seed: int, settings: TaskSettings | Mapping[str, Any], *,
+        device: str = "cpu", variant: str = "published", hidden: int | None = None,
         data: TaskData | None = None, checkpoint_dir: Path | None = None,
         progress=None) -> dict[str, Any]:
     """Train ``model`` on ``task`` with ``seed``; one row of Table 6.8.
 
     With ``checkpoint_dir``, training saves a checkpoint every epoch and a finished run
     saves its row (keyed by the arguments and the sources this module imports): rerunning
-    after a kill resumes mid-run and skips finished runs."""
+    after a kill resumes mid-run and skips finished runs. ``hidden`` overrides the settings'
+    hidden size (Table 6.7's equal-capacity LSTM)."""
+    settings = TaskSettings.of(settings)
+    hidden = settings.hidden if hidden is None else hidden
     if checkpoint_dir is None:
         return _train(task, model, seed, settings, device, variant, hidden, data, None, progress)
     run_ = CachedRun.keyed(checkpoint_dir, f"{task}-{model}-s{seed}",
                            {"task": task, "model": model, "seed": seed,
-                            "settings": dict(settings), "variant": variant, "hidden": hidden},
+                            "settings": settings, "variant": variant, "hidden": hidden},
                            [__name__])
     with run_.locked():
         if run_.finished():
@@ -160,23 +264,23 @@ def run(task: str, model: str, seed: int, settings: Mapping[str, Any], *,
         return row
 
 
-def _train(task: str, model: str, seed: int, settings: Mapping[str, Any], device: str,
+def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str,
            variant: str, hidden: int, data: TaskData | None, checkpoint: Path | None,
            progress) -> dict[str, Any]:
     data = data or load(task, settings, seed)
     torch.manual_seed(seed)
     net = build(task, model, data, hidden, variant)
     loss_fn, metric, higher = _objective(task)
-    gen_seed, bs = 10_000 + seed, settings.get("batch_size", 128)
+    gen_seed, bs = 10_000 + seed, settings.batch_size
 
     def train(epoch: int):
         g = torch.Generator().manual_seed(gen_seed * 1000 + epoch)
         return batches(*data.train, bs, shuffle=True, generator=g)
 
     hist = fit(net, train, lambda: batches(*data.val, 512), loss_fn, metric,
-               epochs=settings["epochs"], lr=settings.get("lr", 1e-3), higher_is_better=higher,
-               patience=settings.get("patience"), device=device, checkpoint=checkpoint,
-               clip_grad=settings.get("clip_grad"), progress=progress)
+               epochs=settings.epochs, lr=settings.lr, higher_is_better=higher,
+               patience=settings.patience, device=device, checkpoint=checkpoint,
+               clip_grad=settings.clip_grad, progress=progress)
     _, test_metric, test_seconds = evaluate(net, lambda: batches(*data.test, 512), loss_fn,
                                             metric, device)
     val_metric = hist.val_metric[hist.best_epoch]

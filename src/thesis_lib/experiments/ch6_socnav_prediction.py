@@ -45,14 +45,62 @@ from thesis_lib.models import (
     PerStep,
     count_parameters,
 )
+from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training import History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)
 MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
 DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Encoder Transformer",
            "cglstm": "CGLSTM", "cglstm_cell": "CGLSTM (causal cell)"}
-DEFAULTS = {"hidden": 128, "layers": 1, "context": 8, "batch_size": 128, "lr": 1e-3,
-            "patience": None, "val_share": 0.1}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PredictorTraining(Settings):
+    """A Table 6.9 predictor's size and training (§6.4.8: hidden 128, Adam 1e-3, early
+    stopping)."""
+
+    epochs: int
+    """passes over the training windows (at most, with ``patience``)"""
+    hidden: int = 128
+    """hidden units of the recurrent models and the Transformer"""
+    layers: int = 1
+    """stacked recurrent layers"""
+    context: int = 8
+    """steps of observation and action a prediction reads"""
+    batch_size: int = 128
+    """windows per Adam step"""
+    lr: float = 1e-3
+    """Adam's learning rate"""
+    patience: int | None = None
+    """epochs without a better validation MAE before stopping (None: never stop early)"""
+    val_share: float = 0.1
+    """share of the training episodes held out for early stopping"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SocNavPredictionSettings(ExperimentSettings):
+    """Table 6.9 and Fig 6.14."""
+
+    episodes: int
+    """random-policy episodes of the four-human world (§2.6's dataset: 1,000)"""
+    train: PredictorTraining
+    """every predictor's training"""
+    bench_seconds: float
+    """seconds per timing round of one prediction"""
+    iou_windows: int
+    """test windows the Fig 6.14 overlap score averages over"""
+
+
+SETTINGS = per_budget(
+    smoke=SocNavPredictionSettings(seeds=1, episodes=20, train=PredictorTraining(epochs=1),
+                                   bench_seconds=0.05, iou_windows=32),
+    small=SocNavPredictionSettings(seeds=3, episodes=250,
+                                   train=PredictorTraining(epochs=30, patience=5),
+                                   bench_seconds=0.5, iou_windows=256),
+    full=SocNavPredictionSettings(seeds=3, episodes=1_000,
+                                  train=PredictorTraining(epochs=100, patience=10),
+                                  bench_seconds=1.0, iou_windows=1_024),
+)
 
 
 def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
@@ -140,11 +188,11 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
           device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on one-step windows of ``data``'s training episodes.
 
-    ``settings``: ``epochs`` and any of :data:`DEFAULTS` (``patience=None``: no early
-    stopping). With ``checkpoint_dir`` the finished model is kept (keyed by the settings,
-    the dataset and this module's sources, not the env's code: the dataset's key covers the
-    env) and a killed run resumes from its last epoch."""
-    s = {**DEFAULTS, **settings}
+    ``settings``: a :class:`PredictorTraining` (or a mapping of some of its fields). With
+    ``checkpoint_dir`` the finished model is kept (keyed by the settings, the dataset and
+    this module's sources, not the env's code: the dataset's key covers the env) and a
+    killed run resumes from its last epoch."""
+    s = PredictorTraining.of(settings)
     run = CachedRun.keyed(checkpoint_dir or Path("."), f"socnav-{name}-s{seed}",
                           {"model": name, "seed": seed, "data": data.spec.key(),
                            "settings": s}, [__name__])
@@ -157,7 +205,7 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
-def _fit(model: NextObs, seed: int, data: Rollouts, s: dict, device: str,
+def _fit(model: NextObs, seed: int, data: Rollouts, s: PredictorTraining, device: str,
          checkpoint: Path | None, progress) -> History:
     train_eps, val_eps, _ = split(data, s["val_share"], s["context"])
     xt, yt = (torch.from_numpy(a) for a in data.windows(s["context"], train_eps))

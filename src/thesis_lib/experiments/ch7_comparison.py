@@ -16,8 +16,7 @@ The models (:data:`MODELS`, keys → the thesis' row names):
   ``NormalActionNoise`` of that σ, for TD3 and DDPG);
 - ``dreamer_gru`` / ``dreamer_cglstm``: :class:`thesis_lib.agents.dreamer.DreamerV3` with
   the GRU or the CGLSTM as its RSSM cell, through
-  :func:`thesis_lib.agents.dreamer.train_dreamer`, with the config preset
-  ``settings["dreamer"]["preset"]`` and its ``overrides``;
+  :func:`thesis_lib.agents.dreamer.train_dreamer`, with the config ``settings["dreamer"]``;
 - ``sac_cglstm_fixed`` / ``sac_cglstm_adaptive``: SAC on the predictive wrapper through
   :func:`thesis_lib.agents.adaptive_sac.train_adaptive_sac`, with a
   ``FixedHorizon(settings["fixed_horizon"])`` or the thesis' ``AdaptiveHorizon(SET_B)``,
@@ -44,6 +43,9 @@ from thesis_lib.agents import evaluation, sb3_runs
 from thesis_lib.agents.adaptive_sac import AdaptiveRun, train_adaptive_sac
 from thesis_lib.agents.dreamer import DreamerConfig, train_dreamer
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
+from thesis_lib.experiments.ch7_adaptive_horizon import LOOKAHEAD, SAC_ZOO, LookAhead
+from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
+from thesis_lib.settings import BUDGETS, ExperimentSettings, per_budget
 
 
 @dataclass(frozen=True)
@@ -105,6 +107,56 @@ class TrainedModel:
                                    noise_std=noise_std, **labels)
 
 
+@dataclass(frozen=True, kw_only=True)
+class ComparisonSettings(ExperimentSettings, LookAhead):
+    """Tables 7.3-7.6 and Figs 7.11/7.12: every model for the same steps and seeds in one
+    environment (the look-ahead fields are the hybrids')."""
+
+    steps: int
+    """env steps per model and seed (the thesis: 500k LunarLander, 5M LiteSocNavGym)"""
+    fixed_horizon: int = 8
+    """the horizon of SAC + CGLSTM (Fixed Horizon)"""
+    test_episodes: int
+    """greedy test episodes per model and seed"""
+    smooth: int
+    """episodes in the rolling mean of the training curves"""
+    sb3: Mapping[str, Mapping[str, Any]]
+    """SB3 keyword arguments per baseline algorithm (``action_noise_std``: Gaussian
+    exploration noise for TD3 and DDPG, which SB3 leaves at none)"""
+    sac: Mapping[str, Any]
+    """keyword arguments of SB3's SAC in the hybrids (the same as the SAC baseline's)"""
+    dreamer: DreamerConfig
+    """the sizes and rates of both DreamerV3 variants"""
+
+
+def _comparison(budget: str, steps: int) -> ComparisonSettings:
+    net = {"smoke": [32, 32], "small": [64, 64], "full": [256, 256]}[budget]
+    start = {"smoke": 100, "small": 1_000, "full": 10_000}[budget]
+    batch = {"smoke": 32, "small": 256, "full": 64}[budget]  # §7.4.3: batch 64 at full
+    off = {"batch_size": batch, "learning_starts": start, "policy_kwargs": {"net_arch": net}}
+    sac = {**SAC_ZOO, **off}
+    ppo = {"n_steps": {"smoke": 128, "small": 1_024, "full": 1_024}[budget],
+           "batch_size": min(batch, 64), "n_epochs": {"smoke": 2, "small": 4, "full": 4}[budget],
+           "gamma": 0.999, "gae_lambda": 0.98, "ent_coef": 0.01,
+           "policy_kwargs": {"net_arch": net}}
+    return ComparisonSettings(
+        seeds={"smoke": 1, "small": 3, "full": 1}[budget], steps=steps,
+        test_episodes={"smoke": 2, "small": 10, "full": 500}[budget],
+        smooth={"smoke": 2, "small": 5, "full": 20}[budget],
+        sb3={"SAC": sac, "PPO": ppo,
+             "TD3": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1},
+             "DDPG": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1}},
+        sac=sac, dreamer=DREAMER[budget], **LOOKAHEAD[budget])
+
+
+#: Tables 7.3 / 7.4 and Fig 7.12 (LunarLander).
+LUNARLANDER = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
+                                               "full": 500_000}[b]) for b in BUDGETS})
+#: Tables 7.5 / 7.6 and Fig 7.11 (LiteSocNavGym).
+LITESOCNAVGYM = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
+                                                 "full": 5_000_000}[b]) for b in BUDGETS})
+
+
 def check_models(keys: Iterable[str]) -> list[str]:
     """``keys`` as a list; a clear error names an unknown one and lists the valid ones."""
     keys = list(keys)
@@ -141,8 +193,7 @@ def train_model(key: str, environment: Environment, steps: int, seed: int,
         return TrainedModel(key, seed, environment, model, curve,
                             sb3_runs.training_seconds(checkpoint))
     if key in DREAMERS:
-        cfg = settings["dreamer"]
-        config = DreamerConfig.preset(cfg["preset"], **dict(cfg.get("overrides", {})))
+        config = DreamerConfig.of(settings["dreamer"])
         checkpoint = checkpoint.with_suffix(".pt")
         agent = train_dreamer(environment.make, steps, seed, checkpoint, DREAMERS[key],
                               config, device=device)

@@ -28,9 +28,10 @@ Decisions, each a named argument:
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -39,6 +40,8 @@ import torch
 
 from thesis_lib.agents.predictor import SequenceBuffer, SequencePredictor
 from thesis_lib.agents.sb3_runs import train as sb3_train
+from thesis_lib.experiments.ch7_adaptive_horizon import SAC_ZOO
+from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 
 Policy = Callable[[np.ndarray], np.ndarray]
 HISTORY_COLUMNS = ("window", "update", "train_loss", "val_loss", "seconds")
@@ -131,38 +134,93 @@ def _val_loss(predictor: SequencePredictor, windows: torch.Tensor) -> float:
     return float(predictor.loss(windows).item())
 
 
-def train_window(data: WindowData, window: int, *, updates: int, batch_size: int = 64,
-                 learning_rate: float = 1e-3, hidden: int = 64, cell: str = "cglstm",
-                 eval_every: int = 50, val_windows: int = 512, patience: int | None = None,
-                 seed: int = 0) -> pd.DataFrame:
-    """Train one :class:`SequencePredictor` with ``window`` for up to ``updates`` Adam steps.
+@dataclass(frozen=True, kw_only=True)
+class WindowTraining(Settings):
+    """How each window's predictor trains: the same updates and batches for every window."""
+
+    updates: int
+    """Adam steps (at most, with ``patience``)"""
+    batch_size: int = 64
+    """windows sampled per step"""
+    learning_rate: float = 1e-3
+    """Adam's learning rate"""
+    hidden: int = 64
+    """hidden units of the CGLSTM predictor"""
+    cell: str = "cglstm"
+    """the predictor's recurrent cell"""
+    eval_every: int = 50
+    """steps between validation rounds"""
+    val_windows: int = 512
+    """fixed validation windows, from held-out episodes"""
+    patience: int | None = None
+    """validation rounds without a new best before stopping (None: never stop early)"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class WindowStudySettings(ExperimentSettings, WindowTraining):
+    """Figs 7.5 / 7.6: LunarLander-v3 (continuous) transitions from a behaviour policy,
+    split by episode, then one causal-CGLSTM predictor per window slide."""
+
+    windows: tuple[int, ...] = (16, 32, 64)
+    """the window slides compared (§7.4.1)"""
+    behaviour: str
+    """the policy that collects the transitions: 'random' or 'sac' (SB3 SAC trained first)"""
+    sac_steps: int
+    """env steps of the behaviour SAC's training (0 with the random policy)"""
+    sac: Mapping[str, Any]
+    """keyword arguments of the behaviour SAC"""
+    train_episodes: int
+    """episodes whose transitions train the predictors"""
+    val_episodes: int
+    """held-out episodes for validation"""
+
+
+SETTINGS = per_budget(
+    smoke=WindowStudySettings(seeds=1, behaviour="random", sac_steps=0, sac={},
+                              train_episodes=20, val_episodes=5, updates=150, batch_size=32,
+                              eval_every=25, val_windows=256),
+    small=WindowStudySettings(seeds=2, behaviour="sac", sac_steps=5_000, sac=SAC_ZOO,
+                              train_episodes=40, val_episodes=10, updates=1_500, patience=10),
+    full=WindowStudySettings(seeds=3, behaviour="sac", sac_steps=200_000,
+                             sac={**SAC_ZOO, "learning_starts": 10_000}, train_episodes=400,
+                             val_episodes=100, updates=20_000, eval_every=100,
+                             val_windows=2_048, patience=20),
+)
+
+
+def train_window(data: WindowData, window: int,
+                 training: WindowTraining | Mapping[str, Any] | None = None, *, seed: int = 0,
+                 **changes: Any) -> pd.DataFrame:
+    """Train one :class:`SequencePredictor` with ``window`` for up to ``updates`` Adam steps
+    (``training``, or its fields as keyword arguments: ``updates=200, hidden=16``).
 
     One row per update: ``window, update, train_loss, val_loss, seconds``. ``val_loss`` is
     the loss on ``val_windows`` fixed validation windows, every ``eval_every`` updates and
     after the last one (NaN elsewhere); ``seconds`` is the cumulative training wall-clock,
     validation excluded. With ``patience``, training stops after that many validation rounds
     without a new best."""
+    t = WindowTraining.of(training, **changes)
     if not 1 <= window <= data.context:
         raise ValueError(f"window {window} must be in [1, {data.context}] (the data's context)")
     torch.manual_seed(seed)
     predictor = SequencePredictor(data.train.state_dim, data.train.action_dim, window=window,
-                                  hidden=hidden, cell=cell)
+                                  hidden=t.hidden, cell=t.cell)
     predictor.set_normalisation(*data.train.transitions())
-    optimizer = torch.optim.Adam(predictor.parameters(), lr=learning_rate)
+    optimizer = torch.optim.Adam(predictor.parameters(), lr=t.learning_rate)
     rng = np.random.default_rng(seed)
-    val = torch.as_tensor(data.val.sample(val_windows, np.random.default_rng(seed + 1)))
+    val = torch.as_tensor(data.val.sample(t.val_windows, np.random.default_rng(seed + 1)))
     val = val[:, -(window + 1):]
     rows, seconds, best, stale = [], 0.0, np.inf, 0
-    for u in range(1, updates + 1):
-        batch = data.train.sample(batch_size, rng)[:, -(window + 1):]
+    for u in range(1, t.updates + 1):
+        batch = data.train.sample(t.batch_size, rng)[:, -(window + 1):]
         t0 = time.perf_counter()
         loss = _train_step(predictor, optimizer, batch)
         seconds += time.perf_counter() - t0
-        v = _val_loss(predictor, val) if u % eval_every == 0 or u == updates else np.nan
+        v = _val_loss(predictor, val) if u % t.eval_every == 0 or u == t.updates else np.nan
         rows.append((window, u, loss, v, seconds))
-        if patience is not None and not np.isnan(v):
+        if t.patience is not None and not np.isnan(v):
             best, stale = (v, 0) if v < best else (best, stale + 1)
-            if stale >= patience:
+            if stale >= t.patience:
                 break
     return pd.DataFrame(rows, columns=list(HISTORY_COLUMNS))
 

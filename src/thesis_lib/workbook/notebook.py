@@ -30,9 +30,10 @@ import pandas as pd
 
 from thesis_lib.outputs import atomic_write, write_json, write_text
 from thesis_lib.paths import CHECKPOINT_DIR_ENV, FIGURES_DIR, TORCH_THREADS_ENV, output_dir
+from thesis_lib.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
-from thesis_lib.workbook.budgets import Preset, preset
+from thesis_lib.workbook.budgets import preset
 from thesis_lib.workbook.params import CORE_NAMES
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
@@ -84,7 +85,7 @@ class Run:
     artefact: Artefact
     params: dict[str, Any]
     seeds: list[int]
-    preset: Preset
+    preset: ExperimentSettings
     out: Path
     started: float = field(default_factory=time.time)
     _device: str | None = None
@@ -185,7 +186,7 @@ def start(artefact_id: str, namespace: Mapping[str, Any]) -> Run:
         names = {k: v for k, v in names.items() if k in _FIRST_SEEN[artefact_id] | declared}
     params = artefact.validate(names)
     _FIRST_SEEN[artefact_id] = frozenset(names)
-    p = preset(artefact.preset_key, params["budget"])
+    p = preset(artefact.id, params["budget"])
     seeds = params["seeds"] if params["seeds"] is not None else list(range(p.seeds))
     threads = os.environ.get(TORCH_THREADS_ENV)
     if threads:

@@ -18,7 +18,8 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-BUDGETS: tuple[str, ...] = ("smoke", "small", "full")
+from thesis_lib.settings import BUDGETS
+
 DEVICE_PATTERN = re.compile(r"^(auto|cpu|cuda(:\d+)?|mps)$")
 
 

@@ -1,8 +1,9 @@
 """The registry: every thesis artefact the workbook regenerates, and the notebook behind it.
 
 This one file is the index the batch runner, the tests and the report are built from.
-Adding a notebook = write it (copy the skeleton of an existing one), add an
-:class:`Artefact` here, add its presets to :mod:`thesis_lib.workbook.budgets`. The test suite then
+Adding a notebook = write it (copy the skeleton of an existing one), put its code and its
+settings (a dataclass and its values per budget) in an experiment module, and add an
+:class:`Artefact` here that names them. The test suite then
 executes it at the smoke budget and checks its ``parameters`` cell against ``params``.
 """
 
@@ -25,7 +26,8 @@ class Artefact:
     budgets: tuple[str, ...] = BUDGETS
     params: tuple[Param, ...] = ()  # the notebook's own parameters, beside the core ones
     data: tuple[str, ...] = ()  # input files (repo-relative) that the cache key covers
-    experiment: str = ""  # key into budgets.PRESETS; defaults to ``id``
+    #: Where its per-budget settings are: ``module:NAME`` under ``thesis_lib``.
+    settings: str = "workbook.budgets:TABULATION"
     #: Fetched datasets it reads (thesis_lib.data names). Restricted to the notebook's own
     #: ``tasks`` or ``datasets`` parameter when it has one.
     datasets: tuple[str, ...] = ()
@@ -35,8 +37,10 @@ class Artefact:
         return NOTEBOOKS_DIR / self.notebook
 
     @property
-    def preset_key(self) -> str:
-        return self.experiment or self.id
+    def experiment(self) -> str:
+        """The experiment module behind the notebook (``chN_*``), or "" for a tabulation."""
+        module = self.settings.partition(":")[0]
+        return module.removeprefix("experiments.") if module.startswith("experiments.") else ""
 
     def validate(self, values: dict) -> dict:
         """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`)
@@ -141,6 +145,7 @@ REGISTRY = Registry((
             Param("adam_lr", "float", 0.3, "Adam's step size (Eq. 3.8-3.10).",
                   check=lambda v: None if v > 0 else "must be positive"),
         ),
+        settings="experiments.ch3_gradient_descent:SETTINGS",
     ),
     Artefact(
         "figs_2_1_7_10", "ch2_figs_2_1_7_10_socnav_snapshots.ipynb",
@@ -150,16 +155,19 @@ REGISTRY = Registry((
     Artefact(
         "fig_2_3", "ch2_fig_2_3_joystick_reward.ipynb",
         "The reward along a scripted drive to the goal, for each reward function", "§2.5",
+        settings="workbook.budgets:SCRIPTED_DRIVES",
     ),
     Artefact(
         "sec_2_5_1", "ch2_sec_2_5_1_sac_frames.ipynb",
         "SAC with the simple reward: world-frame against robot-frame observations", "§2.5.1",
         data=(_THESIS + "prose_sac_rewards.csv",),
+        settings="experiments.ch2_sac_frames:SETTINGS",
     ),
     Artefact(
         "sec_2_6", "ch2_sec_2_6_timestep_window.ipynb",
         "Timestep × window of the LSTM world model; the VAE (Fig 2.4) and a next state "
         "(Fig 2.5)", "§2.6", data=(_THESIS + "prose_timestep_window_loss.csv",),
+        settings="experiments.ch2_timestep_window:SETTINGS",
     ),
     Artefact(
         "table_4_1", "ch4_table_4_1_algorithms.ipynb",
@@ -170,16 +178,19 @@ REGISTRY = Registry((
         "sec_5_3", "ch5_sec_5_3_trunk_comparison.ipynb",
         "Dueling DQN trunk 128-128 vs 512-128: final reward and time per episode", "§5.3",
         data=(_THESIS + "prose_world_model_rewards.csv",),
+        settings="experiments.ch5_world_model_agents:SETTINGS",
     ),
     Artefact(
         "fig_5_5", "ch5_fig_5_5_training_curves.ipynb",
         "Training curves of the five chapter-5 agents (Dueling DQN and world-model inputs)",
         "§5.3.1", data=(_THESIS + "prose_world_model_rewards.csv",),
+        settings="experiments.ch5_world_model_agents:SETTINGS",
     ),
     Artefact(
         "figs_5_6_5_7", "ch5_figs_5_6_5_7_test_metrics.ipynb",
         "The nine test metrics of the agents and the scripted robots, and a Pareto check",
         "§5.3.2",
+        settings="experiments.ch5_world_model_agents:SETTINGS",
     ),
     Artefact(
         "table_6_1", "ch6_table_6_1_parameters.ipynb",
@@ -200,6 +211,7 @@ REGISTRY = Registry((
                   "Which of the two image tasks to run.", choices=("mnist", "fashion_mnist")),
             _VARIANT,
         ),
+        settings="experiments.ch6_sequence_tasks:TABLE_6_7",
     ),
     Artefact(
         "table_6_8", "ch6_table_6_8_benchmarks.ipynb",
@@ -212,16 +224,19 @@ REGISTRY = Registry((
                   "the reference of the t-tests).", choices=_MODELS),
             _VARIANT,
         ),
+        settings="experiments.ch6_sequence_tasks:TABLE_6_8",
     ),
     Artefact(
         "fig_6_2", "ch6_fig_6_2_falling_ball_data.ipynb",
         "FallingBall trajectories from the full and the balanced datasets", "§6.3",
         params=(_BALANCE,),
+        settings="experiments.ch6_falling_ball:ONE_SEED",
     ),
     Artefact(
         "table_6_3", "ch6_table_6_3_prediction_time.ipynb",
         "FallingBall predictors: time per prediction and trainable parameters", "§6.4.1",
         data=(_THESIS + "table_6_3.csv",), params=(_FB_MODELS_ALL,),
+        settings="experiments.ch6_falling_ball:ONE_SEED",
     ),
     Artefact(
         "tables_6_4_6_5", "ch6_tables_6_4_6_5_k_step_errors.ipynb",
@@ -230,23 +245,27 @@ REGISTRY = Registry((
         params=(_FB_MODELS_ALL, _BALANCE,
                 Param("dataset", "str", "balanced", "Which training set the tables use.",
                       choices=_FB_DATASETS)),
+        settings="experiments.ch6_falling_ball:SEEDED",
     ),
     Artefact(
         "figs_6_3_6_8", "ch6_figs_6_3_6_8_visual_comparison.ipynb",
         "FallingBall: current, true and predicted state 10 steps ahead, per model and dataset",
         "§6.4.1", params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
+        settings="experiments.ch6_falling_ball:ONE_SEED",
     ),
     Artefact(
         "fig_6_9", "ch6_fig_6_9_training_curves.ipynb",
         "FallingBall training and validation losses per model and dataset", "§6.4.1",
         data=(_THESIS + "prose_fallingball_long_run.csv",),
         params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
+        settings="experiments.ch6_falling_ball:SEEDED",
     ),
     Artefact(
         "table_6_6", "ch6_table_6_6_long_run.ipynb",
         "FallingBall long run without early stopping: final loss and wall-clock", "§6.4.2",
         data=(_THESIS + "table_6_6.csv", _THESIS + "prose_fallingball_long_run.csv"),
         params=(_FB_MODELS_PARAM, _BALANCE),
+        settings="experiments.ch6_falling_ball:LONG_RUN",
     ),
     Artefact(
         "table_6_9", "ch6_table_6_9_socnav_prediction.ipynb",
@@ -258,18 +277,21 @@ REGISTRY = Registry((
                       "SocNavGym predictors: the Table 6.9 four and 'cglstm_cell' (the causal "
                       "cell, an extra row).",
                       choices=("lstm", "gru", "transformer", "cglstm", "cglstm_cell")),),
+        settings="experiments.ch6_socnav_prediction:SETTINGS",
     ),
     Artefact(
         "figs_7_5_7_6", "ch7_figs_7_5_7_6_window_size.ipynb",
         "CGLSTM predictor training and validation loss for window slides 16, 32 and 64 "
         "(LunarLander)", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv",),
+        settings="experiments.ch7_window_study:SETTINGS",
     ),
     Artefact(
         "figs_7_7_7_8", "ch7_figs_7_7_7_8_adaptive_horizon.ipynb",
         "SAC + CGLSTM on LunarLander: adaptive horizon sets A vs B (Fig 7.7), adaptive B vs "
         "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv",),
+        settings="experiments.ch7_adaptive_horizon:SETTINGS",
     ),
     Artefact(
         "tables_7_3_7_4", "ch7_tables_7_3_7_4_lunarlander.ipynb",
@@ -277,6 +299,7 @@ REGISTRY = Registry((
         "and timings of every model (Tables 7.3/7.4), training curves (Fig 7.12)", "§7.6",
         data=(_THESIS + "table_7_3.csv", _THESIS + "table_7_4.csv"),
         params=(_CH7_MODELS,),
+        settings="experiments.ch7_comparison:LUNARLANDER",
     ),
     Artefact(
         "tables_7_5_7_6", "ch7_tables_7_5_7_6_litesocnavgym.ipynb",
@@ -284,11 +307,13 @@ REGISTRY = Registry((
         "model (Tables 7.5/7.6), training curves (Fig 7.11)", "§7.6",
         data=(_THESIS + "table_7_5.csv", _THESIS + "table_7_6.csv"),
         params=(_CH7_MODELS,),
+        settings="experiments.ch7_comparison:LITESOCNAVGYM",
     ),
     Artefact(
         "sec_7_3_4", "ch7_sec_7_3_4_dreamer_cglstm.ipynb",
         "DreamerV3 with a GRU or a CGLSTM RSSM cell (Fig 7.4) on CartPole: learning curves, "
         "open-loop imagination error, test return", "§7.3.4",
+        settings="experiments.ch7_dreamer_cell:SETTINGS",
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",

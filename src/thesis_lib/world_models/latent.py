@@ -20,7 +20,7 @@ from torch import Tensor
 
 from thesis_lib.data.socnav_rollouts import Rollouts
 from thesis_lib.world_models.rnn import LSTMWorldModel, State
-from thesis_lib.world_models.train import Trained, train_vae, train_world_model
+from thesis_lib.world_models.train import LSTMSettings, Trained, train_vae, train_world_model
 from thesis_lib.world_models.vae import VAE
 
 WINDOW = 16
@@ -69,6 +69,7 @@ def fit(data: Rollouts, *, seed: int = 0, vae_settings: Mapping[str, Any] | None
     zx = wm.encode(x[..., :obs_size]).numpy()
     zy = wm.encode(y).numpy()
     lstm_run = train_world_model(np.concatenate([zx, x[..., obs_size:]], -1), zy, seed=seed,
-                                 settings={**(lstm_settings or {}), "targets": "all"},
+                                 settings=LSTMSettings.of(dict(lstm_settings or {}),
+                                                          targets="all"),
                                  checkpoint_dir=checkpoint_dir, progress=progress)
     return WorldModel(wm.vae, lstm_run.model.eval(), vae_run, lstm_run)

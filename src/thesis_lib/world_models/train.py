@@ -20,14 +20,58 @@ import torch
 from torch import Tensor, nn
 
 from thesis_lib.cache import CachedRun
+from thesis_lib.settings import Settings
 from thesis_lib.training import History, batches, fit, seeded_batches, train_once
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss
 
-VAE_DEFAULTS = {"latent": 16, "epochs": 20, "batch_size": 128, "lr": 1e-3, "patience": None,
-                "beta": 1.0, "val_fraction": 0.1}
-LSTM_DEFAULTS = {"hidden": 256, "epochs": 20, "batch_size": 128, "lr": 6e-4,
-                 "patience": None, "val_fraction": 0.1, "targets": "last"}
+
+@dataclass(frozen=True, kw_only=True)
+class VAESettings(Settings):
+    """The VAE's size and training (thesis §2.6, §5.2)."""
+
+    epochs: int
+    """passes over the training observations (at most, with ``patience``)"""
+    latent: int = 16
+    """size of the latent code z"""
+    batch_size: int = 128
+    """observations per Adam step"""
+    lr: float = 1e-3
+    """Adam's learning rate"""
+    patience: int | None = None
+    """epochs without a better validation MSE before stopping (None: never stop early)"""
+    beta: float = 1.0
+    """weight of the KL term against the reconstruction term"""
+    val_fraction: float = 0.1
+    """share of the observations held out for validation"""
+
+
+TARGETS = ("last", "all")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LSTMSettings(Settings):
+    """The LSTM world model's size and training (thesis §2.6: L1 loss, Adam 6e-4)."""
+
+    epochs: int
+    """passes over the training windows (at most, with ``patience``)"""
+    hidden: int = 256
+    """hidden units of the LSTM"""
+    batch_size: int = 128
+    """windows per Adam step"""
+    lr: float = 6e-4
+    """Adam's learning rate"""
+    patience: int | None = None
+    """epochs without a better validation MSE before stopping (None: never stop early)"""
+    val_fraction: float = 0.1
+    """share of the windows held out for validation"""
+    targets: str = "last"
+    """'last': predict the state after the window from the whole window (§2.6); 'all':
+    teacher-forced at every step (chapter 5's world model)"""
+
+    def __post_init__(self) -> None:
+        if self.targets not in TARGETS:
+            raise ValueError(f"targets must be one of {TARGETS}, got {self.targets!r}")
 
 
 @dataclass
@@ -62,12 +106,13 @@ def _split(n: int, val_fraction: float, seed: int) -> tuple[Tensor, Tensor]:
     return order[n_val:], order[:n_val]
 
 
-def train_vae(obs: np.ndarray, *, seed: int = 0, settings: Mapping[str, Any] | None = None,
+def train_vae(obs: np.ndarray, *, seed: int = 0,
+              settings: VAESettings | Mapping[str, Any] | None = None,
               checkpoint_dir: Path | None = None, progress=None, device: str = "cpu"
               ) -> Trained:
     """A :class:`VAE` on observations ``[n, obs_size]``; the validation metric is the
     reconstruction MSE per component (from ``μ``)."""
-    s = {**VAE_DEFAULTS, **(settings or {})}
+    s = VAESettings.of(settings)
     torch.manual_seed(seed)
     model = VAE(obs.shape[1], s["latent"])
     x = torch.from_numpy(np.asarray(obs, np.float32))
@@ -99,11 +144,8 @@ class _LastStep(nn.Module):
         return self.wm(x)[:, -1]
 
 
-TARGETS = ("last", "all")
-
-
 def train_world_model(x: np.ndarray, y: np.ndarray, *, seed: int = 0,
-                      settings: Mapping[str, Any] | None = None,
+                      settings: LSTMSettings | Mapping[str, Any] | None = None,
                       checkpoint_dir: Path | None = None, progress=None, device: str = "cpu"
                       ) -> Trained:
     """An :class:`LSTMWorldModel` on windows ``x`` ``[m, w, state + action]`` with targets
@@ -112,9 +154,7 @@ def train_world_model(x: np.ndarray, y: np.ndarray, *, seed: int = 0,
     context, as in §2.6); with ``"all"`` it is teacher-forced at every step (chapter 5's
     world model, stepped through whole episodes). The loss is L1 (the author's), the
     validation metric MSE."""
-    s = {**LSTM_DEFAULTS, **(settings or {})}
-    if s["targets"] not in TARGETS:
-        raise ValueError(f"targets must be one of {TARGETS}, got {s['targets']!r}")
+    s = LSTMSettings.of(settings)
     torch.manual_seed(seed)
     state_size = y.shape[-1]
     model = LSTMWorldModel(state_size, x.shape[-1] - state_size, s["hidden"])

@@ -1,7 +1,7 @@
 """A compact DreamerV3 for vector observations, with the RSSM's GRU replaceable by the
 causal CGLSTM (thesis §4.5.6, §7.3.4; Figure 7.4)."""
 
-from thesis_lib.agents.dreamer.agent import DreamerConfig, DreamerV3
+from thesis_lib.agents.dreamer.agent import DreamerV3
 from thesis_lib.agents.dreamer.behavior import ActorCritic
 from thesis_lib.agents.dreamer.cells import (
     CELLS,
@@ -9,6 +9,7 @@ from thesis_lib.agents.dreamer.cells import (
     LayerNormGRUCell,
     make_cell,
 )
+from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.dreamer.distributions import (
     ReturnNormalizer,
     TwoHot,

@@ -1,7 +1,7 @@
 """A compact DreamerV3 (Hafner et al. 2023) with an SB3-like face, GRU or CGLSTM in the RSSM.
 
     agent = DreamerV3(gym.make("CartPole-v1"), cell="cglstm",
-                      config=DreamerConfig.preset("small"), seed=0)
+                      config=DreamerConfig(), seed=0)
     agent.learn(20_000)
     action, state = agent.predict(obs, state, episode_start=done)
 
@@ -17,7 +17,7 @@ random draw comes from the agent's own generators, whose states are checkpointed
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
@@ -28,71 +28,12 @@ from gymnasium import spaces
 from torch import Tensor, nn
 
 from thesis_lib.agents.dreamer.behavior import ActorCritic
+from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.dreamer.replay import SequenceReplay
 from thesis_lib.agents.dreamer.world_model import WorldModel
 
 #: ``callback(locals_dict)`` after every env step; returning ``False`` stops ``learn``.
 Callback = Callable[[dict[str, Any]], bool | None]
-
-
-@dataclass(frozen=True)
-class DreamerConfig:
-    """Every size and rate of the agent. The defaults are the "small" preset, sized for one
-    CPU core: MLPs of 64 units (the imagination of 512 starts × 15 steps is most of an
-    update's cost), a train ratio of 128 and learning rates ~3-4× the paper's, which learn
-    CartPole-v1 in ~6k env steps (``benchmarks/dreamer_cartpole.py``). The paper's values
-    are noted where "small" departs from them; "full" uses them."""
-
-    deter: int = 128  # hidden size H of the recurrent cell
-    classes: int = 8  # stochastic latent: groups categoricals of classes classes
-    groups: int = 8
-    units: int = 64  # width of every MLP
-    layers: int = 2  # hidden layers of encoder, decoder, heads, actor and critic
-    batch_size: int = 16
-    seq_len: int = 32
-    horizon: int = 15
-    gamma: float = 0.997  # paper: 1 - 1/333
-    lam: float = 0.95
-    train_ratio: float = 128.0  # replayed steps per env step (paper: 512 for control)
-    learning_starts: int = 1000
-    buffer_size: int = 1_000_000
-    model_lr: float = 4e-4  # paper: 1e-4
-    actor_lr: float = 1e-4  # paper: 3e-5
-    critic_lr: float = 1e-4  # paper: 3e-5
-    model_eps: float = 1e-8
-    ac_eps: float = 1e-5
-    model_clip: float = 1000.0
-    ac_clip: float = 100.0
-    kl_dyn: float = 1.0
-    kl_rep: float = 0.1
-    free_bits: float = 1.0
-    unimix: float = 0.01
-    bins: int = 255
-    entropy_coef: float = 3e-4
-    slow_critic_fraction: float = 0.02
-    slowreg: float = 1.0
-    return_ema: float = 0.01
-    min_std: float = 0.1
-    max_std: float = 1.0
-    actor_grad_cont: str = "backprop"  # paper; or "reinforce"
-
-    @classmethod
-    def preset(cls, name: str, **overrides: Any) -> DreamerConfig:
-        """``"tiny"`` (tests, smoke), ``"small"`` (a CPU laptop: CartPole in minutes),
-        ``"full"`` (the paper's S size, 32×32 latents, rates and train ratio 512);
-        ``overrides`` replace fields."""
-        presets = {
-            "tiny": dict(deter=32, classes=4, groups=4, units=32, layers=1, batch_size=4,
-                         seq_len=16, train_ratio=32.0, learning_starts=64,
-                         buffer_size=100_000),
-            "small": {},
-            "full": dict(deter=512, classes=32, groups=32, units=512, layers=2,
-                         batch_size=16, seq_len=64, train_ratio=512.0, learning_starts=5000,
-                         model_lr=1e-4, actor_lr=3e-5, critic_lr=3e-5),
-        }
-        if name not in presets:
-            raise ValueError(f"unknown preset {name!r}; valid: {', '.join(presets)}")
-        return replace(cls(**presets[name]), **overrides)
 
 
 def _resolve_device(device: str | torch.device) -> torch.device:
@@ -131,15 +72,10 @@ class DreamerV3:
         self.device = _resolve_device(device)
         with torch.random.fork_rng(devices=[]):  # seeded init; the caller's RNG is untouched
             torch.manual_seed(seed)
-            self.world_model = WorldModel(
-                self.obs_size, self.action_size, cell, cfg.deter, cfg.classes, cfg.groups,
-                cfg.units, cfg.layers, cfg.bins, cfg.unimix, cfg.kl_dyn, cfg.kl_rep,
-                cfg.free_bits).to(self.device)
-            self.behavior = ActorCritic(
-                self.world_model.feat_size, self.action_size, self.discrete, cfg.units,
-                cfg.layers, cfg.bins, cfg.horizon, cfg.gamma, cfg.lam, cfg.entropy_coef,
-                cfg.slow_critic_fraction, cfg.slowreg, cfg.return_ema, cfg.unimix,
-                cfg.min_std, cfg.max_std, cfg.actor_grad_cont).to(self.device)
+            self.world_model = WorldModel(self.obs_size, self.action_size, cell,
+                                          cfg).to(self.device)
+            self.behavior = ActorCritic(self.world_model.feat_size, self.action_size,
+                                        self.discrete, cfg).to(self.device)
         b = self.behavior
         self.optimizers = {
             "world_model": torch.optim.Adam(self.world_model.parameters(), cfg.model_lr,

@@ -28,6 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.dreamer.distributions import (
     ReturnNormalizer,
     TwoHot,
@@ -93,23 +94,24 @@ def frozen(*modules: nn.Module) -> Iterator[None]:
 class ActorCritic(nn.Module):
     """Actor, critic, slow critic and return normaliser (all in one ``state_dict``)."""
 
-    def __init__(self, feat_size: int, action_size: int, discrete: bool, units: int = 128,
-                 layers: int = 2, bins: int = 255, horizon: int = 15, gamma: float = 0.997,
-                 lam: float = 0.95, entropy_coef: float = 3e-4, slow_fraction: float = 0.02,
-                 slowreg: float = 1.0, return_ema: float = 0.01, mix: float = 0.01,
-                 min_std: float = 0.1, max_std: float = 1.0, actor_grad_cont: str = "backprop"):
+    def __init__(self, feat_size: int, action_size: int, discrete: bool,
+                 config: DreamerConfig | None = None):
         super().__init__()
-        if actor_grad_cont not in ("backprop", "reinforce"):
-            raise ValueError(f"actor_grad_cont {actor_grad_cont!r}; valid: backprop, reinforce")
-        self.discrete, self.horizon, self.gamma, self.lam = discrete, horizon, gamma, lam
-        self.entropy_coef, self.slow_fraction, self.slowreg = entropy_coef, slow_fraction, slowreg
-        self.mix, self.min_std, self.max_std = mix, min_std, max_std
-        self.backprop = not discrete and actor_grad_cont == "backprop"
-        self.actor = mlp(feat_size, units, layers, action_size if discrete else 2 * action_size)
-        self.critic = mlp(feat_size, units, layers, bins, zero_out=True)
+        c = config or DreamerConfig()
+        if c.actor_grad_cont not in ("backprop", "reinforce"):
+            raise ValueError(f"actor_grad_cont {c.actor_grad_cont!r}; valid: backprop, "
+                             "reinforce")
+        self.discrete, self.horizon, self.gamma, self.lam = discrete, c.horizon, c.gamma, c.lam
+        self.entropy_coef, self.slow_fraction = c.entropy_coef, c.slow_critic_fraction
+        self.slowreg, self.mix = c.slowreg, c.unimix
+        self.min_std, self.max_std = c.min_std, c.max_std
+        self.backprop = not discrete and c.actor_grad_cont == "backprop"
+        self.actor = mlp(feat_size, c.units, c.layers,
+                         action_size if discrete else 2 * action_size)
+        self.critic = mlp(feat_size, c.units, c.layers, c.bins, zero_out=True)
         self.slow_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        self.twohot = TwoHot(bins)
-        self.retnorm = ReturnNormalizer(return_ema)
+        self.twohot = TwoHot(c.bins)
+        self.retnorm = ReturnNormalizer(c.return_ema)
 
     def dist(self, feat: Tensor) -> ActionDist:
         return ActionDist(self.actor(feat), self.discrete, self.mix, self.min_std, self.max_std)

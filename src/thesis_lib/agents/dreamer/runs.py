@@ -2,7 +2,7 @@
 
     agent = train_dreamer(lambda: gym.make("CartPole-v1"), 20_000, seed=0,
                           checkpoint=run.checkpoints / "dreamer_cglstm_seed0.pt",
-                          cell="cglstm", config="small")
+                          cell="cglstm", config=DreamerConfig())
 
 A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.pt`` live ``<name>.json`` (its key: the settings and the sources of this module
@@ -43,19 +43,18 @@ def _part(parts: Path, steps: int | str) -> tuple[Path, Path]:
 
 
 def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: int,
-                  checkpoint: Path, cell: str = "gru", config: DreamerConfig | str = "small",
+                  checkpoint: Path, cell: str = "gru", config: DreamerConfig | None = None,
                   device: str = "cpu", save_every: int | None = None,
                   progress: bool = False) -> DreamerV3:
     """Train DreamerV3 (``cell`` ``"gru"`` or ``"cglstm"``; ``config`` a
-    :class:`DreamerConfig` or a preset name) for ``total_timesteps`` env steps on
-    ``make_env()``, or load it.
+    :class:`DreamerConfig`, a mapping of some of its fields, or None for its defaults) for
+    ``total_timesteps`` env steps on ``make_env()``, or load it.
 
     A finished ``checkpoint`` with the same settings (cell, steps, seed, config,
     environment) is loaded instead of retrained; other settings retrain. Otherwise
     training resumes from the latest part saved every ``save_every`` steps (default: a
     tenth of the run). ``device`` only says where to train, so it is not a setting."""
-    if isinstance(config, str):
-        config = DreamerConfig.preset(config)
+    config = DreamerConfig.of(config)
     checkpoint, env = Path(checkpoint), make_env()
     settings = json.loads(json.dumps(
         {"algo": "DreamerV3", "cell": cell, "total_timesteps": total_timesteps, "seed": seed,

@@ -18,6 +18,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from thesis_lib.agents.dreamer.cells import make_cell
+from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.dreamer.distributions import (
     TwoHot,
     kl_loss,
@@ -112,19 +113,19 @@ class RSSM(nn.Module):
 class WorldModel(nn.Module):
     """Encoder (MLP on symlog obs), RSSM, decoder (symlog-MSE), reward (two-hot), continue."""
 
-    def __init__(self, obs_size: int, action_size: int, cell: str = "gru", deter: int = 128,
-                 classes: int = 8, groups: int = 8, units: int = 128, layers: int = 2,
-                 bins: int = 255, mix: float = 0.01, kl_dyn: float = 1.0,
-                 kl_rep: float = 0.1, free_bits: float = 1.0):
+    def __init__(self, obs_size: int, action_size: int, cell: str = "gru",
+                 config: DreamerConfig | None = None):
         super().__init__()
-        self.kl_dyn, self.kl_rep, self.free_bits = kl_dyn, kl_rep, free_bits
-        self.encoder = mlp(obs_size, units, layers)
-        self.rssm = RSSM(cell, units, action_size, deter, classes, groups, units, mix)
+        c = config or DreamerConfig()
+        self.kl_dyn, self.kl_rep, self.free_bits = c.kl_dyn, c.kl_rep, c.free_bits
+        self.encoder = mlp(obs_size, c.units, c.layers)
+        self.rssm = RSSM(cell, c.units, action_size, c.deter, c.classes, c.groups, c.units,
+                         c.unimix)
         self.feat_size = self.rssm.deter_size + self.rssm.stoch_size
-        self.decoder = mlp(self.feat_size, units, layers, obs_size)
-        self.reward = mlp(self.feat_size, units, layers, bins, zero_out=True)
-        self.cont = mlp(self.feat_size, units, layers, 1)
-        self.twohot = TwoHot(bins)
+        self.decoder = mlp(self.feat_size, c.units, c.layers, obs_size)
+        self.reward = mlp(self.feat_size, c.units, c.layers, c.bins, zero_out=True)
+        self.cont = mlp(self.feat_size, c.units, c.layers, 1)
+        self.twohot = TwoHot(c.bins)
 
     def embed(self, obs: Tensor) -> Tensor:
         return self.encoder(symlog(obs))
