@@ -1,17 +1,13 @@
 """thesis_lib: the tested library behind the thesis-workbook notebooks.
 
-Layout (one concept per module):
+Three floors, each importing only from those below it:
 
-- ``paths``     where the repository, data and outputs live
-- ``params``    the parameters every notebook takes, and their validation
-- ``budgets``   smoke / small / full presets per experiment
-- ``registry``  every thesis artefact (table or figure) and the notebook that makes it
-- ``workbook``  the object a notebook works through: validated parameters, outputs, claims
-- ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
-- ``tables``    our results beside the thesis' numbers
-- ``claims``    the thesis' qualitative claims as checks on our results
-- ``agents``    the agents of the thesis (Tables 4.1, 7.2) and the adaptive horizon (Table 7.1)
-- ``batch``     the batch runner behind ``python -m thesis_lib.run``
+- ``run`` and ``batch``: the command line and the batch runner
+- ``workbook`` (what a notebook calls: start/Run, parameters, budgets, registry, the
+  thesis' numbers, tables, claims) and ``experiments`` (one module per thesis study, with
+  its settings per budget)
+- science, importable alone: ``models``, ``envs``, ``data``, ``world_models``, ``agents``,
+  ``training``; on the foundation ``settings``, ``cache``, ``outputs``, ``paths``
 """
 
 __version__ = "0.1.0"

@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.list:
         for a in REGISTRY:
-            print(f"{a.id:<12} {a.section:<8} {'/'.join(a.budgets):<17} {a.notebook}  {a.title}")
+            print(f"{a.id:<15} {a.section:<13} {a.experiment or '-':<23} {a.title}")
         return 0
     if args.jobs < 0:
         print("error: --jobs must be 0 (= number of cores) or positive", file=sys.stderr)

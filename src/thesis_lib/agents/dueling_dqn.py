@@ -40,10 +40,10 @@ from torch.nn import functional as F
 DEFAULT_NET_ARCH = (512, 128)  # §5.3's choice; (128, 128) is the comparison
 LOSSES = {"mse": F.mse_loss, "huber": F.smooth_l1_loss}
 
-#: The baseline's settings in the author's code (spec, chapter 5). ``tau`` is SB3's
+#: The baseline's settings in the author's chapter-5 code. ``tau`` is SB3's
 #: coefficient of the online net (the author's Polyak factor 0.995 on the target = 1 - tau).
 #: ``train_freq``/``gradient_steps`` (one update per environment step) are our assumption;
-#: ``learning_starts`` is not in the spec (SB3's default, 100).
+#: the author's code sets no ``learning_starts`` (SB3's default, 100).
 #: Copy before editing: ``dict(THESIS_HYPERPARAMETERS, gamma=0.98)``.
 THESIS_HYPERPARAMETERS: dict[str, Any] = {
     "learning_rate": 1e-4, "batch_size": 64, "gamma": 0.99, "buffer_size": 200_000,

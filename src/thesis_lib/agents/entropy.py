@@ -3,7 +3,7 @@
 Two estimators, chosen by name through :data:`ENTROPY_ESTIMATORS` /
 :func:`entropy_estimator`:
 
-- ``"gaussian"`` (the spec's **decision**, :func:`actor_entropy`): the closed-form entropy of
+- ``"gaussian"`` (the workbook's default, :func:`actor_entropy`): the closed-form entropy of
   the actor's diagonal Gaussian *before* the tanh squashing,
   ``Σ_i (log σ_i + ½ log 2πe)``, with ``log σ`` from ``actor.get_action_dist_params``
   (SB3 already clamps it to [-20, 2]). It can be negative; the horizon rule clips.

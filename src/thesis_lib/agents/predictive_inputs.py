@@ -1,7 +1,7 @@
 """What the chapter-5 Dueling DQN agents see: the observation, or features built from the
 world model (thesis §5.2), as a gymnasium wrapper so SB3 sees a fixed observation space.
 
-Each builder follows the algorithm as the thesis describes it (the spec's decision). With
+Each builder follows the algorithm as the thesis describes it (the workbook's reading). With
 ``z`` the VAE latent of the current observation, ``h`` the LSTM's hidden state after the
 episode so far, ``a`` the action taken last (``stop`` at the start of an episode) and
 ``a_i`` each of the four actions:

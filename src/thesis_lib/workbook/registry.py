@@ -346,8 +346,10 @@ REGISTRY = Registry((
 
 def markdown_index(registry: Registry = REGISTRY) -> str:
     """The registry as the Markdown table the README shows (kept equal by a test)."""
-    rows = ["| artefact | thesis | what it shows | budgets | notebook |",
-            "| --- | --- | --- | --- | --- |"]
+    rows = ["| artefact | thesis | what it shows | budgets | notebook | experiment |",
+            "| --- | --- | --- | --- | --- | --- |"]
     rows += [f"| `{a.id}` | {a.section} | {a.title} | {', '.join(a.budgets)} | "
-             f"[{a.notebook}](notebooks/{a.notebook}) |" for a in registry]
+             f"[{a.notebook}](notebooks/{a.notebook}) | "
+             + (f"[`{a.experiment}`](src/thesis_lib/experiments/{a.experiment}.py)"
+                if a.experiment else "(tabulation)") + " |" for a in registry]
     return "\n".join(rows)
