@@ -3,7 +3,8 @@
 - science (``models``, ``envs``, ``data``, ``world_models``, ``agents``, ``training``) and the
   foundation (``paths``, ``outputs``, ``cache``) import neither the workbook, nor the batch
   runner, nor the experiments;
-- ``experiments`` import science, never the batch runner;
+- ``experiments`` import science, never the workbook or the batch runner (their trainers'
+  cache keys cover only what they import, so the registry or the runner can change freely);
 - a notebook imports ``thesis_lib.workbook``, the experiments and the science they name.
 """
 
@@ -57,8 +58,9 @@ def test_science_names_no_upper_floor(file):
 
 
 @pytest.mark.parametrize("file", _files("experiments"), ids=lambda p: p.name)
-def test_experiments_never_import_the_runner(file):
-    assert _upper(_imported(file), ("thesis_lib.batch", "thesis_lib.run")) == []
+def test_experiments_never_import_the_runner_or_the_workbook(file):
+    assert _upper(_imported(file), ("thesis_lib.batch", "thesis_lib.run",
+                                    "thesis_lib.workbook")) == []
 
 
 def _fresh_import(modules: list[str]) -> list[str]:
@@ -86,9 +88,9 @@ def test_science_imports_alone_in_a_fresh_interpreter():
     assert _fresh_import(science) == []
 
 
-def test_experiments_import_without_the_runner():
+def test_experiments_import_without_the_runner_or_the_workbook():
     loaded = _fresh_import(["thesis_lib.experiments"])
-    assert not [m for m in loaded if m.startswith(("thesis_lib.batch", "thesis_lib.run"))]
+    assert [m for m in loaded if not m.startswith("thesis_lib.experiments")] == []
 
 
 def _notebook_imports(path: Path) -> set[str]:
