@@ -13,9 +13,11 @@ Every notebook's second code cell is::
 - ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
 - ``tables``    our results beside the thesis' numbers
 - ``claims``    the thesis' qualitative claims as checks on our results
+- ``source``    :func:`show_source`: the library's own code, rendered beside the equations
 """
 
 from thesis_lib.workbook.claims import Claim
 from thesis_lib.workbook.notebook import Run, start
+from thesis_lib.workbook.source import show_source
 
-__all__ = ["Claim", "Run", "start"]
+__all__ = ["Claim", "Run", "show_source", "start"]
