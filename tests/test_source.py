@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from thesis_lib.agents.dueling_dqn import double_dqn_target
@@ -51,6 +53,16 @@ def test_markers_keep_the_lines_between_them_both_included():
                                                         "    a = x + 1"]
     assert "b = a * 2" in source_markdown(_three_steps, start="b = ", end="return")
     assert "def _three_steps" not in source_markdown(_three_steps, start="b = ")
+
+
+def test_a_module_can_be_sliced_with_its_true_line_numbers():
+    from thesis_lib.agents import horizon
+
+    lines, first = source_lines(horizon, start="SET_A: tuple", end="E_MAX = ")
+    assert lines[0].startswith("SET_A: tuple") and lines[-1] == "E_MAX = 2.5"
+    text = Path(horizon.__file__).read_text().splitlines()
+    assert text[first - 1] == lines[0]
+    assert source_markdown(horizon).splitlines()[0].startswith("`thesis_lib.agents.horizon`")
 
 
 def test_a_missing_marker_is_a_clear_error():

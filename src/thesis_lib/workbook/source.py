@@ -27,12 +27,14 @@ def _name(obj: Any) -> str:
 
 def source_lines(obj: Any, *, start: str | None = None, end: str | None = None
                  ) -> tuple[list[str], int]:
-    """The dedented source lines of ``obj`` and the file line number of the first one.
+    """The dedented source lines of ``obj`` (a function, method, class or module) and the
+    file line number of the first one.
 
     ``start``: begin at the first line that contains this substring; ``end``: stop after
     the first line, from there on, that contains it (both lines included). A marker that
     is not found raises ``ValueError`` naming the marker and the object."""
     lines, first = inspect.getsourcelines(obj)
+    first = max(first, 1)  # a module's source starts at line 1 (inspect says 0)
     lines = textwrap.dedent("".join(lines)).splitlines()
     lo, hi = 0, len(lines)
     if start is not None:
