@@ -22,6 +22,7 @@ import ast
 import dataclasses
 import functools
 import inspect
+import re
 import textwrap
 import typing
 from collections.abc import Iterator, Mapping
@@ -99,6 +100,13 @@ class Settings(Mapping[str, Any]):
                              "value": "", "doc": docs.get(f.name, "")})
                 rows += type(value).describe(value, prefix=f"{prefix}{f.name}.")
                 continue
+            if isinstance(value, Mapping) and value and all(
+                    isinstance(v, Settings) for v in value.values()):
+                rows.append({"name": prefix + f.name, "type": _type_name(hints.get(f.name)),
+                             "value": "", "doc": docs.get(f.name, "")})
+                for key, v in value.items():
+                    rows += type(v).describe(v, prefix=f"{prefix}{f.name}.{key}.")
+                continue
             rows.append({"name": prefix + f.name, "type": _type_name(hints.get(f.name)),
                          "value": repr(_plain(value)), "doc": docs.get(f.name, "")})
         return rows
@@ -128,7 +136,7 @@ def _type_name(hint: Any) -> str:
     if hint is None:
         return ""
     name = hint.__name__ if isinstance(hint, type) else str(hint)
-    return name.replace("typing.", "").replace("collections.abc.", "")
+    return re.sub(r"\b(?:\w+\.)+(\w+)", r"\1", name)  # module paths dropped
 
 
 @functools.cache

@@ -30,19 +30,26 @@ EpochBatches = Callable[[int], Iterator[tuple[Tensor, Tensor]]]
 
 
 @dataclass(frozen=True, kw_only=True)
-class FitSettings(Settings):
-    """A next-state predictor's training (:func:`fit_regression`)."""
+class AdamTraining(Settings):
+    """Training by :func:`fit`: Adam, epochs, early stopping."""
 
     epochs: int
-    """passes over the training windows (at most, with ``patience``)"""
+    """passes over the training data (at most, with ``patience``)"""
     batch_size: int = 128
-    """windows per Adam step"""
+    """examples per Adam step"""
     lr: float = 1e-3
     """Adam's learning rate"""
     patience: int | None = None
-    """epochs without a better validation MAE before stopping (None: never stop early)"""
+    """epochs without a better validation metric before stopping (None: never stop early)"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitSettings(AdamTraining):
+    """Training on one data set split for validation (the next-state predictors of
+    :func:`fit_regression`; the world models extend it)."""
+
     val_fraction: float = 0.1
-    """share of the training windows held out for validation"""
+    """share of the training data held out for validation"""
 
 
 @dataclass

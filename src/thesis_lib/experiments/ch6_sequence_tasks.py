@@ -37,8 +37,8 @@ from thesis_lib.models import (
     count_parameters,
     sequence_model,
 )
-from thesis_lib.settings import ExperimentSettings, Settings, per_budget
-from thesis_lib.training import batches, evaluate, fit
+from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.training import AdamTraining, batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
 #: How the thesis' tables name each task.
@@ -52,12 +52,10 @@ Split = tuple[Tensor, Tensor]
 
 
 @dataclass(frozen=True, kw_only=True)
-class TaskSettings(Settings):
+class TaskSettings(AdamTraining):
     """One task's data sizes and training (Table 6.2: hidden 128, batch 128, Adam 1e-3 for
     every task at the thesis' scale)."""
 
-    epochs: int
-    """passes over the training set (at most, with ``patience``)"""
     n_train: int | None = None
     """training examples (None: the whole split)"""
     n_val: int | None = None
@@ -66,12 +64,6 @@ class TaskSettings(Settings):
     """test examples (None: the whole split)"""
     hidden: int = 128
     """hidden units of every model"""
-    batch_size: int = 128
-    """examples per Adam step"""
-    lr: float = 1e-3
-    """Adam's learning rate"""
-    patience: int | None = None
-    """epochs without a better validation metric before stopping (None: never stop early)"""
     clip_grad: float | None = None
     """gradient-norm clip (None: no clipping)"""
     T: int | None = None

@@ -45,8 +45,8 @@ from thesis_lib.models import (
     PerStep,
     count_parameters,
 )
-from thesis_lib.settings import ExperimentSettings, Settings, per_budget
-from thesis_lib.training import History, fit_regression, train_once
+from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.training import FitSettings, History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)
 MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")
@@ -55,25 +55,17 @@ DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Encoder Transfo
 
 
 @dataclass(frozen=True, kw_only=True)
-class PredictorTraining(Settings):
+class PredictorTraining(FitSettings):
     """A Table 6.9 predictor's size and training (§6.4.8: hidden 128, Adam 1e-3, early
     stopping)."""
 
-    epochs: int
-    """passes over the training windows (at most, with ``patience``)"""
     hidden: int = 128
     """hidden units of the recurrent models and the Transformer"""
     layers: int = 1
     """stacked recurrent layers"""
     context: int = 8
     """steps of observation and action a prediction reads"""
-    batch_size: int = 128
-    """windows per Adam step"""
-    lr: float = 1e-3
-    """Adam's learning rate"""
-    patience: int | None = None
-    """epochs without a better validation MAE before stopping (None: never stop early)"""
-    val_share: float = 0.1
+    val_fraction: float = FitSettings.val_fraction
     """share of the training episodes held out for early stopping"""
 
 
@@ -170,9 +162,10 @@ class Trained:
     key: str
 
 
-def split(data: Rollouts, val_share: float = 0.1, min_length: int = 1
+def split(data: Rollouts, val_fraction: float = PredictorTraining.val_fraction,
+          min_length: int = 1
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Train, validation and test episodes: the dataset's test split, and ``val_share``
+    """Train, validation and test episodes: the dataset's test split, and ``val_fraction``
     of its training episodes (drawn, seeded by the dataset, among those of at least
     ``min_length`` steps) for early stopping."""
     train_eps, test_eps = data.split()
@@ -180,7 +173,7 @@ def split(data: Rollouts, val_share: float = 0.1, min_length: int = 1
     rng = np.random.default_rng([data.spec.seed, 3])
     order = rng.permutation(train_eps)
     order = order[lengths[order] >= min_length]
-    val = order[:max(1, round(val_share * len(train_eps)))]
+    val = order[:max(1, round(val_fraction * len(train_eps)))]
     return np.setdiff1d(train_eps, val), np.sort(val), test_eps
 
 
@@ -207,7 +200,7 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
 
 def _fit(model: NextObs, seed: int, data: Rollouts, s: PredictorTraining, device: str,
          checkpoint: Path | None, progress) -> History:
-    train_eps, val_eps, _ = split(data, s["val_share"], s["context"])
+    train_eps, val_eps, _ = split(data, s.val_fraction, s.context)
     xt, yt = (torch.from_numpy(a) for a in data.windows(s["context"], train_eps))
     xv, yv = (torch.from_numpy(a) for a in data.windows(s["context"], val_eps))
     yt, yv = yt[:, -1], yv[:, -1]

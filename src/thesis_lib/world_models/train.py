@@ -20,51 +20,32 @@ import torch
 from torch import Tensor, nn
 
 from thesis_lib.cache import CachedRun
-from thesis_lib.settings import Settings
-from thesis_lib.training import History, batches, fit, seeded_batches, train_once
+from thesis_lib.training import FitSettings, History, batches, fit, seeded_batches, train_once
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss
 
 
 @dataclass(frozen=True, kw_only=True)
-class VAESettings(Settings):
+class VAESettings(FitSettings):
     """The VAE's size and training (thesis §2.6, §5.2)."""
 
-    epochs: int
-    """passes over the training observations (at most, with ``patience``)"""
     latent: int = 16
     """size of the latent code z"""
-    batch_size: int = 128
-    """observations per Adam step"""
-    lr: float = 1e-3
-    """Adam's learning rate"""
-    patience: int | None = None
-    """epochs without a better validation MSE before stopping (None: never stop early)"""
     beta: float = 1.0
     """weight of the KL term against the reconstruction term"""
-    val_fraction: float = 0.1
-    """share of the observations held out for validation"""
 
 
 TARGETS = ("last", "all")
 
 
 @dataclass(frozen=True, kw_only=True)
-class LSTMSettings(Settings):
+class LSTMSettings(FitSettings):
     """The LSTM world model's size and training (thesis §2.6: L1 loss, Adam 6e-4)."""
 
-    epochs: int
-    """passes over the training windows (at most, with ``patience``)"""
     hidden: int = 256
     """hidden units of the LSTM"""
-    batch_size: int = 128
-    """windows per Adam step"""
     lr: float = 6e-4
-    """Adam's learning rate"""
-    patience: int | None = None
-    """epochs without a better validation MSE before stopping (None: never stop early)"""
-    val_fraction: float = 0.1
-    """share of the windows held out for validation"""
+    """Adam's learning rate (§2.6)"""
     targets: str = "last"
     """'last': predict the state after the window from the whole window (§2.6); 'all':
     teacher-forced at every step (chapter 5's world model)"""
