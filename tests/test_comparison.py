@@ -103,3 +103,15 @@ def test_dreamer_is_trained_reloaded_and_tested_through_the_harness(tmp_path):
     assert again.train_seconds == trained.train_seconds  # loaded, not retrained
     pd.testing.assert_frame_equal(again.evaluate(2, seed=5)[["return", "length"]],
                                   rows[["return", "length"]])
+
+
+def test_full_budget_is_the_thesis_setting():
+    """§7.4.3: batch 64 and hidden 256 for every model, five seeds."""
+    for table in (C.LUNARLANDER, C.LITESOCNAVGYM):
+        full = table["full"]
+        assert full.seeds == 5
+        assert full.sb3["SAC"]["batch_size"] == full.sac["batch_size"] == 64
+        assert all(full.sb3[a]["policy_kwargs"]["net_arch"] == [256, 256] for a in full.sb3)
+        assert full.dreamer.batch_size == 64 and full.dreamer.deter == 256
+        assert full.predictor["hidden"] == 256 and full.trainer["batch_size"] == 64
+    assert (C.LUNARLANDER["full"].steps, C.LITESOCNAVGYM["full"].steps) == (500_000, 5_000_000)

@@ -306,8 +306,9 @@ def test_agent_open_loop_on_an_env_trajectory():
 
 def test_config_per_budget():
     assert set(DREAMER) == {"smoke", "small", "full"}
-    full = DREAMER["full"]
-    assert (full.deter, full.classes, full.groups, full.units) == (512, 32, 32, 512)
+    full = DREAMER["full"]  # §7.4.3: batch 64 and hidden 256; the paper's latents and rates
+    assert (full.deter, full.units, full.batch_size) == (256, 256, 64)
+    assert (full.classes, full.groups) == (32, 32)
     assert (full.model_lr, full.actor_lr, full.critic_lr) == (1e-4, 3e-5, 3e-5)
     assert DREAMER["small"] == DreamerConfig()  # the CPU-sized defaults
     assert DreamerConfig.of({"seq_len": 8}).seq_len == 8

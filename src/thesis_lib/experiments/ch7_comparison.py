@@ -110,7 +110,8 @@ class TrainedModel:
 @dataclass(frozen=True, kw_only=True)
 class ComparisonSettings(ExperimentSettings, LookAhead):
     """Tables 7.3-7.6 and Figs 7.11/7.12: every model for the same steps and seeds in one
-    environment (the look-ahead fields are the hybrids')."""
+    environment (the look-ahead fields are the hybrids'). At ``full`` the thesis' §7.4.3:
+    500k / 5M steps, batch 64 and hidden 256 for every model, five seeds."""
 
     steps: int
     """env steps per model and seed (the thesis: 500k LunarLander, 5M LiteSocNavGym)"""
@@ -140,7 +141,8 @@ def _comparison(budget: str, steps: int) -> ComparisonSettings:
            "gamma": 0.999, "gae_lambda": 0.98, "ent_coef": 0.01,
            "policy_kwargs": {"net_arch": net}}
     return ComparisonSettings(
-        seeds={"smoke": 1, "small": 3, "full": 1}[budget], steps=steps,
+        seeds={"smoke": 1, "small": 3, "full": 5}[budget],  # §7.4.3: five seeds
+        steps=steps,
         test_episodes={"smoke": 2, "small": 10, "full": 500}[budget],
         smooth={"smoke": 2, "small": 5, "full": 20}[budget],
         sb3={"SAC": sac, "PPO": ppo,

@@ -14,13 +14,15 @@ from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.settings import ExperimentSettings, per_budget
 
 #: DreamerV3's sizes per budget: smoke takes seconds, small is the config's defaults (CPU
-#: sized), full is the paper's size S with its rates and train ratio.
+#: sized), full is the thesis' chapter-7 setting (§7.4.3: batch 64 and hidden 256 for all
+#: models; the MLPs as wide as the recurrent state) with the paper's latents, rates and
+#: train ratio.
 DREAMER = per_budget(
     smoke=DreamerConfig(deter=32, classes=4, groups=4, units=32, layers=1, batch_size=4,
                         seq_len=16, train_ratio=32.0, learning_starts=64,
                         buffer_size=100_000),
     small=DreamerConfig(),
-    full=DreamerConfig(deter=512, classes=32, groups=32, units=512, seq_len=64,
+    full=DreamerConfig(deter=256, units=256, batch_size=64, classes=32, groups=32, seq_len=64,
                        train_ratio=512.0, learning_starts=5000, model_lr=1e-4, actor_lr=3e-5,
                        critic_lr=3e-5),
 )
