@@ -20,6 +20,13 @@ ACTIONS = ("continuous", "discrete")
 
 @dataclass(frozen=True)
 class SocNavConfig:
+    """One social-navigation world. The defaults are the author's LiteSocNavGym
+    (``socnav_env.py`` of github:goodluckoguzie/LiteSocNavGym). Where we first read that
+    env differently, our reading stays available as a value of the same field:
+
+    - ``robot_radius``, ``human_radius``: 0.15 m each (0.3 m before).
+    """
+
     # world
     half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
     dt: float = 0.1
@@ -27,7 +34,7 @@ class SocNavConfig:
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
     min_start_goal: float = 2.0  # not in the author's env (0 there): a parameter of ours
     # robot
-    robot_radius: float = 0.3
+    robot_radius: float = 0.15
     goal_radius: float = 0.65  # success when the centre is this close to the goal
     action: str = "continuous"
     v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
@@ -36,7 +43,9 @@ class SocNavConfig:
     # humans
     n_humans: tuple[int, int] = (1, 3)  # sampled uniformly per episode, inclusive
     max_humans: int = 3  # observation slots (masked when empty)
-    human_radius: float = 0.3
+    #: with robot_radius, a collision under 0.3 m between centres, and discomfort (surface
+    #: distance under discomfort_distance 0.5) under 0.8 m
+    human_radius: float = 0.15
     human_speed: float = 0.3
     human_model: str = "linear"
     humans_see_robot: bool = False
@@ -124,7 +133,8 @@ class SocNavConfig:
 
 
 #: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 250 ticks, 1–3
-#: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs.
+#: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs;
+#: robot and humans 0.15 m in radius.
 LITE = SocNavConfig()
 
 #: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
@@ -133,7 +143,7 @@ LITE = SocNavConfig()
 #: discomfort within 1 m, factor 0.01).
 SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
-    goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
+    human_radius=0.3, goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
     max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,

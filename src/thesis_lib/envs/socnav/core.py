@@ -114,6 +114,28 @@ class SocNavEnv(gym.Env):
         self._template = self._obs_template()
         return self._obs(), {"outcome": None, "n_humans": n}
 
+    def place(self, *, robot=None, theta: float | None = None, goal=None, humans=None,
+              headings=None, human_goals=None, objects=None) -> np.ndarray:
+        """Move what is given — the robot ``(x, y)`` and heading, its goal, the humans
+        ``[n, 2]``, their headings ``[n]`` and goals ``[n, 2]``, the objects ``[k, 4]`` —
+        keeping the counts that reset drew (for tests and side-by-side checks; an ORCA
+        crowd keeps the obstacles of reset). Returns the observation there."""
+        given = {"robot": ("robot", robot), "goal": ("goal", goal), "humans": ("P", humans),
+                 "headings": ("H", headings), "human_goals": ("G", human_goals),
+                 "objects": ("_boxes", objects)}
+        for label, (name, value) in given.items():
+            if value is None:
+                continue
+            value, shape = np.array(value, float), getattr(self, name).shape
+            if value.shape != shape:
+                raise ValueError(f"{label} must have shape {shape}, got {value.shape}")
+            setattr(self, name, value)
+        if theta is not None:
+            self.theta = float(theta)
+        self._bounds = hm.box_bounds(self._boxes)
+        self._template = self._obs_template()
+        return self._obs()
+
     def _robot_command(self, action) -> tuple[float, float]:
         c = self.cfg
         if c.action == "discrete":

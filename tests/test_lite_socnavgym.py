@@ -1,0 +1,43 @@
+"""LiteSocNavGym-v0 as the author's env (``socnav_env.py`` of
+github:goodluckoguzie/LiteSocNavGym): each fact where our first reading differed, and the
+option that keeps that reading."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from thesis_lib.envs.socnav import LITE, SocNavEnv
+
+STAY = np.array([-1.0, 0.0], np.float32)  # v = 0, ω = 0: the robot stays where it is
+FAR_TABLE = [[3.0, 3.0, 1.0, 0.6]]
+
+
+def _env(**overrides) -> SocNavEnv:
+    """A LiteSocNavGym env after reset; ``overrides`` replace config fields."""
+    env = SocNavEnv(replace(LITE, **overrides))
+    env.reset(seed=0)
+    return env
+
+
+@pytest.mark.parametrize(("centres", "collides"), [(0.299, True), (0.31, False)])
+def test_a_human_collision_is_under_0_3_m_between_centres(centres, collides):
+    env = _env(n_humans=(1, 1), human_speed=1e-6)  # the human all but stands still
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[-3.0, -3.0], humans=[[centres, 0.0]],
+              headings=[np.pi / 2], human_goals=[[centres, 3.5]], objects=FAR_TABLE)
+    *_, info = env.step(STAY)
+    assert (info["outcome"] == "human_collision") == collides
+
+
+def test_the_discomfort_zone_reaches_0_8_m_between_centres():
+    env = _env(n_humans=(1, 1), human_speed=1e-6)
+    rewards = {}
+    for centres in (0.79, 0.81):
+        env.reset(seed=0)
+        env.place(robot=[0.0, 0.0], theta=0.0, goal=[-3.0, -3.0], humans=[[centres, 0.0]],
+                  headings=[np.pi / 2], human_goals=[[centres, 3.5]], objects=FAR_TABLE)
+        _, rewards[centres], *_ = env.step(STAY)
+    assert rewards[0.81] == pytest.approx(LITE.alive_reward)
+    assert rewards[0.79] < LITE.alive_reward
