@@ -41,3 +41,13 @@ def test_the_discomfort_zone_reaches_0_8_m_between_centres():
         _, rewards[centres], *_ = env.step(STAY)
     assert rewards[0.81] == pytest.approx(LITE.alive_reward)
     assert rewards[0.79] < LITE.alive_reward
+
+
+def test_the_episode_times_out_after_step_251():
+    env = _env(n_humans=(0, 0))
+    env.place(robot=[0.0, 0.0], goal=[-3.0, -3.0], objects=FAR_TABLE)
+    for step in range(1, 252):
+        _, reward, terminated, truncated, info = env.step(STAY)
+        assert not terminated and truncated == (step == 251), step
+    assert info["outcome"] == "timeout" and reward == LITE.timeout_reward
+    assert info["metrics"]["path_length"] == 251

@@ -25,12 +25,15 @@ class SocNavConfig:
     env differently, our reading stays available as a value of the same field:
 
     - ``robot_radius``, ``human_radius``: 0.15 m each (0.3 m before).
+    - ``max_steps``: 251, the author's timeout after tick 251 (250 before).
     """
 
     # world
     half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
     dt: float = 0.1
-    max_steps: int = 250
+    #: the episode times out at the end of this step: 251, as the author's ``ticks >
+    #: max_ticks`` with max_ticks 250 (250 was our earlier reading)
+    max_steps: int = 251
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
     min_start_goal: float = 2.0  # not in the author's env (0 there): a parameter of ours
     # robot
@@ -132,7 +135,7 @@ class SocNavConfig:
         return asdict(self)
 
 
-#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 250 ticks, 1–3
+#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 251 steps, 1–3
 #: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs;
 #: robot and humans 0.15 m in radius.
 LITE = SocNavConfig()
