@@ -51,3 +51,27 @@ def test_the_episode_times_out_after_step_251():
         assert not terminated and truncated == (step == 251), step
     assert info["outcome"] == "timeout" and reward == LITE.timeout_reward
     assert info["metrics"]["path_length"] == 251
+
+
+@pytest.mark.parametrize(("rule", "point", "collides"), [
+    ("box", [1.1, 0.9], True),  # 0.85 m from the corner, but inside the enlarged box
+    ("box", [1.2, 0.0], False),  # 0.7 m from the long side
+    ("contact", [1.1, 0.9], False),
+    ("contact", [0.6, 0.0], True),  # 0.1 m from the short side: the robot touches it
+])
+def test_the_table_collision_is_a_square_box_around_the_table(rule, point, collides):
+    env = _env(n_humans=(0, 0), table_collision=rule)
+    env.place(robot=point, goal=[-3.0, -3.0], objects=[[0.0, 0.0, 1.0, 0.6]])
+    *_, info = env.step(STAY)
+    assert (info["outcome"] == "object_collision") == collides
+
+
+def test_nothing_spawns_inside_the_enlarged_table_box():
+    env = SocNavEnv(LITE)
+    for seed in range(200):
+        env.reset(seed=seed)
+        (cx, cy, w, h), = env._boxes
+        points = np.concatenate([[env.robot, env.goal], env.P, env.G])
+        inside = ((np.abs(points[:, 0] - cx) < w / 2 + 0.65)
+                  & (np.abs(points[:, 1] - cy) < h / 2 + 0.65))
+        assert not inside.any(), seed

@@ -237,8 +237,11 @@ def test_baseline_controllers_reach_the_goal_and_avoid_humans_better_than_a_stra
     from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot, go_to_goal
 
     empty = replace(LITE, n_humans=(0, 0))
-    assert _drive(empty, ORCARobot())["success"].all()
-    crowd = replace(LITE, n_humans=(3, 3))
+    assert _drive(replace(empty, table_collision="contact"), ORCARobot())["success"].all()
+    # The author's box keeps the robot's centre 0.65 m off the table (more at its corners):
+    # a robot that starts just outside it can get stuck there.
+    assert _drive(empty, ORCARobot())["success"].mean() >= 0.9
+    crowd = replace(LITE, n_humans=(6, 6), max_humans=6)  # 0.15 m humans: fewer collisions
     straight = _drive(crowd, go_to_goal)
     for controller in (ORCARobot(), SFMRobot()):
         df = _drive(crowd, controller)

@@ -26,6 +26,8 @@ class SocNavConfig:
 
     - ``robot_radius``, ``human_radius``: 0.15 m each (0.3 m before).
     - ``max_steps``: 251, the author's timeout after tick 251 (250 before).
+    - ``table_collision``: ``"box"``, a box around the table enlarged by ``table_margin``
+      (0.65 m) on each side; ``"contact"`` is real contact (before).
     """
 
     # world
@@ -63,7 +65,12 @@ class SocNavConfig:
     plant_size: tuple[float, float] = (0.4, 0.4)
     # reward: "lite" (chapter 7), "ch5" (chapter 5), "simple" (±1, §2.5), "discomfort"
     reward: str = "lite"
-    table_collision: str = "contact"  # or "proximity": within table_repulsion (author's)
+    #: "box" (the author's): the robot collides with an object when its centre is inside
+    #: the object's box enlarged by table_margin on each side (square corners), and
+    #: nothing spawns there (the robot, its goal, the humans and their goals);
+    #: "contact": when robot and box touch, and spawns keep clear of contact (ours)
+    table_collision: str = "box"
+    table_margin: float = 0.65  # "box": the author's robot radius 0.15 + margin 0.5
     discomfort_distance: float = 0.5
     discomfort_factor: float = 0.005
     alive_reward: float = -0.003
@@ -99,7 +106,7 @@ class SocNavConfig:
                           f"{2 * self.spawn_half:g} m spawn square with the tables")
         for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
                               ("action", ACTIONS),
-                              ("table_collision", ("contact", "proximity")),
+                              ("table_collision", ("box", "contact")),
                               ("metric_variant", ("thesis", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -148,6 +155,7 @@ SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
     human_radius=0.3, goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
     max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
+    table_collision="contact",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

@@ -36,6 +36,15 @@ def _command(env, vx: float, vy: float):
     return np.array([2 * v / c.v_max - 1, w / c.w_max], np.float32)
 
 
+def _keep_out(env) -> np.ndarray:
+    """The boxes the robot's disc must stay out of: the objects themselves for real
+    contact; under the ``"box"`` rule each object enlarged by ``table_margin`` on every
+    side, so that the disc keeps its radius clear of the env's square box."""
+    c = env.cfg
+    grow = 2 * c.table_margin if c.table_collision == "box" else 0.0
+    return env._boxes + np.array([0.0, 0.0, grow, grow])
+
+
 def go_to_goal(env, speed: float | None = None):
     """Straight for the goal at ``speed`` (default: full speed), ignoring everyone."""
     c = env.cfg
@@ -64,7 +73,7 @@ class SFMRobot:
             gap = dist - c.robot_radius - c.human_radius
             f = f + ((self.A * np.exp(-gap / self.B) / dist)[:, None] * diff).sum(axis=0)
         if len(env._boxes):
-            q = p - hm.nearest_on_boxes(p[None], env._bounds)[0]
+            q = p - hm.nearest_on_boxes(p[None], hm.box_bounds(_keep_out(env)))[0]
             dist = np.maximum(hm.norm(q), 1e-9)
             f = f + ((self.A * np.exp(-(dist - c.robot_radius) / self.B) / dist)[:, None]
                      * q).sum(axis=0)
@@ -96,7 +105,7 @@ class ORCARobot:
         self._robot = self._sim.add_agent(tuple(map(float, env.robot)))
         self._sim.set_agent_radius(self._robot, c.robot_radius)
         self._humans = [self._sim.add_agent(tuple(map(float, p))) for p in env.P]
-        for cx, cy, w, hh in env._boxes:
+        for cx, cy, w, hh in _keep_out(env):
             self._sim.add_obstacle([(cx - w / 2, cy - hh / 2), (cx + w / 2, cy - hh / 2),
                                     (cx + w / 2, cy + hh / 2), (cx - w / 2, cy + hh / 2)])
         if len(env._boxes):

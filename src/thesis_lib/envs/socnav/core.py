@@ -63,8 +63,12 @@ class SocNavEnv(gym.Env):
         for _ in range(10_000):
             p = self.np_random.uniform(-c.spawn_half, c.spawn_half, size=2)
             if len(self._boxes):
-                q = hm.nearest_on_boxes(p[None], self._bounds)[0]
-                if (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any():
+                if c.table_collision == "box":
+                    blocked = hm.inside_boxes(p[None], self._bounds, c.table_margin).any()
+                else:
+                    q = hm.nearest_on_boxes(p[None], self._bounds)[0]
+                    blocked = (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any()
+                if blocked:
                     continue
             if all(np.linalg.norm(p - t) >= 2 * clearance + 0.1 for t in taken):
                 return p
@@ -166,8 +170,7 @@ class SocNavEnv(gym.Env):
         self._move_humans(v)
         self.t += 1
         d_h = self._human_distances()
-        d_obj = self._object_distances()
-        outcome = self._outcome(d_h, d_obj)
+        outcome = self._outcome(d_h)
         (gx, gy), (x, y) = self.goal, self.robot
         progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
         r = reward(c, outcome, d_h, progress)
@@ -222,13 +225,17 @@ class SocNavEnv(gym.Env):
         c = self.cfg
         return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
 
-    def _object_distances(self) -> np.ndarray:
+    def _hits_object(self) -> bool:
+        """Whether the robot collides with an object, by ``table_collision``."""
+        c = self.cfg
         if not len(self._boxes):
-            return np.zeros(0)
+            return False
+        if c.table_collision == "box":
+            return bool(hm.inside_boxes(self.robot[None], self._bounds, c.table_margin).any())
         q = hm.nearest_on_boxes(self.robot[None], self._bounds)[0]
-        return hm.norm(q - self.robot) - self.cfg.robot_radius
+        return bool((hm.norm(q - self.robot) < c.robot_radius).any())
 
-    def _outcome(self, d_h: np.ndarray, d_obj: np.ndarray) -> str | None:
+    def _outcome(self, d_h: np.ndarray) -> str | None:
         """First match wins, in LiteSocNavGym's order."""
         c = self.cfg
         x, y = self.robot
@@ -238,8 +245,7 @@ class SocNavEnv(gym.Env):
             return "success"
         if (d_h < 0).any():
             return "human_collision"
-        limit = 0.0 if c.table_collision == "contact" else c.table_repulsion - c.robot_radius
-        if (d_obj < limit).any():
+        if self._hits_object():
             return "object_collision"
         if self.t >= c.max_steps:
             return "timeout"

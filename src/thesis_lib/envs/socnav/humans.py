@@ -30,6 +30,14 @@ def nearest_on_boxes(p: np.ndarray, bounds: Bounds) -> np.ndarray:
     return np.minimum(np.maximum(p[:, None, :], lo[None]), hi[None])
 
 
+def inside_boxes(p: np.ndarray, bounds: Bounds, margin: float) -> np.ndarray:
+    """Whether each point ``[n, 2]`` lies strictly inside each box enlarged by ``margin``
+    on every side (square corners): ``[n, k]``."""
+    lo, hi = bounds
+    q = p[:, None, :]
+    return ((q > lo[None] - margin) & (q < hi[None] + margin)).all(axis=-1)
+
+
 def norm(v: np.ndarray) -> np.ndarray:
     """Length of 2-D vectors over the last axis (``np.linalg.norm`` costs ~20 µs a call,
     this ~2 µs)."""
