@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from thesis_lib.envs.socnav import LITE, SocNavEnv
+from thesis_lib.envs.socnav import humans as hm
 
 STAY = np.array([-1.0, 0.0], np.float32)  # v = 0, ω = 0: the robot stays where it is
 FAR_TABLE = [[3.0, 3.0, 1.0, 0.6]]
@@ -75,3 +76,50 @@ def test_nothing_spawns_inside_the_enlarged_table_box():
         inside = ((np.abs(points[:, 0] - cx) < w / 2 + 0.65)
                   & (np.abs(points[:, 1] - cy) < h / 2 + 0.65))
         assert not inside.any(), seed
+
+
+def _two_humans(update: str, second: list[float], heading: float) -> np.ndarray:
+    """Human 0 at the origin walks +x; human 1 at ``second`` walks along ``heading``. The
+    humans' places after one step."""
+    env = _env(n_humans=(2, 2), human_update=update)
+    ahead = np.add(second, 3 * np.array([np.cos(heading), np.sin(heading)]))
+    env.place(robot=[-3.0, -3.0], goal=[-3.0, 3.0], objects=FAR_TABLE,
+              humans=[[0.0, 0.0], second], headings=[0.0, heading],
+              human_goals=[[3.0, 0.0], ahead])
+    env.step(STAY)
+    return env.P
+
+
+def test_a_move_that_would_end_within_0_55_m_of_another_human_is_cancelled():
+    # human 0 would end 0.54 m from human 1: it stays; human 1 steps sideways, 0.57 m away
+    P = _two_humans("sequential", [0.57, 0.0], np.pi / 2)
+    np.testing.assert_allclose(P, [[0.0, 0.0], [0.57, 0.03]], atol=1e-12)
+    P = _two_humans("simultaneous", [0.57, 0.0], np.pi / 2)  # our earlier reading
+    np.testing.assert_allclose(P, [[0.03, 0.0], [0.57, 0.03]], atol=1e-12)
+
+
+def test_humans_move_one_at_a_time():
+    # human 0 moves first, to 0.57 m from human 1; human 1, walking toward it, would end
+    # 0.54 m from human 0's new place (0.57 m from its old one): it stays
+    P = _two_humans("sequential", [0.6, 0.0], np.pi)
+    np.testing.assert_allclose(P, [[0.03, 0.0], [0.6, 0.0]], atol=1e-12)
+
+
+def test_a_move_that_would_end_within_0_65_m_of_the_table_is_cancelled():
+    env = _env(n_humans=(1, 1))
+    env.place(robot=[-3.0, -3.0], goal=[-3.0, 3.0], objects=[[0.0, 0.0, 1.0, 0.6]],
+              humans=[[1.17, 0.0]], headings=[np.pi], human_goals=[[-3.0, 0.0]])
+    env.step(STAY)  # it would end 0.64 m from the table's right side
+    np.testing.assert_allclose(env.P, [[1.17, 0.0]], atol=1e-12)
+    assert np.cos(env.H[0]) == pytest.approx(-1.0)  # facing the goal, it did not turn
+
+
+def test_the_in_turn_rule_is_the_linear_rule_for_a_lone_human():
+    rng = np.random.default_rng(0)
+    bounds = hm.box_bounds(np.array(FAR_TABLE))
+    for _ in range(50):
+        P, G, th = rng.uniform(-2, 2, (1, 2)), rng.uniform(-2, 2, (1, 2)), rng.uniform(-3, 3, 1)
+        a = hm.linear_step(P, th, G, bounds, LITE)
+        b = hm.linear_step_in_turn(P, th, G, bounds, LITE)
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_allclose(x, y, atol=1e-12)

@@ -28,6 +28,9 @@ class SocNavConfig:
     - ``max_steps``: 251, the author's timeout after tick 251 (250 before).
     - ``table_collision``: ``"box"``, a box around the table enlarged by ``table_margin``
       (0.65 m) on each side; ``"contact"`` is real contact (before).
+    - ``human_update``: ``"sequential"``, the linear humans move one at a time and a move
+      that would end too close to another human or the table is cancelled;
+      ``"simultaneous"``, all at once and never cancelled (before).
     """
 
     # world
@@ -58,6 +61,11 @@ class SocNavConfig:
     human_repulsion: float = 0.4  # linear model: push-away range from other humans
     table_repulsion: float = 0.65  # linear model: push-away range from tables
     human_turn_max: float = math.pi / 2  # rad/s, linear model
+    #: linear model: "sequential" (the author's) moves one human after the other and
+    #: cancels a move that would end within human_repulsion + human_radius (0.55 m) of
+    #: another human or within table_repulsion (0.65 m) of a table: the human turns but
+    #: stays; "simultaneous" moves everyone at once and never cancels (ours)
+    human_update: str = "sequential"
     # static objects: axis-aligned (width, height) boxes; plants and laptops are boxes too
     n_tables: int = 1
     table_size: tuple[float, float] = (1.0, 0.6)
@@ -107,6 +115,7 @@ class SocNavConfig:
         for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
                               ("action", ACTIONS),
                               ("table_collision", ("box", "contact")),
+                              ("human_update", ("sequential", "simultaneous")),
                               ("metric_variant", ("thesis", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -155,7 +164,7 @@ SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
     human_radius=0.3, goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
     max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
-    table_collision="contact",
+    table_collision="contact", human_update="simultaneous",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

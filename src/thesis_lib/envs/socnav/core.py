@@ -187,8 +187,8 @@ class SocNavEnv(gym.Env):
             return
         others = self.robot[None] if c.humans_see_robot else None
         if self._single == "linear":  # one model for everyone: no masks to apply
-            self.P, self.H, self.V = hm.linear_step(self.P, self.H, self.G, self._bounds, c,
-                                                    others)
+            step = hm.linear_step_in_turn if c.human_update == "sequential" else hm.linear_step
+            self.P, self.H, self.V = step(self.P, self.H, self.G, self._bounds, c, others)
         elif self._single == "sfm":
             self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._bounds, c,
                                                  others)

@@ -2,7 +2,8 @@
 ``orca`` (RVO2 through ``pyrvo``), or a ``random`` mix of ORCA and SFM per human.
 
 All models share one state — positions ``P [n, 2]``, headings ``theta [n]``, velocities
-``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy. Static objects
+``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy, except the
+author's order of the linear rule (:func:`linear_step_in_turn`), one human at a time. Static objects
 are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height); the motion
 models take their :func:`box_bounds`.
 """
@@ -80,6 +81,48 @@ def linear_step(P, theta, G, bounds: Bounds, cfg: SocNavConfig, others=None):
     theta = _wrap(theta + np.minimum(np.maximum(turn, -limit), limit))
     V = cfg.human_speed * np.stack([np.cos(theta), np.sin(theta)], axis=1)
     return P + V * cfg.dt, theta, V
+
+
+def linear_step_in_turn(P, theta, G, bounds: Bounds, cfg: SocNavConfig, others=None):
+    """The author's order for :func:`linear_step`: one human after the other, each pushed by
+    the others where they stand now (those before it have moved). A move that would end
+    within ``human_repulsion + human_radius`` of another human's centre, or within
+    ``table_repulsion`` of a table, is cancelled: the human turns but stays (velocity 0).
+    Plain floats, not numpy: a handful of humans, each with its own state, is faster so."""
+    pts = P.tolist()
+    near = [] if others is None else np.asarray(others, float).tolist()
+    boxes = [(*lo, *hi) for lo, hi in zip(bounds[0].tolist(), bounds[1].tolist(),
+                                           strict=True)]
+    r, rt = cfg.human_repulsion, cfg.table_repulsion
+    stop, limit, step = r + cfg.human_radius, cfg.human_turn_max * cfg.dt, cfg.human_speed
+    theta, V = theta.copy(), np.zeros_like(P)
+    for i, ((x, y), (gx, gy)) in enumerate(zip(pts, G.tolist(), strict=True)):
+        d = max(math.hypot(gx - x, gy - y), 1e-9)
+        fx, fy = (gx - x) / d, (gy - y) / d
+        rest = pts[:i] + pts[i + 1:]
+        for ox, oy in rest + near:
+            d = math.hypot(x - ox, y - oy)
+            if d < r:
+                w = (r - d) / (r * max(d, 1e-9))
+                fx, fy = fx + (x - ox) * w, fy + (y - oy) * w
+        for x0, y0, x1, y1 in boxes:
+            qx, qy = x - min(max(x, x0), x1), y - min(max(y, y0), y1)
+            d = math.hypot(qx, qy)
+            if d < rt:
+                w = (rt - d) / (rt * max(d, 1e-9))
+                fx, fy = fx + qx * w, fy + qy * w
+        turn = (math.atan2(fy, fx) - theta[i] + math.pi) % (2 * math.pi) - math.pi
+        th = (theta[i] + min(max(turn, -limit), limit) + math.pi) % (2 * math.pi) - math.pi
+        theta[i] = th
+        vx, vy = step * math.cos(th), step * math.sin(th)
+        nx, ny = x + vx * cfg.dt, y + vy * cfg.dt
+        if any(math.hypot(nx - ox, ny - oy) < stop for ox, oy in rest):
+            continue
+        if any(math.hypot(nx - min(max(nx, x0), x1), ny - min(max(ny, y0), y1)) < rt
+               for x0, y0, x1, y1 in boxes):
+            continue
+        pts[i], V[i] = [nx, ny], (vx, vy)
+    return np.array(pts, float).reshape(-1, 2), theta, V
 
 
 # Social force (Helbing & Molnár) constants: relaxation, interaction strength and range.
