@@ -123,3 +123,18 @@ def test_the_in_turn_rule_is_the_linear_rule_for_a_lone_human():
         b = hm.linear_step_in_turn(P, th, G, bounds, LITE)
         for x, y in zip(a, b, strict=True):
             np.testing.assert_allclose(x, y, atol=1e-12)
+
+
+def test_the_world_frame_observation_starts_with_the_robot_position():
+    env = SocNavEnv(replace(LITE, robot_view=False))
+    assert env.observation_space.shape == (26,)  # 3 human slots, one table
+    obs, _ = env.reset(seed=3)
+    np.testing.assert_allclose(obs[:2], env.robot, atol=1e-6)
+    np.testing.assert_allclose(obs[2:4], [np.cos(env.theta), np.sin(env.theta)], atol=1e-6)
+    np.testing.assert_allclose(obs[4:6], env.goal, atol=1e-6)
+    np.testing.assert_allclose(obs[6:8], env.P[0], atol=1e-6)  # the first human slot
+    np.testing.assert_allclose(obs[-4:], [1, len(env.P) > 1, len(env.P) > 2, 1])
+    ours = SocNavEnv(replace(LITE, robot_view=False, world_position=False))
+    obs, _ = ours.reset(seed=3)  # our earlier reading: no position, 24-D
+    assert obs.shape == (24,)
+    np.testing.assert_allclose(obs[2:4], ours.goal, atol=1e-6)

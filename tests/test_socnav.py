@@ -139,7 +139,7 @@ def test_robot_and_world_frame_observations_agree():
     robot = SocNavEnv(LITE)
     ow, _ = world.reset(seed=3)
     orb, _ = robot.reset(seed=3)
-    goal_world = ow[2:4] - world.robot
+    goal_world = ow[4:6] - world.robot  # the world frame starts with the robot's (x, y)
     dist = np.linalg.norm(goal_world)
     assert np.linalg.norm(orb[2:4]) == pytest.approx(dist, rel=1e-5)  # rotation keeps length
     c, s = np.cos(robot.theta), np.sin(robot.theta)

@@ -96,12 +96,13 @@ SETTINGS = per_budget(
 
 
 def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
-    """Indices of the observation that can change within an episode: heading, goal, the
-    human slots and (in the robot frame) the object positions; not sizes or masks."""
-    m = cfg.max_humans
-    idx = list(range(4 + 4 * m))
+    """Indices of the observation that can change within an episode: the robot's position
+    (where observed), heading, goal, the human slots and (in the robot frame) the object
+    positions; not sizes or masks."""
+    m, lead = cfg.max_humans, cfg.obs_lead
+    idx = list(range(lead + 4 * m))
     if cfg.robot_view:
-        idx += [4 + 4 * m + 4 * j + i for j in range(cfg.n_objects) for i in (0, 1)]
+        idx += [lead + 4 * m + 4 * j + i for j in range(cfg.n_objects) for i in (0, 1)]
     return np.asarray(idx)
 
 

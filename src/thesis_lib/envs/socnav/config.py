@@ -31,6 +31,8 @@ class SocNavConfig:
     - ``human_update``: ``"sequential"``, the linear humans move one at a time and a move
       that would end too close to another human or the table is cancelled;
       ``"simultaneous"``, all at once and never cancelled (before).
+    - ``world_position``: the world-frame observation (``robot_view=False``) starts with the
+      robot's (x, y); False leaves it out (before).
     """
 
     # world
@@ -48,6 +50,9 @@ class SocNavConfig:
     v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
     w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
+    #: world frame only: the observation starts with the robot's own (x, y), as the
+    #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
+    world_position: bool = True
     # humans
     n_humans: tuple[int, int] = (1, 3)  # sampled uniformly per episode, inclusive
     max_humans: int = 3  # observation slots (masked when empty)
@@ -129,9 +134,16 @@ class SocNavConfig:
         return self.n_tables + self.n_plants
 
     @property
+    def obs_lead(self) -> int:
+        """Values before the first human slot: heading and goal (4), after the robot's
+        position in the world frame with ``world_position`` (6)."""
+        return 4 if self.robot_view or not self.world_position else 6
+
+    @property
     def obs_size(self) -> int:
-        """4 (heading, goal) + 4 per human slot + 4 per object + one mask per slot."""
-        return 4 + 4 * self.max_humans + 4 * self.n_objects + self.max_humans + self.n_objects
+        """obs_lead + 4 per human slot + 4 per object + one mask per slot."""
+        return (self.obs_lead + 4 * self.max_humans + 4 * self.n_objects + self.max_humans
+                + self.n_objects)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> SocNavConfig:
@@ -164,7 +176,7 @@ SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
     human_radius=0.3, goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
     max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
-    table_collision="contact", human_update="simultaneous",
+    table_collision="contact", human_update="simultaneous", world_position=False,
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

@@ -10,8 +10,8 @@ Observations (float32) use the LiteSocNavGym layout for every configuration:
 ``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
 ``[x, y, cos Δθ, sin Δθ]``, per object ``[x, y, w, h]``, then one mask per human slot
 and per object (1 = present). In the robot frame (default) positions are relative to the
-robot and rotated into its heading; in the world frame they are absolute and the headings
-are world headings.
+robot and rotated into its heading; in the world frame they are absolute, the headings
+are world headings, and (``world_position``) the robot's own ``[x, y]`` comes first.
 """
 
 from __future__ import annotations
@@ -256,32 +256,34 @@ class SocNavEnv(gym.Env):
         """What stays fixed for an episode: masks, object sizes (and, in the world frame,
         object positions). ``_obs`` copies it and fills in the rest."""
         c = self.cfg
-        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = np.zeros(c.obs_size, np.float32)
-        obj = out[4 + 4 * m:4 + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
+        obj = out[lead + 4 * m:lead + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
         obj[:k] = self._boxes
-        masks = out[4 + 4 * (m + c.n_objects):]
+        masks = out[lead + 4 * (m + c.n_objects):]
         masks[:n] = 1
         masks[m:m + k] = 1
         return out
 
     def _obs(self) -> np.ndarray:
         c = self.cfg
-        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = self._template.copy()
         cos, sin = math.cos(self.theta), math.sin(self.theta)
-        out[0], out[1] = cos, sin
+        if lead > 4:  # the world frame, the robot's position first
+            out[0:2] = self.robot
+        out[lead - 4], out[lead - 3] = cos, sin
         if c.robot_view:  # world -> robot frame: (p - r) @ rot
             pts = np.concatenate([self.goal[None], self.P, self._boxes[:, :2]])
             pts = (pts - self.robot) @ np.array([[cos, -sin], [sin, cos]])
             dth = self.H - self.theta
         else:  # the objects' world positions are in the template already
             pts, dth = np.concatenate([self.goal[None], self.P]), self.H
-        out[2:4] = pts[0]
-        hum = out[4:4 + 4 * m].reshape(m, 4)
+        out[lead - 2:lead] = pts[0]
+        hum = out[lead:lead + 4 * m].reshape(m, 4)
         hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         if c.robot_view and k:
-            out[4 + 4 * m:4 + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
+            out[lead + 4 * m:lead + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
         return out
 
     def render(self) -> np.ndarray | None:

@@ -2,7 +2,8 @@
 (Fig 6.14; Fig 2.5 uses the same palette).
 
 :func:`occupancy` draws one observation (a :class:`~thesis_lib.envs.socnav.SocNavConfig`
-layout: ``[cosθ, sinθ, goal(2)]``, human slots ``[x, y, cosΔθ, sinΔθ]``, object slots
+layout: ``[cosθ, sinθ, goal(2)]``, after the robot's ``[x, y]`` where the config has
+them (``obs_lead``), human slots ``[x, y, cosΔθ, sinΔθ]``, object slots
 ``[x, y, w, h]``, then masks) as a boolean raster: humans as discs of
 ``cfg.human_radius``, objects as boxes, the goal as a small disc. Coordinates are read as
 the observation gives them: in the robot frame (``cfg.robot_view``) the robot sits at the
@@ -70,17 +71,17 @@ def occupancy(obs: np.ndarray, cfg: SocNavConfig, size: int = 96,
     extent = 2 * cfg.half_size if extent is None else extent
     centres = (np.arange(size) + 0.5) / size * 2 * extent - extent
     px, py = np.meshgrid(centres, centres[::-1])
-    m, k = cfg.max_humans, cfg.n_objects
-    masks = obs[4 + 4 * m + 4 * k:]
-    out = (px - obs[2]) ** 2 + (py - obs[3]) ** 2 <= goal_radius ** 2
+    m, k, lead = cfg.max_humans, cfg.n_objects, cfg.obs_lead
+    masks = obs[lead + 4 * m + 4 * k:]
+    out = (px - obs[lead - 2]) ** 2 + (py - obs[lead - 1]) ** 2 <= goal_radius ** 2
     for i in range(m):
         if masks[i] >= mask_threshold:
-            x, y = obs[4 + 4 * i:6 + 4 * i]
+            x, y = obs[lead + 4 * i:lead + 2 + 4 * i]
             out |= (px - x) ** 2 + (py - y) ** 2 <= cfg.human_radius ** 2
     c, s = (obs[0], obs[1]) if cfg.robot_view else (1.0, 0.0)
     for j in range(k):
         if masks[m + j] >= mask_threshold:
-            x, y, w, h = obs[4 + 4 * m + 4 * j:8 + 4 * m + 4 * j]
+            x, y, w, h = obs[lead + 4 * m + 4 * j:lead + 4 + 4 * m + 4 * j]
             dx, dy = px - x, py - y  # back to the world's axes: rotate by +θ
             out |= (np.abs(c * dx - s * dy) <= w / 2) & (np.abs(s * dx + c * dy) <= h / 2)
     return out
