@@ -138,3 +138,50 @@ def test_the_world_frame_observation_starts_with_the_robot_position():
     obs, _ = ours.reset(seed=3)  # our earlier reading: no position, 24-D
     assert obs.shape == (24,)
     np.testing.assert_allclose(obs[2:4], ours.goal, atol=1e-6)
+
+
+def test_the_table_centre_is_drawn_within_3_0_by_3_2_m():
+    env = SocNavEnv(replace(LITE, robot_view=False))
+    centres = []
+    for seed in range(400):
+        obs, _ = env.reset(seed=seed)
+        centres.append(obs[6 + 4 * LITE.max_humans:8 + 4 * LITE.max_humans])  # table x, y
+    reach = np.abs(centres).max(axis=0)
+    assert (reach <= [3.0, 3.2]).all() and (reach > [2.9, 3.1]).all(), reach
+    inset = SocNavEnv(replace(LITE, object_spawn="inset"))  # our earlier ±2.5 m
+    for seed in range(50):
+        inset.reset(seed=seed)
+        assert (np.abs(inset._boxes[0, :2]) <= 2.5).all()
+
+
+def test_the_discrete_variant_is_the_author_5_by_5_grid():
+    env = _env(action="discrete", n_humans=(0, 0))
+    assert env.action_space.n == 25
+    for action, (v, w) in {0: (0.0, -np.pi / 2), 4: (1.4, -np.pi / 2), 12: (0.7, 0.0),
+                           13: (1.05, 0.0), 21: (0.35, np.pi / 2), 24: (1.4, np.pi / 2)}.items():
+        env.place(robot=[0.0, 0.0], theta=0.0, goal=[-3.0, -3.0], objects=FAR_TABLE)
+        env.step(action)
+        np.testing.assert_allclose(env.robot, [v * 0.1, 0.0], atol=1e-12)
+        assert env.theta == pytest.approx(w * 0.1)
+    with pytest.raises(ValueError, match="0..24"):
+        env.step(25)
+    assert SocNavEnv(replace(LITE, action="discrete", discrete_set="four")).action_space.n == 4
+
+
+def test_controllers_drive_the_grid_too():
+    from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot, go_to_goal
+
+    env = _env(action="discrete")
+    for controller in (go_to_goal, ORCARobot(), SFMRobot()):
+        assert env.action_space.contains(controller(env))
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[3.0, 0.0], objects=FAR_TABLE)
+    assert go_to_goal(env) == 14  # straight ahead at full speed: (a0, a1) = (1, 0)
+
+
+def test_no_minimum_start_goal_distance_by_default():
+    def distances(cfg):
+        env = SocNavEnv(cfg)
+        return [np.linalg.norm(env.reset(seed=s)[0][2:4]) for s in range(300)]
+
+    assert min(distances(LITE)) < 1.0  # the author's: none (0.17 m seen in his env)
+    assert min(distances(replace(LITE, min_start_goal=2.0))) >= 2.0  # ours, an option

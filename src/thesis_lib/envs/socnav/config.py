@@ -33,6 +33,11 @@ class SocNavConfig:
       ``"simultaneous"``, all at once and never cancelled (before).
     - ``world_position``: the world-frame observation (``robot_view=False``) starts with the
       robot's (x, y); False leaves it out (before).
+    - ``object_spawn``: ``"inside"``, the table's centre within ±3.0 × ±3.2 m; ``"inset"``,
+      ±2.5 m on both axes (before).
+    - ``discrete_set``: ``"grid"``, the author's 25 discrete actions; ``"four"`` (left,
+      right, forward, stop) is SocNavGym's.
+    - ``min_start_goal``: 0, no minimum start–goal distance; our 2 m is an option.
     """
 
     # world
@@ -42,11 +47,20 @@ class SocNavConfig:
     #: max_ticks`` with max_ticks 250 (250 was our earlier reading)
     max_steps: int = 251
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
-    min_start_goal: float = 2.0  # not in the author's env (0 there): a parameter of ours
+    #: the smallest start–goal distance: none (0) in the author's env, the default; ours
+    #: was 2.0 m (SocNavGym-v1 keeps it)
+    min_start_goal: float = 0.0
+    #: where an object's centre is drawn: "inside" (the author's) keeps the whole box in
+    #: the spawn square, ±(spawn_half − w/2) × ±(spawn_half − h/2), ±3.0 × ±3.2 m for
+    #: the table; "inset" draws ±(spawn_half − max(w, h)) on both axes (ours, ±2.5 m)
+    object_spawn: str = "inside"
     # robot
     robot_radius: float = 0.15
     goal_radius: float = 0.65  # success when the centre is this close to the goal
     action: str = "continuous"
+    #: action="discrete": "grid" (the author's), 25 actions, a 5 × 5 grid of (a0, a1) in
+    #: [-1, 1]² taken as continuous actions; "four": left, right, forward, stop (SocNavGym's)
+    discrete_set: str = "grid"
     v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
     w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
@@ -118,7 +132,8 @@ class SocNavConfig:
             errors.append(f"{self.max_humans} humans do not fit in a "
                           f"{2 * self.spawn_half:g} m spawn square with the tables")
         for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
-                              ("action", ACTIONS),
+                              ("action", ACTIONS), ("discrete_set", ("grid", "four")),
+                              ("object_spawn", ("inside", "inset")),
                               ("table_collision", ("box", "contact")),
                               ("human_update", ("sequential", "simultaneous")),
                               ("metric_variant", ("thesis", "author"))):
@@ -173,10 +188,11 @@ LITE = SocNavConfig()
 #: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
 #: discomfort within 1 m, factor 0.01).
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
-    human_radius=0.3, goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
-    max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
-    table_collision="contact", human_update="simultaneous", world_position=False,
+    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, min_start_goal=2.0,
+    object_spawn="inset", robot_radius=0.3, goal_radius=0.5, action="discrete",
+    discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
+    max_humans=3, human_radius=0.3, human_speed=0.3, human_model="random",
+    human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

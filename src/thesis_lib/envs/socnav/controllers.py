@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from thesis_lib.envs.socnav import humans as hm
+from thesis_lib.envs.socnav.core import GRID
 
 
 def _command(env, vx: float, vy: float):
@@ -29,11 +30,14 @@ def _command(env, vx: float, vy: float):
     err = (math.atan2(vy, vx) - env.theta + math.pi) % (2 * math.pi) - math.pi
     w = max(-c.w_max, min(c.w_max, err / c.dt))
     v = max(0.0, min(c.v_max, speed * math.cos(err)))
+    a0, a1 = 2 * v / c.v_max - 1, w / c.w_max
+    if c.action == "discrete" and c.discrete_set == "grid":  # the nearest grid point
+        return int(np.argmin([(g0 - a0) ** 2 + (g1 - a1) ** 2 for g0, g1 in GRID]))
     if c.action == "discrete":  # left, right, forward, stop
         if abs(err) > c.w_max * c.dt / 2:
             return 0 if err > 0 else 1
         return 2 if v > 0.0 else 3
-    return np.array([2 * v / c.v_max - 1, w / c.w_max], np.float32)
+    return np.array([a0, a1], np.float32)
 
 
 def _keep_out(env) -> np.ndarray:

@@ -31,13 +31,17 @@ from thesis_lib.envs.socnav.rewards import reward
 
 #: Discrete actions: (forward speed as a fraction of v_max, turn as a fraction of w_max).
 DISCRETE = ((0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (0.0, 0.0))  # left, right, forward, stop
+#: The author's discrete actions: continuous actions (a0, a1) on a 5 × 5 grid over
+#: [-1, 1]², a0 varying fastest (action 0 is (-1, -1), 4 is (1, -1), 24 is (1, 1)).
+GRID = tuple((a0, a1) for a1 in (-1.0, -0.5, 0.0, 0.5, 1.0) for a0 in (-1.0, -0.5, 0.0, 0.5, 1.0))
 
 
 class SocNavEnv(gym.Env):
     """A social-navigation episode under :class:`SocNavConfig` ``config``.
 
     Bad actions: a continuous action with NaN or inf is refused (``ValueError``) and one
-    outside [-1, 1] is clipped; a discrete action outside 0..3 is refused."""
+    outside [-1, 1] is clipped; a discrete action outside the set (0..24 for the grid,
+    0..3 for four) is refused."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
@@ -52,7 +56,9 @@ class SocNavEnv(gym.Env):
         bound = np.float32(2 * np.sqrt(2) * config.half_size + 10)  # any position, any offset
         self.observation_space = spaces.Box(-bound, bound, shape=(n,), dtype=np.float32)
         self.action_space = (spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-                             if config.action == "continuous" else spaces.Discrete(4))
+                             if config.action == "continuous" else
+                             spaces.Discrete(len(GRID if config.discrete_set == "grid"
+                                                 else DISCRETE)))
         self._boxes = np.zeros((0, 4))
         self._bounds = hm.box_bounds(self._boxes)
         self._orca: hm.OrcaCrowd | None = None
@@ -81,7 +87,10 @@ class SocNavEnv(gym.Env):
         boxes = []
         for k in range(c.n_objects):
             w, h = c.table_size if k < c.n_tables else c.plant_size
-            lim = c.spawn_half - max(w, h)
+            if c.object_spawn == "inside":
+                lim = np.array([c.spawn_half - w / 2, c.spawn_half - h / 2])
+            else:
+                lim = c.spawn_half - max(w, h)
             boxes.append([*rng.uniform(-lim, lim, size=2), w, h])
         self._boxes = np.asarray(boxes, float).reshape(-1, 4)
         self._bounds = hm.box_bounds(self._boxes)
@@ -143,11 +152,17 @@ class SocNavEnv(gym.Env):
     def _robot_command(self, action) -> tuple[float, float]:
         c = self.cfg
         if c.action == "discrete":
-            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < 4):
-                raise ValueError(f"discrete SocNav actions are 0..3 (left, right, forward, "
-                                 f"stop), got {action!r}")
-            f, w = DISCRETE[int(action)]
-            return f * c.v_max, w * c.w_max
+            grid = c.discrete_set == "grid"
+            n = len(GRID if grid else DISCRETE)
+            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < n):
+                what = "a 5 × 5 grid of speed and turn" if grid else "left, right, forward, stop"
+                raise ValueError(f"discrete SocNav actions are 0..{n - 1} ({what}), "
+                                 f"got {action!r}")
+            if not grid:
+                f, w = DISCRETE[int(action)]
+                return f * c.v_max, w * c.w_max
+            a0, a1 = GRID[int(action)]
+            return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
         try:
             a0, a1 = (float(v) for v in np.ravel(action))
         except (TypeError, ValueError):
