@@ -185,3 +185,12 @@ def test_no_minimum_start_goal_distance_by_default():
 
     assert min(distances(LITE)) < 1.0  # the author's: none (0.17 m seen in his env)
     assert min(distances(replace(LITE, min_start_goal=2.0))) >= 2.0  # ours, an option
+
+
+def test_three_humans_by_default_and_one_to_four_as_an_option():
+    assert (LITE.n_humans, LITE.max_humans, LITE.obs_size) == ((1, 3), 3, 24)
+    four = replace(LITE, n_humans=(1, 4), max_humans=4)
+    env = SocNavEnv(four)
+    counts = {env.reset(seed=seed)[1]["n_humans"] for seed in range(100)}
+    assert counts == {1, 2, 3, 4} and env.observation_space.shape == (29,)
+    assert SocNavEnv(replace(four, robot_view=False)).observation_space.shape == (31,)

@@ -22,22 +22,31 @@ ACTIONS = ("continuous", "discrete")
 class SocNavConfig:
     """One social-navigation world. The defaults are the author's LiteSocNavGym
     (``socnav_env.py`` of github:goodluckoguzie/LiteSocNavGym). Where we first read that
-    env differently, our reading stays available as a value of the same field:
+    env differently, our reading stays available as another value of the same field:
 
-    - ``robot_radius``, ``human_radius``: 0.15 m each (0.3 m before).
-    - ``max_steps``: 251, the author's timeout after tick 251 (250 before).
-    - ``table_collision``: ``"box"``, a box around the table enlarged by ``table_margin``
-      (0.65 m) on each side; ``"contact"`` is real contact (before).
-    - ``human_update``: ``"sequential"``, the linear humans move one at a time and a move
-      that would end too close to another human or the table is cancelled;
-      ``"simultaneous"``, all at once and never cancelled (before).
-    - ``world_position``: the world-frame observation (``robot_view=False``) starts with the
-      robot's (x, y); False leaves it out (before).
-    - ``object_spawn``: ``"inside"``, the table's centre within ±3.0 × ±3.2 m; ``"inset"``,
-      ±2.5 m on both axes (before).
-    - ``discrete_set``: ``"grid"``, the author's 25 discrete actions; ``"four"`` (left,
-      right, forward, stop) is SocNavGym's.
-    - ``min_start_goal``: 0, no minimum start–goal distance; our 2 m is an option.
+    =================  ==================================  ===============================
+    field              default (the author's)              option (our first reading)
+    =================  ==================================  ===============================
+    robot_radius,      0.15 m each: a collision under      0.3 m each
+    human_radius       0.3 m, discomfort under 0.8 m
+                       between centres
+    max_steps          251: timeout after tick 251         250
+    table_collision    "box": the table enlarged by        "contact": real contact
+                       table_margin (0.65 m) on each
+                       side, square corners
+    human_update       "sequential": one at a time, a      "simultaneous": all at once,
+                       move too close is cancelled         never cancelled
+    world_position     True: the world-frame observation   False: without it
+                       starts with the robot's (x, y)
+    object_spawn       "inside": the table's centre in     "inset": ±2.5 m on both axes
+                       ±3.0 × ±3.2 m
+    min_start_goal     0: no minimum start–goal distance   2.0 m
+    discrete_set       "grid": 25 actions, 5 × 5 (v, ω)    "four": SocNavGym's left,
+                                                           right, forward, stop
+    =================  ==================================  ===============================
+
+    The author's code has at most 3 humans (24-D observations), the default here;
+    ``n_humans=(1, 4), max_humans=4`` gives the thesis' 1–4 (§7.4.2).
     """
 
     # world
@@ -55,7 +64,7 @@ class SocNavConfig:
     #: the table; "inset" draws ±(spawn_half − max(w, h)) on both axes (ours, ±2.5 m)
     object_spawn: str = "inside"
     # robot
-    robot_radius: float = 0.15
+    robot_radius: float = 0.15  # the author's (ours was 0.3)
     goal_radius: float = 0.65  # success when the centre is this close to the goal
     action: str = "continuous"
     #: action="discrete": "grid" (the author's), 25 actions, a 5 × 5 grid of (a0, a1) in
@@ -68,8 +77,10 @@ class SocNavConfig:
     #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
     world_position: bool = True
     # humans
-    n_humans: tuple[int, int] = (1, 3)  # sampled uniformly per episode, inclusive
-    max_humans: int = 3  # observation slots (masked when empty)
+    #: humans per episode, drawn uniformly (inclusive): 1–3 as the author's code defaults;
+    #: the thesis says 1–4 (§7.4.2): n_humans=(1, 4) with max_humans=4 (29-D observations)
+    n_humans: tuple[int, int] = (1, 3)
+    max_humans: int = 3  # observation slots (masked when empty): the author's default 3
     #: with robot_radius, a collision under 0.3 m between centres, and discomfort (surface
     #: distance under discomfort_distance 0.5) under 0.8 m
     human_radius: float = 0.15
@@ -178,15 +189,17 @@ class SocNavConfig:
         return asdict(self)
 
 
-#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 251 steps, 1–3
-#: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs;
-#: robot and humans 0.15 m in radius.
+#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, a timeout after
+#: step 251, 1–3 humans walking at 0.3 m/s with linear repulsion, one at a time, one
+#: 1.0 × 0.6 m table with a 0.65 m box around it, robot and humans 0.15 m in radius, 24-D
+#: observations (26-D in the world frame), 25 discrete actions in its discrete variant.
 LITE = SocNavConfig()
 
 #: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
 #: discrete actions (left, right, forward, stop) with 0.14 m advance and 0.3876 rad turns,
 #: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
-#: discomfort within 1 m, factor 0.01).
+#: discomfort within 1 m, factor 0.01). Where a field offers the author's LiteSocNavGym
+#: reading or our first one (see :class:`SocNavConfig`), it keeps ours.
 SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, min_start_goal=2.0,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.5, action="discrete",
