@@ -20,23 +20,70 @@ ACTIONS = ("continuous", "discrete")
 
 @dataclass(frozen=True)
 class SocNavConfig:
+    """One social-navigation world. The defaults are the author's LiteSocNavGym
+    (``socnav_env.py`` of github:goodluckoguzie/LiteSocNavGym). Where we first read that
+    env differently, our reading stays available as another value of the same field:
+
+    =================  ==================================  ===============================
+    field              default (the author's)              option (our first reading)
+    =================  ==================================  ===============================
+    robot_radius,      0.15 m each: a collision under      0.3 m each
+    human_radius       0.3 m, discomfort under 0.8 m
+                       between centres
+    max_steps          251: timeout after tick 251         250
+    table_collision    "box": the table enlarged by        "contact": real contact
+                       table_margin (0.65 m) on each
+                       side, square corners
+    human_update       "sequential": one at a time, a      "simultaneous": all at once,
+                       move too close is cancelled         never cancelled
+    world_position     True: the world-frame observation   False: without it
+                       starts with the robot's (x, y)
+    object_spawn       "inside": the table's centre in     "inset": ±2.5 m on both axes
+                       ±3.0 × ±3.2 m
+    min_start_goal     0: no minimum start–goal distance   2.0 m
+    discrete_set       "grid": 25 actions, 5 × 5 (v, ω)    "four": SocNavGym's left,
+                                                           right, forward, stop
+    =================  ==================================  ===============================
+
+    The author's code has at most 3 humans (24-D observations), the default here;
+    ``n_humans=(1, 4), max_humans=4`` gives the thesis' 1–4 (§7.4.2).
+    """
+
     # world
     half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
     dt: float = 0.1
-    max_steps: int = 250
+    #: the episode times out at the end of this step: 251, as the author's ``ticks >
+    #: max_ticks`` with max_ticks 250 (250 was our earlier reading)
+    max_steps: int = 251
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
-    min_start_goal: float = 2.0  # not in the author's env (0 there): a parameter of ours
+    #: the smallest start–goal distance: none (0) in the author's env, the default; ours
+    #: was 2.0 m (SocNavGym-v1 keeps it)
+    min_start_goal: float = 0.0
+    #: where an object's centre is drawn: "inside" (the author's) keeps the whole box in
+    #: the spawn square, ±(spawn_half − w/2) × ±(spawn_half − h/2), ±3.0 × ±3.2 m for
+    #: the table; "inset" draws ±(spawn_half − max(w, h)) on both axes (ours, ±2.5 m)
+    object_spawn: str = "inside"
     # robot
-    robot_radius: float = 0.3
+    robot_radius: float = 0.15  # the author's (ours was 0.3)
     goal_radius: float = 0.65  # success when the centre is this close to the goal
     action: str = "continuous"
+    #: action="discrete": "grid" (the author's), 25 actions, a 5 × 5 grid of (a0, a1) in
+    #: [-1, 1]² taken as continuous actions; "four": left, right, forward, stop (SocNavGym's)
+    discrete_set: str = "grid"
     v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
     w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
+    #: world frame only: the observation starts with the robot's own (x, y), as the
+    #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
+    world_position: bool = True
     # humans
-    n_humans: tuple[int, int] = (1, 3)  # sampled uniformly per episode, inclusive
-    max_humans: int = 3  # observation slots (masked when empty)
-    human_radius: float = 0.3
+    #: humans per episode, drawn uniformly (inclusive): 1–3 as the author's code defaults;
+    #: the thesis says 1–4 (§7.4.2): n_humans=(1, 4) with max_humans=4 (29-D observations)
+    n_humans: tuple[int, int] = (1, 3)
+    max_humans: int = 3  # observation slots (masked when empty): the author's default 3
+    #: with robot_radius, a collision under 0.3 m between centres, and discomfort (surface
+    #: distance under discomfort_distance 0.5) under 0.8 m
+    human_radius: float = 0.15
     human_speed: float = 0.3
     human_model: str = "linear"
     humans_see_robot: bool = False
@@ -44,6 +91,11 @@ class SocNavConfig:
     human_repulsion: float = 0.4  # linear model: push-away range from other humans
     table_repulsion: float = 0.65  # linear model: push-away range from tables
     human_turn_max: float = math.pi / 2  # rad/s, linear model
+    #: linear model: "sequential" (the author's) moves one human after the other and
+    #: cancels a move that would end within human_repulsion + human_radius (0.55 m) of
+    #: another human or within table_repulsion (0.65 m) of a table: the human turns but
+    #: stays; "simultaneous" moves everyone at once and never cancels (ours)
+    human_update: str = "sequential"
     # static objects: axis-aligned (width, height) boxes; plants and laptops are boxes too
     n_tables: int = 1
     table_size: tuple[float, float] = (1.0, 0.6)
@@ -51,7 +103,12 @@ class SocNavConfig:
     plant_size: tuple[float, float] = (0.4, 0.4)
     # reward: "lite" (chapter 7), "ch5" (chapter 5), "simple" (±1, §2.5), "discomfort"
     reward: str = "lite"
-    table_collision: str = "contact"  # or "proximity": within table_repulsion (author's)
+    #: "box" (the author's): the robot collides with an object when its centre is inside
+    #: the object's box enlarged by table_margin on each side (square corners), and
+    #: nothing spawns there (the robot, its goal, the humans and their goals);
+    #: "contact": when robot and box touch, and spawns keep clear of contact (ours)
+    table_collision: str = "box"
+    table_margin: float = 0.65  # "box": the author's robot radius 0.15 + margin 0.5
     discomfort_distance: float = 0.5
     discomfort_factor: float = 0.005
     alive_reward: float = -0.003
@@ -86,8 +143,10 @@ class SocNavConfig:
             errors.append(f"{self.max_humans} humans do not fit in a "
                           f"{2 * self.spawn_half:g} m spawn square with the tables")
         for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
-                              ("action", ACTIONS),
-                              ("table_collision", ("contact", "proximity")),
+                              ("action", ACTIONS), ("discrete_set", ("grid", "four")),
+                              ("object_spawn", ("inside", "inset")),
+                              ("table_collision", ("box", "contact")),
+                              ("human_update", ("sequential", "simultaneous")),
                               ("metric_variant", ("thesis", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -101,9 +160,16 @@ class SocNavConfig:
         return self.n_tables + self.n_plants
 
     @property
+    def obs_lead(self) -> int:
+        """Values before the first human slot: heading and goal (4), after the robot's
+        position in the world frame with ``world_position`` (6)."""
+        return 4 if self.robot_view or not self.world_position else 6
+
+    @property
     def obs_size(self) -> int:
-        """4 (heading, goal) + 4 per human slot + 4 per object + one mask per slot."""
-        return 4 + 4 * self.max_humans + 4 * self.n_objects + self.max_humans + self.n_objects
+        """obs_lead + 4 per human slot + 4 per object + one mask per slot."""
+        return (self.obs_lead + 4 * self.max_humans + 4 * self.n_objects + self.max_humans
+                + self.n_objects)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> SocNavConfig:
@@ -123,18 +189,23 @@ class SocNavConfig:
         return asdict(self)
 
 
-#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, 250 ticks, 1–3
-#: humans walking at 0.3 m/s with linear repulsion, one 1.0 × 0.6 m table, 24-D obs.
+#: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, a timeout after
+#: step 251, 1–3 humans walking at 0.3 m/s with linear repulsion, one at a time, one
+#: 1.0 × 0.6 m table with a 0.65 m box around it, robot and humans 0.15 m in radius, 24-D
+#: observations (26-D in the world frame), 25 discrete actions in its discrete variant.
 LITE = SocNavConfig()
 
 #: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
 #: discrete actions (left, right, forward, stop) with 0.14 m advance and 0.3876 rad turns,
 #: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
-#: discomfort within 1 m, factor 0.01).
+#: discomfort within 1 m, factor 0.01). Where a field offers the author's LiteSocNavGym
+#: reading or our first one (see :class:`SocNavConfig`), it keeps ours.
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, robot_radius=0.3,
-    goal_radius=0.5, action="discrete", v_max=0.14, w_max=0.3876, n_humans=(3, 3),
-    max_humans=3, human_speed=0.3, human_model="random", n_tables=0, reward="ch5",
+    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, min_start_goal=2.0,
+    object_spawn="inset", robot_radius=0.3, goal_radius=0.5, action="discrete",
+    discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
+    max_humans=3, human_radius=0.3, human_speed=0.3, human_model="random",
+    human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

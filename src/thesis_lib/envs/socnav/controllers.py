@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from thesis_lib.envs.socnav import humans as hm
+from thesis_lib.envs.socnav.core import GRID
 
 
 def _command(env, vx: float, vy: float):
@@ -29,11 +30,23 @@ def _command(env, vx: float, vy: float):
     err = (math.atan2(vy, vx) - env.theta + math.pi) % (2 * math.pi) - math.pi
     w = max(-c.w_max, min(c.w_max, err / c.dt))
     v = max(0.0, min(c.v_max, speed * math.cos(err)))
+    a0, a1 = 2 * v / c.v_max - 1, w / c.w_max
+    if c.action == "discrete" and c.discrete_set == "grid":  # the nearest grid point
+        return int(np.argmin([(g0 - a0) ** 2 + (g1 - a1) ** 2 for g0, g1 in GRID]))
     if c.action == "discrete":  # left, right, forward, stop
         if abs(err) > c.w_max * c.dt / 2:
             return 0 if err > 0 else 1
         return 2 if v > 0.0 else 3
-    return np.array([2 * v / c.v_max - 1, w / c.w_max], np.float32)
+    return np.array([a0, a1], np.float32)
+
+
+def _keep_out(env) -> np.ndarray:
+    """The boxes the robot's disc must stay out of: the objects themselves for real
+    contact; under the ``"box"`` rule each object enlarged by ``table_margin`` on every
+    side, so that the disc keeps its radius clear of the env's square box."""
+    c = env.cfg
+    grow = 2 * c.table_margin if c.table_collision == "box" else 0.0
+    return env._boxes + np.array([0.0, 0.0, grow, grow])
 
 
 def go_to_goal(env, speed: float | None = None):
@@ -64,7 +77,7 @@ class SFMRobot:
             gap = dist - c.robot_radius - c.human_radius
             f = f + ((self.A * np.exp(-gap / self.B) / dist)[:, None] * diff).sum(axis=0)
         if len(env._boxes):
-            q = p - hm.nearest_on_boxes(p[None], env._bounds)[0]
+            q = p - hm.nearest_on_boxes(p[None], hm.box_bounds(_keep_out(env)))[0]
             dist = np.maximum(hm.norm(q), 1e-9)
             f = f + ((self.A * np.exp(-(dist - c.robot_radius) / self.B) / dist)[:, None]
                      * q).sum(axis=0)
@@ -96,7 +109,7 @@ class ORCARobot:
         self._robot = self._sim.add_agent(tuple(map(float, env.robot)))
         self._sim.set_agent_radius(self._robot, c.robot_radius)
         self._humans = [self._sim.add_agent(tuple(map(float, p))) for p in env.P]
-        for cx, cy, w, hh in env._boxes:
+        for cx, cy, w, hh in _keep_out(env):
             self._sim.add_obstacle([(cx - w / 2, cy - hh / 2), (cx + w / 2, cy - hh / 2),
                                     (cx + w / 2, cy + hh / 2), (cx - w / 2, cy + hh / 2)])
         if len(env._boxes):

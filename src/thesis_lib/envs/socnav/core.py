@@ -10,8 +10,8 @@ Observations (float32) use the LiteSocNavGym layout for every configuration:
 ``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
 ``[x, y, cos Δθ, sin Δθ]``, per object ``[x, y, w, h]``, then one mask per human slot
 and per object (1 = present). In the robot frame (default) positions are relative to the
-robot and rotated into its heading; in the world frame they are absolute and the headings
-are world headings.
+robot and rotated into its heading; in the world frame they are absolute, the headings
+are world headings, and (``world_position``) the robot's own ``[x, y]`` comes first.
 """
 
 from __future__ import annotations
@@ -31,13 +31,17 @@ from thesis_lib.envs.socnav.rewards import reward
 
 #: Discrete actions: (forward speed as a fraction of v_max, turn as a fraction of w_max).
 DISCRETE = ((0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (0.0, 0.0))  # left, right, forward, stop
+#: The author's discrete actions: continuous actions (a0, a1) on a 5 × 5 grid over
+#: [-1, 1]², a0 varying fastest (action 0 is (-1, -1), 4 is (1, -1), 24 is (1, 1)).
+GRID = tuple((a0, a1) for a1 in (-1.0, -0.5, 0.0, 0.5, 1.0) for a0 in (-1.0, -0.5, 0.0, 0.5, 1.0))
 
 
 class SocNavEnv(gym.Env):
     """A social-navigation episode under :class:`SocNavConfig` ``config``.
 
     Bad actions: a continuous action with NaN or inf is refused (``ValueError``) and one
-    outside [-1, 1] is clipped; a discrete action outside 0..3 is refused."""
+    outside [-1, 1] is clipped; a discrete action outside the set (0..24 for the grid,
+    0..3 for four) is refused."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
@@ -52,7 +56,9 @@ class SocNavEnv(gym.Env):
         bound = np.float32(2 * np.sqrt(2) * config.half_size + 10)  # any position, any offset
         self.observation_space = spaces.Box(-bound, bound, shape=(n,), dtype=np.float32)
         self.action_space = (spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-                             if config.action == "continuous" else spaces.Discrete(4))
+                             if config.action == "continuous" else
+                             spaces.Discrete(len(GRID if config.discrete_set == "grid"
+                                                 else DISCRETE)))
         self._boxes = np.zeros((0, 4))
         self._bounds = hm.box_bounds(self._boxes)
         self._orca: hm.OrcaCrowd | None = None
@@ -63,8 +69,12 @@ class SocNavEnv(gym.Env):
         for _ in range(10_000):
             p = self.np_random.uniform(-c.spawn_half, c.spawn_half, size=2)
             if len(self._boxes):
-                q = hm.nearest_on_boxes(p[None], self._bounds)[0]
-                if (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any():
+                if c.table_collision == "box":
+                    blocked = hm.inside_boxes(p[None], self._bounds, c.table_margin).any()
+                else:
+                    q = hm.nearest_on_boxes(p[None], self._bounds)[0]
+                    blocked = (np.linalg.norm(q - p, axis=1) < clearance + 0.1).any()
+                if blocked:
                     continue
             if all(np.linalg.norm(p - t) >= 2 * clearance + 0.1 for t in taken):
                 return p
@@ -77,7 +87,10 @@ class SocNavEnv(gym.Env):
         boxes = []
         for k in range(c.n_objects):
             w, h = c.table_size if k < c.n_tables else c.plant_size
-            lim = c.spawn_half - max(w, h)
+            if c.object_spawn == "inside":
+                lim = np.array([c.spawn_half - w / 2, c.spawn_half - h / 2])
+            else:
+                lim = c.spawn_half - max(w, h)
             boxes.append([*rng.uniform(-lim, lim, size=2), w, h])
         self._boxes = np.asarray(boxes, float).reshape(-1, 4)
         self._bounds = hm.box_bounds(self._boxes)
@@ -114,14 +127,42 @@ class SocNavEnv(gym.Env):
         self._template = self._obs_template()
         return self._obs(), {"outcome": None, "n_humans": n}
 
+    def place(self, *, robot=None, theta: float | None = None, goal=None, humans=None,
+              headings=None, human_goals=None, objects=None) -> np.ndarray:
+        """Move what is given — the robot ``(x, y)`` and heading, its goal, the humans
+        ``[n, 2]``, their headings ``[n]`` and goals ``[n, 2]``, the objects ``[k, 4]`` —
+        keeping the counts that reset drew (for tests and side-by-side checks; an ORCA
+        crowd keeps the obstacles of reset). Returns the observation there."""
+        given = {"robot": ("robot", robot), "goal": ("goal", goal), "humans": ("P", humans),
+                 "headings": ("H", headings), "human_goals": ("G", human_goals),
+                 "objects": ("_boxes", objects)}
+        for label, (name, value) in given.items():
+            if value is None:
+                continue
+            value, shape = np.array(value, float), getattr(self, name).shape
+            if value.shape != shape:
+                raise ValueError(f"{label} must have shape {shape}, got {value.shape}")
+            setattr(self, name, value)
+        if theta is not None:
+            self.theta = float(theta)
+        self._bounds = hm.box_bounds(self._boxes)
+        self._template = self._obs_template()
+        return self._obs()
+
     def _robot_command(self, action) -> tuple[float, float]:
         c = self.cfg
         if c.action == "discrete":
-            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < 4):
-                raise ValueError(f"discrete SocNav actions are 0..3 (left, right, forward, "
-                                 f"stop), got {action!r}")
-            f, w = DISCRETE[int(action)]
-            return f * c.v_max, w * c.w_max
+            grid = c.discrete_set == "grid"
+            n = len(GRID if grid else DISCRETE)
+            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < n):
+                what = "a 5 × 5 grid of speed and turn" if grid else "left, right, forward, stop"
+                raise ValueError(f"discrete SocNav actions are 0..{n - 1} ({what}), "
+                                 f"got {action!r}")
+            if not grid:
+                f, w = DISCRETE[int(action)]
+                return f * c.v_max, w * c.w_max
+            a0, a1 = GRID[int(action)]
+            return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
         try:
             a0, a1 = (float(v) for v in np.ravel(action))
         except (TypeError, ValueError):
@@ -144,8 +185,7 @@ class SocNavEnv(gym.Env):
         self._move_humans(v)
         self.t += 1
         d_h = self._human_distances()
-        d_obj = self._object_distances()
-        outcome = self._outcome(d_h, d_obj)
+        outcome = self._outcome(d_h)
         (gx, gy), (x, y) = self.goal, self.robot
         progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
         r = reward(c, outcome, d_h, progress)
@@ -162,8 +202,8 @@ class SocNavEnv(gym.Env):
             return
         others = self.robot[None] if c.humans_see_robot else None
         if self._single == "linear":  # one model for everyone: no masks to apply
-            self.P, self.H, self.V = hm.linear_step(self.P, self.H, self.G, self._bounds, c,
-                                                    others)
+            step = hm.linear_step_in_turn if c.human_update == "sequential" else hm.linear_step
+            self.P, self.H, self.V = step(self.P, self.H, self.G, self._bounds, c, others)
         elif self._single == "sfm":
             self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._bounds, c,
                                                  others)
@@ -200,13 +240,17 @@ class SocNavEnv(gym.Env):
         c = self.cfg
         return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
 
-    def _object_distances(self) -> np.ndarray:
+    def _hits_object(self) -> bool:
+        """Whether the robot collides with an object, by ``table_collision``."""
+        c = self.cfg
         if not len(self._boxes):
-            return np.zeros(0)
+            return False
+        if c.table_collision == "box":
+            return bool(hm.inside_boxes(self.robot[None], self._bounds, c.table_margin).any())
         q = hm.nearest_on_boxes(self.robot[None], self._bounds)[0]
-        return hm.norm(q - self.robot) - self.cfg.robot_radius
+        return bool((hm.norm(q - self.robot) < c.robot_radius).any())
 
-    def _outcome(self, d_h: np.ndarray, d_obj: np.ndarray) -> str | None:
+    def _outcome(self, d_h: np.ndarray) -> str | None:
         """First match wins, in LiteSocNavGym's order."""
         c = self.cfg
         x, y = self.robot
@@ -216,8 +260,7 @@ class SocNavEnv(gym.Env):
             return "success"
         if (d_h < 0).any():
             return "human_collision"
-        limit = 0.0 if c.table_collision == "contact" else c.table_repulsion - c.robot_radius
-        if (d_obj < limit).any():
+        if self._hits_object():
             return "object_collision"
         if self.t >= c.max_steps:
             return "timeout"
@@ -228,32 +271,34 @@ class SocNavEnv(gym.Env):
         """What stays fixed for an episode: masks, object sizes (and, in the world frame,
         object positions). ``_obs`` copies it and fills in the rest."""
         c = self.cfg
-        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = np.zeros(c.obs_size, np.float32)
-        obj = out[4 + 4 * m:4 + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
+        obj = out[lead + 4 * m:lead + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
         obj[:k] = self._boxes
-        masks = out[4 + 4 * (m + c.n_objects):]
+        masks = out[lead + 4 * (m + c.n_objects):]
         masks[:n] = 1
         masks[m:m + k] = 1
         return out
 
     def _obs(self) -> np.ndarray:
         c = self.cfg
-        n, k, m = len(self.P), len(self._boxes), c.max_humans
+        n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = self._template.copy()
         cos, sin = math.cos(self.theta), math.sin(self.theta)
-        out[0], out[1] = cos, sin
+        if lead > 4:  # the world frame, the robot's position first
+            out[0:2] = self.robot
+        out[lead - 4], out[lead - 3] = cos, sin
         if c.robot_view:  # world -> robot frame: (p - r) @ rot
             pts = np.concatenate([self.goal[None], self.P, self._boxes[:, :2]])
             pts = (pts - self.robot) @ np.array([[cos, -sin], [sin, cos]])
             dth = self.H - self.theta
         else:  # the objects' world positions are in the template already
             pts, dth = np.concatenate([self.goal[None], self.P]), self.H
-        out[2:4] = pts[0]
-        hum = out[4:4 + 4 * m].reshape(m, 4)
+        out[lead - 2:lead] = pts[0]
+        hum = out[lead:lead + 4 * m].reshape(m, 4)
         hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         if c.robot_view and k:
-            out[4 + 4 * m:4 + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
+            out[lead + 4 * m:lead + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
         return out
 
     def render(self) -> np.ndarray | None:
