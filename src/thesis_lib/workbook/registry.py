@@ -331,6 +331,14 @@ REGISTRY = Registry((
         data=(_THESIS + "table_7_2.csv",),
     ),
     Artefact(
+        "full_settings", "settings_full_budget.ipynb",
+        "The full budget's settings beside those the thesis states, and why any differs",
+        "§2.5.1–§7.4.3",
+        data=tuple(_THESIS + f"prose_{name}.csv" for name in (
+            "sac_rewards", "timestep_window_loss", "world_model_rewards", "cglstm_benchmarks",
+            "fallingball_long_run", "horizon_preliminary", "rl_setup")),
+    ),
+    Artefact(
         "eq_7_6", "ch7_eq_7_6_weighted_score.ipynb",
         "Eq. 7.6 (weighted success/efficiency) checked on the thesis' Tables 7.3–7.6", "§7.5",
         data=tuple(_THESIS + f"table_7_{i}.csv" for i in (3, 4, 5, 6)),
