@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
+from torch import nn
 
 from thesis_lib.models import (
     CGLSTM,
@@ -229,3 +232,65 @@ def test_cell_falls_back_to_pytorch_with_a_warning_when_the_kernels_cannot_build
         cosine_gate.fused_kernels.cache_clear()
 
 
+
+
+# -- How the weights start: the author's code (the default) or the workbook's earlier start.
+
+def _xavier(w: torch.Tensor) -> bool:
+    """``w`` looks drawn from Xavier's U(-b, b): inside the bound and reaching near it
+    (PyTorch's default bounds are either wider or clearly narrower for these shapes)."""
+    fan_in, fan_out = nn.init._calculate_fan_in_and_fan_out(w)
+    bound = math.sqrt(6 / (fan_in + fan_out))
+    return bool(0.9 * bound < w.abs().max() <= bound)
+
+
+def _zero(b: torch.Tensor) -> bool:
+    return bool((b == 0).all())
+
+
+def test_rau_starts_its_attention_biases_at_zero_as_the_author():
+    for rau in (sequence_model("rau", 5, 16), table_6_1("rau").body):
+        assert _zero(rau.attn.bias) and _zero(rau.cand.bias)
+    old = sequence_model("rau", 5, 16, init="workbook")
+    assert not _zero(old.attn.bias) and not _zero(old.cand.bias)
+    with pytest.raises(ValueError, match="valid: author, workbook"):
+        sequence_model("rau", 5, 16, init="torch")
+
+
+def test_table_6_3_starts_as_the_authors_fallingball_code():
+    torch.manual_seed(0)
+    lstm, gru = table_6_3("lstm"), table_6_3("gru")
+    for m in (lstm, gru):
+        for name, p in m.body.rnn.named_parameters():
+            assert _xavier(p) if name.startswith("weight") else _zero(p), name
+        assert _xavier(m.head.weight) and _zero(m.head.bias)
+
+    tf = table_6_3("transformer")
+    for layer in (tf.body.embed, tf.head):
+        w = layer.weight
+        assert 0.09 < w.abs().max() <= 0.1 and _zero(layer.bias)
+    first = tf.body.layers[0].state_dict()
+    for layer in [*tf.body.layers[1:], *tf.body.unused_layers]:  # nn.TransformerEncoder's clones
+        for k, v in layer.state_dict().items():
+            torch.testing.assert_close(v, first[k])
+
+    cg = table_6_3("cglstm")
+    for layer in (cg.input_map, cg.cell_map, cg.out):
+        assert _xavier(layer.weight) and _zero(layer.bias)
+    for gate in (cg.w_ic, cg.w_co):  # random, not 1
+        assert _xavier(gate) and gate.std() > 0.05
+
+
+def test_table_6_3_keeps_the_workbooks_start_as_an_option():
+    torch.manual_seed(0)
+    gru = table_6_3("gru", init="workbook")
+    assert not _zero(gru.body.rnn.bias_hh_l0) and not _xavier(gru.body.rnn.weight_hh_l0)
+    assert not _xavier(gru.head.weight) and not _zero(gru.head.bias)
+    tf = table_6_3("transformer", init="workbook")
+    assert tf.body.embed.weight.abs().max() > 0.1 and not _zero(tf.head.bias)
+    assert not torch.equal(tf.body.layers[0].linear1.weight, tf.body.layers[1].linear1.weight)
+    cg = table_6_3("cglstm", init="workbook")
+    assert torch.equal(cg.w_ic, torch.ones(1, 1, 64)) and torch.equal(cg.w_co, cg.w_ic)
+    assert not _zero(cg.out.bias)
+    for name, count in TABLE_6_3.items():
+        assert count_parameters(table_6_3(name, init="workbook")) == count

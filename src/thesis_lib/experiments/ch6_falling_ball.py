@@ -29,7 +29,7 @@ from torch import Tensor, nn
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.data.falling_ball import FallingBallData, FallingBallSpec
-from thesis_lib.models import CGLSTM, PerStep, count_parameters, table_6_3
+from thesis_lib.models import CGLSTM, PerStep, check_init, count_parameters, table_6_3
 from thesis_lib.settings import ExperimentSettings, per_budget
 from thesis_lib.training import FitSettings, History, fit_regression, train_once
 
@@ -41,14 +41,18 @@ DISPLAY = {"lstm": "Vanilla LSTM", "gru": "GRU", "transformer": "Transformer Mod
            "cglstm": "CGLSTM", "cglstm_cell": "CGLSTM (causal cell)"}
 
 
-def predictor(name: str) -> nn.Module:
+def predictor(name: str, init: str = "author") -> nn.Module:
     """The Table 6.3 configuration of ``name`` (hidden 64, 3 layers; CGLSTM = the
-    ``fallingball`` variant); ``cglstm_cell`` is one causal CGLSTM cell of hidden 64."""
+    ``fallingball`` variant), its weights started as ``init`` says (``"author"``: as the
+    author's code; ``"workbook"``: the workbook's earlier start; see
+    :func:`~thesis_lib.models.table_6_3`). ``cglstm_cell`` is one causal CGLSTM cell of
+    hidden 64, the workbook's own row: PyTorch's start whatever ``init``."""
     if name == "cglstm_cell":
+        check_init(init)
         return PerStep(CGLSTM(3, 64), 3)
     if name not in MODELS:
         raise ValueError(f"unknown FallingBall model {name!r}; valid: {', '.join(MODELS)}")
-    return table_6_3(name)
+    return table_6_3(name, init=init)
 
 
 class NextState(nn.Module):
@@ -120,20 +124,21 @@ class Trained:
 
 
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
-          settings: FitSettings | Mapping[str, Any], *, k: int = 1, device: str = "cpu",
-          checkpoint_dir: Path | None = None, progress=None) -> Trained:
-    """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context.
+          settings: FitSettings | Mapping[str, Any], *, k: int = 1, init: str = "author",
+          device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
+    """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context, its
+    weights started as ``init`` says (see :func:`predictor`).
 
     ``settings``: a :class:`~thesis_lib.training.FitSettings` (or a mapping of some of its
     fields). With ``checkpoint_dir`` the finished model is kept (keyed
-    by the settings, the dataset and this module's sources) and a killed run resumes from
-    its last epoch."""
+    by the settings, the dataset, ``init`` and this module's sources) and a killed run
+    resumes from its last epoch."""
     s = FitSettings.of(settings)
     run = CachedRun.keyed(checkpoint_dir or Path("."), f"fallingball-{name}-{dataset}-k{k}-s{seed}",
                           {"model": name, "dataset": dataset, "seed": seed, "k": k,
-                           "data": data.spec.key(), "settings": s}, [__name__])
+                           "init": init, "data": data.spec.key(), "settings": s}, [__name__])
     torch.manual_seed(seed)
-    model = NextState(predictor(name))
+    model = NextState(predictor(name, init=init))
     hist = train_once(run if checkpoint_dir is not None else None, model,
                       lambda ckpt: _fit(model, dataset, seed, data, s, k, device, ckpt,
                                         progress))

@@ -109,7 +109,10 @@ def predictor(name: str, input_size: int, obs_size: int, hidden: int = 128,
               layers: int = 1) -> nn.Module:
     """``name`` as a sequence model ``[B, T, input_size] → [B, T, obs_size]``."""
     if name == "cglstm":
-        return CGLSTMFallingBall(input_size, hidden, obs_size, num_layers=layers)
+        # The workbook's start (gate weights 1): the author's FallingBall start has not
+        # been checked against his SocNavGym code, so Table 6.9 keeps its own.
+        return CGLSTMFallingBall(input_size, hidden, obs_size, num_layers=layers,
+                                 init="workbook")
     body = {"lstm": lambda: LSTM(input_size, hidden, num_layers=layers, xavier=True),
             "gru": lambda: GRU(input_size, hidden, num_layers=layers),
             "transformer": lambda: EncoderTransformer(input_size, hidden, num_layers=layers,

@@ -13,7 +13,9 @@ from typing import Any
 from torch import Tensor, nn
 
 from thesis_lib.models.base import (
+    INITS,
     SequenceModel,
+    check_init,
     count_parameters,
     count_used_parameters,
     future_leak,
@@ -29,7 +31,7 @@ DISPLAY = {"lstm": "LSTM", "gru": "GRU", "rau": "RAU", "transformer": "Encoder T
            "cglstm": "CGLSTM"}
 
 __all__ = [
-    "CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "LSTM", "MODEL_NAMES", "RAU",
+    "CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "INITS", "LSTM", "MODEL_NAMES", "RAU",
     "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LanguageModel", "LastStep",
     "PerStep", "SequenceModel", "TokenClassifier", "count_parameters", "count_used_parameters",
     "future_leak", "sequence_model", "table_6_1", "table_6_3",
@@ -122,16 +124,36 @@ def table_6_1(name: str, variant: str = "published") -> LastStep:
     return LastStep(sequence_model(name, 28, 128, variant=variant, **extra), 10)
 
 
-def table_6_3(name: str) -> SequenceModel:
-    """The FallingBall predictor of Table 6.3: (x, y, vy) in and out, hidden 64, 3 layers."""
+def table_6_3(name: str, init: str = "author") -> SequenceModel:
+    """The FallingBall predictor of Table 6.3: (x, y, vy) in and out, hidden 64, 3 layers.
+
+    ``init="author"`` (the default) starts the weights as the author's FallingBall code
+    does (CosineGatedLSTM commit c3d474b, ``model.py``): the LSTM's and the GRU's input and
+    recurrent weights xavier with zero biases, their output heads xavier with zero bias; the
+    Transformer's input and output layers U(-0.1, 0.1) with zero bias, its encoder layers
+    PyTorch's start but all copies of one (``nn.TransformerEncoder`` clones the layer it is
+    given); the CGLSTM as :class:`CGLSTMFallingBall` says (every ``Linear`` xavier with
+    zero bias, random gate weights). ``init="workbook"`` is the workbook's earlier start:
+    PyTorch's defaults everywhere but the LSTM's and the CGLSTM's recurrent layers, and
+    CGLSTM gate weights of 1. The parameters are the same either way."""
     _check_name(name, "fallingball")
+    author = check_init(init) == "author"
     if name == "cglstm":
-        return CGLSTMFallingBall(3, 64, 3, num_layers=3)
+        return CGLSTMFallingBall(3, 64, 3, num_layers=3, init=init)
     if name == "rau":
         raise ValueError("Table 6.3 has no RAU row; valid: lstm, gru, transformer, cglstm")
     body = {"lstm": lambda: LSTM(3, 64, num_layers=3, xavier=True),
-            "gru": lambda: GRU(3, 64, num_layers=3),
+            "gru": lambda: GRU(3, 64, num_layers=3, xavier=author),
             "transformer": lambda: EncoderTransformer(3, 64, num_layers=3, nhead=4,
                                                       causal=True, max_len=120,
                                                       unused_layers=1)}[name]()
-    return PerStep(body, 3)
+    model = PerStep(body, 3)
+    if author and isinstance(body, EncoderTransformer):
+        body.clone_first_layer()
+        for layer in (body.embed, model.head):
+            nn.init.uniform_(layer.weight, -0.1, 0.1)
+            nn.init.zeros_(layer.bias)
+    elif author:
+        nn.init.xavier_uniform_(model.head.weight)
+        nn.init.zeros_(model.head.bias)
+    return model

@@ -17,6 +17,17 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
+#: How a model's weights start: ``"author"``, as the author's code starts them (the
+#: default), or ``"workbook"``, the workbook's earlier start (mostly PyTorch's defaults).
+#: Only the layers whose start differs between the two take the choice.
+INITS = ("author", "workbook")
+
+
+def check_init(init: str) -> str:
+    if init not in INITS:
+        raise ValueError(f"unknown init {init!r}; valid: {', '.join(INITS)}")
+    return init
+
 
 class SequenceModel(nn.Module):
     """Base class: subclasses set the sizes and flags and implement ``forward``."""

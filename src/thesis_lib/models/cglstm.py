@@ -31,7 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from thesis_lib.models.base import SequenceModel, shift_right
+from thesis_lib.models.base import SequenceModel, check_init, shift_right
 from thesis_lib.models.cosine_gate import cosine_gated_output
 
 LSTMState = tuple[Tensor, Tensor]
@@ -103,12 +103,18 @@ class CGLSTMPublished(_CosineGatedLSTM):
 
 class CGLSTMFallingBall(SequenceModel):
     """The author's FallingBall layer (Table 6.3; 104,771 parameters at I=O=3, H=64, 3
-    layers). Not causal: every step is gated against the final cell state ``c_T``."""
+    layers). Not causal: every step is gated against the final cell state ``c_T``.
+
+    The LSTM starts with xavier input weights, orthogonal recurrent weights and zero
+    biases. ``init="author"`` (the default) starts the rest as the author's code does too:
+    every ``Linear`` xavier with zero bias, and the gate weights ``w_ic``, ``w_co`` xavier
+    (random, near 0). ``init="workbook"`` is the workbook's earlier start: ``nn.Linear``'s
+    defaults and gate weights of 1."""
 
     causal, steppable = False, False
 
     def __init__(self, input_size: int = 3, hidden_size: int = 64, output_size: int = 3,
-                 num_layers: int = 3):
+                 num_layers: int = 3, init: str = "author"):
         super().__init__()
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, output_size
         self.input_map = nn.Linear(input_size, hidden_size)
@@ -124,6 +130,12 @@ class CGLSTMFallingBall(SequenceModel):
                 nn.init.orthogonal_(p)
             else:
                 nn.init.zeros_(p)
+        if check_init(init) == "author":
+            for layer in (self.input_map, self.cell_map, self.out):
+                nn.init.xavier_uniform_(layer.weight)
+                nn.init.zeros_(layer.bias)
+            nn.init.xavier_uniform_(self.w_ic)
+            nn.init.xavier_uniform_(self.w_co)
 
     def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
         self.check_input(x)

@@ -12,12 +12,17 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.models.base import SequenceModel
+from thesis_lib.models.base import SequenceModel, check_init
 
 
 class _Fused(SequenceModel):
     causal, steppable = True, True
     rnn: nn.LSTM | nn.GRU
+
+    def _xavier(self) -> None:
+        """Xavier input and recurrent weights, zero biases (the author's FallingBall start)."""
+        for name, p in self.rnn.named_parameters():
+            (nn.init.xavier_uniform_ if name.startswith("weight") else nn.init.zeros_)(p)
 
     def forward(self, x: Tensor, state=None):
         self.check_input(x)
@@ -34,33 +39,46 @@ class LSTM(_Fused):
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
         self.rnn = nn.LSTM(input_size, hidden_size, num_layers=num_layers, batch_first=True)
         if xavier:
-            for name, p in self.rnn.named_parameters():
-                (nn.init.xavier_uniform_ if name.startswith("weight") else nn.init.zeros_)(p)
+            self._xavier()
 
 
 class GRU(_Fused):
-    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 1):
+    """``nn.GRU`` (batch first). ``xavier=True`` gives the author's FallingBall init:
+    xavier input and recurrent weights, zero biases."""
+
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 1,
+                 xavier: bool = False):
         super().__init__()
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
         self.rnn = nn.GRU(input_size, hidden_size, num_layers=num_layers, batch_first=True)
+        if xavier:
+            self._xavier()
 
 
 class RAU(SequenceModel):
     """GRU + a non-recurrent attention add-on (the author's RAU layer).
 
     ``unused_projection=True`` registers the ``Linear(I→H)`` the author's layer carries but
-    never calls; Table 6.1's count (105,866) includes it."""
+    never calls; Table 6.1's count (105,866) includes it.
+
+    ``init="author"`` starts the attention biases ``b_c`` and ``b_h`` at zero, as the
+    author's layer does (its weights start as ``nn.Linear``'s do in both); ``"workbook"``
+    keeps ``nn.Linear``'s random biases, the workbook's earlier start."""
 
     causal, steppable = True, True
 
-    def __init__(self, input_size: int, hidden_size: int, unused_projection: bool = True):
+    def __init__(self, input_size: int, hidden_size: int, unused_projection: bool = True,
+                 init: str = "author"):
         super().__init__()
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
         self.gru = nn.GRU(input_size, hidden_size, batch_first=True)
-        self.attn = nn.Linear(input_size + hidden_size, hidden_size)  # W_c
-        self.cand = nn.Linear(input_size + hidden_size, hidden_size)  # W_h
+        self.attn = nn.Linear(input_size + hidden_size, hidden_size)  # W_c, b_c
+        self.cand = nn.Linear(input_size + hidden_size, hidden_size)  # W_h, b_h
         if unused_projection:
             self.unused = nn.Linear(input_size, hidden_size)
+        if check_init(init) == "author":
+            nn.init.zeros_(self.attn.bias)
+            nn.init.zeros_(self.cand.bias)
 
     def forward(self, x: Tensor, state: Tensor | None = None):
         self.check_input(x)

@@ -54,6 +54,15 @@ class EncoderTransformer(SequenceModel):
         self.unused_layers = nn.ModuleList(layer() for _ in range(unused_layers))
         self.unused_output = nn.Linear(d_model, unused_output) if unused_output else None
 
+    @torch.no_grad()
+    def clone_first_layer(self) -> None:
+        """Start every encoder layer, the unused ones too, as a copy of the first:
+        ``nn.TransformerEncoder`` starts the author's FallingBall stack so, as copies of the
+        one layer it is given (and keeps that one registered)."""
+        first = self.layers[0].state_dict()
+        for layer in [*self.layers[1:], *self.unused_layers]:
+            layer.load_state_dict(first)
+
     def forward(self, x: Tensor, state: None = None) -> tuple[Tensor, None]:
         self.check_input(x)
         h = self.embed(x)
