@@ -80,10 +80,11 @@ def test_transformers_causal_only_with_mask():
     assert masked[:-1].max() < 1e-6
 
 
+@pytest.mark.parametrize("layers", [1, 2])
 @pytest.mark.parametrize("name", ["lstm", "gru", "rau", "cglstm"])
-def test_step_by_step_equals_forward(name):
+def test_step_by_step_equals_forward(name, layers):
     torch.manual_seed(0)
-    model = PerStep(sequence_model(name, 4, 8), 3).eval()
+    model = PerStep(sequence_model(name, 4, 8, num_layers=layers), 3).eval()
     x = torch.randn(2, 7, 4)
     full, final = model(x)
     state, outs = None, []

@@ -9,7 +9,8 @@ import torch
 import torch.nn.functional as F
 
 from thesis_lib.experiments import ch6_sequence_tasks as sequence_tasks
-from thesis_lib.models import LanguageModel, sequence_model
+from thesis_lib.models import MODEL_NAMES, LanguageModel, count_parameters, sequence_model
+from thesis_lib.settings import BUDGETS
 from thesis_lib.training import batches, evaluate, fit
 from thesis_lib.workbook.budgets import preset
 
@@ -89,6 +90,22 @@ def test_tasks_run_end_to_end(task, extra, model):
         assert "stand-in" in row["data"]
     if model == "cglstm":
         assert row["variant"] == ("cell" if task == "ptb" else "published")
+
+
+@pytest.mark.parametrize("model", MODEL_NAMES)
+def test_imdb_stacks_two_layers_as_the_authors_sentiment_model(model):
+    assert {preset("table_6_8", b).tasks["imdb"].layers for b in BUDGETS} == {2}
+    assert {s.layers for t, s in preset("table_6_8", "full").tasks.items() if t != "imdb"} == {1}
+    data = sequence_tasks.load("imdb", {**TINY, "max_len": 20, "vocab": 100})
+    net = sequence_tasks.build("imdb", model, data, 16, "published", layers=2)
+    rnns = [m for m in net.modules() if isinstance(m, torch.nn.LSTM | torch.nn.GRU)]
+    if model == "transformer":
+        assert len(net.net.body.layers) == 2 and not rnns
+    else:
+        assert [m.num_layers for m in rnns] == [2]
+    assert net(data.train[0][:3]).shape == (3, 2)
+    one = sequence_tasks.build("imdb", model, data, 16, "published")
+    assert count_parameters(net) > count_parameters(one)
 
 
 def test_language_model_refuses_a_non_causal_body():

@@ -64,6 +64,8 @@ class TaskSettings(AdamTraining):
     """test examples (None: the whole split)"""
     hidden: int = 128
     """hidden units of every model"""
+    layers: int = 1
+    """stacked layers of every model (the author's IMDB model has 2)"""
     clip_grad: float | None = None
     """gradient-norm clip (None: no clipping)"""
     T: int | None = None
@@ -78,6 +80,9 @@ class TaskSettings(AdamTraining):
 
 #: Table 6.2's epochs per task (the thesis' full scale).
 THESIS_EPOCHS = {"mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, "ptb": 30}
+#: The author's sentiment model stacks two layers of every model (``SA_RecurrentModel``);
+#: the thesis gives no count. Every budget keeps it.
+IMDB_LAYERS = 2
 
 TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
     # Every task in seconds, to show the pipeline runs. Not comparable.
@@ -85,7 +90,7 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
         "mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
         "fashion_mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
         "imdb": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, max_len=32,
-                             vocab=300),
+                             vocab=300, layers=IMDB_LAYERS),
         "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20),
         "ptb": TaskSettings(n_train=64, n_val=16, n_test=16, epochs=1, bptt=16, vocab=200),
     },
@@ -94,7 +99,7 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
         "mnist": TaskSettings(epochs=4),
         "fashion_mnist": TaskSettings(epochs=4),
         "imdb": TaskSettings(n_train=5000, n_val=1000, n_test=2000, epochs=3, max_len=100,
-                             vocab=2000),
+                             vocab=2000, layers=IMDB_LAYERS),
         "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50),
         "ptb": TaskSettings(n_train=3000, n_val=300, n_test=300, epochs=3, bptt=35,
                             vocab=2000),
@@ -104,7 +109,8 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
         "mnist": TaskSettings(epochs=THESIS_EPOCHS["mnist"]),
         "fashion_mnist": TaskSettings(epochs=THESIS_EPOCHS["fashion_mnist"]),
         "imdb": TaskSettings(n_train=25_000, n_val=10_000, n_test=15_000,
-                             epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000),
+                             epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000,
+                             layers=IMDB_LAYERS),
         "adding": TaskSettings(n_train=100_000, n_val=50_000, n_test=50_000,
                                epochs=THESIS_EPOCHS["adding"], T=1000),
         "ptb": TaskSettings(epochs=THESIS_EPOCHS["ptb"], bptt=35, vocab=10_000),
@@ -202,19 +208,24 @@ def load(task: str, settings: TaskSettings | Mapping[str, Any], seed: int = 0,
     raise ValueError(f"unknown task {task!r}; valid: {', '.join(TASKS)}")
 
 
-def build(task: str, model: str, data: TaskData, hidden: int, variant: str) -> nn.Module:
-    """The model for ``task``: hidden size ``hidden``, CGLSTM ``variant`` where it applies."""
+def build(task: str, model: str, data: TaskData, hidden: int, variant: str,
+          layers: int = 1) -> nn.Module:
+    """The model for ``task``: hidden size ``hidden``, ``layers`` stacked layers, CGLSTM
+    ``variant`` where it applies."""
     if task == "ptb":
         kw = {"causal": True, "max_len": 512} if model == "transformer" else {}
         return LanguageModel(data.vocab_size, hidden,
-                             sequence_model(model, hidden, hidden, variant="cell", **kw))
+                             sequence_model(model, hidden, hidden, variant="cell",
+                                            num_layers=layers, **kw))
     if task == "imdb":
         return TokenClassifier(data.vocab_size, hidden,
-                               sequence_model(model, hidden, hidden, variant=variant), 2)
+                               sequence_model(model, hidden, hidden, variant=variant,
+                                              num_layers=layers), 2)
     n_in = data.train[0].shape[-1]
     n_out = 1 if task == "adding" else 10
     extra = {"unused_output": n_in} if model == "transformer" and task != "adding" else {}
-    return LastStep(sequence_model(model, n_in, hidden, variant=variant, **extra), n_out)
+    return LastStep(sequence_model(model, n_in, hidden, variant=variant, num_layers=layers,
+                                   **extra), n_out)
 
 
 def _objective(task: str):
@@ -261,7 +272,7 @@ def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str
            progress) -> dict[str, Any]:
     data = data or load(task, settings, seed)
     torch.manual_seed(seed)
-    net = build(task, model, data, hidden, variant)
+    net = build(task, model, data, hidden, variant, settings.layers)
     loss_fn, metric, higher = _objective(task)
     gen_seed, bs = 10_000 + seed, settings.batch_size
 

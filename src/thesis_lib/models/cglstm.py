@@ -23,6 +23,9 @@ see the future:
 - :class:`CGLSTMFallingBall` (``variant="fallingball"``): the author's older layer behind
   Table 6.3: three stacked LSTM layers, sigmoid-squashed cosines against a projection of the
   *final* cell state, learnable gate weights. Also not causal (uses ``c_T`` at every step).
+
+The ``cell`` and ``published`` variants stack their LSTM with ``num_layers`` (the author's
+IMDB model has two); the gates read the input and the top layer's outputs.
 """
 
 from __future__ import annotations
@@ -43,11 +46,11 @@ class _CosineGatedLSTM(SequenceModel):
     cosine_dim: int  # -1: features (causal); 1: time (non-causal)
     eps: float
 
-    def __init__(self, input_size: int, hidden_size: int):
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 1):
         super().__init__()
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
         self.input_map = nn.Linear(input_size, hidden_size)  # W_M, b_M
-        self.lstm = nn.LSTM(input_size, hidden_size, batch_first=True)
+        self.lstm = nn.LSTM(input_size, hidden_size, num_layers=num_layers, batch_first=True)
         self.out = nn.Linear(2 * hidden_size, hidden_size)  # W_o on [h̃ ; h]
 
     def _gate(self, im: Tensor, other: Tensor) -> Tensor:
@@ -63,7 +66,7 @@ class _CosineGatedLSTM(SequenceModel):
     def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
         self.check_input(x)
         h, (h_n, c_n) = self.lstm(x, state)
-        h0 = state[0][0].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
+        h0 = state[0][-1].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
         h_prev = torch.cat([h0, h[:, :-1]], dim=1)
         return self._gated(x, h, h_prev), (h_n, c_n)
 
@@ -71,9 +74,9 @@ class _CosineGatedLSTM(SequenceModel):
 class CGLSTM(_CosineGatedLSTM):
     """Causal CGLSTM: cosine gates over the feature axis, per step (``variant="cell"``).
 
-    State ``(h, c)`` is the LSTM's, each ``[1, B, H]`` as ``nn.LSTM`` uses. Everything after
-    the fused LSTM runs in :func:`~thesis_lib.models.cosine_gate.cosine_gated_output` (C++
-    kernels on CPU, a hand-written backward elsewhere; same values and gradients as the
+    State ``(h, c)`` is the LSTM's, each ``[layers, B, H]`` as ``nn.LSTM`` uses. Everything
+    after the fused LSTM runs in :func:`~thesis_lib.models.cosine_gate.cosine_gated_output`
+    (C++ kernels on CPU, a hand-written backward elsewhere; same values and gradients as the
     plain formula in ``_CosineGatedLSTM``, tested), which keeps this variant near
     ``nn.LSTM``'s speed. ``fused=False`` forces the PyTorch implementation."""
 
@@ -84,7 +87,7 @@ class CGLSTM(_CosineGatedLSTM):
     def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
         self.check_input(x)
         h, (h_n, c_n) = self.lstm(x, state)
-        h0 = state[0][0] if state is not None else h.new_zeros(h.shape[0], h.shape[2])
+        h0 = state[0][-1] if state is not None else h.new_zeros(h.shape[0], h.shape[2])
         y = cosine_gated_output(x, h, h0, self.input_map, self.out, self.eps, self.fused)
         return y, (h_n, c_n)
 

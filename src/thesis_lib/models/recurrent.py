@@ -5,6 +5,9 @@
 term computed from the current input and the previous GRU output,
 ``a = softmax(tanh(W_c [x_t ; h_{t-1}]))`` over features and ``ĥ = tanh(W_h [x_t ; h_{t-1}]) · a``,
 added to the output but not fed back into the recurrence.
+
+Stacked layers (``num_layers``) stack the GRU, as the author's layer does; the attention
+add-on reads the top layer's outputs.
 """
 
 from __future__ import annotations
@@ -67,11 +70,11 @@ class RAU(SequenceModel):
 
     causal, steppable = True, True
 
-    def __init__(self, input_size: int, hidden_size: int, unused_projection: bool = True,
-                 init: str = "author"):
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 1,
+                 unused_projection: bool = True, init: str = "author"):
         super().__init__()
         self.input_size, self.hidden_size, self.output_size = input_size, hidden_size, hidden_size
-        self.gru = nn.GRU(input_size, hidden_size, batch_first=True)
+        self.gru = nn.GRU(input_size, hidden_size, num_layers=num_layers, batch_first=True)
         self.attn = nn.Linear(input_size + hidden_size, hidden_size)  # W_c, b_c
         self.cand = nn.Linear(input_size + hidden_size, hidden_size)  # W_h, b_h
         if unused_projection:
@@ -83,7 +86,7 @@ class RAU(SequenceModel):
     def forward(self, x: Tensor, state: Tensor | None = None):
         self.check_input(x)
         h, h_n = self.gru(x, state)
-        h0 = state[0].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
+        h0 = state[-1].unsqueeze(1) if state is not None else torch.zeros_like(h[:, :1])
         c = torch.cat([x, torch.cat([h0, h[:, :-1]], dim=1)], dim=-1)
         a = torch.softmax(torch.tanh(self.attn(c)), dim=-1)
         return h + torch.tanh(self.cand(c)) * a, h_n
