@@ -22,13 +22,13 @@ def _problem(seed=0):
     return x, y
 
 
-def _fit(model, x, y, epochs, checkpoint=None, patience=None):
+def _fit(model, x, y, epochs, checkpoint=None, patience=None, schedule=None):
     def train(epoch):
         return batches(x, y, 32, shuffle=True, generator=torch.Generator().manual_seed(epoch))
 
     acc = lambda out, t: (out.argmax(-1) == t).float().mean() * 100  # noqa: E731
     return fit(model, train, lambda: batches(x, y, 64), F.cross_entropy, acc, epochs=epochs,
-               lr=1e-2, checkpoint=checkpoint, patience=patience)
+               lr=1e-2, checkpoint=checkpoint, patience=patience, schedule=schedule)
 
 
 def _model(seed=0):
@@ -58,6 +58,22 @@ def test_resume_from_checkpoint_equals_an_uninterrupted_run(tmp_path):
     h2 = _fit(_model(seed=5), x, y, epochs=6, checkpoint=ck)  # resumes, whatever the init
     assert h2.train_loss == pytest.approx(h1.train_loss, rel=1e-5)
     assert h2.best_epoch == h1.best_epoch
+
+
+def _halve_every_3(opt):
+    return torch.optim.lr_scheduler.StepLR(opt, step_size=3, gamma=0.5)
+
+
+def test_a_schedule_steps_every_batch_and_resumes_with_the_optimiser(tmp_path):
+    x, y = _problem()  # 256 examples in batches of 32: 8 Adam steps an epoch
+    straight = _model()
+    h1 = _fit(straight, x, y, epochs=4, schedule=_halve_every_3)
+    assert h1.lr == pytest.approx([1e-2 * 0.5 ** (8 * (e + 1) // 3) for e in range(4)])
+    ck = tmp_path / "ck.pt"
+    _fit(_model(), x, y, epochs=2, checkpoint=ck, schedule=_halve_every_3)  # "killed"
+    h2 = _fit(_model(seed=5), x, y, epochs=4, checkpoint=ck, schedule=_halve_every_3)
+    assert h2.lr == pytest.approx(h1.lr)  # the schedule's place was restored, not restarted
+    assert h2.train_loss == pytest.approx(h1.train_loss, rel=1e-5)
 
 
 def test_early_stopping_and_nan_loss():

@@ -1,8 +1,10 @@
 """Supervised training for the chapter-6 benchmarks: one loop, read top to bottom.
 
-:func:`fit` trains with Adam, evaluates on the validation set after every epoch, keeps the
-best weights (early stopping with ``patience``, or none), saves a checkpoint after every
-epoch and resumes from it, so a killed long run loses at most one epoch. :func:`evaluate`
+:func:`fit` trains with Adam (optionally on a learning-rate schedule stepped after every
+batch), evaluates on the validation set after every epoch, keeps the best weights (early
+stopping with ``patience``, or none), saves a checkpoint after every epoch (the model, the
+optimiser and the schedule) and resumes from it, so a killed long run loses at most one
+epoch. :func:`evaluate`
 returns the mean loss, the task metric and the wall time.
 """
 
@@ -17,6 +19,8 @@ from typing import Any
 
 import torch
 from torch import Tensor, nn
+from torch.optim import Optimizer
+from torch.optim.lr_scheduler import LRScheduler
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.outputs import atomic_write
@@ -27,6 +31,9 @@ Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]
 #: Training batches for an epoch: shuffled from a seed derived from the epoch, so a resumed
 #: run sees exactly the batches an uninterrupted one would.
 EpochBatches = Callable[[int], Iterator[tuple[Tensor, Tensor]]]
+#: A learning-rate schedule built on the run's optimiser (e.g. ``StepLR``), stepped after
+#: every batch.
+Schedule = Callable[[Optimizer], LRScheduler]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,6 +67,7 @@ class History:
     best_epoch: int = -1
     train_seconds: float = 0.0
     stopped_early: bool = False
+    lr: list[float] = field(default_factory=list)  # the learning rate after each epoch
 
 
 def batches(x: Tensor, y: Tensor, batch_size: int, shuffle: bool = False,
@@ -129,16 +137,22 @@ def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
         metric: Callable[[Tensor, Tensor], Tensor], *, epochs: int, lr: float = 1e-3,
         higher_is_better: bool = True, patience: int | None = None, device: str = "cpu",
         checkpoint: Path | None = None, clip_grad: float | None = None,
-        progress: Callable | None = None) -> History:
-    """Train ``model`` in place; leave it holding the weights of its best validation epoch."""
+        schedule: Schedule | None = None, progress: Callable | None = None) -> History:
+    """Train ``model`` in place; leave it holding the weights of its best validation epoch.
+
+    ``schedule`` builds a learning-rate scheduler on the optimiser; it is stepped after
+    every batch, and its state is checkpointed and restored with the optimiser's."""
     model.to(device)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
+    sched = schedule(opt) if schedule is not None else None
     hist, start = History(), 0
     best_state, best = copy.deepcopy(model.state_dict()), None
     if checkpoint is not None and checkpoint.exists():
         ck = torch.load(checkpoint, weights_only=False)
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
+        if sched is not None:
+            sched.load_state_dict(ck["schedule"])
         hist, best_state, best, start = ck["history"], ck["best_state"], ck["best"], ck["epoch"]
     epochs_iter = range(start, epochs)
     for epoch in progress(epochs_iter, desc="epochs") if progress else epochs_iter:
@@ -156,10 +170,13 @@ def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
             if clip_grad is not None:
                 nn.utils.clip_grad_norm_(model.parameters(), clip_grad)
             opt.step()
+            if sched is not None:
+                sched.step()
             total += float(loss.detach()) * yb.shape[0]
             n_seen += yb.shape[0]
         hist.train_seconds += time.perf_counter() - t0
         hist.train_loss.append(total / n_seen)
+        hist.lr.append(opt.param_groups[0]["lr"])
         vloss, vmetric, _ = evaluate(model, val, loss_fn, metric, device)
         hist.val_loss.append(vloss)
         hist.val_metric.append(vmetric)
@@ -169,7 +186,8 @@ def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
             best_state = copy.deepcopy(model.state_dict())
         if checkpoint is not None:
             state = {"model": model.state_dict(), "opt": opt.state_dict(), "history": hist,
-                     "best_state": best_state, "best": best, "epoch": epoch + 1}
+                     "best_state": best_state, "best": best, "epoch": epoch + 1,
+                     "schedule": sched.state_dict() if sched is not None else None}
             atomic_write(checkpoint, lambda p, s=state: torch.save(s, p))
         if patience is not None and epoch - hist.best_epoch >= patience:
             hist.stopped_early = True
