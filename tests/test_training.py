@@ -124,6 +124,50 @@ def test_imdb_stacks_two_layers_as_the_authors_sentiment_model(model):
     assert count_parameters(net) > count_parameters(one)
 
 
+def test_adding_halves_the_rate_every_20000_steps_on_fresh_batches_as_the_author():
+    for budget in BUDGETS:
+        tasks = preset("table_6_8", budget).tasks
+        assert tasks["adding"].lr_halving_steps == 20_000 and tasks["adding"].fresh_batches
+        others = [s for t, s in tasks.items() if t != "adding"]
+        assert all(s.lr_halving_steps is None and not s.fresh_batches for s in others)
+    full = preset("table_6_8", "full").tasks["adding"]
+    assert sequence_tasks.adam_steps(full, full.n_train) == 35 * 781  # halves once, at 20,000
+
+
+def test_fresh_adding_batches_are_new_every_epoch_and_reproducible():
+    settings = {**TINY, "T": 12, "fresh_batches": True}
+    data = sequence_tasks.load("adding", settings, seed=0)
+    assert len(data.train[0]) == 0 and "fresh batches" in data.source
+    epoch0, again, epoch1 = (list(data.train_batches(e)) for e in (0, 0, 1))
+    assert len(epoch0) == 64 // 32 and epoch0[0][0].shape == (32, 12, 2)
+    for (x, y), (x2, y2) in zip(epoch0, again, strict=True):
+        assert torch.equal(x, x2) and torch.equal(y, y2)  # a resumed epoch draws the same
+    assert not torch.equal(epoch0[0][0], epoch1[0][0])  # every epoch draws anew
+    x, y = epoch0[0]
+    torch.testing.assert_close((x[..., 0] * x[..., 1]).sum(1, keepdim=True), y)
+    fixed = sequence_tasks.load("adding", {**TINY, "T": 12}, seed=0)  # the older reading
+    assert len(fixed.train[0]) == 64 and fixed.train_batches is None
+    assert torch.equal(fixed.val[0], data.val[0]) and torch.equal(fixed.test[1], data.test[1])
+    with pytest.raises(ValueError, match="only the adding problem"):
+        sequence_tasks.load("mnist", {**TINY, "fresh_batches": True})
+
+
+def test_adding_run_halves_its_rate_and_resumes_mid_schedule(tmp_path):
+    settings = sequence_tasks.TaskSettings.of(
+        {**TINY, "T": 12, "fresh_batches": True, "lr_halving_steps": 3, "epochs": 3})
+    straight = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
+                                     None, None, None)
+    assert straight["final_lr"] == pytest.approx(1e-3 * 0.5 ** (3 * 2 // 3))
+    ck = tmp_path / "fit.ckpt"
+    sequence_tasks._train("adding", "gru", 0, settings.replace(epochs=1), "cpu", "published",
+                          16, None, ck, None)  # "killed" after one epoch
+    resumed = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
+                                    None, ck, None)
+    timings = {"train_time_s", "test_time_s", "ms_per_sample"}
+    assert {k: v for k, v in resumed.items() if k not in timings} == pytest.approx(
+        {k: v for k, v in straight.items() if k not in timings})
+
+
 def test_language_model_refuses_a_non_causal_body():
     with pytest.raises(ValueError, match="not causal"):
         LanguageModel(50, 16, sequence_model("cglstm", 16, 16, variant="published"))

@@ -9,11 +9,14 @@ ignoring everything else. Always predicting 1 (the mean target) gives an MSE of 
 
 The thesis uses ``T = 1000`` with 100,000 / 50,000 / 50,000 train / validation / test
 examples; ``adding_splits`` makes those splits from one seed, each from its own stream.
+The author's code trains on batches drawn afresh at every step instead of a fixed training
+set; :func:`fresh_batches` draws them, reproducibly, one epoch at a time.
 """
 
 from __future__ import annotations
 
 import zlib
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -46,6 +49,17 @@ def make_adding(n: int, T: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     The same ``seed`` always gives the same arrays.
     """
     return _generate(n, T, np.random.default_rng(seed))
+
+
+def fresh_batches(batch_size: int, T: int, steps: int, seed: int, epoch: int
+                  ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """One epoch of training on fresh data: ``steps`` batches of ``batch_size`` new
+    examples each, as :func:`make_adding` shapes them. The same ``(seed, epoch)`` always
+    gives the same batches (so a resumed run sees what an uninterrupted one would), and its
+    stream is apart from :func:`make_adding`'s and :func:`adding_splits`' seeds."""
+    rng = np.random.default_rng([seed, epoch, zlib.crc32(b"fresh batches")])
+    for _ in range(steps):
+        yield _generate(batch_size, T, rng)
 
 
 def adding_splits(T: int = T_THESIS, seed: int = 0,

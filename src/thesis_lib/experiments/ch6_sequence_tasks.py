@@ -9,7 +9,10 @@ Each task turns into tensors plus a readout, a loss and a metric:
 | ``imdb`` | word ids | embedding, last step → 2 | accuracy (%) |
 | ``ptb`` | word ids (BPTT windows) | every step → vocabulary | perplexity |
 
-:func:`run` trains one model on one task for one seed and returns one result row. Which
+:func:`run` trains one model on one task for one seed and returns one result row. The
+adding problem trains as the author's code does: on batches drawn afresh at every step, with
+the learning rate halved every 20,000 steps (thesis §6.4.3); ``fresh_batches=False`` and
+``lr_halving_steps=None`` give the fixed training set at a constant rate instead. Which
 CGLSTM variant a row used is part of the row: classification reads only the last step, so
 the author's non-causal ``published`` layer is allowed there; the language model predicts at
 every step and gets the causal ``cell`` (a non-causal layer would read the next word).
@@ -27,6 +30,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
+from torch.optim.lr_scheduler import StepLR
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.models import (
@@ -38,7 +42,7 @@ from thesis_lib.models import (
     sequence_model,
 )
 from thesis_lib.settings import ExperimentSettings, per_budget
-from thesis_lib.training import AdamTraining, batches, evaluate, fit
+from thesis_lib.training import AdamTraining, EpochBatches, Schedule, batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
 #: How the thesis' tables name each task.
@@ -68,6 +72,11 @@ class TaskSettings(AdamTraining):
     """stacked layers of every model (the author's IMDB model has 2)"""
     clip_grad: float | None = None
     """gradient-norm clip (None: no clipping)"""
+    lr_halving_steps: int | None = None
+    """halve the learning rate after every this many Adam steps (None: a constant rate)"""
+    fresh_batches: bool = False
+    """adding problem: train on batches drawn afresh, n_train // batch_size an epoch
+    (False: one fixed set of n_train examples, reshuffled every epoch)"""
     T: int | None = None
     """adding problem: sequence length (the thesis: 1,000)"""
     max_len: int | None = None
@@ -83,6 +92,10 @@ THESIS_EPOCHS = {"mnist": 213, "fashion_mnist": 213, "imdb": 100, "adding": 35, 
 #: The author's sentiment model stacks two layers of every model (``SA_RecurrentModel``);
 #: the thesis gives no count. Every budget keeps it.
 IMDB_LAYERS = 2
+#: The adding problem's learning rate halves every 20,000 Adam steps (thesis §6.4.3 says
+#: "reduced"; the author's ``addingproblem/train.py`` halves it), at every budget. Below
+#: ``full`` a run is shorter than that, so its rate stays constant.
+ADDING_LR_HALVING_STEPS = 20_000
 
 TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
     # Every task in seconds, to show the pipeline runs. Not comparable.
@@ -91,7 +104,8 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
         "fashion_mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
         "imdb": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, max_len=32,
                              vocab=300, layers=IMDB_LAYERS),
-        "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20),
+        "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20,
+                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
         "ptb": TaskSettings(n_train=64, n_val=16, n_test=16, epochs=1, bptt=16, vocab=200),
     },
     # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
@@ -100,7 +114,8 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
         "fashion_mnist": TaskSettings(epochs=4),
         "imdb": TaskSettings(n_train=5000, n_val=1000, n_test=2000, epochs=3, max_len=100,
                              vocab=2000, layers=IMDB_LAYERS),
-        "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50),
+        "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50,
+                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
         "ptb": TaskSettings(n_train=3000, n_val=300, n_test=300, epochs=3, bptt=35,
                             vocab=2000),
     },
@@ -112,7 +127,8 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
                              epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000,
                              layers=IMDB_LAYERS),
         "adding": TaskSettings(n_train=100_000, n_val=50_000, n_test=50_000,
-                               epochs=THESIS_EPOCHS["adding"], T=1000),
+                               epochs=THESIS_EPOCHS["adding"], T=1000, fresh_batches=True,
+                               lr_halving_steps=ADDING_LR_HALVING_STEPS),
         "ptb": TaskSettings(epochs=THESIS_EPOCHS["ptb"], bptt=35, vocab=10_000),
     },
 }
@@ -155,6 +171,9 @@ class TaskData:
     test: Split
     source: str  # which data produced the row (real dataset or a labelled stand-in)
     vocab_size: int = 0
+    #: Training batches drawn afresh each epoch (the adding problem with ``fresh_batches``);
+    #: ``train`` is then empty. None: batches of ``train``, reshuffled every epoch.
+    train_batches: EpochBatches | None = None
 
 
 def _take(x: np.ndarray, y: np.ndarray, n: int | None) -> Split:
@@ -173,11 +192,16 @@ def windows(ids: np.ndarray, bptt: int, n: int | None = None) -> Split:
 
 def load(task: str, settings: TaskSettings | Mapping[str, Any], seed: int = 0,
          root: Path | None = None) -> TaskData:
-    """The task's train/val/test tensors at the sizes ``settings`` asks for."""
+    """The task's train/val/test tensors at the sizes ``settings`` asks for (the adding
+    problem with ``fresh_batches``: an empty ``train``, and ``train_batches`` that draw
+    each epoch's batches afresh; its validation and test sets are the fixed reading's)."""
     from thesis_lib.data import adding, imdb, mnist, ptb
 
     settings = TaskSettings.of(settings)
     n_tr, n_va, n_te = settings.n_train, settings.n_val, settings.n_test
+    if settings.fresh_batches and task != "adding":
+        raise ValueError(f"fresh_batches: only the adding problem draws its training batches "
+                         f"afresh, not {task!r}")
     if task in ("mnist", "fashion_mnist"):
         splits = [mnist.load(task, s, root) for s in ("train", "val", "test")]
         return TaskData(*(_take(x, y, n) for (x, y), n in zip(splits, (n_tr, n_va, n_te),
@@ -185,9 +209,15 @@ def load(task: str, settings: TaskSettings | Mapping[str, Any], seed: int = 0,
                         source=f"{TASK_DISPLAY[task]} (IDX files)")
     if task == "adding":
         T = settings["T"]
-        parts = [adding.make_adding(n, T, seed=1000 * seed + i)
-                 for i, n in enumerate((n_tr, n_va, n_te))]
-        return TaskData(*(_take(x, y.reshape(-1, 1), None) for x, y in parts),
+        val, test = (_take(x, y.reshape(-1, 1), None) for x, y in
+                     (adding.make_adding(n, T, seed=1000 * seed + i)
+                      for i, n in ((1, n_va), (2, n_te))))
+        if settings.fresh_batches:
+            return TaskData((torch.zeros(0, T, 2), torch.zeros(0, 1)), val, test,
+                            source=f"adding problem, T={T}, fresh batches",
+                            train_batches=_fresh_adding(settings, seed))
+        x, y = adding.make_adding(n_tr, T, seed=1000 * seed)
+        return TaskData(_take(x, y.reshape(-1, 1), None), val, test,
                         source=f"adding problem, T={T}")
     sizes = {"train": n_tr, "val": n_va, "test": n_te}
     if task == "imdb":
@@ -206,6 +236,37 @@ def load(task: str, settings: TaskSettings | Mapping[str, Any], seed: int = 0,
                               strict=True)),
                         source=source, vocab_size=corpus.vocab_size)
     raise ValueError(f"unknown task {task!r}; valid: {', '.join(TASKS)}")
+
+
+def _fresh_adding(s: TaskSettings, seed: int) -> EpochBatches:
+    """Adding-problem training batches drawn afresh: ``n_train // batch_size`` an epoch."""
+    from thesis_lib.data import adding
+
+    steps = (s.n_train or 0) // s.batch_size
+    if steps < 1:
+        raise ValueError(f"fresh_batches: n_train (examples an epoch draws) must be at least "
+                         f"batch_size={s.batch_size}, got {s.n_train}")
+
+    def draw(epoch: int):
+        for x, y in adding.fresh_batches(s.batch_size, s["T"], steps, seed, epoch):
+            yield torch.from_numpy(x), torch.from_numpy(y).reshape(-1, 1)
+    return draw
+
+
+def adam_steps(settings: TaskSettings | Mapping[str, Any], n_train: int) -> int:
+    """Adam steps a run of ``settings`` takes at most, over ``n_train`` training examples
+    (fresh batches: ``n_train // batch_size`` an epoch; a fixed set: its batches, the last
+    one partial)."""
+    s = TaskSettings.of(settings)
+    per_epoch = (n_train // s.batch_size if s.fresh_batches
+                 else math.ceil(n_train / s.batch_size))
+    return s.epochs * per_epoch
+
+
+def lr_schedule(settings: TaskSettings) -> Schedule | None:
+    """The run's learning-rate schedule: halved every ``lr_halving_steps`` steps, or none."""
+    k = settings.lr_halving_steps
+    return None if k is None else (lambda opt: StepLR(opt, step_size=k, gamma=0.5))
 
 
 def build(task: str, model: str, data: TaskData, hidden: int, variant: str,
@@ -277,13 +338,16 @@ def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str
     gen_seed, bs = 10_000 + seed, settings.batch_size
 
     def train(epoch: int):
+        if data.train_batches is not None:
+            return data.train_batches(epoch)
         g = torch.Generator().manual_seed(gen_seed * 1000 + epoch)
         return batches(*data.train, bs, shuffle=True, generator=g)
 
     hist = fit(net, train, lambda: batches(*data.val, 512), loss_fn, metric,
                epochs=settings.epochs, lr=settings.lr, higher_is_better=higher,
                patience=settings.patience, device=device, checkpoint=checkpoint,
-               clip_grad=settings.clip_grad, progress=progress)
+               clip_grad=settings.clip_grad, schedule=lr_schedule(settings),
+               progress=progress)
     _, test_metric, test_seconds = evaluate(net, lambda: batches(*data.test, 512), loss_fn,
                                             metric, device)
     val_metric = hist.val_metric[hist.best_epoch]
@@ -298,5 +362,5 @@ def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str
         "best_epoch": hist.best_epoch + 1, "train_time_s": hist.train_seconds,
         "test_time_s": test_seconds, "ms_per_sample": 1e3 * test_seconds / n_test,
         METRIC[task]: test_metric,
-        "val_metric": val_metric,
+        "val_metric": val_metric, "final_lr": hist.lr[-1],
     }
