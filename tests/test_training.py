@@ -168,6 +168,24 @@ def test_adding_run_halves_its_rate_and_resumes_mid_schedule(tmp_path):
         {k: v for k, v in straight.items() if k not in timings})
 
 
+def test_table_6_2_differences_say_truly_whether_the_full_presets_follow_the_code():
+    from thesis_lib.workbook import thesis
+
+    full = preset("table_6_8", "full").tasks
+    fields = set(sequence_tasks.TaskSettings.__dataclass_fields__)
+    printed = thesis.load("table_6_2").set_index("task")
+    name = {**sequence_tasks.TASK_DISPLAY, "ptb": "Language Modeling"}
+    column = {v: k for k, v in sequence_tasks.TABLE_6_2_FIELDS.items()}
+    seen = set()
+    for d in sequence_tasks.TABLE_6_2_DIFFERENCES:
+        assert d.task in sequence_tasks.TASKS and d.setting in fields and d.script and d.why
+        assert (d.task, d.setting) not in seen
+        seen.add((d.task, d.setting))
+        assert d.why.startswith("followed") == (full[d.task][d.setting] == d.author), d
+        if d.setting in column:  # a Table 6.2 setting: listed because the code differs
+            assert float(printed.loc[name[d.task], column[d.setting]]) != d.author
+
+
 def test_language_model_refuses_a_non_causal_body():
     with pytest.raises(ValueError, match="not causal"):
         LanguageModel(50, 16, sequence_model("cglstm", 16, 16, variant="published"))

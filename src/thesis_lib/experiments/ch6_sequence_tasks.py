@@ -136,6 +136,65 @@ TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
 _SEEDS = {"smoke": 1, "small": 3, "full": 5}
 
 
+@dataclass(frozen=True)
+class CodeDifference:
+    """One setting of a Table 6.2 task as the author's scripts have it, where they differ
+    from the thesis' table or set what the table does not list."""
+
+    task: str
+    """the task (a key of TASKS)"""
+    setting: str
+    """the TaskSettings field it corresponds to"""
+    author: Any
+    """its value in the author's script"""
+    script: str
+    """where: a path in the author's CosineGatedLSTM repository"""
+    why: str
+    """whether the workbook's presets follow it, and why"""
+
+
+#: Table 6.2's columns as :class:`TaskSettings` fields.
+TABLE_6_2_FIELDS = {"hidden_size": "hidden", "epochs": "epochs", "batch_size": "batch_size",
+                    "learning_rate": "lr"}
+_ADDING_PY = "addingproblem/train.py"
+_IMDB_PY = "sentiment analysis experiment on the IMDB movie reviews dataset/train.py"
+_PTB_PY = "The word-level language modeling on the Penn Treebank corpus/train.py"
+_PTB_WHY = ("not followed: the author's language model predicts one token from the one "
+            "before it (a bigram task, embedding 200, dropout 0.5); the workbook trains a "
+            "word-level model over BPTT windows with Table 6.2's settings")
+#: Every setting of the chapter-6 tasks where the author's scripts differ from Table 6.2 or
+#: set something the table leaves out (checked against the repository's latest commit).
+#: Where a task's Table 6.2 setting is not here, the author's script has the table's value.
+TABLE_6_2_DIFFERENCES: tuple[CodeDifference, ...] = (
+    CodeDifference("ptb", "hidden", 650, _PTB_PY, _PTB_WHY),
+    CodeDifference("ptb", "epochs", 65, _PTB_PY, _PTB_WHY),
+    CodeDifference("ptb", "batch_size", 20, _PTB_PY, _PTB_WHY),
+    CodeDifference("ptb", "bptt", 1, _PTB_PY,
+                   "not followed: a language model needs more context than the last token, "
+                   "so the workbook reads BPTT windows"),
+    CodeDifference("ptb", "layers", "1 (the Transformer: 2)", "model.py (LanguageModel)",
+                   "not followed: the workbook gives every model one layer here"),
+    CodeDifference("ptb", "lr_halving_steps",
+                   "ReduceLROnPlateau: x0.9 after 20 epochs without a better validation loss",
+                   _PTB_PY, "not followed: the workbook keeps Table 6.2's constant rate"),
+    CodeDifference("imdb", "layers", IMDB_LAYERS, "model.py (SA_RecurrentModel)",
+                   "followed; the thesis gives no count"),
+    CodeDifference("imdb", "clip_grad", 1.0, _IMDB_PY,
+                   "not followed yet: the thesis does not mention clipping"),
+    CodeDifference("imdb", "vocab", "every word of the corpus", _IMDB_PY,
+                   "not followed: the workbook caps the vocabulary (rarer words share one "
+                   "id); the thesis gives no size"),
+    CodeDifference("imdb", "max_len", "the 95th percentile of the review lengths", _IMDB_PY,
+                   "not followed: the workbook fixes the length; the thesis gives none"),
+    CodeDifference("adding", "lr_halving_steps", ADDING_LR_HALVING_STEPS, _ADDING_PY,
+                   "followed (thesis §6.4.3: the rate is reduced every 20,000 steps)"),
+    CodeDifference("adding", "fresh_batches", True, _ADDING_PY,
+                   "followed for training; the author also draws the validation and test "
+                   "sets afresh every epoch and reports the mean test MAE over the epochs, "
+                   "where the workbook keeps them fixed and tests its best epoch"),
+)
+
+
 @dataclass(frozen=True, kw_only=True)
 class BenchmarkSettings(ExperimentSettings):
     """Table 6.8: every model on every task."""
