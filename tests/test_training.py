@@ -9,7 +9,8 @@ import torch
 import torch.nn.functional as F
 
 from thesis_lib.experiments import ch6_sequence_tasks as sequence_tasks
-from thesis_lib.models import LanguageModel, sequence_model
+from thesis_lib.models import MODEL_NAMES, LanguageModel, count_parameters, sequence_model
+from thesis_lib.settings import BUDGETS
 from thesis_lib.training import batches, evaluate, fit
 from thesis_lib.workbook.budgets import preset
 
@@ -21,13 +22,13 @@ def _problem(seed=0):
     return x, y
 
 
-def _fit(model, x, y, epochs, checkpoint=None, patience=None):
+def _fit(model, x, y, epochs, checkpoint=None, patience=None, schedule=None):
     def train(epoch):
         return batches(x, y, 32, shuffle=True, generator=torch.Generator().manual_seed(epoch))
 
     acc = lambda out, t: (out.argmax(-1) == t).float().mean() * 100  # noqa: E731
     return fit(model, train, lambda: batches(x, y, 64), F.cross_entropy, acc, epochs=epochs,
-               lr=1e-2, checkpoint=checkpoint, patience=patience)
+               lr=1e-2, checkpoint=checkpoint, patience=patience, schedule=schedule)
 
 
 def _model(seed=0):
@@ -57,6 +58,22 @@ def test_resume_from_checkpoint_equals_an_uninterrupted_run(tmp_path):
     h2 = _fit(_model(seed=5), x, y, epochs=6, checkpoint=ck)  # resumes, whatever the init
     assert h2.train_loss == pytest.approx(h1.train_loss, rel=1e-5)
     assert h2.best_epoch == h1.best_epoch
+
+
+def _halve_every_3(opt):
+    return torch.optim.lr_scheduler.StepLR(opt, step_size=3, gamma=0.5)
+
+
+def test_a_schedule_steps_every_batch_and_resumes_with_the_optimiser(tmp_path):
+    x, y = _problem()  # 256 examples in batches of 32: 8 Adam steps an epoch
+    straight = _model()
+    h1 = _fit(straight, x, y, epochs=4, schedule=_halve_every_3)
+    assert h1.lr == pytest.approx([1e-2 * 0.5 ** (8 * (e + 1) // 3) for e in range(4)])
+    ck = tmp_path / "ck.pt"
+    _fit(_model(), x, y, epochs=2, checkpoint=ck, schedule=_halve_every_3)  # "killed"
+    h2 = _fit(_model(seed=5), x, y, epochs=4, checkpoint=ck, schedule=_halve_every_3)
+    assert h2.lr == pytest.approx(h1.lr)  # the schedule's place was restored, not restarted
+    assert h2.train_loss == pytest.approx(h1.train_loss, rel=1e-5)
 
 
 def test_early_stopping_and_nan_loss():
@@ -89,6 +106,84 @@ def test_tasks_run_end_to_end(task, extra, model):
         assert "stand-in" in row["data"]
     if model == "cglstm":
         assert row["variant"] == ("cell" if task == "ptb" else "published")
+
+
+@pytest.mark.parametrize("model", MODEL_NAMES)
+def test_imdb_stacks_two_layers_as_the_authors_sentiment_model(model):
+    assert {preset("table_6_8", b).tasks["imdb"].layers for b in BUDGETS} == {2}
+    assert {s.layers for t, s in preset("table_6_8", "full").tasks.items() if t != "imdb"} == {1}
+    data = sequence_tasks.load("imdb", {**TINY, "max_len": 20, "vocab": 100})
+    net = sequence_tasks.build("imdb", model, data, 16, "published", layers=2)
+    rnns = [m for m in net.modules() if isinstance(m, torch.nn.LSTM | torch.nn.GRU)]
+    if model == "transformer":
+        assert len(net.net.body.layers) == 2 and not rnns
+    else:
+        assert [m.num_layers for m in rnns] == [2]
+    assert net(data.train[0][:3]).shape == (3, 2)
+    one = sequence_tasks.build("imdb", model, data, 16, "published")
+    assert count_parameters(net) > count_parameters(one)
+
+
+def test_adding_halves_the_rate_every_20000_steps_on_fresh_batches_as_the_author():
+    for budget in BUDGETS:
+        tasks = preset("table_6_8", budget).tasks
+        assert tasks["adding"].lr_halving_steps == 20_000 and tasks["adding"].fresh_batches
+        others = [s for t, s in tasks.items() if t != "adding"]
+        assert all(s.lr_halving_steps is None and not s.fresh_batches for s in others)
+    full = preset("table_6_8", "full").tasks["adding"]
+    assert sequence_tasks.adam_steps(full, full.n_train) == 35 * 781  # halves once, at 20,000
+
+
+def test_fresh_adding_batches_are_new_every_epoch_and_reproducible():
+    settings = {**TINY, "T": 12, "fresh_batches": True}
+    data = sequence_tasks.load("adding", settings, seed=0)
+    assert len(data.train[0]) == 0 and "fresh batches" in data.source
+    epoch0, again, epoch1 = (list(data.train_batches(e)) for e in (0, 0, 1))
+    assert len(epoch0) == 64 // 32 and epoch0[0][0].shape == (32, 12, 2)
+    for (x, y), (x2, y2) in zip(epoch0, again, strict=True):
+        assert torch.equal(x, x2) and torch.equal(y, y2)  # a resumed epoch draws the same
+    assert not torch.equal(epoch0[0][0], epoch1[0][0])  # every epoch draws anew
+    x, y = epoch0[0]
+    torch.testing.assert_close((x[..., 0] * x[..., 1]).sum(1, keepdim=True), y)
+    fixed = sequence_tasks.load("adding", {**TINY, "T": 12}, seed=0)  # the older reading
+    assert len(fixed.train[0]) == 64 and fixed.train_batches is None
+    assert torch.equal(fixed.val[0], data.val[0]) and torch.equal(fixed.test[1], data.test[1])
+    with pytest.raises(ValueError, match="only the adding problem"):
+        sequence_tasks.load("mnist", {**TINY, "fresh_batches": True})
+
+
+def test_adding_run_halves_its_rate_and_resumes_mid_schedule(tmp_path):
+    settings = sequence_tasks.TaskSettings.of(
+        {**TINY, "T": 12, "fresh_batches": True, "lr_halving_steps": 3, "epochs": 3})
+    straight = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
+                                     None, None, None)
+    assert straight["final_lr"] == pytest.approx(1e-3 * 0.5 ** (3 * 2 // 3))
+    ck = tmp_path / "fit.ckpt"
+    sequence_tasks._train("adding", "gru", 0, settings.replace(epochs=1), "cpu", "published",
+                          16, None, ck, None)  # "killed" after one epoch
+    resumed = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
+                                    None, ck, None)
+    timings = {"train_time_s", "test_time_s", "ms_per_sample"}
+    assert {k: v for k, v in resumed.items() if k not in timings} == pytest.approx(
+        {k: v for k, v in straight.items() if k not in timings})
+
+
+def test_table_6_2_differences_say_truly_whether_the_full_presets_follow_the_code():
+    from thesis_lib.workbook import thesis
+
+    full = preset("table_6_8", "full").tasks
+    fields = set(sequence_tasks.TaskSettings.__dataclass_fields__)
+    printed = thesis.load("table_6_2").set_index("task")
+    name = {**sequence_tasks.TASK_DISPLAY, "ptb": "Language Modeling"}
+    column = {v: k for k, v in sequence_tasks.TABLE_6_2_FIELDS.items()}
+    seen = set()
+    for d in sequence_tasks.TABLE_6_2_DIFFERENCES:
+        assert d.task in sequence_tasks.TASKS and d.setting in fields and d.script and d.why
+        assert (d.task, d.setting) not in seen
+        seen.add((d.task, d.setting))
+        assert d.why.startswith("followed") == (full[d.task][d.setting] == d.author), d
+        if d.setting in column:  # a Table 6.2 setting: listed because the code differs
+            assert float(printed.loc[name[d.task], column[d.setting]]) != d.author
 
 
 def test_language_model_refuses_a_non_causal_body():
