@@ -195,14 +195,26 @@ class SocNavConfig:
 #: observations (26-D in the world frame), 25 discrete actions in its discrete variant.
 LITE = SocNavConfig()
 
-#: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
-#: discrete actions (left, right, forward, stop) with 0.14 m advance and 0.3876 rad turns,
-#: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
-#: discomfort within 1 m, factor 0.01). Where a field offers the author's LiteSocNavGym
-#: reading or our first one (see :class:`SocNavConfig`), it keeps ours.
+#: SocNavGym-v1 (chapters 2, 5, 6), as the env the author's chapter-5 code ran
+#: (github:robocomp/gsoc22-socnavenv at 4d2cdb5 with ``env_timestep_1.yaml``): a 10 × 10 m
+#: room, dt 1 s, 3 humans, four discrete actions (left, right, forward, stop) with 0.14 m
+#: advance and 0.3876 rad turns, the chapter-5 reward (goal +1; collision, out of map,
+#: timeout −1; alive −0.0005; discomfort within 1 m, factor 0.01). Where we first read
+#: that env differently, the old reading is another value of the same field:
+#:
+#: ===========  ==========================================  =====================
+#: field        default (the author's)                      option (our first)
+#: ===========  ==========================================  =====================
+#: goal_radius  0.8: the robot's radius 0.3 + the goal's 0.5  0.5
+#: max_steps    201: the timeout after step 201 (``ticks >   200
+#:              episode_length`` with episode_length 200)
+#: ===========  ==========================================  =====================
+#:
+#: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
+#: ours here.
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, min_start_goal=2.0,
-    object_spawn="inset", robot_radius=0.3, goal_radius=0.5, action="discrete",
+    half_size=5.0, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
+    object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
     discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
     max_humans=3, human_radius=0.3, human_speed=0.3, human_model="random",
     human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
