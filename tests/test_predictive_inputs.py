@@ -94,7 +94,7 @@ def test_bad_inputs_are_refused(wm):
 
 
 def test_fit_trains_a_world_model_whose_latent_step_beats_persistence(tmp_path):
-    data = load(RolloutSpec(config=SOCNAV_V1.as_dict(), episodes=12, seed=0), tmp_path)
+    data = load(RolloutSpec(config=SOCNAV_V1.as_dict(), episodes=24, seed=0), tmp_path)
     wm = fit(data, vae_settings={"epochs": 4},
              lstm_settings={"epochs": 40, "lr": 3e-3, "hidden": 64}, checkpoint_dir=tmp_path)
     _, test = data.split()

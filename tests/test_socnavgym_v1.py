@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
@@ -42,3 +43,65 @@ def test_the_episode_is_truncated_after_step_201(max_steps, last):
     for t in range(1, last + 1):
         _, _, terminated, truncated, _ = env.step(STOP)
         assert not terminated and truncated is (t == last)
+
+
+def _one_human(**overrides) -> SocNavEnv:
+    """One ORCA human at the origin walking along +x, the robot far away."""
+    env = _env(n_humans=(1, 1), human_model="orca", **overrides)
+    env.place(robot=[-4.0, -4.0], theta=0.0, goal=[-4.0, 4.0], humans=[[0.0, 0.0]],
+              headings=[0.0], human_goals=[[3.0, 0.0]])
+    return env
+
+
+def test_a_human_is_0_36_m_in_radius():
+    assert SOCNAV_V1.human_radius == 0.36  # the author's diameter 0.72
+
+
+@pytest.mark.parametrize("model", ["orca", "sfm", "random"])
+def test_humans_advance_at_most_0_14_m_per_step(model):
+    env = SocNavEnv(replace(SOCNAV_V1, human_model=model))
+    steps = []
+    for seed in range(3):
+        env.reset(seed=seed)
+        for _ in range(60):
+            before = env.P.copy()
+            _, _, terminated, truncated, _ = env.step(STOP)
+            steps.append(np.hypot(*(env.P - before).T))
+            if terminated or truncated:
+                break
+    steps = np.concatenate(steps)
+    assert steps.max() <= 0.14 + 1e-6 and steps.max() > 0.1  # RVO2 works in float32
+
+
+@pytest.mark.parametrize(("threshold", "moves"), [(SOCNAV_V1.human_speed_threshold, False),
+                                                  (0.0, True)])
+def test_a_human_slower_than_0_05_stays_put(threshold, moves):
+    env = _one_human(human_speed=0.04, human_speed_threshold=threshold)
+    env.step(STOP)
+    assert bool(env.P[0, 0] > 0.03) is moves and bool(np.all(env.V == 0)) is not moves
+
+
+def test_humans_start_at_a_random_speed_up_to_0_14():
+    speeds = []
+    for seed in range(10):
+        env = SocNavEnv(SOCNAV_V1)
+        env.reset(seed=seed)
+        np.testing.assert_allclose(np.arctan2(env.V[:, 1], env.V[:, 0]), env.H, atol=1e-9)
+        speeds.append(np.hypot(*env.V.T))
+    speeds = np.concatenate(speeds)
+    assert speeds.min() > 0 and speeds.max() <= 0.14 and speeds.std() > 0.02
+    env = _env(human_initial_speed="zero")
+    assert np.all(env.V == 0)
+
+
+@pytest.mark.parametrize(("goal_x", "radius", "new_goal"), [
+    (0.74, SOCNAV_V1.human_goal_radius, True),  # 0.60 m left after the step: within 0.61
+    (0.76, SOCNAV_V1.human_goal_radius, False),  # 0.62 m left
+    (0.74, 0.5, False),  # our first reading: within 0.5
+])
+def test_a_human_takes_a_new_goal_within_0_61_m(goal_x, radius, new_goal):
+    env = _one_human(human_goal_radius=radius)
+    env.place(human_goals=[[goal_x, 0.0]])
+    env.step(STOP)
+    assert env.P[0, 0] == pytest.approx(0.14)
+    assert bool(not np.allclose(env.G[0], [goal_x, 0.0])) is new_goal

@@ -88,6 +88,15 @@ class SocNavConfig:
     human_model: str = "linear"
     humans_see_robot: bool = False
     human_goal_radius: float = 0.5  # a human gets a new goal once this close
+    #: SFM: the fastest a human walks, as a multiple of human_speed: 1.3 (ours); the
+    #: author's SocNavGym-v1 caps every human at human_speed (1.0)
+    sfm_speed_cap: float = 1.3
+    #: m/s below which a human's step is dropped (it stays put, velocity 0): 0, never
+    #: (ours); the author's SocNavGym-v1 has 0.05
+    human_speed_threshold: float = 0.0
+    #: the humans' velocity at reset: "zero" (ours) or "uniform", a speed drawn from
+    #: U(0, human_speed) along each human's heading (the author's SocNavGym-v1)
+    human_initial_speed: str = "zero"
     human_repulsion: float = 0.4  # linear model: push-away range from other humans
     table_repulsion: float = 0.65  # linear model: push-away range from tables
     human_turn_max: float = math.pi / 2  # rad/s, linear model
@@ -147,7 +156,8 @@ class SocNavConfig:
                               ("object_spawn", ("inside", "inset")),
                               ("table_collision", ("box", "contact")),
                               ("human_update", ("sequential", "simultaneous")),
-                              ("metric_variant", ("thesis", "author"))):
+                              ("metric_variant", ("thesis", "author")),
+                              ("human_initial_speed", ("zero", "uniform"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.max_steps < 1:
@@ -208,6 +218,16 @@ LITE = SocNavConfig()
 #: goal_radius  0.8: the robot's radius 0.3 + the goal's 0.5  0.5
 #: max_steps    201: the timeout after step 201 (``ticks >   200
 #:              episode_length`` with episode_length 200)
+#: human_radius 0.36 (the author's diameter 0.72): a human        0.3
+#:              collision under 0.66 m between centres
+#: human_speed  0.14 m per step for ORCA and SFM alike         0.3, SFM up to 0.39
+#:              (sfm_speed_cap 1.0)                         (sfm_speed_cap 1.3)
+#: human_speed\_ 0.05: a slower step is dropped                0
+#: threshold
+#: human_\      "uniform": U(0, 0.14) along the heading        "zero"
+#: initial_speed
+#: human_goal\_ 0.61: the human's radius + its goal's 0.25     0.5
+#: radius
 #: ===========  ==========================================  =====================
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
@@ -216,7 +236,9 @@ SOCNAV_V1 = SocNavConfig(
     half_size=5.0, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
     discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
-    max_humans=3, human_radius=0.3, human_speed=0.3, human_model="random",
+    max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
+    human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
+    human_model="random",
     human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
     discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,

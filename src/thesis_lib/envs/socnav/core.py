@@ -111,6 +111,9 @@ class SocNavEnv(gym.Env):
                           ).reshape(-1, 2)
         self.H = rng.uniform(-np.pi, np.pi, size=n)
         self.V = np.zeros((n, 2))
+        if c.human_initial_speed == "uniform":
+            self.V = (rng.uniform(0.0, c.human_speed, size=n)[:, None]
+                      * np.stack([np.cos(self.H), np.sin(self.H)], axis=1))
         if c.human_model == "random":
             self.models = np.where(rng.random(n) < 0.5, "orca", "sfm")
         else:
@@ -201,6 +204,7 @@ class SocNavEnv(gym.Env):
         if not len(self.P):
             return
         others = self.robot[None] if c.humans_see_robot else None
+        before = self.P
         if self._single == "linear":  # one model for everyone: no masks to apply
             step = hm.linear_step_in_turn if c.human_update == "sequential" else hm.linear_step
             self.P, self.H, self.V = step(self.P, self.H, self.G, self._bounds, c, others)
@@ -209,6 +213,9 @@ class SocNavEnv(gym.Env):
                                                  others)
         else:
             self._move_mixed(robot_speed, others)
+        if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
+            slow = hm.norm(self.V) < c.human_speed_threshold
+            self.P[slow], self.V[slow] = before[slow], 0.0
         arrived = hm.norm(self.G - self.P) < c.human_goal_radius
         if arrived.any():
             for i in np.flatnonzero(arrived):

@@ -132,7 +132,8 @@ SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
 def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
              substep: float = 0.1):
     """Social force: ``dv/dt = (v0 e - v)/τ + Σ A exp((r_ij - d_ij)/B) n_ij`` plus the
-    same from walls and boxes, integrated in ``substep`` seconds; speed ≤ 1.3 v0."""
+    same from walls and boxes, integrated in ``substep`` seconds; speed ≤ ``sfm_speed_cap``
+    · v0."""
     n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
     h = cfg.dt / n_sub
     v0, r = cfg.human_speed, cfg.human_radius
@@ -154,7 +155,7 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
             f = f + (q * (SFM_A_WALL * np.exp((r - d) / SFM_B_WALL) / d)[..., None]).sum(1)
         V = V + f * h
         speed = norm(V)[:, None]
-        V = V * np.minimum(1.0, 1.3 * v0 / np.maximum(speed, 1e-9))
+        V = V * np.minimum(1.0, cfg.sfm_speed_cap * v0 / np.maximum(speed, 1e-9))
         P = P + V * h
     return P, np.arctan2(V[:, 1], V[:, 0]), V
 
