@@ -170,7 +170,7 @@ def test_lite_reward_order_and_values():
     assert reward(LITE, None, np.array([0.9])) == pytest.approx(-0.003)
     v1 = SOCNAV_V1
     assert reward(v1, "timeout", d) == -1.0
-    assert reward(v1, None, d) == pytest.approx(-0.0005 + 0.01 * (0.2 - 1.0))
+    assert reward(v1, None, d) == pytest.approx(-0.0005 + 0.01 * (0.2 - 0.9999))
     simple = replace(v1, reward="simple")
     assert reward(simple, None, d) == 0.0 and reward(simple, "success", d) == 1.0
 

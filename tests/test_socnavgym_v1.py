@@ -105,3 +105,30 @@ def test_a_human_takes_a_new_goal_within_0_61_m(goal_x, radius, new_goal):
     env.step(STOP)
     assert env.P[0, 0] == pytest.approx(0.14)
     assert bool(not np.allclose(env.G[0], [goal_x, 0.0])) is new_goal
+
+
+def _reward_beside(centres: float, **overrides) -> float:
+    """The step's reward with the robot stopped and one human ``centres`` m ahead of it,
+    walking straight at it (ORCA, 0.14 m per step)."""
+    env = _env(n_humans=(1, 1), human_model="orca", **overrides)
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[-4.0, 4.0], humans=[[centres, 0.0]],
+              headings=[np.pi], human_goals=[[-4.0, 0.0]])
+    _, r, terminated, truncated, _ = env.step(STOP)
+    assert not (terminated or truncated)
+    return r
+
+
+def test_alive_reward_only_with_a_human_in_the_discomfort_distance():
+    far = _reward_beside(3.0)  # a surface distance over 2 m after the step
+    assert far == 0.0
+    assert _reward_beside(3.0, alive_in_discomfort_only=False) == -0.0005
+    near = 0.66 + 0.5 + 0.14  # 0.5 m surface distance after the step, 0.36 m swept
+    assert _reward_beside(near, discomfort_measure="current") == pytest.approx(
+        -0.0005 + 0.01 * (0.5 - 0.9999))
+
+
+def test_discomfort_is_measured_to_the_segment_the_human_sweeps_next():
+    centres = 0.66 + 1.07 + 0.14  # 1.07 m surface distance after the step, 0.93 m swept
+    assert _reward_beside(centres, discomfort_measure="current") == 0.0
+    assert _reward_beside(centres) == pytest.approx(-0.0005 + 0.01 * (0.93 - 0.9999),
+                                                    abs=1e-6)

@@ -119,6 +119,15 @@ class SocNavConfig:
     table_collision: str = "box"
     table_margin: float = 0.65  # "box": the author's robot radius 0.15 + margin 0.5
     discomfort_distance: float = 0.5
+    #: how far a human is for the reward's discomfort term: "current", its surface
+    #: distance now (ours); "swept" (the author's SocNavGym-v1), the surface distance to
+    #: the segment it sweeps, relative to the robot, over the next step under the
+    #: commanded (v, ω)
+    discomfort_measure: str = "current"
+    #: "lite"/"ch5" rewards: True gives alive_reward only on steps with a human inside
+    #: discomfort_distance and 0 on the others (the author's SocNavGym-v1); False, on
+    #: every step (ours)
+    alive_in_discomfort_only: bool = False
     discomfort_factor: float = 0.005
     alive_reward: float = -0.003
     goal_reward: float = 1.0
@@ -157,7 +166,8 @@ class SocNavConfig:
                               ("table_collision", ("box", "contact")),
                               ("human_update", ("sequential", "simultaneous")),
                               ("metric_variant", ("thesis", "author")),
-                              ("human_initial_speed", ("zero", "uniform"))):
+                              ("human_initial_speed", ("zero", "uniform")),
+                              ("discomfort_measure", ("current", "swept"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.max_steps < 1:
@@ -228,6 +238,13 @@ LITE = SocNavConfig()
 #: initial_speed
 #: human_goal\_ 0.61: the human's radius + its goal's 0.25     0.5
 #: radius
+#: discomfort\_ "swept": to the segment the human sweeps over    "current"
+#: measure      the next step
+#: alive_in\_   True: −0.0005 only on steps with a human       False: every step
+#: discomfort\_ inside the discomfort distance, else 0
+#: only
+#: discomfort\_ 0.9999 m (``env_timestep_1.yaml``)              1.0
+#: distance
 #: ===========  ==========================================  =====================
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
@@ -240,6 +257,7 @@ SOCNAV_V1 = SocNavConfig(
     human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
     human_model="random",
     human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
-    discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
+    discomfort_distance=0.9999, discomfort_measure="swept", alive_in_discomfort_only=True,
+    discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

@@ -191,7 +191,8 @@ class SocNavEnv(gym.Env):
         outcome = self._outcome(d_h)
         (gx, gy), (x, y) = self.goal, self.robot
         progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
-        r = reward(c, outcome, d_h, progress)
+        d_r = self._swept_distances(v, w) if c.discomfort_measure == "swept" else d_h
+        r = reward(c, outcome, d_r, progress)
         self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
         info: dict[str, Any] = {"outcome": outcome}
         if outcome is not None:
@@ -246,6 +247,17 @@ class SocNavEnv(gym.Env):
         """Surface distances robot–human (centre distance minus both radii)."""
         c = self.cfg
         return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
+
+    def _swept_distances(self, v: float, w: float) -> np.ndarray:
+        """Surface distances robot–human to the segment each human sweeps, relative to
+        the robot, in the next ``dt``: the human at its velocity, the robot at ``v`` along
+        its heading turned by ``w · dt`` (the author's SocNavGym-v1 reward)."""
+        c = self.cfg
+        heading = self.theta + w * c.dt
+        p = self.P - self.robot
+        d = (self.V - v * np.array([math.cos(heading), math.sin(heading)])) * c.dt
+        t = np.clip(-(p * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+        return hm.norm(p + t[:, None] * d) - c.robot_radius - c.human_radius
 
     def _hits_object(self) -> bool:
         """Whether the robot collides with an object, by ``table_collision``."""

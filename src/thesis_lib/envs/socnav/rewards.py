@@ -4,7 +4,9 @@
   −0.3; otherwise −0.003 per step plus ``0.005 · (d_min − 0.5)`` when the nearest human's
   surface distance ``d_min`` is under 0.5 m. The constants live in the config.
 - ``ch5`` (chapter 5): goal +1; collision, out of map and timeout −1; −0.0005 per step;
-  ``0.01 · (d_min − 1.0)`` when ``d_min`` is under 1 m.
+  ``0.01 · (d_min − 1.0)`` when ``d_min`` is under 1 m. SocNavGym-v1 gives the −0.0005
+  only on steps with ``d_min`` under its 0.9999 m (``alive_in_discomfort_only``), and
+  measures ``d_min`` to the segment each human sweeps next (``discomfort_measure``).
 - ``simple`` (§2.5): +1 at the goal, −1 for a collision or leaving the map, 0 otherwise.
 - ``discomfort``: the chapter-5 terminal values, a per-step discomfort cost summed over
   every human within ``discomfort_distance``, and a progress term
@@ -40,5 +42,5 @@ def reward(c: SocNavConfig, outcome: str | None, d_humans: np.ndarray,
         return float(r - cost + c.progress_factor * progress)
     d_min = float(d_humans.min()) if len(d_humans) else np.inf
     if d_min < dd:
-        r += c.discomfort_factor * (d_min - dd)
-    return float(r)
+        return float(r + c.discomfort_factor * (d_min - dd))
+    return 0.0 if c.alive_in_discomfort_only else float(r)
