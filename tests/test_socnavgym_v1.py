@@ -132,3 +132,21 @@ def test_discomfort_is_measured_to_the_segment_the_human_sweeps_next():
     assert _reward_beside(centres, discomfort_measure="current") == 0.0
     assert _reward_beside(centres) == pytest.approx(-0.0005 + 0.01 * (0.93 - 0.9999),
                                                     abs=1e-6)
+
+
+@pytest.mark.parametrize(("x", "outcome"), [(4.49, None), (4.5, "object_collision"),
+                                            (-4.5, "object_collision")])
+def test_the_robot_hits_a_wall_at_4_5_m(x, outcome):
+    for xy in ([x, 0.0], [0.0, x]):
+        env = _env(n_humans=(0, 0))
+        env.place(robot=xy, theta=0.0, goal=[-xy[0] / 2, -xy[1] / 2])
+        _, r, terminated, _, info = env.step(STOP)
+        assert info["outcome"] == outcome and terminated is (outcome is not None)
+        assert r == (-1.0 if outcome else 0.0)
+
+
+def test_without_walls_the_robot_leaves_the_map_at_5_m():
+    env = _env(n_humans=(0, 0), walls=False)
+    env.place(robot=[4.9, 0.0], theta=0.0, goal=[-3.0, 0.0])
+    assert env.step(STOP)[-1]["outcome"] is None
+    assert env.step(2)[-1]["outcome"] == "out_of_map"  # forward: 4.9 + 0.14 > 5.0

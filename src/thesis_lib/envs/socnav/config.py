@@ -51,6 +51,12 @@ class SocNavConfig:
 
     # world
     half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
+    #: four walls on the map's edge, wall_thickness thick, inside [-half, half]²: the
+    #: robot collides with one ("object_collision") once its disc touches it, at |x| or
+    #: |y| = half_size − wall_thickness − robot_radius (the author's SocNavGym-v1: 4.5 m);
+    #: False: no walls, only "out of map" beyond half_size (ours)
+    walls: bool = False
+    wall_thickness: float = 0.2
     dt: float = 0.1
     #: the episode times out at the end of this step: 251, as the author's ``ticks >
     #: max_ticks`` with max_ticks 250 (250 was our earlier reading)
@@ -245,12 +251,14 @@ LITE = SocNavConfig()
 #: only
 #: discomfort\_ 0.9999 m (``env_timestep_1.yaml``)              1.0
 #: distance
+#: walls        True: 0.2 m walls, a collision at |x| or |y|    False: out of map at
+#:              = 4.5 m                                     5.0 m
 #: ===========  ==========================================  =====================
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
 #: ours here.
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
+    half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
     discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
     max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,

@@ -81,7 +81,7 @@ class SFMRobot:
             dist = np.maximum(hm.norm(q), 1e-9)
             f = f + ((self.A * np.exp(-(dist - c.robot_radius) / self.B) / dist)[:, None]
                      * q).sum(axis=0)
-        h = c.half_size
+        h = c.half_size - (c.wall_thickness if c.walls else 0.0)  # the walls' inner faces
         walls = np.array([[p[0] + h, 0], [p[0] - h, 0], [0, p[1] + h], [0, p[1] - h]])
         dist = np.maximum(np.abs(walls).sum(axis=1), 1e-9)
         f = f + ((self.A * np.exp(-(dist - c.robot_radius) / (self.B / 2)) / dist)[:, None]

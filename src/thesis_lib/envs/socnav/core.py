@@ -259,9 +259,18 @@ class SocNavEnv(gym.Env):
         t = np.clip(-(p * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
         return hm.norm(p + t[:, None] * d) - c.robot_radius - c.human_radius
 
-    def _hits_object(self) -> bool:
-        """Whether the robot collides with an object, by ``table_collision``."""
+    @property
+    def wall_clearance(self) -> float:
+        """How far from the centre, on either axis, the robot's centre may go before its
+        disc touches a wall (with ``walls``)."""
         c = self.cfg
+        return c.half_size - c.wall_thickness - c.robot_radius
+
+    def _hits_object(self) -> bool:
+        """Whether the robot collides with a wall or an object, by ``table_collision``."""
+        c = self.cfg
+        if c.walls and max(abs(self.robot[0]), abs(self.robot[1])) >= self.wall_clearance:
+            return True
         if not len(self._boxes):
             return False
         if c.table_collision == "box":
