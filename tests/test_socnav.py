@@ -95,7 +95,7 @@ def test_discrete_actions_and_their_errors():
     env.step(2)  # forward: 0.14 m along the heading
     assert np.linalg.norm(env.robot - x0) == pytest.approx(0.14)
     env.step(0)  # rotate left
-    assert env.theta == pytest.approx((th0 + 0.3876 + np.pi) % (2 * np.pi) - np.pi)
+    assert env.theta == pytest.approx((th0 + 0.387596899 + np.pi) % (2 * np.pi) - np.pi)
     for bad in (4, -1, 1.5):
         with pytest.raises(ValueError, match="0..3"):
             env.step(bad)

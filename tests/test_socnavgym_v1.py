@@ -150,3 +150,46 @@ def test_without_walls_the_robot_leaves_the_map_at_5_m():
     env.place(robot=[4.9, 0.0], theta=0.0, goal=[-3.0, 0.0])
     assert env.step(STOP)[-1]["outcome"] is None
     assert env.step(2)[-1]["outcome"] == "out_of_map"  # forward: 4.9 + 0.14 > 5.0
+
+
+def _continuous(**overrides) -> SocNavEnv:
+    env = _env(n_humans=(0, 0), action="continuous", **overrides)
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[3.0, 3.0])
+    return env
+
+
+def test_a_zero_continuous_action_keeps_the_robot_still():
+    env = _continuous()
+    env.step(np.array([0.0, 0.0], np.float32))
+    assert np.all(env.robot == 0.0) and env.theta == 0.0
+    env = _continuous(speed_mapping="forward")  # our first reading: half speed
+    env.step(np.array([0.0, 0.0], np.float32))
+    assert env.robot[0] == pytest.approx(0.07)
+
+
+def test_a_negative_a0_reverses_clipped_at_0_14():
+    env = _continuous()
+    env.step(np.array([-0.5, 0.0], np.float32))
+    np.testing.assert_allclose(env.robot, [-0.07, 0.0])
+    env.step(np.array([-3.0, 0.0], np.float32))  # out of range: clipped to -0.14 m
+    np.testing.assert_allclose(env.robot, [-0.21, 0.0])
+
+
+@pytest.mark.parametrize("order", ["turn_move", "move_turn"])
+def test_the_robot_turns_first_then_moves(order):
+    env = _continuous(robot_update=order)
+    env.step(np.array([1.0, 1.0], np.float32))
+    w = 0.387596899
+    assert env.theta == pytest.approx(w)
+    heading = w if order == "turn_move" else 0.0
+    np.testing.assert_allclose(env.robot, [0.14 * np.cos(heading), 0.14 * np.sin(heading)])
+
+
+def test_a_discrete_turn_is_0_387596899_rad():
+    env = _env(n_humans=(0, 0))
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[3.0, 3.0])
+    env.step(0)  # left
+    assert env.theta == pytest.approx(0.387596899, abs=1e-12)
+    env.step(2)  # forward, along the new heading
+    np.testing.assert_allclose(env.robot, 0.14 * np.array([np.cos(0.387596899),
+                                                            np.sin(0.387596899)]))

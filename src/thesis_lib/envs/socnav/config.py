@@ -76,8 +76,15 @@ class SocNavConfig:
     #: action="discrete": "grid" (the author's), 25 actions, a 5 × 5 grid of (a0, a1) in
     #: [-1, 1]² taken as continuous actions; "four": left, right, forward, stop (SocNavGym's)
     discrete_set: str = "grid"
-    v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
+    v_max: float = 1.4  # m/s
     w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
+    #: continuous (and grid) actions: "forward", v = (a0 + 1) / 2 · v_max, never backwards
+    #: (ours, the author's LiteSocNavGym); "signed", v = a0 · v_max, a0 < 0 reverses (the
+    #: author's SocNavGym-v1)
+    speed_mapping: str = "forward"
+    #: the robot's step: "move_turn" moves along the old heading, then turns (the author's
+    #: LiteSocNavGym); "turn_move" turns, then moves along the new heading (SocNavGym-v1)
+    robot_update: str = "move_turn"
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
     #: world frame only: the observation starts with the robot's own (x, y), as the
     #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
@@ -173,7 +180,9 @@ class SocNavConfig:
                               ("human_update", ("sequential", "simultaneous")),
                               ("metric_variant", ("thesis", "author")),
                               ("human_initial_speed", ("zero", "uniform")),
-                              ("discomfort_measure", ("current", "swept"))):
+                              ("discomfort_measure", ("current", "swept")),
+                              ("speed_mapping", ("forward", "signed")),
+                              ("robot_update", ("move_turn", "turn_move"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.max_steps < 1:
@@ -224,7 +233,7 @@ LITE = SocNavConfig()
 #: SocNavGym-v1 (chapters 2, 5, 6), as the env the author's chapter-5 code ran
 #: (github:robocomp/gsoc22-socnavenv at 4d2cdb5 with ``env_timestep_1.yaml``): a 10 × 10 m
 #: room, dt 1 s, 3 humans, four discrete actions (left, right, forward, stop) with 0.14 m
-#: advance and 0.3876 rad turns, the chapter-5 reward (goal +1; collision, out of map,
+#: advance and 0.387596899 rad turns, the chapter-5 reward (goal +1; collision, out of map,
 #: timeout −1; alive −0.0005; discomfort within 1 m, factor 0.01). Where we first read
 #: that env differently, the old reading is another value of the same field:
 #:
@@ -253,6 +262,11 @@ LITE = SocNavConfig()
 #: distance
 #: walls        True: 0.2 m walls, a collision at |x| or |y|    False: out of map at
 #:              = 4.5 m                                     5.0 m
+#: w_max        0.387596899 rad per step                    0.3876
+#: speed\_      "signed": v = a0 · 0.14, reverse allowed       "forward": v = (a0 + 1)
+#: mapping                                                  / 2 · 0.14
+#: robot\_      "turn_move": turn first, then move             "move_turn"
+#: update
 #: ===========  ==========================================  =====================
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
@@ -260,7 +274,8 @@ LITE = SocNavConfig()
 SOCNAV_V1 = SocNavConfig(
     half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
-    discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
+    discrete_set="four", v_max=0.14, w_max=0.387596899, speed_mapping="signed",
+    robot_update="turn_move", world_position=False, n_humans=(3, 3),
     max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
     human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
     human_model="random",

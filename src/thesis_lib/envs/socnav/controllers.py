@@ -30,7 +30,8 @@ def _command(env, vx: float, vy: float):
     err = (math.atan2(vy, vx) - env.theta + math.pi) % (2 * math.pi) - math.pi
     w = max(-c.w_max, min(c.w_max, err / c.dt))
     v = max(0.0, min(c.v_max, speed * math.cos(err)))
-    a0, a1 = 2 * v / c.v_max - 1, w / c.w_max
+    a0 = v / c.v_max if c.speed_mapping == "signed" else 2 * v / c.v_max - 1
+    a1 = w / c.w_max
     if c.action == "discrete" and c.discrete_set == "grid":  # the nearest grid point
         return int(np.argmin([(g0 - a0) ** 2 + (g1 - a1) ** 2 for g0, g1 in GRID]))
     if c.action == "discrete":  # left, right, forward, stop

@@ -1,10 +1,11 @@
 """The social-navigation simulator: one engine behind LiteSocNavGym-v0 and SocNavGym-v1.
 
 A unicycle robot drives to a goal among humans and static boxes (tables, plants). Each
-step, in this order: the robot moves along its old heading then turns (the author's
-order); the humans move by their model; the outcome is decided; the reward follows from
-the configuration's reward function. Everything the thesis measures per episode is
-accumulated here and returned in ``info["metrics"]`` at the end (:mod:`.metrics`).
+step, in this order: the robot moves along its old heading then turns (LiteSocNavGym's
+order; ``robot_update="turn_move"`` turns first, as SocNavGym-v1); the humans move by
+their model; the outcome is decided; the reward follows from the configuration's reward
+function. Everything the thesis measures per episode is accumulated here and returned in
+``info["metrics"]`` at the end (:mod:`.metrics`).
 
 Observations (float32) use the LiteSocNavGym layout for every configuration:
 ``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
@@ -164,8 +165,7 @@ class SocNavEnv(gym.Env):
             if not grid:
                 f, w = DISCRETE[int(action)]
                 return f * c.v_max, w * c.w_max
-            a0, a1 = GRID[int(action)]
-            return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
+            return self._continuous(*GRID[int(action)])
         try:
             a0, a1 = (float(v) for v in np.ravel(action))
         except (TypeError, ValueError):
@@ -173,8 +173,13 @@ class SocNavEnv(gym.Env):
                              f"{np.shape(action)}") from None
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action {action} is not finite: the policy produced NaN/inf")
-        a0, a1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)  # out of range: clipped
-        return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
+        return self._continuous(min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0))
+
+    def _continuous(self, a0: float, a1: float) -> tuple[float, float]:
+        """(v, ω) of a continuous action in [-1, 1]², by ``speed_mapping``."""
+        c = self.cfg
+        v = a0 * c.v_max if c.speed_mapping == "signed" else (a0 + 1) / 2 * c.v_max
+        return v, a1 * c.w_max
 
     def step(self, action):
         if self.outcome is not None:
@@ -182,9 +187,11 @@ class SocNavEnv(gym.Env):
         c = self.cfg
         v, w = self._robot_command(action)
         old = self.robot.copy()
-        self.robot = np.array([old[0] + v * c.dt * math.cos(self.theta),
-                               old[1] + v * c.dt * math.sin(self.theta)])
-        self.theta = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
+        turned = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
+        heading = turned if c.robot_update == "turn_move" else self.theta
+        self.robot = np.array([old[0] + v * c.dt * math.cos(heading),
+                               old[1] + v * c.dt * math.sin(heading)])
+        self.theta = turned
         self._move_humans(v)
         self.t += 1
         d_h = self._human_distances()
