@@ -15,7 +15,8 @@ from thesis_lib.envs.socnav import SOCNAV_V1
 from thesis_lib.envs.socnav import overlay as so
 from thesis_lib.experiments import ch6_socnav_prediction as sp
 
-CFG = dataclasses.replace(SOCNAV_V1, n_humans=(4, 4), max_humans=4, n_tables=1, n_plants=1)
+CFG = dataclasses.replace(SOCNAV_V1, n_humans=(4, 4), max_humans=4, n_tables=1, n_plants=1,
+                          observation="workbook")
 TINY = {"epochs": 2, "hidden": 8, "context": 4, "batch_size": 64}
 
 

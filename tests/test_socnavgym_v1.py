@@ -193,3 +193,36 @@ def test_a_discrete_turn_is_0_387596899_rad():
     env.step(2)  # forward, along the new heading
     np.testing.assert_allclose(env.robot, 0.14 * np.array([np.cos(0.387596899),
                                                             np.sin(0.387596899)]))
+
+
+def test_the_agents_observation_is_23_d():
+    env = _env(n_humans=(1, 1), max_humans=3, human_model="orca")
+    assert SOCNAV_V1.obs_size == 23 and env.observation_space.shape == (23,)
+    env.place(robot=[1.0, 1.0], theta=np.pi / 2, goal=[1.0, 3.0], humans=[[3.0, 1.0]],
+              headings=[np.pi], human_goals=[[-3.0, 1.0]])
+    obs, *_ = env.step(0)  # turn left: the robot now faces −x; the human walks along −x
+    theta, human = env.theta, env.P[0] - env.robot
+    c, s = np.cos(theta), np.sin(theta)
+    to_robot = np.array([[c, -s], [s, c]])
+    np.testing.assert_allclose(obs[:2], (env.goal - env.robot) @ to_robot, atol=1e-6)
+    dth = env.H[0] - theta
+    relative = np.hypot(*env.V[0])  # the robot stood still: v = 0
+    np.testing.assert_allclose(obs[2:9], [*(human @ to_robot), np.sin(dth), np.cos(dth), 0.36,
+                                          relative, -0.387596899], atol=1e-6)
+    assert relative == pytest.approx(0.14, abs=1e-6)
+    assert np.all(obs[9:] == 0)  # two empty slots
+
+
+def test_the_relative_speed_subtracts_the_robots_velocity():
+    env = _env(n_humans=(1, 1), human_model="orca")
+    env.place(robot=[0.0, -3.0], theta=0.0, goal=[4.0, -3.0], humans=[[0.0, 2.0]],
+              headings=[0.0], human_goals=[[4.0, 2.0]])
+    obs, *_ = env.step(2)  # both move along +x at 0.14 m per step
+    assert obs[2 + 5] == pytest.approx(0.0, abs=1e-6) and obs[2 + 6] == 0.0
+
+
+def test_the_workbook_observation_stays_an_option():
+    env = _env(observation="workbook")
+    assert env.observation_space.shape == (19,) and env._obs().shape == (19,)
+    with pytest.raises(ValueError, match="no object slots"):
+        replace(SOCNAV_V1, n_tables=1)

@@ -27,7 +27,7 @@ def test_rollouts_are_consecutive_steps_of_whole_episodes(rollouts):
     assert rollouts.n_episodes == 6 and set(rollouts.episode) == set(range(6))
     assert (rollouts.actions.sum(axis=1) == 1).all()  # one-hot discrete actions
     x, y = rollouts.windows(5)
-    assert x.shape[1:] == (5, rollouts.obs.shape[1] + 4) and y.shape[1:] == (5, 33 - 14)
+    assert x.shape[1:] == (5, rollouts.obs.shape[1] + 4) and y.shape[1:] == (5, SOCNAV_V1.obs_size)
     # a window never crosses an episode boundary: its steps chain obs -> next_obs
     np.testing.assert_array_equal(x[:, 1:, :-4], y[:, :-1])
     train, test = rollouts.split()

@@ -98,8 +98,12 @@ SETTINGS = per_budget(
 def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
     """Indices of the observation that can change within an episode: the robot's position
     (where observed), heading, goal, the human slots and (in the robot frame) the object
-    positions; not sizes or masks."""
+    positions; not sizes or masks (with ``observation="author"``: the goal and every human
+    value but the radius)."""
     m, lead = cfg.max_humans, cfg.obs_lead
+    if cfg.observation == "author":
+        return np.asarray([0, 1] + [lead + 7 * i + j for i in range(m)
+                                    for j in (0, 1, 2, 3, 5, 6)])
     idx = list(range(lead + 4 * m))
     if cfg.robot_view:
         idx += [lead + 4 * m + 4 * j + i for j in range(cfg.n_objects) for i in (0, 1)]

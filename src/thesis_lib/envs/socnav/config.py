@@ -85,6 +85,11 @@ class SocNavConfig:
     #: the robot's step: "move_turn" moves along the old heading, then turns (the author's
     #: LiteSocNavGym); "turn_move" turns, then moves along the new heading (SocNavGym-v1)
     robot_update: str = "move_turn"
+    #: the observation's layout: "workbook" (ours, :mod:`.core`), or "author", the
+    #: SocNavGym-v1 agents' 2 + 7 per human slot (23-D with 3): the goal's (x, y) in the
+    #: robot frame, then per human (x, y, sin Δθ, cos Δθ, radius, relative speed,
+    #: relative angular speed), empty slots zero; robot frame only, no objects
+    observation: str = "workbook"
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
     #: world frame only: the observation starts with the robot's own (x, y), as the
     #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
@@ -182,9 +187,13 @@ class SocNavConfig:
                               ("human_initial_speed", ("zero", "uniform")),
                               ("discomfort_measure", ("current", "swept")),
                               ("speed_mapping", ("forward", "signed")),
-                              ("robot_update", ("move_turn", "turn_move"))):
+                              ("robot_update", ("move_turn", "turn_move")),
+                              ("observation", ("workbook", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.observation == "author" and (not self.robot_view or self.n_objects):
+            errors.append('observation="author" is in the robot frame and has no object '
+                          'slots: needs robot_view=True, n_tables=0 and n_plants=0')
         if self.max_steps < 1:
             errors.append("max_steps must be at least 1")
         if errors:
@@ -196,13 +205,24 @@ class SocNavConfig:
 
     @property
     def obs_lead(self) -> int:
-        """Values before the first human slot: heading and goal (4), after the robot's
-        position in the world frame with ``world_position`` (6)."""
+        """Values before the first human slot: the goal (2) with ``observation="author"``;
+        otherwise heading and goal (4), after the robot's position in the world frame with
+        ``world_position`` (6)."""
+        if self.observation == "author":
+            return 2
         return 4 if self.robot_view or not self.world_position else 6
 
     @property
+    def human_slot(self) -> int:
+        """Values per human slot: 7 with ``observation="author"``, else 4."""
+        return 7 if self.observation == "author" else 4
+
+    @property
     def obs_size(self) -> int:
-        """obs_lead + 4 per human slot + 4 per object + one mask per slot."""
+        """obs_lead + human_slot per human slot; the workbook layout adds 4 per object and
+        one mask per slot."""
+        if self.observation == "author":
+            return self.obs_lead + self.human_slot * self.max_humans
         return (self.obs_lead + 4 * self.max_humans + 4 * self.n_objects + self.max_humans
                 + self.n_objects)
 
@@ -233,54 +253,38 @@ LITE = SocNavConfig()
 #: SocNavGym-v1 (chapters 2, 5, 6), as the env the author's chapter-5 code ran
 #: (github:robocomp/gsoc22-socnavenv at 4d2cdb5 with ``env_timestep_1.yaml``): a 10 × 10 m
 #: room, dt 1 s, 3 humans, four discrete actions (left, right, forward, stop) with 0.14 m
-#: advance and 0.387596899 rad turns, the chapter-5 reward (goal +1; collision, out of map,
-#: timeout −1; alive −0.0005; discomfort within 1 m, factor 0.01). Where we first read
-#: that env differently, the old reading is another value of the same field:
+#: advance and 0.387596899 rad turns, the chapter-5 reward (goal +1; collision, out of
+#: map, timeout −1; alive −0.0005; discomfort within 0.9999 m, factor 0.01). Where we
+#: first read that env differently, the old reading is another value of the same field
+#: (the author's → our first):
 #:
-#: ===========  ==========================================  =====================
-#: field        default (the author's)                      option (our first)
-#: ===========  ==========================================  =====================
-#: goal_radius  0.8: the robot's radius 0.3 + the goal's 0.5  0.5
-#: max_steps    201: the timeout after step 201 (``ticks >   200
-#:              episode_length`` with episode_length 200)
-#: human_radius 0.36 (the author's diameter 0.72): a human        0.3
-#:              collision under 0.66 m between centres
-#: human_speed  0.14 m per step for ORCA and SFM alike         0.3, SFM up to 0.39
-#:              (sfm_speed_cap 1.0)                         (sfm_speed_cap 1.3)
-#: human_speed\_ 0.05: a slower step is dropped                0
-#: threshold
-#: human_\      "uniform": U(0, 0.14) along the heading        "zero"
-#: initial_speed
-#: human_goal\_ 0.61: the human's radius + its goal's 0.25     0.5
-#: radius
-#: discomfort\_ "swept": to the segment the human sweeps over    "current"
-#: measure      the next step
-#: alive_in\_   True: −0.0005 only on steps with a human       False: every step
-#: discomfort\_ inside the discomfort distance, else 0
-#: only
-#: discomfort\_ 0.9999 m (``env_timestep_1.yaml``)              1.0
-#: distance
-#: walls        True: 0.2 m walls, a collision at |x| or |y|    False: out of map at
-#:              = 4.5 m                                     5.0 m
-#: w_max        0.387596899 rad per step                    0.3876
-#: speed\_      "signed": v = a0 · 0.14, reverse allowed       "forward": v = (a0 + 1)
-#: mapping                                                  / 2 · 0.14
-#: robot\_      "turn_move": turn first, then move             "move_turn"
-#: update
-#: ===========  ==========================================  =====================
+#: - ``goal_radius`` 0.8, the robot's radius 0.3 + the goal's 0.5 → 0.5;
+#: - ``max_steps`` 201, the timeout after step 201 (``ticks > 200``) → 200;
+#: - ``human_radius`` 0.36 (diameter 0.72; a collision under 0.66 m between centres) → 0.3;
+#: - ``human_speed`` 0.14 with ``sfm_speed_cap`` 1.0, at most 0.14 m per step → 0.3 and 1.3;
+#: - ``human_speed_threshold`` 0.05, a slower step is dropped → 0;
+#: - ``human_initial_speed`` "uniform", U(0, 0.14) along the heading → "zero";
+#: - ``human_goal_radius`` 0.61, the human's radius + its goal's 0.25 → 0.5;
+#: - ``discomfort_distance`` 0.9999 → 1.0; ``discomfort_measure`` "swept", to the segment
+#:   the human sweeps over the next step → "current";
+#: - ``alive_in_discomfort_only`` True, −0.0005 only with a human inside the discomfort
+#:   distance, else 0 → False, on every step;
+#: - ``walls`` True, a collision at |x| or |y| = 4.5 m → False, out of map at 5.0 m;
+#: - ``w_max`` 0.387596899 → 0.3876; ``speed_mapping`` "signed", v = a0 · 0.14 with
+#:   reverse → "forward", (a0 + 1) / 2 · 0.14; ``robot_update`` "turn_move" → "move_turn";
+#: - ``observation`` "author", 23-D: the goal and 7 per human → "workbook", 19-D.
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
 #: ours here.
 SOCNAV_V1 = SocNavConfig(
     half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
-    discrete_set="four", v_max=0.14, w_max=0.387596899, speed_mapping="signed",
-    robot_update="turn_move", world_position=False, n_humans=(3, 3),
+    observation="author", discrete_set="four", v_max=0.14, w_max=0.387596899,
+    speed_mapping="signed", robot_update="turn_move", world_position=False, n_humans=(3, 3),
     max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
     human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
-    human_model="random",
-    human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
-    discomfort_distance=0.9999, discomfort_measure="swept", alive_in_discomfort_only=True,
-    discomfort_factor=0.01, alive_reward=-0.0005,
+    human_model="random", human_update="simultaneous", n_tables=0, reward="ch5",
+    table_collision="contact", discomfort_distance=0.9999, discomfort_measure="swept",
+    alive_in_discomfort_only=True, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

@@ -7,7 +7,8 @@ their model; the outcome is decided; the reward follows from the configuration's
 function. Everything the thesis measures per episode is accumulated here and returned in
 ``info["metrics"]`` at the end (:mod:`.metrics`).
 
-Observations (float32) use the LiteSocNavGym layout for every configuration:
+Observations (float32) use the LiteSocNavGym layout unless ``observation="author"``
+(SocNavGym-v1's agents' 2 + 7 per human, see :class:`SocNavConfig`):
 ``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
 ``[x, y, cos Δθ, sin Δθ]``, per object ``[x, y, w, h]``, then one mask per human slot
 and per object (1 = present). In the robot frame (default) positions are relative to the
@@ -129,6 +130,7 @@ class SocNavEnv(gym.Env):
         self.metrics = EpisodeMetrics(c)
         self.outcome: str | None = None
         self._template = self._obs_template()
+        self._v = self._w = 0.0  # the robot's last command, for the author's observation
         return self._obs(), {"outcome": None, "n_humans": n}
 
     def place(self, *, robot=None, theta: float | None = None, goal=None, humans=None,
@@ -186,6 +188,7 @@ class SocNavEnv(gym.Env):
             raise RuntimeError("the episode has ended: call reset() first")
         c = self.cfg
         v, w = self._robot_command(action)
+        self._v, self._w = v, w
         old = self.robot.copy()
         turned = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
         heading = turned if c.robot_update == "turn_move" else self.theta
@@ -306,6 +309,8 @@ class SocNavEnv(gym.Env):
         """What stays fixed for an episode: masks, object sizes (and, in the world frame,
         object positions). ``_obs`` copies it and fills in the rest."""
         c = self.cfg
+        if c.observation == "author":
+            return np.zeros(c.obs_size, np.float32)
         n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = np.zeros(c.obs_size, np.float32)
         obj = out[lead + 4 * m:lead + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
@@ -317,6 +322,8 @@ class SocNavEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         c = self.cfg
+        if c.observation == "author":
+            return self._author_obs()
         n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = self._template.copy()
         cos, sin = math.cos(self.theta), math.sin(self.theta)
@@ -334,6 +341,25 @@ class SocNavEnv(gym.Env):
         hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         if c.robot_view and k:
             out[lead + 4 * m:lead + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
+        return out
+
+    def _author_obs(self) -> np.ndarray:
+        """The SocNavGym-v1 agents' observation: the goal in the robot frame, then per
+        human its position in the robot frame, (sin, cos) of its heading relative to the
+        robot's, its radius, the length of its velocity relative to the robot's (the last
+        command along the robot's heading) and the negated last turn rate."""
+        c, n = self.cfg, len(self.P)
+        out = self._template.copy()
+        cos, sin = math.cos(self.theta), math.sin(self.theta)
+        pts = np.concatenate([self.goal[None], self.P]) - self.robot
+        pts = pts @ np.array([[cos, -sin], [sin, cos]])
+        out[0:2] = pts[0]
+        hum = out[2:].reshape(c.max_humans, 7)
+        dth = self.H - self.theta
+        hum[:n, 0:2], hum[:n, 2], hum[:n, 3] = pts[1:], np.sin(dth), np.cos(dth)
+        hum[:n, 4] = c.human_radius
+        hum[:n, 5] = hm.norm(self.V - self._v * np.array([cos, sin]))
+        hum[:n, 6] = -self._w
         return out
 
     def render(self) -> np.ndarray | None:

@@ -4,7 +4,8 @@
 :func:`occupancy` draws one observation (a :class:`~thesis_lib.envs.socnav.SocNavConfig`
 layout: ``[cosθ, sinθ, goal(2)]``, after the robot's ``[x, y]`` where the config has
 them (``obs_lead``), human slots ``[x, y, cosΔθ, sinΔθ]``, object slots
-``[x, y, w, h]``, then masks) as a boolean raster: humans as discs of
+``[x, y, w, h]``, then masks; or ``observation="author"``'s goal and 7 per human, a slot
+present by its radius) as a boolean raster: humans as discs of
 ``cfg.human_radius``, objects as boxes, the goal as a small disc. Coordinates are read as
 the observation gives them: in the robot frame (``cfg.robot_view``) the robot sits at the
 centre facing +x (right), +y is up, and the world-axis-aligned boxes appear turned by −θ;
@@ -71,14 +72,17 @@ def occupancy(obs: np.ndarray, cfg: SocNavConfig, size: int = 96,
     extent = 2 * cfg.half_size if extent is None else extent
     centres = (np.arange(size) + 0.5) / size * 2 * extent - extent
     px, py = np.meshgrid(centres, centres[::-1])
-    m, k, lead = cfg.max_humans, cfg.n_objects, cfg.obs_lead
-    masks = obs[lead + 4 * m + 4 * k:]
+    m, k, lead, slot = cfg.max_humans, cfg.n_objects, cfg.obs_lead, cfg.human_slot
+    if cfg.observation == "author":  # no masks: a slot is present by its radius
+        masks = obs[lead + 4:lead + slot * m:slot] / cfg.human_radius
+    else:
+        masks = obs[lead + 4 * m + 4 * k:]
     out = (px - obs[lead - 2]) ** 2 + (py - obs[lead - 1]) ** 2 <= goal_radius ** 2
     for i in range(m):
         if masks[i] >= mask_threshold:
-            x, y = obs[lead + 4 * i:lead + 2 + 4 * i]
+            x, y = obs[lead + slot * i:lead + 2 + slot * i]
             out |= (px - x) ** 2 + (py - y) ** 2 <= cfg.human_radius ** 2
-    c, s = (obs[0], obs[1]) if cfg.robot_view else (1.0, 0.0)
+    c, s = (obs[lead - 4], obs[lead - 3]) if cfg.robot_view and k else (1.0, 0.0)
     for j in range(k):
         if masks[m + j] >= mask_threshold:
             x, y, w, h = obs[lead + 4 * m + 4 * j:lead + 4 + 4 * m + 4 * j]
