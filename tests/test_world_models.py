@@ -53,7 +53,7 @@ def test_rollout_spec_refuses_a_bad_config_before_simulating():
 def test_timestep_grid_keeps_the_episode_duration():
     for dt in (0.25, 0.5, 1.0, 2.0):
         c = grid_config(dt)
-        assert c.dt == dt and c.max_steps * dt == pytest.approx(200)
+        assert c.dt == dt and abs(c.max_steps * dt - 201) <= dt / 2  # 201 s, rounded
         assert c.v_max == SOCNAV_V1.v_max  # speeds are per second
 
 

@@ -2,8 +2,8 @@
 LSTM world model predicts the next observation of SocNavGym-v1.
 
 For every timestep ``dt`` the same number of random-policy episodes is simulated; the
-robot's and the humans' speeds are per second, and an episode lasts 200 s at every
-``dt`` (``max_steps = 200 / dt``), so only the sampling changes. For a fair comparison
+robot's and the humans' speeds are per second, and an episode lasts 201 s at every
+``dt`` (``max_steps = 201 / dt``, rounded), so only the sampling changes. For a fair comparison
 across window sizes, every model is trained and tested on the *same* targets: windows of
 the largest size, of which a model with window ``w`` reads the last ``w`` steps.
 
@@ -31,7 +31,7 @@ from thesis_lib.world_models.train import LSTMSettings, Trained, VAESettings, tr
 
 TIMESTEPS = (0.25, 0.5, 1.0, 2.0)
 WINDOWS = (1, 4, 8, 16)
-EPISODE_SECONDS = 200.0  # SocNavGym-v1: 200 steps of 1 s
+EPISODE_SECONDS = SOCNAV_V1.max_steps * SOCNAV_V1.dt  # SocNavGym-v1: 201 steps of 1 s
 
 
 @dataclass(frozen=True, kw_only=True)
