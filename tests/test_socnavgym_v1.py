@@ -226,3 +226,38 @@ def test_the_workbook_observation_stays_an_option():
     assert env.observation_space.shape == (19,) and env._obs().shape == (19,)
     with pytest.raises(ValueError, match="no object slots"):
         replace(SOCNAV_V1, n_tables=1)
+
+
+@pytest.mark.parametrize(("params", "straight"), [(SOCNAV_V1.orca_parameters, True),
+                                                  ("crowdnav", False)])
+def test_orca_humans_look_1_44_m_ahead(params, straight):
+    env = _env(n_humans=(2, 2), human_model="orca", orca_parameters=params)
+    env.place(robot=[-4.0, -4.0], theta=0.0, goal=[-4.0, 4.0], humans=[[-1.0, 0.0], [1.0, 0.0]],
+              headings=[0.0, np.pi], human_goals=[[4.0, 0.0], [-4.0, 0.0]])
+    env.step(STOP)  # 2 m apart: beyond 1.44 m, but a collision within ORCA's 5 s horizon
+    ahead = np.allclose(env.P, [[-0.86, 0.0], [0.86, 0.0]], atol=1e-5)
+    assert ahead is straight
+
+
+@pytest.mark.parametrize(("walls", "stopped"), [(True, True), (False, False)])
+def test_orca_humans_keep_out_of_the_walls(walls, stopped):
+    env = _env(n_humans=(1, 1), human_model="orca", walls=walls)
+    env.place(robot=[-4.0, -4.0], theta=0.0, goal=[-4.0, 4.0], humans=[[4.0, 0.0]],
+              headings=[0.0], human_goals=[[5.5, 0.0]])
+    for _ in range(4):
+        env.step(STOP)
+    assert bool(env.P[0, 0] <= 4.8 - 0.36 + 1e-6) is stopped
+
+
+@pytest.mark.parametrize(("p", "sees"), [(1.0, True), (0.0, False)])
+def test_sfm_humans_avoid_the_robot_with_a_probability(p, sees):
+    def after_a_step(**overrides):
+        env = _env(n_humans=(1, 1), human_model="sfm", **overrides)
+        env.place(robot=[0.0, 0.0], theta=0.0, goal=[-4.0, 4.0], humans=[[0.8, -0.3]],
+                  headings=[np.pi / 2], human_goals=[[0.8, 3.0]])
+        env.step(STOP)
+        return env.P.copy()
+    np.testing.assert_array_equal(after_a_step(sfm_avoid_robot=p),
+                                  after_a_step(humans_see_robot=sees, sfm_avoid_robot=0.0))
+    assert not np.allclose(after_a_step(humans_see_robot=True), after_a_step(sfm_avoid_robot=0.0))
+    assert SOCNAV_V1.sfm_avoid_robot == 0.05

@@ -105,6 +105,14 @@ class SocNavConfig:
     human_speed: float = 0.3
     human_model: str = "linear"
     humans_see_robot: bool = False
+    #: SFM humans that do not see the robot avoid it anyway, each with this probability per
+    #: step: 0 (ours); the author's SocNavGym-v1 has 0.05
+    sfm_avoid_robot: float = 0.0
+    #: ORCA's neighbourhood: "crowdnav" (ours: neighbour distance 10 m, 10 neighbours,
+    #: time horizons 5 and 5) or "author", SocNavGym-v1's (neighbour distance twice the
+    #: human's diameter, as many neighbours as human slots, time horizons 5 and 5; with
+    #: ``walls`` the walls are ORCA obstacles)
+    orca_parameters: str = "crowdnav"
     human_goal_radius: float = 0.5  # a human gets a new goal once this close
     #: SFM: the fastest a human walks, as a multiple of human_speed: 1.3 (ours); the
     #: author's SocNavGym-v1 caps every human at human_speed (1.0)
@@ -188,7 +196,8 @@ class SocNavConfig:
                               ("discomfort_measure", ("current", "swept")),
                               ("speed_mapping", ("forward", "signed")),
                               ("robot_update", ("move_turn", "turn_move")),
-                              ("observation", ("workbook", "author"))):
+                              ("observation", ("workbook", "author")),
+                              ("orca_parameters", ("crowdnav", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.observation == "author" and (not self.robot_view or self.n_objects):
@@ -273,6 +282,8 @@ LITE = SocNavConfig()
 #: - ``w_max`` 0.387596899 → 0.3876; ``speed_mapping`` "signed", v = a0 · 0.14 with
 #:   reverse → "forward", (a0 + 1) / 2 · 0.14; ``robot_update`` "turn_move" → "move_turn";
 #: - ``observation`` "author", 23-D: the goal and 7 per human → "workbook", 19-D.
+#: - ``orca_parameters`` "author", neighbour distance 1.44 m, 3 neighbours, the walls as
+#:   obstacles → "crowdnav"; ``sfm_avoid_robot`` 0.05 → 0.
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
 #: ours here.
@@ -283,7 +294,8 @@ SOCNAV_V1 = SocNavConfig(
     speed_mapping="signed", robot_update="turn_move", world_position=False, n_humans=(3, 3),
     max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
     human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
-    human_model="random", human_update="simultaneous", n_tables=0, reward="ch5",
+    human_model="random", human_update="simultaneous", orca_parameters="author",
+    sfm_avoid_robot=0.05, n_tables=0, reward="ch5",
     table_collision="contact", discomfort_distance=0.9999, discomfort_measure="swept",
     alive_in_discomfort_only=True, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,

@@ -220,8 +220,7 @@ class SocNavEnv(gym.Env):
             step = hm.linear_step_in_turn if c.human_update == "sequential" else hm.linear_step
             self.P, self.H, self.V = step(self.P, self.H, self.G, self._bounds, c, others)
         elif self._single == "sfm":
-            self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._bounds, c,
-                                                 others)
+            self.P, self.H, self.V = self._sfm(self.P, self.V, self.G, others)
         else:
             self._move_mixed(robot_speed, others)
         if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
@@ -241,8 +240,7 @@ class SocNavEnv(gym.Env):
                                                    self._bounds, c, others)
         sfm = self.models == "sfm"
         if sfm.any():
-            P[sfm], H[sfm], V[sfm] = hm.sfm_step(self.P[sfm], self.V[sfm], self.G[sfm],
-                                                self._bounds, c, others)
+            P[sfm], H[sfm], V[sfm] = self._sfm(self.P[sfm], self.V[sfm], self.G[sfm], others)
         orca = self.models == "orca"
         if orca.any():
             rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
@@ -252,6 +250,19 @@ class SocNavEnv(gym.Env):
             moving = hm.norm(Vo[orca]) > 1e-9
             H[orca] = np.where(moving, np.arctan2(Vo[orca, 1], Vo[orca, 0]), self.H[orca])
         self.P, self.H, self.V = P, H, V
+
+    def _sfm(self, P, V, G, others):
+        """:func:`~.humans.sfm_step` for these humans; with ``sfm_avoid_robot`` (and humans
+        that do not see the robot), each avoids the robot this step with that probability."""
+        c = self.cfg
+        out = hm.sfm_step(P, V, G, self._bounds, c, others)
+        if others is None and c.sfm_avoid_robot > 0:
+            avoid = self.np_random.random(len(P)) < c.sfm_avoid_robot
+            if avoid.any():
+                seen = hm.sfm_step(P, V, G, self._bounds, c, self.robot[None])
+                out = tuple(np.where(avoid.reshape(-1, *[1] * (a.ndim - 1)), b, a)
+                            for a, b in zip(out, seen, strict=True))
+        return out
 
     def _human_distances(self) -> np.ndarray:
         """Surface distances robot–human (centre distance minus both radii)."""

@@ -163,15 +163,17 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
 class OrcaCrowd:
     """ORCA for one episode: one ``pyrvo`` simulator, built at reset and stepped after,
     never rebuilt per human per step (which made the original SocNavGym ~50 steps/s).
-    Parameters are CrowdNav's defaults (neighbour distance 10, 10 neighbours, time
-    horizons 5 and 5)."""
+    Parameters by ``cfg.orca_parameters``: CrowdNav's defaults (neighbour distance 10, 10
+    neighbours, time horizons 5 and 5) or SocNavGym-v1's (see :class:`SocNavConfig`)."""
 
     def __init__(self, P: np.ndarray, boxes: np.ndarray, cfg: SocNavConfig,
                  robot: np.ndarray | None = None):
         import pyrvo
 
         self.cfg, self.n = cfg, len(P)
-        self.sim = pyrvo.RVOSimulator(cfg.dt, 10.0, 10, 5.0, 5.0, cfg.human_radius,
+        author = cfg.orca_parameters == "author"
+        reach, neighbours = (4 * cfg.human_radius, cfg.max_humans) if author else (10.0, 10)
+        self.sim = pyrvo.RVOSimulator(cfg.dt, reach, neighbours, 5.0, 5.0, cfg.human_radius,
                                       cfg.human_speed)
         for p in P:
             self.sim.add_agent((float(p[0]), float(p[1])))
@@ -180,6 +182,12 @@ class OrcaCrowd:
             self.robot_id = self.sim.add_agent((float(robot[0]), float(robot[1])))
             self.sim.set_agent_radius(self.robot_id, cfg.robot_radius)
             self.sim.set_agent_max_speed(self.robot_id, max(cfg.v_max, 1e-6))
+        if author and cfg.walls:  # the four walls, wall_thickness thick, on the map's edge
+            a, t = cfg.half_size, cfg.half_size - cfg.wall_thickness
+            walls = [(-a, t, a, a), (-a, -a, a, -t), (-a, -a, -t, a), (t, -a, a, a)]
+            boxes = np.concatenate([boxes.reshape(-1, 4), [[(x0 + x1) / 2, (y0 + y1) / 2,
+                                                           x1 - x0, y1 - y0]
+                                                          for x0, y0, x1, y1 in walls]])
         for cx, cy, w, h in boxes:
             corners = [(cx - w / 2, cy - h / 2), (cx + w / 2, cy - h / 2),
                        (cx + w / 2, cy + h / 2), (cx - w / 2, cy + h / 2)]
