@@ -261,3 +261,12 @@ def test_sfm_humans_avoid_the_robot_with_a_probability(p, sees):
                                   after_a_step(humans_see_robot=sees, sfm_avoid_robot=0.0))
     assert not np.allclose(after_a_step(humans_see_robot=True), after_a_step(sfm_avoid_robot=0.0))
     assert SOCNAV_V1.sfm_avoid_robot == 0.05
+
+
+@pytest.mark.parametrize(("centres", "collides"), [(0.65, True), (0.67, False)])
+def test_a_human_collision_is_under_0_66_m_between_centres(centres, collides):
+    env = _env(n_humans=(1, 1), human_model="orca", human_speed=0.01)  # under 0.05: stays
+    env.place(robot=[0.0, 0.0], theta=0.0, goal=[-4.0, 4.0], humans=[[centres, 0.0]],
+              headings=[0.0], human_goals=[[centres, 3.0]])
+    *_, info = env.step(STOP)
+    assert env.P[0, 0] == centres and (info["outcome"] == "human_collision") is collides
