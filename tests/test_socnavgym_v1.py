@@ -270,3 +270,13 @@ def test_a_human_collision_is_under_0_66_m_between_centres(centres, collides):
               headings=[0.0], human_goals=[[centres, 3.0]])
     *_, info = env.step(STOP)
     assert env.P[0, 0] == centres and (info["outcome"] == "human_collision") is collides
+
+
+@pytest.mark.parametrize(("minimum", "closest"), [(SOCNAV_V1.min_start_goal, 0.8), (2.0, 2.0)])
+def test_the_goal_starts_at_least_0_8_m_from_the_robot(minimum, closest):
+    env = SocNavEnv(replace(SOCNAV_V1, min_start_goal=minimum))
+    gaps = []
+    for seed in range(300):
+        env.reset(seed=seed)
+        gaps.append(float(np.hypot(*(env.goal - env.robot))))
+    assert min(gaps) >= closest and (min(gaps) < 2.0) is (closest < 2.0)

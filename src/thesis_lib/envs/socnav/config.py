@@ -63,7 +63,7 @@ class SocNavConfig:
     max_steps: int = 251
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
     #: the smallest start–goal distance: none (0) in the author's env, the default; ours
-    #: was 2.0 m (SocNavGym-v1 keeps it)
+    #: was 2.0 m; SocNavGym-v1's author has 0.8 m (the goal's disc clear of the robot's)
     min_start_goal: float = 0.0
     #: where an object's centre is drawn: "inside" (the author's) keeps the whole box in
     #: the spawn square, ±(spawn_half − w/2) × ±(spawn_half − h/2), ±3.0 × ±3.2 m for
@@ -269,6 +269,7 @@ LITE = SocNavConfig()
 #:
 #: - ``goal_radius`` 0.8, the robot's radius 0.3 + the goal's 0.5 → 0.5;
 #: - ``max_steps`` 201, the timeout after step 201 (``ticks > 200``) → 200;
+#: - ``min_start_goal`` 0.8, the goal's disc (0.5) clear of the robot's (0.3) → 2.0;
 #: - ``human_radius`` 0.36 (diameter 0.72; a collision under 0.66 m between centres) → 0.3;
 #: - ``human_speed`` 0.14 with ``sfm_speed_cap`` 1.0, at most 0.14 m per step → 0.3 and 1.3;
 #: - ``human_speed_threshold`` 0.05, a slower step is dropped → 0;
@@ -288,7 +289,7 @@ LITE = SocNavConfig()
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
 #: ours here.
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=2.0,
+    half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=0.8,
     object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
     observation="author", discrete_set="four", v_max=0.14, w_max=0.387596899,
     speed_mapping="signed", robot_update="turn_move", world_position=False, n_humans=(3, 3),
