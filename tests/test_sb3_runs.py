@@ -12,7 +12,8 @@ from thesis_lib.agents import sb3_runs
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
 
 CFG = replace(SOCNAV_V1, action="continuous", reward="simple", robot_view=False,
-              n_humans=(2, 2), max_humans=2, observation="workbook")  # a world frame
+              n_humans=(2, 2), max_humans=2, observation="workbook",  # a world frame
+              max_steps=100)  # episodes end within the tests' 200 training steps
 TINY = {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}
 
 
