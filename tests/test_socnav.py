@@ -95,7 +95,7 @@ def test_discrete_actions_and_their_errors():
     env.step(2)  # forward: 0.14 m along the heading
     assert np.linalg.norm(env.robot - x0) == pytest.approx(0.14)
     env.step(0)  # rotate left
-    assert env.theta == pytest.approx((th0 + 0.3876 + np.pi) % (2 * np.pi) - np.pi)
+    assert env.theta == pytest.approx((th0 + 0.387596899 + np.pi) % (2 * np.pi) - np.pi)
     for bad in (4, -1, 1.5):
         with pytest.raises(ValueError, match="0..3"):
             env.step(bad)
@@ -170,7 +170,7 @@ def test_lite_reward_order_and_values():
     assert reward(LITE, None, np.array([0.9])) == pytest.approx(-0.003)
     v1 = SOCNAV_V1
     assert reward(v1, "timeout", d) == -1.0
-    assert reward(v1, None, d) == pytest.approx(-0.0005 + 0.01 * (0.2 - 1.0))
+    assert reward(v1, None, d) == pytest.approx(-0.0005 + 0.01 * (0.2 - 0.9999))
     simple = replace(v1, reward="simple")
     assert reward(simple, None, d) == 0.0 and reward(simple, "success", d) == 1.0
 

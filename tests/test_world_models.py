@@ -27,7 +27,7 @@ def test_rollouts_are_consecutive_steps_of_whole_episodes(rollouts):
     assert rollouts.n_episodes == 6 and set(rollouts.episode) == set(range(6))
     assert (rollouts.actions.sum(axis=1) == 1).all()  # one-hot discrete actions
     x, y = rollouts.windows(5)
-    assert x.shape[1:] == (5, rollouts.obs.shape[1] + 4) and y.shape[1:] == (5, 33 - 14)
+    assert x.shape[1:] == (5, rollouts.obs.shape[1] + 4) and y.shape[1:] == (5, SOCNAV_V1.obs_size)
     # a window never crosses an episode boundary: its steps chain obs -> next_obs
     np.testing.assert_array_equal(x[:, 1:, :-4], y[:, :-1])
     train, test = rollouts.split()
@@ -53,7 +53,7 @@ def test_rollout_spec_refuses_a_bad_config_before_simulating():
 def test_timestep_grid_keeps_the_episode_duration():
     for dt in (0.25, 0.5, 1.0, 2.0):
         c = grid_config(dt)
-        assert c.dt == dt and c.max_steps * dt == pytest.approx(200)
+        assert c.dt == dt and abs(c.max_steps * dt - 201) <= dt / 2  # 201 s, rounded
         assert c.v_max == SOCNAV_V1.v_max  # speeds are per second
 
 

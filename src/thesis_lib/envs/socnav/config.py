@@ -51,13 +51,19 @@ class SocNavConfig:
 
     # world
     half_size: float = 4.0  # the map is [-half, half]²; beyond it is "out of map"
+    #: four walls on the map's edge, wall_thickness thick, inside [-half, half]²: the
+    #: robot collides with one ("object_collision") once its disc touches it, at |x| or
+    #: |y| = half_size − wall_thickness − robot_radius (the author's SocNavGym-v1: 4.5 m);
+    #: False: no walls, only "out of map" beyond half_size (ours)
+    walls: bool = False
+    wall_thickness: float = 0.2
     dt: float = 0.1
     #: the episode times out at the end of this step: 251, as the author's ``ticks >
     #: max_ticks`` with max_ticks 250 (250 was our earlier reading)
     max_steps: int = 251
     spawn_half: float = 3.5  # robot, humans and goals spawn in [-spawn, spawn]²
     #: the smallest start–goal distance: none (0) in the author's env, the default; ours
-    #: was 2.0 m (SocNavGym-v1 keeps it)
+    #: was 2.0 m; SocNavGym-v1's author has 0.8 m (the goal's disc clear of the robot's)
     min_start_goal: float = 0.0
     #: where an object's centre is drawn: "inside" (the author's) keeps the whole box in
     #: the spawn square, ±(spawn_half − w/2) × ±(spawn_half − h/2), ±3.0 × ±3.2 m for
@@ -70,8 +76,20 @@ class SocNavConfig:
     #: action="discrete": "grid" (the author's), 25 actions, a 5 × 5 grid of (a0, a1) in
     #: [-1, 1]² taken as continuous actions; "four": left, right, forward, stop (SocNavGym's)
     discrete_set: str = "grid"
-    v_max: float = 1.4  # m/s; continuous: v = (a0 + 1) / 2 · v_max (no reverse)
+    v_max: float = 1.4  # m/s
     w_max: float = math.pi / 2  # rad/s; continuous: ω = a1 · w_max
+    #: continuous (and grid) actions: "forward", v = (a0 + 1) / 2 · v_max, never backwards
+    #: (ours, the author's LiteSocNavGym); "signed", v = a0 · v_max, a0 < 0 reverses (the
+    #: author's SocNavGym-v1)
+    speed_mapping: str = "forward"
+    #: the robot's step: "move_turn" moves along the old heading, then turns (the author's
+    #: LiteSocNavGym); "turn_move" turns, then moves along the new heading (SocNavGym-v1)
+    robot_update: str = "move_turn"
+    #: the observation's layout: "workbook" (ours, :mod:`.core`), or "author", the
+    #: SocNavGym-v1 agents' 2 + 7 per human slot (23-D with 3): the goal's (x, y) in the
+    #: robot frame, then per human (x, y, sin Δθ, cos Δθ, radius, relative speed,
+    #: relative angular speed), empty slots zero; robot frame only, no objects
+    observation: str = "workbook"
     robot_view: bool = True  # observations in the robot's frame (False: world frame)
     #: world frame only: the observation starts with the robot's own (x, y), as the
     #: author's (26-D with 3 human slots); False leaves it out (ours, 24-D)
@@ -87,7 +105,24 @@ class SocNavConfig:
     human_speed: float = 0.3
     human_model: str = "linear"
     humans_see_robot: bool = False
+    #: SFM humans that do not see the robot avoid it anyway, each with this probability per
+    #: step: 0 (ours); the author's SocNavGym-v1 has 0.05
+    sfm_avoid_robot: float = 0.0
+    #: ORCA's neighbourhood: "crowdnav" (ours: neighbour distance 10 m, 10 neighbours,
+    #: time horizons 5 and 5) or "author", SocNavGym-v1's (neighbour distance twice the
+    #: human's diameter, as many neighbours as human slots, time horizons 5 and 5; with
+    #: ``walls`` the walls are ORCA obstacles)
+    orca_parameters: str = "crowdnav"
     human_goal_radius: float = 0.5  # a human gets a new goal once this close
+    #: SFM: the fastest a human walks, as a multiple of human_speed: 1.3 (ours); the
+    #: author's SocNavGym-v1 caps every human at human_speed (1.0)
+    sfm_speed_cap: float = 1.3
+    #: m/s below which a human's step is dropped (it stays put, velocity 0): 0, never
+    #: (ours); the author's SocNavGym-v1 has 0.05
+    human_speed_threshold: float = 0.0
+    #: the humans' velocity at reset: "zero" (ours) or "uniform", a speed drawn from
+    #: U(0, human_speed) along each human's heading (the author's SocNavGym-v1)
+    human_initial_speed: str = "zero"
     human_repulsion: float = 0.4  # linear model: push-away range from other humans
     table_repulsion: float = 0.65  # linear model: push-away range from tables
     human_turn_max: float = math.pi / 2  # rad/s, linear model
@@ -110,6 +145,15 @@ class SocNavConfig:
     table_collision: str = "box"
     table_margin: float = 0.65  # "box": the author's robot radius 0.15 + margin 0.5
     discomfort_distance: float = 0.5
+    #: how far a human is for the reward's discomfort term: "current", its surface
+    #: distance now (ours); "swept" (the author's SocNavGym-v1), the surface distance to
+    #: the segment it sweeps, relative to the robot, over the next step under the
+    #: commanded (v, ω)
+    discomfort_measure: str = "current"
+    #: "lite"/"ch5" rewards: True gives alive_reward only on steps with a human inside
+    #: discomfort_distance and 0 on the others (the author's SocNavGym-v1); False, on
+    #: every step (ours)
+    alive_in_discomfort_only: bool = False
     discomfort_factor: float = 0.005
     alive_reward: float = -0.003
     goal_reward: float = 1.0
@@ -147,9 +191,18 @@ class SocNavConfig:
                               ("object_spawn", ("inside", "inset")),
                               ("table_collision", ("box", "contact")),
                               ("human_update", ("sequential", "simultaneous")),
-                              ("metric_variant", ("thesis", "author"))):
+                              ("metric_variant", ("thesis", "author")),
+                              ("human_initial_speed", ("zero", "uniform")),
+                              ("discomfort_measure", ("current", "swept")),
+                              ("speed_mapping", ("forward", "signed")),
+                              ("robot_update", ("move_turn", "turn_move")),
+                              ("observation", ("workbook", "author")),
+                              ("orca_parameters", ("crowdnav", "author"))):
             if getattr(self, name) not in allowed:
                 errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.observation == "author" and (not self.robot_view or self.n_objects):
+            errors.append('observation="author" is in the robot frame and has no object '
+                          'slots: needs robot_view=True, n_tables=0 and n_plants=0')
         if self.max_steps < 1:
             errors.append("max_steps must be at least 1")
         if errors:
@@ -161,13 +214,24 @@ class SocNavConfig:
 
     @property
     def obs_lead(self) -> int:
-        """Values before the first human slot: heading and goal (4), after the robot's
-        position in the world frame with ``world_position`` (6)."""
+        """Values before the first human slot: the goal (2) with ``observation="author"``;
+        otherwise heading and goal (4), after the robot's position in the world frame with
+        ``world_position`` (6)."""
+        if self.observation == "author":
+            return 2
         return 4 if self.robot_view or not self.world_position else 6
 
     @property
+    def human_slot(self) -> int:
+        """Values per human slot: 7 with ``observation="author"``, else 4."""
+        return 7 if self.observation == "author" else 4
+
+    @property
     def obs_size(self) -> int:
-        """obs_lead + 4 per human slot + 4 per object + one mask per slot."""
+        """obs_lead + human_slot per human slot; the workbook layout adds 4 per object and
+        one mask per slot."""
+        if self.observation == "author":
+            return self.obs_lead + self.human_slot * self.max_humans
         return (self.obs_lead + 4 * self.max_humans + 4 * self.n_objects + self.max_humans
                 + self.n_objects)
 
@@ -195,17 +259,45 @@ class SocNavConfig:
 #: observations (26-D in the world frame), 25 discrete actions in its discrete variant.
 LITE = SocNavConfig()
 
-#: SocNavGym-v1 (chapters 2, 5, 6): a 10 × 10 m room, dt 1 s, 200 steps, 3 humans, four
-#: discrete actions (left, right, forward, stop) with 0.14 m advance and 0.3876 rad turns,
-#: the chapter-5 reward (goal +1; collision, out of map, timeout −1; alive −0.0005;
-#: discomfort within 1 m, factor 0.01). Where a field offers the author's LiteSocNavGym
-#: reading or our first one (see :class:`SocNavConfig`), it keeps ours.
+#: SocNavGym-v1 (chapters 2, 5, 6), as the env the author's chapter-5 code ran
+#: (github:robocomp/gsoc22-socnavenv at 4d2cdb5 with ``env_timestep_1.yaml``): a 10 × 10 m
+#: room, dt 1 s, 3 humans, four discrete actions (left, right, forward, stop) with 0.14 m
+#: advance and 0.387596899 rad turns, the chapter-5 reward (goal +1; collision, out of
+#: map, timeout −1; alive −0.0005; discomfort within 0.9999 m, factor 0.01). Where we
+#: first read that env differently, the old reading is another value of the same field
+#: (the author's → our first):
+#:
+#: - ``goal_radius`` 0.8, the robot's radius 0.3 + the goal's 0.5 → 0.5;
+#: - ``max_steps`` 201, the timeout after step 201 (``ticks > 200``) → 200;
+#: - ``min_start_goal`` 0.8, the goal's disc (0.5) clear of the robot's (0.3) → 2.0;
+#: - ``human_radius`` 0.36 (diameter 0.72; a collision under 0.66 m between centres) → 0.3;
+#: - ``human_speed`` 0.14 with ``sfm_speed_cap`` 1.0, at most 0.14 m per step → 0.3 and 1.3;
+#: - ``human_speed_threshold`` 0.05, a slower step is dropped → 0;
+#: - ``human_initial_speed`` "uniform", U(0, 0.14) along the heading → "zero";
+#: - ``human_goal_radius`` 0.61, the human's radius + its goal's 0.25 → 0.5;
+#: - ``discomfort_distance`` 0.9999 → 1.0; ``discomfort_measure`` "swept", to the segment
+#:   the human sweeps over the next step → "current";
+#: - ``alive_in_discomfort_only`` True, −0.0005 only with a human inside the discomfort
+#:   distance, else 0 → False, on every step;
+#: - ``walls`` True, a collision at |x| or |y| = 4.5 m → False, out of map at 5.0 m;
+#: - ``w_max`` 0.387596899 → 0.3876; ``speed_mapping`` "signed", v = a0 · 0.14 with
+#:   reverse → "forward", (a0 + 1) / 2 · 0.14; ``robot_update`` "turn_move" → "move_turn";
+#: - ``observation`` "author", 23-D: the goal and 7 per human → "workbook", 19-D.
+#: - ``orca_parameters`` "author", neighbour distance 1.44 m, 3 neighbours, the walls as
+#:   obstacles → "crowdnav"; ``sfm_avoid_robot`` 0.05 → 0.
+#:
+#: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
+#: ours here.
 SOCNAV_V1 = SocNavConfig(
-    half_size=5.0, dt=1.0, max_steps=200, spawn_half=4.5, min_start_goal=2.0,
-    object_spawn="inset", robot_radius=0.3, goal_radius=0.5, action="discrete",
-    discrete_set="four", v_max=0.14, w_max=0.3876, world_position=False, n_humans=(3, 3),
-    max_humans=3, human_radius=0.3, human_speed=0.3, human_model="random",
-    human_update="simultaneous", n_tables=0, reward="ch5", table_collision="contact",
-    discomfort_distance=1.0, discomfort_factor=0.01, alive_reward=-0.0005,
+    half_size=5.0, walls=True, dt=1.0, max_steps=201, spawn_half=4.5, min_start_goal=0.8,
+    object_spawn="inset", robot_radius=0.3, goal_radius=0.8, action="discrete",
+    observation="author", discrete_set="four", v_max=0.14, w_max=0.387596899,
+    speed_mapping="signed", robot_update="turn_move", world_position=False, n_humans=(3, 3),
+    max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
+    human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
+    human_model="random", human_update="simultaneous", orca_parameters="author",
+    sfm_avoid_robot=0.05, n_tables=0, reward="ch5",
+    table_collision="contact", discomfort_distance=0.9999, discomfort_measure="swept",
+    alive_in_discomfort_only=True, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,
 )

@@ -30,7 +30,8 @@ def _command(env, vx: float, vy: float):
     err = (math.atan2(vy, vx) - env.theta + math.pi) % (2 * math.pi) - math.pi
     w = max(-c.w_max, min(c.w_max, err / c.dt))
     v = max(0.0, min(c.v_max, speed * math.cos(err)))
-    a0, a1 = 2 * v / c.v_max - 1, w / c.w_max
+    a0 = v / c.v_max if c.speed_mapping == "signed" else 2 * v / c.v_max - 1
+    a1 = w / c.w_max
     if c.action == "discrete" and c.discrete_set == "grid":  # the nearest grid point
         return int(np.argmin([(g0 - a0) ** 2 + (g1 - a1) ** 2 for g0, g1 in GRID]))
     if c.action == "discrete":  # left, right, forward, stop
@@ -81,7 +82,7 @@ class SFMRobot:
             dist = np.maximum(hm.norm(q), 1e-9)
             f = f + ((self.A * np.exp(-(dist - c.robot_radius) / self.B) / dist)[:, None]
                      * q).sum(axis=0)
-        h = c.half_size
+        h = c.half_size - (c.wall_thickness if c.walls else 0.0)  # the walls' inner faces
         walls = np.array([[p[0] + h, 0], [p[0] - h, 0], [0, p[1] + h], [0, p[1] - h]])
         dist = np.maximum(np.abs(walls).sum(axis=1), 1e-9)
         f = f + ((self.A * np.exp(-(dist - c.robot_radius) / (self.B / 2)) / dist)[:, None]

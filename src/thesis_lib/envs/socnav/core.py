@@ -1,12 +1,14 @@
 """The social-navigation simulator: one engine behind LiteSocNavGym-v0 and SocNavGym-v1.
 
 A unicycle robot drives to a goal among humans and static boxes (tables, plants). Each
-step, in this order: the robot moves along its old heading then turns (the author's
-order); the humans move by their model; the outcome is decided; the reward follows from
-the configuration's reward function. Everything the thesis measures per episode is
-accumulated here and returned in ``info["metrics"]`` at the end (:mod:`.metrics`).
+step, in this order: the robot moves along its old heading then turns (LiteSocNavGym's
+order; ``robot_update="turn_move"`` turns first, as SocNavGym-v1); the humans move by
+their model; the outcome is decided; the reward follows from the configuration's reward
+function. Everything the thesis measures per episode is accumulated here and returned in
+``info["metrics"]`` at the end (:mod:`.metrics`).
 
-Observations (float32) use the LiteSocNavGym layout for every configuration:
+Observations (float32) use the LiteSocNavGym layout unless ``observation="author"``
+(SocNavGym-v1's agents' 2 + 7 per human, see :class:`SocNavConfig`):
 ``[cos θ, sin θ, goal_x, goal_y]`` (θ the robot's world heading), then per human slot
 ``[x, y, cos Δθ, sin Δθ]``, per object ``[x, y, w, h]``, then one mask per human slot
 and per object (1 = present). In the robot frame (default) positions are relative to the
@@ -111,6 +113,9 @@ class SocNavEnv(gym.Env):
                           ).reshape(-1, 2)
         self.H = rng.uniform(-np.pi, np.pi, size=n)
         self.V = np.zeros((n, 2))
+        if c.human_initial_speed == "uniform":
+            self.V = (rng.uniform(0.0, c.human_speed, size=n)[:, None]
+                      * np.stack([np.cos(self.H), np.sin(self.H)], axis=1))
         if c.human_model == "random":
             self.models = np.where(rng.random(n) < 0.5, "orca", "sfm")
         else:
@@ -125,6 +130,7 @@ class SocNavEnv(gym.Env):
         self.metrics = EpisodeMetrics(c)
         self.outcome: str | None = None
         self._template = self._obs_template()
+        self._v = self._w = 0.0  # the robot's last command, for the author's observation
         return self._obs(), {"outcome": None, "n_humans": n}
 
     def place(self, *, robot=None, theta: float | None = None, goal=None, humans=None,
@@ -161,8 +167,7 @@ class SocNavEnv(gym.Env):
             if not grid:
                 f, w = DISCRETE[int(action)]
                 return f * c.v_max, w * c.w_max
-            a0, a1 = GRID[int(action)]
-            return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
+            return self._continuous(*GRID[int(action)])
         try:
             a0, a1 = (float(v) for v in np.ravel(action))
         except (TypeError, ValueError):
@@ -170,25 +175,34 @@ class SocNavEnv(gym.Env):
                              f"{np.shape(action)}") from None
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action {action} is not finite: the policy produced NaN/inf")
-        a0, a1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)  # out of range: clipped
-        return (a0 + 1) / 2 * c.v_max, a1 * c.w_max
+        return self._continuous(min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0))
+
+    def _continuous(self, a0: float, a1: float) -> tuple[float, float]:
+        """(v, ω) of a continuous action in [-1, 1]², by ``speed_mapping``."""
+        c = self.cfg
+        v = a0 * c.v_max if c.speed_mapping == "signed" else (a0 + 1) / 2 * c.v_max
+        return v, a1 * c.w_max
 
     def step(self, action):
         if self.outcome is not None:
             raise RuntimeError("the episode has ended: call reset() first")
         c = self.cfg
         v, w = self._robot_command(action)
+        self._v, self._w = v, w
         old = self.robot.copy()
-        self.robot = np.array([old[0] + v * c.dt * math.cos(self.theta),
-                               old[1] + v * c.dt * math.sin(self.theta)])
-        self.theta = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
+        turned = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
+        heading = turned if c.robot_update == "turn_move" else self.theta
+        self.robot = np.array([old[0] + v * c.dt * math.cos(heading),
+                               old[1] + v * c.dt * math.sin(heading)])
+        self.theta = turned
         self._move_humans(v)
         self.t += 1
         d_h = self._human_distances()
         outcome = self._outcome(d_h)
         (gx, gy), (x, y) = self.goal, self.robot
         progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
-        r = reward(c, outcome, d_h, progress)
+        d_r = self._swept_distances(v, w) if c.discomfort_measure == "swept" else d_h
+        r = reward(c, outcome, d_r, progress)
         self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
         info: dict[str, Any] = {"outcome": outcome}
         if outcome is not None:
@@ -201,14 +215,17 @@ class SocNavEnv(gym.Env):
         if not len(self.P):
             return
         others = self.robot[None] if c.humans_see_robot else None
+        before = self.P
         if self._single == "linear":  # one model for everyone: no masks to apply
             step = hm.linear_step_in_turn if c.human_update == "sequential" else hm.linear_step
             self.P, self.H, self.V = step(self.P, self.H, self.G, self._bounds, c, others)
         elif self._single == "sfm":
-            self.P, self.H, self.V = hm.sfm_step(self.P, self.V, self.G, self._bounds, c,
-                                                 others)
+            self.P, self.H, self.V = self._sfm(self.P, self.V, self.G, others)
         else:
             self._move_mixed(robot_speed, others)
+        if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
+            slow = hm.norm(self.V) < c.human_speed_threshold
+            self.P[slow], self.V[slow] = before[slow], 0.0
         arrived = hm.norm(self.G - self.P) < c.human_goal_radius
         if arrived.any():
             for i in np.flatnonzero(arrived):
@@ -223,8 +240,7 @@ class SocNavEnv(gym.Env):
                                                    self._bounds, c, others)
         sfm = self.models == "sfm"
         if sfm.any():
-            P[sfm], H[sfm], V[sfm] = hm.sfm_step(self.P[sfm], self.V[sfm], self.G[sfm],
-                                                self._bounds, c, others)
+            P[sfm], H[sfm], V[sfm] = self._sfm(self.P[sfm], self.V[sfm], self.G[sfm], others)
         orca = self.models == "orca"
         if orca.any():
             rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
@@ -235,14 +251,47 @@ class SocNavEnv(gym.Env):
             H[orca] = np.where(moving, np.arctan2(Vo[orca, 1], Vo[orca, 0]), self.H[orca])
         self.P, self.H, self.V = P, H, V
 
+    def _sfm(self, P, V, G, others):
+        """:func:`~.humans.sfm_step` for these humans; with ``sfm_avoid_robot`` (and humans
+        that do not see the robot), each avoids the robot this step with that probability."""
+        c = self.cfg
+        out = hm.sfm_step(P, V, G, self._bounds, c, others)
+        if others is None and c.sfm_avoid_robot > 0:
+            avoid = self.np_random.random(len(P)) < c.sfm_avoid_robot
+            if avoid.any():
+                seen = hm.sfm_step(P, V, G, self._bounds, c, self.robot[None])
+                out = tuple(np.where(avoid.reshape(-1, *[1] * (a.ndim - 1)), b, a)
+                            for a, b in zip(out, seen, strict=True))
+        return out
+
     def _human_distances(self) -> np.ndarray:
         """Surface distances robot–human (centre distance minus both radii)."""
         c = self.cfg
         return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
 
-    def _hits_object(self) -> bool:
-        """Whether the robot collides with an object, by ``table_collision``."""
+    def _swept_distances(self, v: float, w: float) -> np.ndarray:
+        """Surface distances robot–human to the segment each human sweeps, relative to
+        the robot, in the next ``dt``: the human at its velocity, the robot at ``v`` along
+        its heading turned by ``w · dt`` (the author's SocNavGym-v1 reward)."""
         c = self.cfg
+        heading = self.theta + w * c.dt
+        p = self.P - self.robot
+        d = (self.V - v * np.array([math.cos(heading), math.sin(heading)])) * c.dt
+        t = np.clip(-(p * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+        return hm.norm(p + t[:, None] * d) - c.robot_radius - c.human_radius
+
+    @property
+    def wall_clearance(self) -> float:
+        """How far from the centre, on either axis, the robot's centre may go before its
+        disc touches a wall (with ``walls``)."""
+        c = self.cfg
+        return c.half_size - c.wall_thickness - c.robot_radius
+
+    def _hits_object(self) -> bool:
+        """Whether the robot collides with a wall or an object, by ``table_collision``."""
+        c = self.cfg
+        if c.walls and max(abs(self.robot[0]), abs(self.robot[1])) >= self.wall_clearance:
+            return True
         if not len(self._boxes):
             return False
         if c.table_collision == "box":
@@ -271,6 +320,8 @@ class SocNavEnv(gym.Env):
         """What stays fixed for an episode: masks, object sizes (and, in the world frame,
         object positions). ``_obs`` copies it and fills in the rest."""
         c = self.cfg
+        if c.observation == "author":
+            return np.zeros(c.obs_size, np.float32)
         n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = np.zeros(c.obs_size, np.float32)
         obj = out[lead + 4 * m:lead + 4 * (m + c.n_objects)].reshape(c.n_objects, 4)
@@ -282,6 +333,8 @@ class SocNavEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         c = self.cfg
+        if c.observation == "author":
+            return self._author_obs()
         n, k, m, lead = len(self.P), len(self._boxes), c.max_humans, c.obs_lead
         out = self._template.copy()
         cos, sin = math.cos(self.theta), math.sin(self.theta)
@@ -299,6 +352,25 @@ class SocNavEnv(gym.Env):
         hum[:n, :2], hum[:n, 2], hum[:n, 3] = pts[1:1 + n], np.cos(dth), np.sin(dth)
         if c.robot_view and k:
             out[lead + 4 * m:lead + 4 * m + 4 * k].reshape(k, 4)[:, :2] = pts[1 + n:]
+        return out
+
+    def _author_obs(self) -> np.ndarray:
+        """The SocNavGym-v1 agents' observation: the goal in the robot frame, then per
+        human its position in the robot frame, (sin, cos) of its heading relative to the
+        robot's, its radius, the length of its velocity relative to the robot's (the last
+        command along the robot's heading) and the negated last turn rate."""
+        c, n = self.cfg, len(self.P)
+        out = self._template.copy()
+        cos, sin = math.cos(self.theta), math.sin(self.theta)
+        pts = np.concatenate([self.goal[None], self.P]) - self.robot
+        pts = pts @ np.array([[cos, -sin], [sin, cos]])
+        out[0:2] = pts[0]
+        hum = out[2:].reshape(c.max_humans, 7)
+        dth = self.H - self.theta
+        hum[:n, 0:2], hum[:n, 2], hum[:n, 3] = pts[1:], np.sin(dth), np.cos(dth)
+        hum[:n, 4] = c.human_radius
+        hum[:n, 5] = hm.norm(self.V - self._v * np.array([cos, sin]))
+        hum[:n, 6] = -self._w
         return out
 
     def render(self) -> np.ndarray | None:
