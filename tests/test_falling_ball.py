@@ -94,21 +94,47 @@ def test_vectorised_simulation_equals_the_env():
     assert obs[:, 0, 1].tolist() == pytest.approx(y0.tolist())
 
 
-SPEC = fb.FallingBallSpec(episodes=30, subset=200, test_episodes=5)
+SPEC = fb.FallingBallSpec(episodes=30, subset=22, test_episodes=5)
+PER = 501 // 17  # windows per episode
 
 
-def test_balanced_dataset_has_equal_counts_and_subsets_have_the_same_size():
+def test_subsets_are_built_from_episodes_as_the_thesis_says():
     data = fb.build(SPEC)
-    assert data.windows.shape == (30 * (501 // 17), 17, 3)
+    assert SPEC.subset_unit == "episodes"
+    assert data.windows.shape == (30 * PER, 17, 3)
+    unbalanced = data.subsets["unbalanced"]
+    episodes = np.unique(unbalanced // PER)
+    assert len(episodes) == 22 and len(unbalanced) == 22 * PER  # every window of 22 episodes
+    assert len(set(unbalanced.tolist())) == len(unbalanced)
+    bal = data.subsets["balanced"]
+    assert set(np.unique(bal // PER)) <= set(episodes)  # the same episodes, balanced
+    bounce = data.has_bounce[bal]
+    rarer = min(data.has_bounce[unbalanced].sum(), (~data.has_bounce[unbalanced]).sum())
+    assert bounce.sum() == (~bounce).sum() == rarer  # all of the rarer kind, as many others
+    assert len(set(bal.tolist())) == len(bal) < len(unbalanced)
+    assert 0.1 < data.bounce_share("full") < 0.45  # bounces really are rare
+    assert sorted(data.subsets["full"].tolist()) == list(range(30 * PER))
+
+
+def test_the_window_reading_stays_an_option():
+    spec = SPEC.replace(subset_unit="windows", subset=200)
+    data = fb.build(spec)
     bal = data.has_bounce[data.subsets["balanced"]]
     assert bal.sum() == (~bal).sum() == 100
     assert len(set(data.subsets["balanced"].tolist())) == 200  # no window twice
     assert len(data.subsets["unbalanced"]) == 200
-    assert 0.1 < data.bounce_share("full") < 0.45  # bounces really are rare
     # the velocity-sign reading balances something else
-    vs = fb.build(fb.FallingBallSpec(**{**SPEC.__dict__, "balance_by": "velocity_sign"}))
+    vs = fb.build(spec.replace(balance_by="velocity_sign"))
     starts = vs.windows[vs.subsets["balanced"], 0, 2]
     assert (starts < 0).sum() == (starts >= 0).sum() == 100
+
+
+def test_the_budgets_keep_the_thesis_ratio_of_subset_to_full_episodes():
+    for budget in ("smoke", "small", "full"):
+        spec = next_state.SEEDED[budget].data
+        assert spec.subset_unit == "episodes"
+        assert spec.subset == round(spec.episodes * 14_700 / 20_000), budget
+    assert next_state.SEEDED["full"].data.subset == 14_700
 
 
 def test_windows_flag_bounces_inside_them():
@@ -134,9 +160,14 @@ def test_bad_specs_are_clear():
     with pytest.raises(ValueError, match="balance_by"):
         fb.FallingBallSpec(balance_by="bounces")
     with pytest.raises(ValueError, match="even"):
-        fb.FallingBallSpec(subset=201)
+        fb.FallingBallSpec(subset=201, subset_unit="windows")
+    with pytest.raises(ValueError, match="subset_unit"):
+        fb.FallingBallSpec(subset_unit="window")
+    with pytest.raises(ValueError, match="exceeds the 2 episodes"):
+        fb.FallingBallSpec(episodes=2, subset=3)
     with pytest.raises(ValueError, match="more episodes"):
-        fb.build(fb.FallingBallSpec(episodes=2, subset=50, test_episodes=1))
+        fb.build(fb.FallingBallSpec(episodes=2, subset=50, subset_unit="windows",
+                                    test_episodes=1))
     with pytest.raises(ValueError, match="unknown FallingBall dataset"):
         fb.build(SPEC).dataset("balance")
     with pytest.raises(ValueError, match="unknown FallingBall model"):

@@ -28,3 +28,7 @@ def test_the_same_number_in_another_unit_does_not_agree():
     subset = fs.table((Stated("tables_6_4_6_5", "data.subset", value=14_700,
                               unit="episodes", where="§6.3", ours_unit="windows"),))
     assert not subset["agrees"].iloc[0]
+    # a unit read from the settings follows them: the FallingBall subsets count episodes
+    counted = fs.table((Stated("tables_6_4_6_5", "data.subset", value=14_700, unit="episodes",
+                               where="§6.3", ours_unit_setting="data.subset_unit"),))
+    assert counted["agrees"].iloc[0] and counted["ours_unit"].iloc[0] == "episodes"

@@ -184,3 +184,24 @@ def test_every_predictor_predicts_a_next_observation(name, data):
     assert torch.equal(pred[:, -1, const], torch.from_numpy(x[:, 3, const]))
     seconds = sp.prediction_seconds({name: fit.model}, x.shape[-1], 4, min_run_time=0.01)
     assert 0 < seconds[name] < 1
+
+
+def test_table_6_9_models_start_as_the_fallingball_models_unless_told():
+    def gru_head(init):
+        return sp.predictor("gru", 10, 6, hidden=16, init=init).head
+
+    def cglstm_gates(init):
+        cg = sp.predictor("cglstm", 10, 6, hidden=16, init=init)
+        return cg.w_ic, cg.out.bias
+
+    torch.manual_seed(0)
+    assert (gru_head("author").bias == 0).all() and (gru_head("workbook").bias != 0).any()
+    w_ic, out_bias = cglstm_gates("author")
+    assert w_ic.std() > 0.05 and (out_bias == 0).all()  # random gates, zero bias
+    w_ic, out_bias = cglstm_gates("workbook")
+    assert torch.equal(w_ic, torch.ones_like(w_ic)) and (out_bias != 0).any()
+    tf = sp.predictor("transformer", 10, 6, hidden=16, init="author")
+    assert tf.body.embed.weight.abs().max() <= 0.1 and (tf.head.bias == 0).all()
+    assert sp.PredictorTraining.init == "author"
+    with pytest.raises(ValueError, match="valid: author, workbook"):
+        sp.predictor("gru", 10, 6, init="torch")

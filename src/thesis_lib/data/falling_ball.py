@@ -5,11 +5,17 @@ Free fall dominates raw trajectories, so the thesis rebalances them. The rules h
 
 - ``full``: every non-overlapping window of ``window`` = 17 observations of ``episodes``
   episodes (20,000 at the ``full`` budget; 29 windows per 501-observation episode).
-- ``balanced``: ``subset`` windows (14,700 at ``full``), half of them *bounce* windows
-  (the ball bounces at some step inside the window) and half *free-fall* windows, drawn
-  without replacement. ``balance_by="velocity_sign"`` splits by the sign of ``vy`` at the
-  window's start instead (the thesis' wording; it does not isolate bounces).
-- ``unbalanced``: ``subset`` windows drawn uniformly from ``full`` — the control.
+- The two subsets are built, as §6.3 says, from ``subset`` **episodes** (14,700 at
+  ``full``) drawn from the full set; both use the same episodes, so they differ only in
+  the balancing:
+  - ``unbalanced``: every window of those episodes — the control;
+  - ``balanced``: as many *bounce* windows (the ball bounces at some step inside the
+    window) as *free-fall* windows from those episodes: all of the rarer kind, and as many
+    of the other drawn without replacement. So it is smaller than ``unbalanced`` (about
+    half at these dynamics). ``balance_by="velocity_sign"`` splits by the sign of ``vy``
+    at the window's start instead (the thesis' wording; it does not isolate bounces).
+- ``subset_unit="windows"`` is our earlier reading: each subset holds ``subset`` windows
+  (half bounce, half free fall in the balanced one) drawn from all the full set's windows.
 
 A window's first ``window - 1`` observations are the input; the model predicts what comes
 next (see :mod:`thesis_lib.experiments.ch6_falling_ball`). Evaluation uses separate
@@ -35,6 +41,7 @@ from thesis_lib.settings import Settings
 
 DATASETS = ("balanced", "unbalanced", "full")
 BALANCE_RULES = ("bounce", "velocity_sign")
+SUBSET_UNITS = ("episodes", "windows")
 
 
 @dataclass(frozen=True)
@@ -44,7 +51,10 @@ class FallingBallSpec(Settings):
     episodes: int = 20_000
     """simulated episodes of the full set"""
     subset: int = 14_700
-    """windows in the balanced and the unbalanced subset (even: half bounce, half not)"""
+    """size of the balanced and the unbalanced subset, counted in ``subset_unit``"""
+    subset_unit: str = "episodes"
+    """'episodes' (§6.3: the subsets come from that many episodes) or 'windows' (our earlier
+    reading: each subset holds that many windows)"""
     test_episodes: int = 1_000
     """simulated test episodes, apart from the training ones"""
     window: int = 17
@@ -58,9 +68,15 @@ class FallingBallSpec(Settings):
         if self.balance_by not in BALANCE_RULES:
             raise ValueError(f"balance_by must be one of {BALANCE_RULES}, not "
                              f"{self.balance_by!r}")
-        if self.subset % 2 or self.subset <= 0:
-            raise ValueError(f"subset must be a positive even number (half bounce, half "
-                             f"free fall), not {self.subset}")
+        if self.subset_unit not in SUBSET_UNITS:
+            raise ValueError(f"subset_unit must be one of {SUBSET_UNITS}, not "
+                             f"{self.subset_unit!r}")
+        if self.subset <= 0 or (self.subset_unit == "windows" and self.subset % 2):
+            raise ValueError(f"subset must be a positive number (of windows: even, half "
+                             f"bounce, half free fall), not {self.subset}")
+        if self.subset_unit == "episodes" and self.subset > self.episodes:
+            raise ValueError(f"subset {self.subset} exceeds the {self.episodes} episodes of "
+                             "the full set. Fix: more episodes or a smaller subset.")
         if not 2 <= self.window <= EPISODE_STEPS + 1:
             raise ValueError(f"window must be in [2, {EPISODE_STEPS + 1}], not {self.window}")
 
@@ -97,13 +113,15 @@ def windows(obs: np.ndarray, bounced: np.ndarray, length: int
     return w, b, w[:, 0, 2]
 
 
-def balanced_indices(is_a: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
-    """``size // 2`` indices where ``is_a`` and ``size // 2`` where not, shuffled."""
+def balanced_indices(is_a: np.ndarray, size: int | None, rng: np.random.Generator
+                     ) -> np.ndarray:
+    """``size // 2`` indices where ``is_a`` and ``size // 2`` where not, shuffled
+    (``size=None``: as many of each as the rarer kind has)."""
     a, b = np.flatnonzero(is_a), np.flatnonzero(~is_a)
-    half = size // 2
-    if min(len(a), len(b)) < half:
-        raise ValueError(f"cannot balance {size} windows: only {len(a)} of one kind and "
-                         f"{len(b)} of the other. Fix: more episodes or a smaller subset.")
+    half = min(len(a), len(b)) if size is None else size // 2
+    if min(len(a), len(b)) < half or half == 0:
+        raise ValueError(f"cannot balance {size or 'these'} windows: {len(a)} of one kind "
+                         f"and {len(b)} of the other. Fix: more episodes or a larger subset.")
     idx = np.concatenate([rng.choice(a, half, replace=False), rng.choice(b, half, replace=False)])
     return rng.permutation(idx)
 
@@ -133,12 +151,20 @@ def build(spec: FallingBallSpec) -> FallingBallData:
     w, has_bounce, vy0 = windows(obs, bounced, spec.window)
     rng = np.random.default_rng([spec.seed, 1])
     kind = has_bounce if spec.balance_by == "bounce" else vy0 < 0
-    if spec.subset > len(w):
-        raise ValueError(f"subset {spec.subset} exceeds the {len(w)} windows of "
-                         f"{spec.episodes} episodes. Fix: more episodes or a smaller subset.")
-    subsets = {"balanced": balanced_indices(kind, spec.subset, rng),
-               "unbalanced": rng.choice(len(w), spec.subset, replace=False),
-               "full": rng.permutation(len(w))}
+    if spec.subset_unit == "episodes":
+        per = len(w) // spec.episodes
+        chosen = np.sort(rng.choice(spec.episodes, spec.subset, replace=False))
+        pool = (chosen[:, None] * per + np.arange(per)).ravel()  # their windows
+        subsets = {"balanced": pool[balanced_indices(kind[pool], None, rng)],
+                   "unbalanced": rng.permutation(pool)}
+    else:
+        if spec.subset > len(w):
+            raise ValueError(f"subset {spec.subset} exceeds the {len(w)} windows of "
+                             f"{spec.episodes} episodes. Fix: more episodes or a smaller "
+                             "subset.")
+        subsets = {"balanced": balanced_indices(kind, spec.subset, rng),
+                   "unbalanced": rng.choice(len(w), spec.subset, replace=False)}
+    subsets["full"] = rng.permutation(len(w))
     test_obs, test_bounced = simulate(spec.test_episodes, spec.seed + 1_000_003)
     return FallingBallData(spec, w, has_bounce, subsets, test_obs, test_bounced)
 

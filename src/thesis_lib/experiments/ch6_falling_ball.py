@@ -86,8 +86,16 @@ class FallingBallSettings(FallingBallRun):
     """seconds per timing measurement of one prediction"""
 
 
-_DATA = {"smoke": FallingBallSpec(episodes=40, subset=300, test_episodes=20),
-         "small": FallingBallSpec(episodes=200, subset=2_000, test_episodes=200),
+def scaled_data(episodes: int, test_episodes: int) -> FallingBallSpec:
+    """§6.3's datasets at ``episodes`` episodes: the subsets keep the thesis' ratio of
+    14,700 to 20,000 episodes."""
+    thesis = FallingBallSpec()
+    return FallingBallSpec(episodes=episodes, test_episodes=test_episodes,
+                           subset=round(episodes * thesis.subset / thesis.episodes))
+
+
+_DATA = {"smoke": scaled_data(20, test_episodes=20),
+         "small": scaled_data(200, test_episodes=200),
          "full": FallingBallSpec()}  # §6.3
 _TRAIN = {"smoke": FitSettings(epochs=2),
           "small": FitSettings(epochs=20, patience=5),

@@ -43,6 +43,8 @@ from thesis_lib.models import (
     CGLSTMFallingBall,
     EncoderTransformer,
     PerStep,
+    author_start,
+    check_init,
     count_parameters,
 )
 from thesis_lib.settings import ExperimentSettings, per_budget
@@ -67,6 +69,9 @@ class PredictorTraining(FitSettings):
     """steps of observation and action a prediction reads"""
     val_fraction: float = FitSettings.val_fraction
     """share of the training episodes held out for early stopping"""
+    init: str = "author"
+    """how the weights start: ``"author"``, as the author's FallingBall code (Table 6.3's
+    models, which §6.4.8 reuses), or ``"workbook"``, our earlier start"""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -111,21 +116,23 @@ def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
 
 
 def predictor(name: str, input_size: int, obs_size: int, hidden: int = 128,
-              layers: int = 1) -> nn.Module:
-    """``name`` as a sequence model ``[B, T, input_size] → [B, T, obs_size]``."""
+              layers: int = 1, init: str = "author") -> nn.Module:
+    """``name`` as a sequence model ``[B, T, input_size] → [B, T, obs_size]``, its weights
+    started as :func:`thesis_lib.models.table_6_3` starts the FallingBall models (the
+    author's code for Table 6.9 is not public; §6.4.8 reuses the FallingBall models).
+    ``cglstm_cell``, our extra row, starts as PyTorch's defaults either way."""
+    author = check_init(init) == "author"
     if name == "cglstm":
-        # The workbook's start (gate weights 1): the author's FallingBall start has not
-        # been checked against his SocNavGym code, so Table 6.9 keeps its own.
-        return CGLSTMFallingBall(input_size, hidden, obs_size, num_layers=layers,
-                                 init="workbook")
+        return CGLSTMFallingBall(input_size, hidden, obs_size, num_layers=layers, init=init)
     body = {"lstm": lambda: LSTM(input_size, hidden, num_layers=layers, xavier=True),
-            "gru": lambda: GRU(input_size, hidden, num_layers=layers),
+            "gru": lambda: GRU(input_size, hidden, num_layers=layers, xavier=author),
             "transformer": lambda: EncoderTransformer(input_size, hidden, num_layers=layers,
                                                       nhead=4, causal=True, max_len=256),
             "cglstm_cell": lambda: CGLSTM(input_size, hidden)}
     if name not in body:
         raise ValueError(f"unknown SocNavGym predictor {name!r}; valid: {', '.join(MODELS)}")
-    return PerStep(body[name](), obs_size)
+    model = PerStep(body[name](), obs_size)
+    return author_start(model) if author and name != "cglstm_cell" else model
 
 
 class NextObs(nn.Module):
@@ -200,7 +207,7 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
     obs = data.obs.shape[1]
     torch.manual_seed(seed)
     n_in = obs + data.actions.shape[1]
-    model = NextObs(predictor(name, n_in, obs, s["hidden"], s["layers"]), obs, n_in)
+    model = NextObs(predictor(name, n_in, obs, s["hidden"], s["layers"], s["init"]), obs, n_in)
     hist = train_once(run if checkpoint_dir is not None else None, model,
                       lambda ckpt: _fit(model, seed, data, s, device, ckpt, progress))
     return Trained(model.to(device), hist, count_parameters(model), run.key)

@@ -34,7 +34,7 @@ __all__ = [
     "CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "INITS", "LSTM", "MODEL_NAMES", "RAU",
     "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LanguageModel", "LastStep",
     "PerStep", "SequenceModel", "TokenClassifier", "count_parameters", "count_used_parameters",
-    "future_leak", "sequence_model", "table_6_1", "table_6_3",
+    "author_start", "future_leak", "sequence_model", "table_6_1", "table_6_3",
 ]
 
 
@@ -148,12 +148,20 @@ def table_6_3(name: str, init: str = "author") -> SequenceModel:
                                                       causal=True, max_len=120,
                                                       unused_layers=1)}[name]()
     model = PerStep(body, 3)
-    if author and isinstance(body, EncoderTransformer):
-        body.clone_first_layer()
-        for layer in (body.embed, model.head):
+    return author_start(model) if author else model
+
+
+def author_start(model: PerStep) -> PerStep:
+    """Start a per-step predictor's layers outside its recurrence as the author's FallingBall
+    code does (see :func:`table_6_3`): an Encoder Transformer's input and output layers
+    U(-0.1, 0.1) with zero bias and its encoder layers copies of the first; any other
+    body's output head xavier with zero bias. Returns ``model``, changed in place."""
+    if isinstance(model.body, EncoderTransformer):
+        model.body.clone_first_layer()
+        for layer in (model.body.embed, model.head):
             nn.init.uniform_(layer.weight, -0.1, 0.1)
             nn.init.zeros_(layer.bias)
-    elif author:
+    else:
         nn.init.xavier_uniform_(model.head.weight)
         nn.init.zeros_(model.head.bias)
     return model

@@ -34,7 +34,8 @@ class Stated:
     value: float | None = None  # or the value itself, for a number written as a word ...
     unit: str = ""  # ... its unit ...
     where: str = ""  # ... and the section and line that state it
-    ours_unit: str | None = None  # what our setting counts, when not the thesis' unit
+    ours_unit: str | None = None  # what our setting counts, when not the thesis' unit ...
+    ours_unit_setting: str = ""  # ... or the setting that says what it counts
     reason: str = ""  # why ours differs, when it does
 
 
@@ -88,9 +89,8 @@ STATED: tuple[Stated, ...] = (
     Stated("tables_6_4_6_5", "data.episodes", value=20_000, unit="episodes",
            where="§6.3 (line 1176: the full set of 20,000 episodes)"),
     Stated("tables_6_4_6_5", "data.subset", value=14_700, unit="episodes",
-           where="§6.3 (lines 1178-1180: subsets of 14,700 episodes)", ours_unit="windows",
-           reason="the thesis' balanced and unbalanced subsets hold 14,700 episodes; ours "
-                  "hold 14,700 windows of 17 steps"),
+           where="§6.3 (lines 1178-1180: subsets of 14,700 episodes)",
+           ours_unit_setting="data.subset_unit"),
     Stated("table_6_6", "data.episodes", "prose_fallingball_long_run",
            "long_run_episodes_figure_caption"),
     Stated("table_6_9", "episodes", "prose_timestep_window_loss", "dataset_episodes"),
@@ -121,7 +121,9 @@ def table(rows: tuple[Stated, ...] = STATED) -> pd.DataFrame:
     out = []
     for row in rows:
         stated, unit, where = _thesis(row)
-        ours, ours_unit = _ours(row.artefact, row.setting), row.ours_unit or unit
+        ours = _ours(row.artefact, row.setting)
+        ours_unit = (_ours(row.artefact, row.ours_unit_setting) if row.ours_unit_setting
+                     else row.ours_unit or unit)
         number = _number(ours)
         agrees = (ours_unit == unit and number is not None
                   and abs(number - stated) <= 1e-9 * max(1.0, abs(stated)))
