@@ -239,6 +239,26 @@ def test_orca_humans_look_1_44_m_ahead(params, straight):
     assert ahead is straight
 
 
+@pytest.mark.parametrize(("rebuild", "same"), [(SOCNAV_V1.orca_rebuild, True), (False, False)])
+def test_orca_is_rebuilt_every_step_so_only_the_positions_matter(rebuild, same):
+    def step_from_the_same_state(history: int):
+        env = _env(n_humans=(2, 2), human_model="orca", orca_rebuild=rebuild)
+        env.place(robot=[-4.0, -4.0], theta=0.0, goal=[-4.0, 4.0],
+                  humans=[[-2.0, -2.0], [2.0, 2.0]], headings=[0.0, 0.0],
+                  human_goals=[[-2.0, 3.0], [2.0, -3.0]])
+        for _ in range(history):  # the humans walk across, and ORCA's agents keep that
+            env.step(STOP)
+        env.place(robot=[-4.0, -4.0], theta=0.0, goal=[-4.0, 4.0],
+                  humans=[[-0.6, 0.05], [0.6, 0.0]], headings=[0.0, np.pi],
+                  human_goals=[[4.0, 0.0], [-4.0, 0.0]])
+        env.step(STOP)
+        return env.P.copy()
+
+    moved = np.abs(step_from_the_same_state(0) - step_from_the_same_state(3)).max()
+    assert bool(moved < 1e-9) is same
+    assert SOCNAV_V1.orca_rebuild
+
+
 @pytest.mark.parametrize(("walls", "stopped"), [(True, True), (False, False)])
 def test_orca_humans_keep_out_of_the_walls(walls, stopped):
     env = _env(n_humans=(1, 1), human_model="orca", walls=walls)

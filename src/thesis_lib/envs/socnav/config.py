@@ -113,6 +113,10 @@ class SocNavConfig:
     #: human's diameter, as many neighbours as human slots, time horizons 5 and 5; with
     #: ``walls`` the walls are ORCA obstacles)
     orca_parameters: str = "crowdnav"
+    #: ORCA's memory: False (ours), one simulator per episode, each agent starting from
+    #: its last velocity; True (the author's SocNavGym-v1), a fresh simulator every step,
+    #: every agent at rest and preferring full speed towards its goal
+    orca_rebuild: bool = False
     human_goal_radius: float = 0.5  # a human gets a new goal once this close
     #: SFM: the fastest a human walks, as a multiple of human_speed: 1.3 (ours); the
     #: author's SocNavGym-v1 caps every human at human_speed (1.0)
@@ -284,7 +288,8 @@ LITE = SocNavConfig()
 #:   reverse → "forward", (a0 + 1) / 2 · 0.14; ``robot_update`` "turn_move" → "move_turn";
 #: - ``observation`` "author", 23-D: the goal and 7 per human → "workbook", 19-D.
 #: - ``orca_parameters`` "author", neighbour distance 1.44 m, 3 neighbours, the walls as
-#:   obstacles → "crowdnav"; ``sfm_avoid_robot`` 0.05 → 0.
+#:   obstacles → "crowdnav"; ``orca_rebuild`` True, a fresh ORCA simulator every step
+#:   → False, one per episode; ``sfm_avoid_robot`` 0.05 → 0.
 #:
 #: Fields that offer the LiteSocNavGym reading or ours (see :class:`SocNavConfig`) keep
 #: ours here.
@@ -296,7 +301,7 @@ SOCNAV_V1 = SocNavConfig(
     max_humans=3, human_radius=0.36, human_speed=0.14, sfm_speed_cap=1.0,
     human_speed_threshold=0.05, human_initial_speed="uniform", human_goal_radius=0.61,
     human_model="random", human_update="simultaneous", orca_parameters="author",
-    sfm_avoid_robot=0.05, n_tables=0, reward="ch5",
+    orca_rebuild=True, sfm_avoid_robot=0.05, n_tables=0, reward="ch5",
     table_collision="contact", discomfort_distance=0.9999, discomfort_measure="swept",
     alive_in_discomfort_only=True, discomfort_factor=0.01, alive_reward=-0.0005,
     goal_reward=1.0, collision_reward=-1.0, out_of_map_reward=-1.0, timeout_reward=-1.0,

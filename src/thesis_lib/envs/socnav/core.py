@@ -244,7 +244,10 @@ class SocNavEnv(gym.Env):
         orca = self.models == "orca"
         if orca.any():
             rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
-            Po, Vo = self._orca.step(np.where(orca[:, None], self.P, P), self.G,
+            # the author's fresh simulator sees every human where it was; ours sees the
+            # other models' humans where they have just moved
+            seen = self.P if c.orca_rebuild else np.where(orca[:, None], self.P, P)
+            Po, Vo = self._orca.step(seen, self.G,
                                      np.flatnonzero(orca), self.robot, rv)
             P[orca], V[orca] = Po[orca], Vo[orca]
             moving = hm.norm(Vo[orca]) > 1e-9

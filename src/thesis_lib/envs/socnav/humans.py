@@ -161,48 +161,67 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
 
 
 class OrcaCrowd:
-    """ORCA for one episode: one ``pyrvo`` simulator, built at reset and stepped after,
-    never rebuilt per human per step (which made the original SocNavGym ~50 steps/s).
-    Parameters by ``cfg.orca_parameters``: CrowdNav's defaults (neighbour distance 10, 10
-    neighbours, time horizons 5 and 5) or SocNavGym-v1's (see :class:`SocNavConfig`)."""
+    """ORCA for one episode through ``pyrvo``. Parameters by ``cfg.orca_parameters``:
+    CrowdNav's defaults (neighbour distance 10, 10 neighbours, time horizons 5 and 5) or
+    SocNavGym-v1's (see :class:`SocNavConfig`).
+
+    ``cfg.orca_rebuild`` False (ours): one simulator, built at reset and stepped after, so
+    ORCA works from each agent's last velocity, and a human near its goal slows to reach
+    it. True (the author's SocNavGym-v1, ``compute_orca_velocities``): a fresh simulator
+    every step, every agent starting at rest and preferring full speed towards its goal;
+    what a human does then depends on the positions alone, not on how it got there."""
 
     def __init__(self, P: np.ndarray, boxes: np.ndarray, cfg: SocNavConfig,
                  robot: np.ndarray | None = None):
-        import pyrvo
-
         self.cfg, self.n = cfg, len(P)
         author = cfg.orca_parameters == "author"
-        reach, neighbours = (4 * cfg.human_radius, cfg.max_humans) if author else (10.0, 10)
-        self.sim = pyrvo.RVOSimulator(cfg.dt, reach, neighbours, 5.0, 5.0, cfg.human_radius,
-                                      cfg.human_speed)
-        for p in P:
-            self.sim.add_agent((float(p[0]), float(p[1])))
-        self.robot_id = None
-        if robot is not None:
-            self.robot_id = self.sim.add_agent((float(robot[0]), float(robot[1])))
-            self.sim.set_agent_radius(self.robot_id, cfg.robot_radius)
-            self.sim.set_agent_max_speed(self.robot_id, max(cfg.v_max, 1e-6))
+        self._reach, self._neighbours = ((4 * cfg.human_radius, cfg.max_humans) if author
+                                         else (10.0, 10))
         if author and cfg.walls:  # the four walls, wall_thickness thick, on the map's edge
             a, t = cfg.half_size, cfg.half_size - cfg.wall_thickness
             walls = [(-a, t, a, a), (-a, -a, a, -t), (-a, -a, -t, a), (t, -a, a, a)]
             boxes = np.concatenate([boxes.reshape(-1, 4), [[(x0 + x1) / 2, (y0 + y1) / 2,
                                                            x1 - x0, y1 - y0]
                                                           for x0, y0, x1, y1 in walls]])
-        for cx, cy, w, h in boxes:
-            corners = [(cx - w / 2, cy - h / 2), (cx + w / 2, cy - h / 2),
-                       (cx + w / 2, cy + h / 2), (cx - w / 2, cy + h / 2)]
-            self.sim.add_obstacle([(float(x), float(y)) for x, y in corners])
-        if len(boxes):
-            self.sim.process_obstacles()
+        self._obstacles = [[(float(cx - w / 2), float(cy - h / 2)),
+                            (float(cx + w / 2), float(cy - h / 2)),
+                            (float(cx + w / 2), float(cy + h / 2)),
+                            (float(cx - w / 2), float(cy + h / 2))]
+                           for cx, cy, w, h in boxes.reshape(-1, 4)]
+        self.robot_id = self.n if robot is not None else None
+        self.sim = self._build(P, robot)
+
+    def _build(self, P: np.ndarray, robot: np.ndarray | None):
+        import pyrvo
+
+        c = self.cfg
+        sim = pyrvo.RVOSimulator(c.dt, self._reach, self._neighbours, 5.0, 5.0,
+                                 c.human_radius, c.human_speed)
+        for p in P:
+            sim.add_agent((float(p[0]), float(p[1])))
+        if robot is not None:
+            sim.add_agent((float(robot[0]), float(robot[1])))
+            sim.set_agent_radius(self.robot_id, c.robot_radius)
+            sim.set_agent_max_speed(self.robot_id, max(c.v_max, 1e-6))
+        for corners in self._obstacles:
+            sim.add_obstacle(corners)
+        if self._obstacles:
+            sim.process_obstacles()
+        return sim
 
     def step(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None):
         """Advance the humans in ``idx`` by ORCA; the others' (and the robot's) positions
         are written into the simulator first, so ORCA humans avoid them."""
+        c = self.cfg
         to_goal = G - P
         dist = np.maximum(norm(to_goal)[:, None], 1e-9)
-        pref = to_goal / dist * np.minimum(self.cfg.human_speed, dist / self.cfg.dt)
+        speed = c.human_speed if c.orca_rebuild else np.minimum(c.human_speed, dist / c.dt)
+        pref = to_goal / dist * speed
+        if c.orca_rebuild:
+            self.sim = self._build(P, robot_pos if self.robot_id is not None else None)
         for i in range(self.n):
-            self.sim.set_agent_position(i, (float(P[i, 0]), float(P[i, 1])))
+            if not c.orca_rebuild:
+                self.sim.set_agent_position(i, (float(P[i, 0]), float(P[i, 1])))
             self.sim.set_agent_pref_velocity(i, (float(pref[i, 0]), float(pref[i, 1])))
         if self.robot_id is not None and robot_pos is not None:
             self.sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
