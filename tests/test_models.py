@@ -107,6 +107,52 @@ def test_cglstm_recurrence_is_the_plain_lstm():
     torch.testing.assert_close(c, c_ref)
 
 
+def _feedback(seed=0, **kw):
+    torch.manual_seed(seed)
+    return sequence_model("cglstm", 4, 8, variant="feedback", **kw)
+
+
+def test_the_feedback_reading_feeds_the_gated_state_into_the_next_step():
+    """Eq. 6.8 read as "the updated hidden state": h_t = tanh(g_co (g_ic I_M + h_t^LSTM))
+    is what the next step's LSTM and input gate read."""
+    m, x = _feedback(), torch.randn(3, 5, 4)
+    y, (h, c) = m(x)
+    h_prev, c_prev = torch.zeros(3, 8), torch.zeros(3, 8)
+    cell = nn.LSTMCell(4, 8)
+    cell.load_state_dict({k.removesuffix("_l0"): v for k, v in m.lstm.state_dict().items()})
+    for t in range(x.shape[1]):
+        h_lstm, c_prev = cell(x[:, t], (h_prev, c_prev))  # the LSTM reads the gated state
+        im = m.input_map(x[:, t])
+        g_ic = torch.nn.functional.cosine_similarity(im, h_prev, dim=-1)[:, None]
+        g_co = torch.nn.functional.cosine_similarity(im, h_lstm, dim=-1)[:, None]
+        y_t = m.out(torch.cat([torch.tanh(g_co * (g_ic * im + h_lstm)), h_lstm], -1)) * g_co
+        torch.testing.assert_close(y[:, t], y_t)
+        h_prev = torch.tanh(g_co * (g_ic * im + h_lstm))
+    torch.testing.assert_close(h[0], h_prev)
+    torch.testing.assert_close(c[0], c_prev)
+    # the same weights in the author's reading (LSTM state fed back) give other outputs
+    cell_reading = CGLSTM(4, 8)
+    cell_reading.load_state_dict(m.state_dict())
+    assert (cell_reading(x)[0][:, 1:] - y[:, 1:]).abs().max() > 1e-3
+
+
+def test_the_feedback_reading_is_causal_steppable_and_as_large_as_the_cell():
+    leak = _leak(sequence_model("cglstm", 5, 16, variant="feedback"))
+    assert torch.all(leak[:-1] == 0) and leak[-1] > 0
+    model = PerStep(_feedback(), 3).eval()
+    x = torch.randn(2, 7, 4)
+    full, final = model(x)
+    state, outs = None, []
+    for t in range(x.shape[1]):
+        y, state = model.step(x[:, t], state)
+        outs.append(y)
+    torch.testing.assert_close(torch.stack(outs, dim=1), full)
+    torch.testing.assert_close(state[0], final[0])
+    assert count_parameters(table_6_1("cglstm", variant="feedback")) == TABLE_6_1["cglstm"]
+    with pytest.raises(ValueError, match="one layer"):
+        _feedback(num_layers=2)
+
+
 def test_non_steppable_models_say_so():
     with pytest.raises(TypeError, match="no step"):
         sequence_model("cglstm", 4, 8, variant="published").step(torch.randn(2, 4))

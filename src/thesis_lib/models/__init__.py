@@ -1,4 +1,4 @@
-"""Sequence models of chapter 6: CGLSTM (three variants) and its baselines.
+"""Sequence models of chapter 6: CGLSTM (four variants) and its baselines.
 
 Build a bare sequence model with :func:`sequence_model`, put a head on it with
 :class:`LastStep` (classification / regression from the last step) or :class:`PerStep`
@@ -20,19 +20,20 @@ from thesis_lib.models.base import (
     count_used_parameters,
     future_leak,
 )
-from thesis_lib.models.cglstm import CGLSTM, CGLSTMFallingBall, CGLSTMPublished
+from thesis_lib.models.cglstm import CGLSTM, CGLSTMFallingBall, CGLSTMFeedback, CGLSTMPublished
 from thesis_lib.models.recurrent import GRU, LSTM, RAU
 from thesis_lib.models.transformer import EncoderTransformer
 
 MODEL_NAMES = ("lstm", "gru", "rau", "transformer", "cglstm")
-CGLSTM_VARIANTS = ("cell", "published", "fallingball")
+CGLSTM_VARIANTS = ("cell", "published", "fallingball", "feedback")
 #: How the thesis' tables name each model.
 DISPLAY = {"lstm": "LSTM", "gru": "GRU", "rau": "RAU", "transformer": "Encoder Transformer",
            "cglstm": "CGLSTM"}
 
 __all__ = [
     "CGLSTM", "CGLSTM_VARIANTS", "DISPLAY", "GRU", "INITS", "LSTM", "MODEL_NAMES", "RAU",
-    "CGLSTMFallingBall", "CGLSTMPublished", "EncoderTransformer", "LanguageModel", "LastStep",
+    "CGLSTMFallingBall", "CGLSTMFeedback", "CGLSTMPublished", "EncoderTransformer",
+    "LanguageModel", "LastStep",
     "PerStep", "SequenceModel", "TokenClassifier", "count_parameters", "count_used_parameters",
     "author_start", "future_leak", "sequence_model", "table_6_1", "table_6_3",
 ]
@@ -58,7 +59,8 @@ def sequence_model(name: str, input_size: int, hidden_size: int, *, variant: str
         return RAU(input_size, hidden_size, **kwargs)
     if name == "transformer":
         return EncoderTransformer(input_size, hidden_size, **kwargs)
-    cls = {"cell": CGLSTM, "published": CGLSTMPublished, "fallingball": CGLSTMFallingBall}
+    cls = {"cell": CGLSTM, "published": CGLSTMPublished, "fallingball": CGLSTMFallingBall,
+           "feedback": CGLSTMFeedback}
     return cls[variant](input_size, hidden_size, **kwargs)
 
 

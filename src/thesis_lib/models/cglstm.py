@@ -1,4 +1,4 @@
-"""The Cosine-Gated LSTM (thesis §6.2, Eq. 6.5–6.8), in the three forms that exist.
+"""The Cosine-Gated LSTM (thesis §6.2, Eq. 6.5–6.8), in the forms that exist and one more.
 
 The idea: an LSTM's output is re-weighted by how well it *agrees* with a linear projection
 of the input, agreement measured by cosine similarity. With ``IM = W_M x + b_M`` (the input
@@ -7,15 +7,20 @@ projected to the hidden size), an input gate ``g_ic = cos(IM, h_prev)`` and an o
 
     h̃ = (IM · g_ic + h) · g_co,     y = W_o [h̃ ; h] · g_co.
 
-The gates act on the LSTM's *output*; the recurrence itself is a plain LSTM. What differs
-between the three forms is the axis the cosine is taken over, and so whether the layer can
-see the future:
+In the author's code the gates act on the LSTM's *output* and the recurrence itself is a
+plain LSTM. What differs between the forms is the axis the cosine is taken over (and so
+whether the layer can see the future) and, in one, what the recurrence carries:
 
 - :class:`CGLSTM` (``variant="cell"``, the workbook's default): cosine over the feature
   axis at each step, as the thesis' equations read. Causal and steppable. Its recurrence
-  feeds back the LSTM's own ``(h_t, c_t)``, not ``y_t`` — a decision (the equations leave it
-  open) that keeps the recurrence a fused ``nn.LSTM`` and makes this variant as fast as the
-  published layer; it is fixed across the workbook.
+  feeds back the LSTM's own ``(h_t, c_t)``, as the author's code does, not the gated state:
+  that keeps the recurrence a fused ``nn.LSTM`` and this variant as fast as the published
+  layer.
+- :class:`CGLSTMFeedback` (``variant="feedback"``): the other reading of Eq. 6.8, where the
+  gated state is "the updated hidden state": ``h_t = tanh(g_co · (g_ic · I_M + h_t^LSTM))``
+  is what the next step's LSTM and gate read. Causal and steppable, same parameters as
+  ``cell``, but the recurrence is no longer a plain LSTM, so it runs step by step in Python
+  (slower; the Table 6.7 notebook measures how much and compares the two readings).
 - :class:`CGLSTMPublished` (``variant="published"``): the author's layer behind Tables 6.1
   and 6.8. The cosine runs over the *time* axis, one value per (sequence, feature) for the
   whole sequence, so every output sees every input: **not causal**. Harmless when only the
@@ -90,6 +95,50 @@ class CGLSTM(_CosineGatedLSTM):
         h0 = state[0][-1] if state is not None else h.new_zeros(h.shape[0], h.shape[2])
         y = cosine_gated_output(x, h, h0, self.input_map, self.out, self.eps, self.fused)
         return y, (h_n, c_n)
+
+
+class CGLSTMFeedback(_CosineGatedLSTM):
+    """CGLSTM with the gated state fed back (``variant="feedback"``), the thesis' reading
+    of "the updated hidden state" (§6.2, Eq. 6.8, with f = tanh). Per step, from the state
+    ``(h_{t-1}, c_{t-1})`` where ``h_{t-1}`` is the previous *gated* state:
+
+        h', c_t = LSTM(x_t, h_{t-1}, c_{t-1}),   I_M = W_M x_t + b_M,
+        g_ic = cos(I_M, h_{t-1}),   g_co = cos(I_M, h'),
+        h_t = tanh(g_co · (g_ic · I_M + h')),   y_t = W_o [h_t ; h'] · g_co.
+
+    The same modules and parameter count as :class:`CGLSTM`; one layer only. State
+    ``(h, c)`` as ``nn.LSTM``'s, ``[1, B, H]`` each, ``h`` the gated state."""
+
+    cosine_dim, eps = -1, 1e-8
+    causal, steppable = True, True
+
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 1):
+        if num_layers != 1:
+            raise ValueError(f"the feedback CGLSTM has one layer, not {num_layers}; stack "
+                             "two with variant='cell' (the author's IMDB model is 'published')")
+        super().__init__(input_size, hidden_size)
+
+    def forward(self, x: Tensor, state: LSTMState | None = None) -> tuple[Tensor, LSTMState]:
+        self.check_input(x)
+        lstm = self.lstm
+        b, steps = x.shape[0], x.shape[1]
+        if state is None:
+            h, c = (x.new_zeros(b, self.hidden_size) for _ in range(2))
+        else:
+            h, c = state[0][0], state[1][0]
+        x_gates = F.linear(x, lstm.weight_ih_l0, lstm.bias_ih_l0 + lstm.bias_hh_l0)
+        im = self.input_map(x)
+        gated, plain, g_cos = [], [], []
+        for t in range(steps):
+            i, f, g, o = (x_gates[:, t] + h @ lstm.weight_hh_l0.T).chunk(4, dim=-1)
+            c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+            h_lstm = torch.sigmoid(o) * torch.tanh(c)
+            g_ic = F.cosine_similarity(im[:, t], h, dim=-1, eps=self.eps).unsqueeze(-1)
+            g_co = F.cosine_similarity(im[:, t], h_lstm, dim=-1, eps=self.eps).unsqueeze(-1)
+            h = torch.tanh(g_co * (g_ic * im[:, t] + h_lstm))
+            gated.append(h), plain.append(h_lstm), g_cos.append(g_co)
+        y = self.out(torch.cat([torch.stack(gated, 1), torch.stack(plain, 1)], dim=-1))
+        return y * torch.stack(g_cos, 1), (h.unsqueeze(0), c.unsqueeze(0))
 
 
 class CGLSTMPublished(_CosineGatedLSTM):

@@ -11,14 +11,15 @@ import torch
 from torch import nn
 from torch.utils import benchmark
 
-from thesis_lib.models.cglstm import CGLSTM, CGLSTMPublished
+from thesis_lib.models.cglstm import CGLSTM, CGLSTMFeedback, CGLSTMPublished
 from thesis_lib.models.recurrent import GRU, LSTM, RAU
 from thesis_lib.models.transformer import EncoderTransformer
 
 
 def contenders(input_size: int = 28, hidden_size: int = 128) -> dict[str, nn.Module]:
     """``nn.LSTM`` first (the reference), then every other model at the same sizes; the
-    causal cell twice, with its C++ kernels (where they build) and with PyTorch ops only."""
+    causal cell twice, with its C++ kernels (where they build) and with PyTorch ops only,
+    and the feedback reading of the cell (step by step)."""
     pytorch_cell = CGLSTM(input_size, hidden_size)
     pytorch_cell.fused = False
     return {
@@ -30,6 +31,7 @@ def contenders(input_size: int = 28, hidden_size: int = 128) -> dict[str, nn.Mod
         "CGLSTM cell (causal)": CGLSTM(input_size, hidden_size),
         "CGLSTM cell, PyTorch ops": pytorch_cell,
         "CGLSTM published": CGLSTMPublished(input_size, hidden_size),
+        "CGLSTM feedback (causal)": CGLSTMFeedback(input_size, hidden_size),
     }
 
 

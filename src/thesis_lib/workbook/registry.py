@@ -210,6 +210,10 @@ REGISTRY = Registry((
             Param("datasets", "str_list", ["mnist", "fashion_mnist"],
                   "Which of the two image tasks to run.", choices=("mnist", "fashion_mnist")),
             _VARIANT,
+            Param("readings", "str_list", ["cell", "feedback"],
+                  "Readings of Eq. 6.8 to compare on the first dataset: 'cell' (the LSTM's "
+                  "own state fed back, as the author's code) and 'feedback' (the gated state "
+                  "fed back); [] skips the comparison.", choices=("cell", "feedback")),
         ),
         settings="experiments.ch6_sequence_tasks:TABLE_6_7",
     ),
