@@ -205,3 +205,14 @@ def test_table_6_9_models_start_as_the_fallingball_models_unless_told():
     assert sp.PredictorTraining.init == "author"
     with pytest.raises(ValueError, match="valid: author, workbook"):
         sp.predictor("gru", 10, 6, init="torch")
+
+
+def test_test_episodes_can_be_drawn_among_the_long_enough(data):
+    lengths = np.bincount(data.episode, minlength=data.n_episodes)
+    train, test = data.split()
+    long_train, long_test = data.split(min_length=int(np.median(lengths)))
+    assert (lengths[long_test] >= np.median(lengths)).all() and len(long_test) == len(test)
+    assert sorted([*long_train, *long_test]) == list(range(data.n_episodes))
+    np.testing.assert_array_equal(data.split(min_length=1)[1], test)  # the default: any
+    with pytest.raises(ValueError, match="no episode has"):
+        data.split(min_length=int(lengths.max()) + 1)

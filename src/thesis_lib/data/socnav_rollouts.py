@@ -86,12 +86,21 @@ class Rollouts:
                              "config whose episodes last longer")
         return x[idx], self.next_obs[idx]
 
-    def split(self, test_share: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
-        """Episode indices for training and testing, split by episode (not by step)."""
+    def split(self, test_share: float = 0.2, min_length: int = 1
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Episode indices for training and testing, split by episode (not by step). The
+        test episodes are drawn among those of at least ``min_length`` steps (so a test
+        set of windows that long is never empty by chance); the default takes any."""
         rng = np.random.default_rng([self.spec.seed, 2])
         order = rng.permutation(self.n_episodes)
         n_test = max(1, round(test_share * self.n_episodes))
-        return np.sort(order[n_test:]), np.sort(order[:n_test])
+        lengths = np.bincount(self.episode, minlength=self.n_episodes)
+        eligible = order[lengths[order] >= min_length]
+        if not len(eligible):
+            raise ValueError(f"no episode has {min_length} steps: use shorter windows or "
+                             "more episodes")
+        test = eligible[:n_test]
+        return np.sort(np.setdiff1d(order, test)), np.sort(test)
 
 
 def one_hot(actions: np.ndarray, n: int = 4) -> np.ndarray:

@@ -88,7 +88,7 @@ def run_cell(data: Rollouts, window: int, seed: int, settings: Mapping[str, Any]
              ) -> tuple[Trained, dict[str, float]]:
     """Train the window-``window`` model on ``data`` and score it on the test episodes."""
     longest = max(WINDOWS)
-    train_eps, test_eps = data.split()
+    train_eps, test_eps = data.split(min_length=longest)
     x, y = data.windows(longest, train_eps)
     keep = _subsample(len(x), settings.get("max_windows"), seed)
     x, y = x[keep, -window:], y[keep, -window:]
