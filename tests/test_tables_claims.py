@@ -59,7 +59,7 @@ def test_claims_verdicts_depend_on_budget():
           claims.Claim("false claim", "§1", lambda: False, min_budget="smoke")]
     smoke = claims.evaluate(cs, "smoke")
     assert [v.verdict for v in smoke] == [claims.NOT_COMPARABLE, claims.FAILS]
-    assert smoke[0].check_result is True
+    assert smoke[0].outcome == claims.HOLDS and smoke[0].why_not == "budget"
     assert [v.verdict for v in claims.evaluate(cs, "full")] == [claims.HOLDS, claims.FAILS]
     assert "not comparable at smoke (holds here)" in claims.to_markdown(smoke)
     with pytest.raises(ValueError):

@@ -24,11 +24,17 @@ def _claims(folder: Path) -> list[claims_mod.Verdict]:
 
 
 def _claim_counts(verdicts: list[claims_mod.Verdict]) -> str:
+    """"2 holds, 1 inconclusive" for the findings; consistency checks counted apart."""
     if not verdicts:
         return "—"
-    order = (claims_mod.HOLDS, claims_mod.FAILS, claims_mod.NOT_COMPARABLE)
-    return ", ".join(f"{sum(v.verdict == k for v in verdicts)} {k}" for k in order
-                     if any(v.verdict == k for v in verdicts))
+    findings = [v for v in verdicts if v.kind == claims_mod.FINDING]
+    parts = [f"{sum(v.verdict == k for v in findings)} {k}" for k in claims_mod.VERDICTS
+             if any(v.verdict == k for v in findings)]
+    checks = [v for v in verdicts if v.kind == claims_mod.CONSISTENCY]
+    if checks:
+        ok = sum(v.verdict == claims_mod.HOLDS for v in checks)
+        parts.append(f"{ok}/{len(checks)} setup checks pass")
+    return ", ".join(parts)
 
 
 def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]]) -> Path:

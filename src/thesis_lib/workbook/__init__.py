@@ -12,12 +12,15 @@ Every notebook's second code cell is::
 - ``registry``  every thesis artefact (table or figure) and the notebook that makes it
 - ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
 - ``tables``    our results beside the thesis' numbers
-- ``claims``    the thesis' qualitative claims as checks on our results
+- ``claims``    the thesis' claims as checks on our results: findings and consistency
+                checks, competence gates, four verdicts
+- ``evidence``  whether the seeds separate what a claim compares (Welch, Holm, TOST)
+- ``intervals`` intervals that keep to their quantity's range; IQM and its bootstrap
 - ``source``    :func:`show_source`: the library's own code, rendered beside the equations
 """
 
-from thesis_lib.workbook.claims import Claim
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.notebook import Run, start
 from thesis_lib.workbook.source import show_source
 
-__all__ = ["Claim", "Run", "show_source", "start"]
+__all__ = ["Claim", "Gate", "Run", "show_source", "start"]

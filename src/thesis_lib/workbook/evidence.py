@@ -1,0 +1,186 @@
+"""Whether our results separate two things: the statistics behind a claim's verdict.
+
+A claim such as "A beats B" holds only when the seeds separate A from B, fails only when
+they separate B from A, and is *inconclusive* otherwise. Each function here returns an
+:class:`Outcome` (a verdict and the numbers behind it), so a notebook's claim reads::
+
+    Claim("CGLSTM has a lower MAE than the GRU", "§6.4.9",
+          lambda: evidence.better(mae["CGLSTM"], mae["GRU"], lower=True))
+
+Decisions (ours; the thesis reports no tests except Table 6.7's p-values):
+
+- **Separation** is a one-sided Welch t-test at ``alpha`` = 5 % on the per-seed values
+  (:func:`better`). Fewer than two values on a side cannot separate anything.
+- **"A is the best of several"** (:func:`best`) runs that test against every rival, Holm-
+  corrected over the rivals: it holds when A is separated from all, fails when some rival
+  is separated from A the other way, and is inconclusive otherwise.
+- **Equality** ("practically the same time") is an equivalence test (two one-sided tests,
+  TOST) on the ratio of means within a stated relative ``margin`` (:func:`equivalent`).
+- **"About x"** (:func:`about`): the 95 % interval of the quantity covers ``x`` or lies
+  within a stated band around it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
+ALPHA = 0.05
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A finding's verdict on our results and the numbers that decided it."""
+
+    verdict: str  # holds / fails / inconclusive
+    detail: str = ""
+
+    def __post_init__(self) -> None:
+        if self.verdict not in (HOLDS, FAILS, INCONCLUSIVE):
+            raise ValueError(f"an outcome is {HOLDS}, {FAILS} or {INCONCLUSIVE}, "
+                             f"not {self.verdict!r}")
+
+
+def _values(x: Sequence[float] | float) -> np.ndarray:
+    a = np.atleast_1d(np.asarray(x, dtype=float))
+    return a[~np.isnan(a)]
+
+
+def welch_p(a: Sequence[float], b: Sequence[float]) -> float:
+    """One-sided Welch p-value for mean(a) > mean(b); NaN with fewer than 2 values a side.
+    Two constant samples give 0 or 1 (the means are separated exactly, or not at all)."""
+    a, b = _values(a), _values(b)
+    if len(a) < 2 or len(b) < 2:
+        return float("nan")
+    if a.std() == 0 and b.std() == 0:
+        return 0.0 if a.mean() > b.mean() else 1.0
+    return float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
+
+
+def holm(pvalues: Sequence[float], alpha: float = ALPHA) -> list[bool]:
+    """Holm's step-down: which of ``pvalues`` are significant at family-wise ``alpha``
+    (NaN is never significant)."""
+    p = np.asarray(pvalues, dtype=float)
+    order = np.argsort(np.where(np.isnan(p), np.inf, p))
+    significant = [False] * len(p)
+    for rank, i in enumerate(order):
+        if np.isnan(p[i]) or p[i] > alpha / (len(p) - rank):
+            break
+        significant[i] = True
+    return significant
+
+
+def _fmt(x: np.ndarray) -> str:
+    return f"{x.mean():.4g} (n={len(x)})"
+
+
+def better(a: Sequence[float], b: Sequence[float], *, lower: bool = False,
+           alpha: float = ALPHA, names: tuple[str, str] = ("A", "B")) -> Outcome:
+    """Whether ``a`` beats ``b`` (higher, or with ``lower=True`` lower) beyond the seeds'
+    noise: one-sided Welch tests at ``alpha`` each way."""
+    a, b = _values(a), _values(b)
+    sign = -1.0 if lower else 1.0
+    p_ab, p_ba = welch_p(sign * a, sign * b), welch_p(sign * b, sign * a)
+    shown = f"{names[0]} {_fmt(a)} vs {names[1]} {_fmt(b)}"
+    if np.isnan(p_ab):
+        return Outcome(INCONCLUSIVE, f"{shown}: fewer than 2 seeds a side cannot separate them")
+    if p_ab < alpha:
+        return Outcome(HOLDS, f"{shown}; one-sided Welch p = {p_ab:.3g}")
+    if p_ba < alpha:
+        return Outcome(FAILS, f"{shown}; separated the other way, p = {p_ba:.3g}")
+    return Outcome(INCONCLUSIVE, f"{shown}; inside the seeds' noise (p = {p_ab:.3g})")
+
+
+def best(groups: Mapping[str, Sequence[float]], claimed: str, *, lower: bool = False,
+         alpha: float = ALPHA) -> Outcome:
+    """Whether ``claimed`` is the best of ``groups`` (name → per-seed values): separated
+    from every rival (Holm over the rivals), or beaten by a rival that is separated from it
+    the other way (also Holm), or neither."""
+    if claimed not in groups:
+        raise KeyError(f"{claimed!r} is not among the groups {list(groups)}")
+    sign = -1.0 if lower else 1.0
+    rivals = [g for g in groups if g != claimed]
+    if not rivals:
+        raise ValueError("'best' needs at least one rival")
+    mine = sign * _values(groups[claimed])
+    p_win = [welch_p(mine, sign * _values(groups[r])) for r in rivals]
+    p_lose = [welch_p(sign * _values(groups[r]), mine) for r in rivals]
+    means = ", ".join(f"{g} {_values(v).mean():.4g}" for g, v in groups.items())
+    beaten_by = [r for r, s in zip(rivals, holm(p_lose, alpha), strict=True) if s]
+    if beaten_by:
+        return Outcome(FAILS, f"{', '.join(beaten_by)} separated ahead of {claimed} ({means})")
+    if all(holm(p_win, alpha)):
+        return Outcome(HOLDS, f"{claimed} separated from every rival, Holm-corrected ({means})")
+    if any(np.isnan(p_win)):
+        return Outcome(INCONCLUSIVE, f"fewer than 2 seeds a side ({means})")
+    close = [r for r, s in zip(rivals, holm(p_win, alpha), strict=True) if not s]
+    return Outcome(INCONCLUSIVE, f"not separated from {', '.join(close)} ({means})")
+
+
+def ratio_interval(a: Sequence[float], b: Sequence[float], level: float = 0.90
+                   ) -> tuple[float, float, float]:
+    """mean(a) / mean(b) and a ``level`` interval by Fieller's delta approximation on the
+    log scale (NaN ends with fewer than 2 values a side)."""
+    a, b = _values(a), _values(b)
+    r = float(a.mean() / b.mean())
+    if len(a) < 2 or len(b) < 2:
+        return r, float("nan"), float("nan")
+    var = a.var(ddof=1) / (len(a) * a.mean() ** 2) + b.var(ddof=1) / (len(b) * b.mean() ** 2)
+    dof = max(min(len(a), len(b)) - 1, 1)
+    half = float(stats.t.ppf(0.5 + level / 2, dof) * np.sqrt(var))
+    return r, r * float(np.exp(-half)), r * float(np.exp(half))
+
+
+def equivalent(a: Sequence[float], b: Sequence[float], *, margin: float,
+               names: tuple[str, str] = ("A", "B")) -> Outcome:
+    """Whether mean(a) / mean(b) lies within ``1 ± margin`` (TOST at 5 %: the 90 % interval
+    of the ratio inside the margin holds; entirely outside it fails; otherwise
+    inconclusive). With one value a side, the ratio alone decides nothing."""
+    r, lo, hi = ratio_interval(a, b)
+    band = (1 - margin, 1 + margin)
+    shown = f"{names[0]} / {names[1]} = {r:.3f}"
+    if np.isnan(lo):
+        return Outcome(INCONCLUSIVE, f"{shown}; fewer than 2 values a side give no interval "
+                                     f"for the ±{100 * margin:.0f} % margin")
+    shown += f" (90 % interval {lo:.3f}–{hi:.3f}; margin ±{100 * margin:.0f} %)"
+    if band[0] <= lo and hi <= band[1]:
+        return Outcome(HOLDS, shown)
+    if hi < band[0] or lo > band[1]:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)
+
+
+def about(estimate: float, low: float, high: float, target: float, *,
+          band: tuple[float, float] | None = None, what: str = "value") -> Outcome:
+    """Whether a quantity is "about ``target``": its interval ``[low, high]`` covers the
+    target, or lies inside ``band`` (holds); lies entirely outside ``band`` (or, with no
+    band, excludes the target and an interval is given: fails); otherwise inconclusive."""
+    lo_band, hi_band = band if band is not None else (target, target)
+    shown = f"{what} {estimate:.3g} (interval {low:.3g}–{high:.3g}; the thesis: {target:g}"
+    shown += f", band {lo_band:g}–{hi_band:g})" if band is not None else ")"
+    if np.isnan(low) or np.isnan(high):
+        return Outcome(INCONCLUSIVE, f"{what} {estimate:.3g}: no interval (one seed), so no "
+                                     f"verdict on 'about {target:g}'")
+    if low <= target <= high or (lo_band <= low and high <= hi_band):
+        return Outcome(HOLDS, shown)
+    if high < lo_band or low > hi_band:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)
+
+
+def at_least(estimate: float, low: float, high: float, threshold: float, *,
+             what: str = "value") -> Outcome:
+    """Whether a quantity reaches ``threshold``: its whole interval at or above (holds),
+    entirely below (fails), or straddling it (inconclusive)."""
+    shown = f"{what} {estimate:.3g} (interval {low:.3g}–{high:.3g}; needs ≥ {threshold:g})"
+    if np.isnan(low) or np.isnan(high):
+        return Outcome(INCONCLUSIVE, f"{what} {estimate:.3g}: no interval, so no verdict")
+    if low >= threshold:
+        return Outcome(HOLDS, shown)
+    if high < threshold:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)

@@ -1,0 +1,122 @@
+"""Verdicts that can go either way: separation, equivalence, "about", gates, intervals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from thesis_lib.workbook import claims, evidence, intervals
+from thesis_lib.workbook.claims import Claim, Gate
+
+SEPARATED_HIGH, SEPARATED_LOW = [0.90, 0.91, 0.92, 0.93], [0.50, 0.51, 0.52, 0.53]
+NOISY_A, NOISY_B = [0.5, 0.9, 0.1, 0.7], [0.6, 0.2, 0.8, 0.4]
+
+
+def test_better_holds_fails_or_is_inconclusive():
+    assert evidence.better(SEPARATED_HIGH, SEPARATED_LOW).verdict == evidence.HOLDS
+    assert evidence.better(SEPARATED_LOW, SEPARATED_HIGH).verdict == evidence.FAILS
+    assert evidence.better(NOISY_A, NOISY_B).verdict == evidence.INCONCLUSIVE
+    # lower is better: the low values win
+    assert evidence.better(SEPARATED_LOW, SEPARATED_HIGH, lower=True).verdict == evidence.HOLDS
+    one = evidence.better([0.9], [0.1])  # one seed: a big gap, but no spread to judge it by
+    assert one.verdict == evidence.INCONCLUSIVE and "fewer than 2" in one.detail
+
+
+def test_best_needs_every_rival_separated_and_fails_when_one_is_ahead():
+    groups = {"CGLSTM": SEPARATED_HIGH, "LSTM": SEPARATED_LOW, "GRU": [0.6, 0.61, 0.62, 0.6]}
+    assert evidence.best(groups, "CGLSTM").verdict == evidence.HOLDS
+    assert evidence.best(groups, "LSTM").verdict == evidence.FAILS
+    close = {**groups, "GRU": [0.89, 0.93, 0.91, 0.94]}  # a rival inside the noise
+    out = evidence.best(close, "CGLSTM")
+    assert out.verdict == evidence.INCONCLUSIVE and "GRU" in out.detail
+    with pytest.raises(KeyError):
+        evidence.best(groups, "RAU")
+
+
+def test_holm_is_stricter_than_uncorrected_tests():
+    assert evidence.holm([0.01, 0.04, 0.03]) == [True, False, False]  # 0.03 > 0.05 / 2
+    assert evidence.holm([0.01, 0.02, 0.03]) == [True, True, True]
+    assert evidence.holm([float("nan"), 0.001]) == [False, True]
+
+
+def test_equivalence_within_a_margin():
+    a = [1.00, 1.01, 0.99, 1.00]
+    assert evidence.equivalent(a, [1.0, 1.0, 1.01, 0.99], margin=0.10).verdict == evidence.HOLDS
+    assert evidence.equivalent(a, [0.5, 0.51, 0.5, 0.49], margin=0.10).verdict == evidence.FAILS
+    wide = evidence.equivalent([1.0, 1.5, 0.6, 1.2], [1.0, 0.7, 1.4, 0.9], margin=0.10)
+    assert wide.verdict == evidence.INCONCLUSIVE
+    assert evidence.equivalent([1.0], [1.0], margin=0.1).verdict == evidence.INCONCLUSIVE
+
+
+def test_about_and_at_least():
+    assert evidence.about(5.2, 3.0, 7.0, 5.0).verdict == evidence.HOLDS  # covers 5
+    assert evidence.about(-1.0, -3.0, 1.0, 5.0, band=(2.5, 7.5)).verdict == evidence.FAILS
+    assert evidence.about(2.0, 1.0, 3.0, 5.0, band=(2.5, 7.5)).verdict == evidence.INCONCLUSIVE
+    assert evidence.about(5.0, np.nan, np.nan, 5.0).verdict == evidence.INCONCLUSIVE
+    assert evidence.at_least(0.8, 0.6, 0.9, 0.5).verdict == evidence.HOLDS
+    assert evidence.at_least(0.2, 0.1, 0.3, 0.5).verdict == evidence.FAILS
+    assert evidence.at_least(0.5, 0.3, 0.7, 0.5).verdict == evidence.INCONCLUSIVE
+
+
+def test_outcome_rejects_unknown_verdicts():
+    with pytest.raises(ValueError, match="holds, fails or inconclusive"):
+        evidence.Outcome("maybe")
+
+
+def test_a_gate_not_met_makes_a_claim_not_comparable_whatever_the_budget():
+    landed = {"SAC": 0.0}
+    gate = Gate("the best baseline lands in at least 50 % of test episodes",
+                lambda: landed["SAC"] >= 0.5, lambda: f"SAC lands {100 * landed['SAC']:.0f} %")
+    c = Claim("adaptive beats fixed", "§7.4", lambda: False, min_budget="smoke", gate=gate)
+    (v,) = claims.evaluate([c], "full")
+    assert v.verdict == claims.NOT_COMPARABLE and v.why_not == "gate"
+    assert v.outcome == claims.FAILS and "SAC lands 0 %" in v.gate
+    assert "not comparable: gate not met (fails here)" in claims.to_markdown([v])
+    landed["SAC"] = 0.9
+    (v,) = claims.evaluate([c], "smoke")
+    assert v.verdict == claims.FAILS and ": met (SAC lands 90 %)" in v.gate
+
+
+def test_outcomes_and_kinds_reach_the_verdicts():
+    cs = [Claim("A beats B", "§1", lambda: evidence.better(NOISY_A, NOISY_B), "smoke"),
+          Claim("our config equals Table 7.1", "§7", lambda: True, "smoke",
+                kind=claims.CONSISTENCY)]
+    finding, check = claims.evaluate(cs, "smoke")
+    assert finding.verdict == claims.INCONCLUSIVE and "noise" in finding.detail
+    assert check.kind == claims.CONSISTENCY
+    md = claims.to_markdown([finding, check])
+    assert md.index("A beats B") < md.index("Consistency checks") < md.index("Table 7.1")
+    with pytest.raises(ValueError, match="kind"):
+        Claim("x", "§1", lambda: True, kind="fact")
+
+
+def test_mean_interval_respects_the_range():
+    m, lo, hi = intervals.mean_interval([0.01, 0.5, 0.02], low=0.0)
+    assert lo == 0.0 and hi > m  # the t-interval would reach below 0
+    m, lo, hi = intervals.mean_interval([99.0, 100.0, 100.0], low=0.0, high=100.0)
+    assert hi == 100.0 and lo < m
+    assert np.isnan(intervals.mean_interval([0.3])[1])  # one seed: no interval
+
+
+def test_wilson_interval_stays_in_zero_one():
+    p, lo, hi = intervals.proportion_interval(0, 30)
+    assert p == 0.0 and lo == 0.0 and 0.05 < hi < 0.15
+    p, lo, hi = intervals.proportion_interval(30, 30)
+    assert hi == 1.0 and 0.85 < lo < 0.95
+    with pytest.raises(ValueError):
+        intervals.proportion_interval(31, 30)
+
+
+def test_iqm_ignores_the_tails_and_the_bootstrap_needs_two_seeds():
+    assert intervals.iqm([0, 1, 1, 1, 1, 1, 1, 100]) == pytest.approx(1.0)
+    rng = np.random.default_rng(0)
+    episodes = pd.DataFrame({"seed": np.repeat([0, 1, 2], 20),
+                             "return": rng.normal(10, 1, 60)})
+    s = intervals.rl_summary(episodes)
+    row = s.iloc[0]
+    assert row["iqm_ci95_low"] < row["iqm"] < row["iqm_ci95_high"]
+    assert row["seeds"] == 3 and row["episodes"] == 60
+    one = intervals.rl_summary(episodes[episodes["seed"] == 0])
+    assert np.isnan(one.iloc[0]["iqm_ci95_low"])
+    assert intervals.rl_summary(episodes, by=["seed"])["seeds"].tolist() == [1, 1, 1]
