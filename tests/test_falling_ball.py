@@ -216,3 +216,17 @@ def test_training_is_deterministic_and_cached(tmp_path):
 def test_small_numbers_keep_their_magnitude_in_tables():
     assert _fmt(3.558e-5, 4) == "3.558e-05"
     assert _fmt(0.25, 3) == "0.250" and _fmt(1_125_059.0, 3) == "1125059"
+
+
+def test_balance_reduction_is_per_seed_and_signed():
+    import pandas as pd
+
+    rows = [{"dataset": ds, "model": m, "seed": s, "test_mae_k1": mae}
+            for s in (0, 1) for m in ("GRU", "LSTM")
+            for ds, mae in (("balanced", 0.75 + 0.05 * s), ("unbalanced", 1.0))]
+    cut = next_state.balance_reduction(pd.DataFrame(rows))
+    assert cut.round(6).tolist() == [25.0, 20.0]
+    worse = pd.DataFrame(rows).replace({"balanced": "unbalanced", "unbalanced": "balanced"})
+    assert (next_state.balance_reduction(worse) < 0).all()
+    with pytest.raises(KeyError, match="unbalanced"):
+        next_state.balance_reduction(pd.DataFrame(rows[:1]))

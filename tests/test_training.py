@@ -217,3 +217,12 @@ def test_finished_runs_are_kept_and_skipped(tmp_path):
     assert again == first  # read back, not retrained
     other = sequence_tasks.run("adding", "gru", 1, settings, hidden=16, checkpoint_dir=tmp_path)
     assert other["seed"] == 1 and len(list(tmp_path.glob("*.json"))) == 2
+
+
+def test_stopped_improving_is_the_gate_of_supervised_comparisons():
+    from thesis_lib.training import History, stopped_improving
+
+    assert stopped_improving(History(val_loss=[3.0, 2.0, 2.5], best_epoch=1))
+    assert stopped_improving(History(val_loss=[3.0, 2.0], best_epoch=1, stopped_early=True))
+    assert not stopped_improving(History(val_loss=[3.0, 2.0, 1.0], best_epoch=2))
+    assert not stopped_improving(History())  # nothing trained

@@ -70,6 +70,13 @@ class History:
     lr: list[float] = field(default_factory=list)  # the learning rate after each epoch
 
 
+def stopped_improving(history: History) -> bool:
+    """Whether a run's validation loss had stopped improving by its end: early stopping
+    ended it, or its best epoch came before the last one. The competence gate of claims
+    that compare supervised models: a model still improving may yet change the ranking."""
+    return history.stopped_early or 0 <= history.best_epoch < len(history.val_loss) - 1
+
+
 def batches(x: Tensor, y: Tensor, batch_size: int, shuffle: bool = False,
             generator: torch.Generator | None = None) -> Iterator[tuple[Tensor, Tensor]]:
     """Mini-batches of ``(x, y)`` along the first axis."""

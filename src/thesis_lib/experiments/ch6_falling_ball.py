@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import torch
 from torch import Tensor, nn
 
@@ -226,3 +227,14 @@ def prediction_seconds(models: Mapping[str, nn.Module], context: int = 16,
                 t = benchmark.Timer("m(x)", globals={"m": m, "x": x}, num_threads=threads)
                 best[name] = min(best[name], t.blocked_autorange(min_run_time=min_run_time).median)
     return best
+
+
+def balance_reduction(results: pd.DataFrame, metric: str = "test_mae_k1") -> pd.Series:
+    """Per seed: how much lower (in %) the mean over models of ``metric`` is after training
+    on the balanced set than on the unbalanced one, from rows with ``dataset``, ``model``,
+    ``seed`` and ``metric`` (positive: balancing helped)."""
+    per = results.pivot_table(index="seed", columns="dataset", values=metric, aggfunc="mean")
+    missing = {"balanced", "unbalanced"} - set(per.columns)
+    if missing:
+        raise KeyError(f"results lack the {sorted(missing)} dataset(s); train on both")
+    return 100 * (1 - per["balanced"] / per["unbalanced"])

@@ -164,11 +164,19 @@ class Run:
             "device": self._device or f"{self.params['device']} (no tensors placed)",
             "versions": package_versions(),
             "seconds": round(time.time() - self.started, 3),
-            "claims": {v.verdict: sum(x.verdict == v.verdict for x in self._verdicts)
-                       for v in self._verdicts},
+            "claims": _counts(self._verdicts),
         }
         write_json(self.out / "run.json", info)
         return info
+
+
+def _counts(verdicts: list[claims_mod.Verdict]) -> dict[str, int]:
+    """Findings per verdict, and the consistency checks apart ("setup checks")."""
+    out: dict[str, int] = {}
+    for v in verdicts:
+        key = v.verdict if v.kind == claims_mod.FINDING else f"setup check {v.verdict}"
+        out[key] = out.get(key, 0) + 1
+    return out
 
 
 def _markdown(table: pd.DataFrame, digits: int) -> str:
