@@ -182,7 +182,7 @@ def test_prose_header_and_columns(prose_id):
     headings = {h.group(1) for h in map(HEADING_RE.match, thesis_lines()) if h}
     chapters = {line.split()[1] for line in thesis_lines() if re.match(r"^Chapter \d+$", line)}
     for sec in df["section"]:
-        assert sec in headings or sec in chapters, sec
+        assert sec in headings or sec in chapters or sec == "abstract", sec
 
 
 # ---------------------------------------------------------------- values vs text

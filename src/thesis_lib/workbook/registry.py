@@ -294,7 +294,7 @@ REGISTRY = Registry((
         "figs_7_7_7_8", "ch7_figs_7_7_7_8_adaptive_horizon.ipynb",
         "SAC + CGLSTM on LunarLander: adaptive horizon sets A vs B (Fig 7.7), adaptive B vs "
         "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
-        data=(_THESIS + "prose_horizon_preliminary.csv",),
+        data=(_THESIS + "prose_horizon_preliminary.csv", _THESIS + "prose_headline_claims.csv"),
         settings="experiments.ch7_adaptive_horizon:SETTINGS",
     ),
     Artefact(
