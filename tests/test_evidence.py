@@ -120,3 +120,21 @@ def test_iqm_ignores_the_tails_and_the_bootstrap_needs_two_seeds():
     one = intervals.rl_summary(episodes[episodes["seed"] == 0])
     assert np.isnan(one.iloc[0]["iqm_ci95_low"])
     assert intervals.rl_summary(episodes, by=["seed"])["seeds"].tolist() == [1, 1, 1]
+
+
+def test_tables_keep_every_interval_inside_its_quantitys_range():
+    from thesis_lib.workbook import tables
+
+    assert tables.value_range("test_accuracy_pct") == (0.0, 100.0)
+    assert tables.value_range("success") == (0.0, 1.0)
+    assert tables.value_range("mae_k1") == (0.0, None)
+    assert tables.value_range("avg_return") == (None, None)
+    results = pd.DataFrame({"model": "m", "seed": [0, 1, 2], "val_loss": [0.01, 0.5, 0.02],
+                            "success_rate_pct": [99.0, 100.0, 100.0],
+                            "avg_return": [-50.0, 10.0, 40.0]})
+    s = tables.summarize_seeds(results, by=["model"],
+                               metrics=["val_loss", "success_rate_pct", "avg_return"])
+    s = s.set_index("metric")
+    assert s.loc["val_loss", "ci95_low"] == 0.0  # the plain t-interval reaches below 0
+    assert s.loc["success_rate_pct", "ci95_high"] == 100.0
+    assert s.loc["avg_return", "ci95_low"] < -50.0  # a return has no range: not clipped

@@ -4,10 +4,10 @@ The common shape of every reproduced table is long: one row per (entity, metric)
 
 ``thesis | ours (mean) | 95% CI over seeds | seeds | budget | Δ (ours − thesis)``
 
-:func:`summarize_seeds` reduces per-seed results to means with t-based 95% confidence
-intervals; :func:`beside_thesis` joins them with the thesis' values; :func:`to_markdown`
-renders the notebook's view (the CSV keeps full precision). At the smoke budget every row
-is marked *not comparable*: those numbers only show that the pipeline runs.
+:func:`summarize_seeds` reduces per-seed results to means with t-based 95% intervals
+that keep to the quantity's range; :func:`beside_thesis` joins them with the thesis' values;
+:func:`to_markdown` renders the notebook's view (the CSV keeps full precision). At the smoke
+budget every row is marked *not comparable*: those numbers only show that the pipeline runs.
 """
 
 from __future__ import annotations
@@ -16,28 +16,45 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
+
+from thesis_lib.workbook import intervals
 
 SMOKE_NOTE = "smoke budget: not comparable"
 
 
 def mean_ci95(values: Sequence[float]) -> tuple[float, float, float]:
     """Mean and the two ends of a t-based 95% CI (NaN ends for fewer than 2 values)."""
-    x = np.asarray(values, dtype=float)
-    x = x[~np.isnan(x)]
-    if x.size == 0:
-        return (np.nan, np.nan, np.nan)
-    m = float(x.mean())
-    if x.size < 2:
-        return (m, np.nan, np.nan)
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
-    return (m, m - half, m + half)
+    return intervals.mean_interval(values)
+
+
+_PERCENT = {"pct", "accuracy"}  # 0 … 100
+_FRACTION = {"success", "collision", "compliance", "share", "iou", "out", "reached"}  # 0 … 1
+_POSITIVE = {"mae", "mse", "loss", "time", "s", "ms", "h", "hours", "seconds", "params",
+             "length", "episodes", "epochs", "ratio", "steps", "minutes", "perplexity", "rate",
+             "distance", "travelled", "lr"}
+
+
+def value_range(metric: str) -> tuple[float | None, float | None]:
+    """The range a metric's values live in, read from its name: a percentage (``_pct``,
+    ``accuracy``) in [0, 100]; a share of episodes (``success``, ``collision``, ``iou``…)
+    in [0, 1]; an error, loss, time, count, rate or ratio in [0, ∞); anything else (a
+    return, a difference) unbounded."""
+    words = set(metric.lower().split("_"))
+    if words & _PERCENT:
+        return (0.0, 100.0)
+    if words & _FRACTION:
+        return (0.0, 1.0)
+    if words & _POSITIVE:
+        return (0.0, None)
+    return (None, None)
 
 
 def summarize_seeds(
     results: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], seed_col: str = "seed"
 ) -> pd.DataFrame:
-    """Per-seed rows → one row per (``by``…, metric) with mean, CI and seed count."""
+    """Per-seed rows → one row per (``by``…, metric) with the mean, a t-based 95 % interval
+    over seeds kept inside the metric's range (:func:`value_range`; see
+    :mod:`thesis_lib.workbook.intervals`) and the seed count. One seed gives no interval."""
     missing = [c for c in (*by, *metrics, seed_col) if c not in results.columns]
     if missing:
         raise KeyError(f"results lack columns {missing}; they have {list(results.columns)}")
@@ -46,7 +63,7 @@ def summarize_seeds(
         key = key if isinstance(key, tuple) else (key,)
         for metric in metrics:
             values = pd.to_numeric(group[metric], errors="coerce")
-            m, lo, hi = mean_ci95(values.to_numpy())
+            m, lo, hi = intervals.mean_interval(values.to_numpy(), *value_range(metric))
             rows.append({**dict(zip(by, key, strict=True)), "metric": metric, "ours": m,
                          "ci95_low": lo, "ci95_high": hi,
                          # seeds behind the mean (a run with no value, e.g. never converged,
