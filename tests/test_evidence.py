@@ -138,3 +138,12 @@ def test_tables_keep_every_interval_inside_its_quantitys_range():
     assert s.loc["val_loss", "ci95_low"] == 0.0  # the plain t-interval reaches below 0
     assert s.loc["success_rate_pct", "ci95_high"] == 100.0
     assert s.loc["avg_return", "ci95_low"] < -50.0  # a return has no range: not clipped
+
+
+def test_at_least_as_good_allows_ties_and_fails_on_a_rival_ahead():
+    perfect = [100.0, 100.0, 100.0]
+    groups = {"adaptive": perfect, "fixed": [40.0, 50.0, 45.0], "SAC": perfect}
+    assert evidence.at_least_as_good(groups, "adaptive").verdict == evidence.HOLDS
+    assert evidence.at_least_as_good(groups, "fixed").verdict == evidence.FAILS
+    noisy = {"adaptive": [90.0, 100.0, 80.0], "SAC": [100.0, 90.0, 95.0]}
+    assert evidence.at_least_as_good(noisy, "adaptive").verdict == evidence.INCONCLUSIVE

@@ -22,6 +22,7 @@ Decisions (ours; the thesis reports no tests except Table 6.7's p-values):
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -58,7 +59,9 @@ def welch_p(a: Sequence[float], b: Sequence[float]) -> float:
         return float("nan")
     if a.std() == 0 and b.std() == 0:
         return 0.0 if a.mean() > b.mean() else 1.0
-    return float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
+    with warnings.catch_warnings():  # one constant sample: scipy warns, the test is fine
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
 
 
 def holm(pvalues: Sequence[float], alpha: float = ALPHA) -> list[bool]:
@@ -184,3 +187,27 @@ def at_least(estimate: float, low: float, high: float, threshold: float, *,
     if high < threshold:
         return Outcome(FAILS, shown)
     return Outcome(INCONCLUSIVE, shown)
+
+
+def at_least_as_good(groups: Mapping[str, Sequence[float]], claimed: str, *,
+                     lower: bool = False, alpha: float = ALPHA) -> Outcome:
+    """Whether ``claimed`` does at least as well as every rival: it fails when a rival is
+    separated ahead of it (Holm over the rivals), holds when every rival is separated
+    behind it or matches it exactly on every seed (e.g. both land in 100 % of episodes),
+    and is inconclusive otherwise."""
+    if claimed not in groups:
+        raise KeyError(f"{claimed!r} is not among the groups {list(groups)}")
+    sign = -1.0 if lower else 1.0
+    rivals = [g for g in groups if g != claimed]
+    mine = sign * _values(groups[claimed])
+    means = ", ".join(f"{g} {_values(v).mean():.4g}" for g, v in groups.items())
+    p_lose = [welch_p(sign * _values(groups[r]), mine) for r in rivals]
+    ahead = [r for r, s in zip(rivals, holm(p_lose, alpha), strict=True) if s]
+    if ahead:
+        return Outcome(FAILS, f"{', '.join(ahead)} separated ahead of {claimed} ({means})")
+    behind = holm([welch_p(mine, sign * _values(groups[r])) for r in rivals], alpha)
+    tied = [len(mine) > 0 and np.array_equal(np.unique(mine), np.unique(sign * _values(groups[r])))
+            and len(np.unique(mine)) == 1 for r in rivals]
+    if all(b or t for b, t in zip(behind, tied, strict=True)):
+        return Outcome(HOLDS, f"every rival behind {claimed} or level with it ({means})")
+    return Outcome(INCONCLUSIVE, f"not separated from every rival ({means})")
