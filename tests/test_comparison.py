@@ -115,3 +115,26 @@ def test_full_budget_is_the_thesis_setting():
         assert full.dreamer.batch_size == 64 and full.dreamer.deter == 256
         assert full.predictor["hidden"] == 256 and full.trainer["batch_size"] == 64
     assert (C.LUNARLANDER["full"].steps, C.LITESOCNAVGYM["full"].steps) == (500_000, 5_000_000)
+
+
+def test_the_competence_gate_reads_the_best_models_success():
+    import pandas as pd
+
+    episodes = pd.DataFrame({"model": ["SAC"] * 4 + ["PPO"] * 4,
+                             "success": [True, True, False, True, False, False, False, True]})
+    assert C.best_success(episodes) == ("SAC", 0.75)
+    assert C.best_success(episodes.iloc[:0]) == ("none", 0.0)
+    per_seed = pd.DataFrame({"model": ["SAC", "SAC", "PPO"], "seed": [0, 1, 0],
+                             "avg_return": [1.0, 2.0, 3.0]})
+    assert {k: v.tolist() for k, v in C.by_model(per_seed, "avg_return").items()} == {
+        "SAC": [1.0, 2.0], "PPO": [3.0]}
+
+
+def test_competence_needs_half_of_enough_noise_free_episodes():
+    import pandas as pd
+
+    good = pd.DataFrame({"model": "SAC", "success": [True] * 15 + [False] * 5})
+    assert C.competent(good)[0] and "75 % of 20" in C.competent(good)[1]
+    assert not C.competent(good.iloc[:10])[0]  # too few episodes to say
+    assert not C.competent(good.assign(success=False))[0]
+    assert not C.competent(good.iloc[:0])[0]

@@ -147,3 +147,11 @@ def test_at_least_as_good_allows_ties_and_fails_on_a_rival_ahead():
     assert evidence.at_least_as_good(groups, "fixed").verdict == evidence.FAILS
     noisy = {"adaptive": [90.0, 100.0, 80.0], "SAC": [100.0, 90.0, 95.0]}
     assert evidence.at_least_as_good(noisy, "adaptive").verdict == evidence.INCONCLUSIVE
+
+
+def test_all_of_needs_every_part():
+    h, f, i = (evidence.Outcome(v, v) for v in (evidence.HOLDS, evidence.FAILS,
+                                                  evidence.INCONCLUSIVE))
+    assert evidence.all_of([h, h]).verdict == evidence.HOLDS
+    assert evidence.all_of([h, i]).verdict == evidence.INCONCLUSIVE
+    assert evidence.all_of([i, f, h]).verdict == evidence.FAILS

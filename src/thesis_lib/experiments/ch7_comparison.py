@@ -259,3 +259,41 @@ def curve_band(curves: Sequence[pd.DataFrame], steps: int, smooth: int,
     seeds = pd.DataFrame(np.vstack(lines).T)  # NaN-skipping statistics over seeds
     return pd.DataFrame({"step": grid, "mean": seeds.mean(axis=1), "min": seeds.min(axis=1),
                          "max": seeds.max(axis=1)})
+
+
+#: The model-free baselines: the competence gate of the chapter-7 comparisons.
+BASELINES = ("sac", "ppo", "td3", "ddpg")
+#: Share of noise-free test episodes the best baseline must succeed in before models are
+#: compared: the thesis' baselines succeed in 94–99 % (Tables 7.3 and 7.5, with noise),
+#: so an agent below half has not learned the task.
+COMPETENCE = 0.5
+
+
+#: ... in at least this many noise-free test episodes (fewer say too little).
+COMPETENCE_EPISODES = 20
+
+
+def competent(clean: pd.DataFrame) -> tuple[bool, str]:
+    """The competence gate on noise-free test episodes of the baselines: whether the best
+    one succeeds in at least :data:`COMPETENCE` of at least :data:`COMPETENCE_EPISODES`
+    episodes, and the numbers in words."""
+    model, share = best_success(clean)
+    n = int((clean["model"] == model).sum()) if len(clean) else 0
+    ok = share >= COMPETENCE and n >= COMPETENCE_EPISODES
+    return ok, (f"{model} succeeds in {100 * share:.0f} % of {n} episodes "
+                f"({'≥' if ok else 'below'} {100 * COMPETENCE:.0f} % of ≥ "
+                f"{COMPETENCE_EPISODES})")
+
+
+def best_success(episodes: pd.DataFrame) -> tuple[str, float]:
+    """The model with the highest share of successful episodes in ``episodes`` (rows with
+    ``model`` and ``success``), and that share; ``("none", 0.0)`` for no episodes."""
+    if episodes.empty:
+        return "none", 0.0
+    share = episodes.groupby("model", sort=False)["success"].mean()
+    return str(share.idxmax()), float(share.max())
+
+
+def by_model(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
+    """``column`` per model over seeds, from :func:`per_seed_table` rows."""
+    return {m: g[column].to_numpy(float) for m, g in per_seed.groupby("model", sort=False)}

@@ -211,3 +211,10 @@ def at_least_as_good(groups: Mapping[str, Sequence[float]], claimed: str, *,
     if all(b or t for b, t in zip(behind, tied, strict=True)):
         return Outcome(HOLDS, f"every rival behind {claimed} or level with it ({means})")
     return Outcome(INCONCLUSIVE, f"not separated from every rival ({means})")
+
+
+def all_of(outcomes: Sequence[Outcome]) -> Outcome:
+    """A claim made of several: fails if one fails, holds if all hold, else inconclusive."""
+    verdicts = {o.verdict for o in outcomes}
+    verdict = FAILS if FAILS in verdicts else HOLDS if verdicts == {HOLDS} else INCONCLUSIVE
+    return Outcome(verdict, "; ".join(o.detail for o in outcomes if o.detail))

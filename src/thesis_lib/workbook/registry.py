@@ -301,7 +301,8 @@ REGISTRY = Registry((
         "tables_7_3_7_4", "ch7_tables_7_3_7_4_lunarlander.ipynb",
         "LunarLander (continuous, noisy test): success, return, path length, Eq. 7.6 score "
         "and timings of every model (Tables 7.3/7.4), training curves (Fig 7.12)", "§7.6",
-        data=(_THESIS + "table_7_3.csv", _THESIS + "table_7_4.csv"),
+        data=(_THESIS + "table_7_3.csv", _THESIS + "table_7_4.csv",
+              _THESIS + "prose_headline_claims.csv"),
         params=(_CH7_MODELS,),
         settings="experiments.ch7_comparison:LUNARLANDER",
     ),
@@ -309,7 +310,8 @@ REGISTRY = Registry((
         "tables_7_5_7_6", "ch7_tables_7_5_7_6_litesocnavgym.ipynb",
         "LiteSocNavGym: success, return, path length, Eq. 7.6 score and timings of every "
         "model (Tables 7.5/7.6), training curves (Fig 7.11)", "§7.6",
-        data=(_THESIS + "table_7_5.csv", _THESIS + "table_7_6.csv"),
+        data=(_THESIS + "table_7_5.csv", _THESIS + "table_7_6.csv",
+              _THESIS + "prose_headline_claims.csv"),
         params=(_CH7_MODELS,),
         settings="experiments.ch7_comparison:LITESOCNAVGYM",
     ),
