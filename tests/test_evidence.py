@@ -155,3 +155,9 @@ def test_all_of_needs_every_part():
     assert evidence.all_of([h, h]).verdict == evidence.HOLDS
     assert evidence.all_of([h, i]).verdict == evidence.INCONCLUSIVE
     assert evidence.all_of([i, f, h]).verdict == evidence.FAILS
+
+
+def test_higher_share_needs_the_wilson_intervals_apart():
+    assert evidence.higher_share(45, 50, 5, 50).verdict == evidence.HOLDS
+    assert evidence.higher_share(5, 50, 45, 50).verdict == evidence.FAILS
+    assert evidence.higher_share(1, 30, 0, 30).verdict == evidence.INCONCLUSIVE  # 3 % vs 0 %

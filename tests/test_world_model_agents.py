@@ -69,3 +69,15 @@ def test_pareto_check():
     assert dominated_by(means, dirs) == {"a": ["c"], "b": ["a", "c"], "c": []}
     tie = pd.DataFrame({"success": [0.5, 0.5]}, index=["x", "y"])
     assert dominated_by(tie, {"success": +1}) == {"x": [], "y": []}  # equal is not better
+
+
+def test_the_chapter_5_gate_compares_the_best_agent_with_a_random_policy():
+    from thesis_lib.experiments import ch5_world_model_agents as W
+
+    random_rows = W.evaluate_random(3)
+    assert len(random_rows) == 3 and {"success", "cumulative_reward"} <= set(random_rows)
+    again = W.evaluate_random(3)
+    pd.testing.assert_frame_equal(random_rows, again)  # the same episodes, reproducibly
+    ok, shown = W.learned({"DQN": 0.7, "MASPM": -0.9}, random_return=-0.95)
+    assert ok and "DQN ends at 0.700" in shown
+    assert not W.learned({"DQN": -0.6}, random_return=-0.95)[0]

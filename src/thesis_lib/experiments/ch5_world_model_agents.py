@@ -189,3 +189,34 @@ def evaluate_controller(name: str, episodes: int, seed: int = TEST_SEED,
             _, _, terminated, truncated, _ = env.step(controller(env.unwrapped))
             done = terminated or truncated
     return env.frame().assign(episode=range(episodes))
+
+
+def evaluate_random(episodes: int, seed: int = TEST_SEED, config: SocNavConfig = SOCNAV_V1,
+                    **labels: Any) -> pd.DataFrame:
+    """A uniformly random policy on the agents' test episodes (the same seeds), one row per
+    episode with the nine metrics: the floor that a learned agent must clear."""
+    env = EpisodeRecorder(SocNavEnv(replace(config)), agent="random policy", **labels)
+    env.action_space.seed(seed)
+    for i in range(episodes):
+        env.reset(seed=seed + i)
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            done = terminated or truncated
+    return env.frame().assign(episode=range(episodes))
+
+
+#: The competence gate of chapter 5: the best agent's mean final training return must end
+#: this far above a random policy's mean return (a quarter of the span from a collision,
+#: −1, to the goal, +1), or no comparison between agents means anything.
+LEARNED_MARGIN = 0.5
+
+
+def learned(finals: Mapping[str, float], random_return: float,
+            margin: float = LEARNED_MARGIN) -> tuple[bool, str]:
+    """Whether the best of ``finals`` (agent → mean final return) ends at least ``margin``
+    above ``random_return``, and the numbers in words."""
+    best = max(finals, key=finals.get)
+    ok = finals[best] >= random_return + margin
+    return ok, (f"{best} ends at {finals[best]:.3f}, a random policy at {random_return:.3f}: "
+                f"{'at least' if ok else 'less than'} {margin:g} above")

@@ -218,3 +218,20 @@ def all_of(outcomes: Sequence[Outcome]) -> Outcome:
     verdicts = {o.verdict for o in outcomes}
     verdict = FAILS if FAILS in verdicts else HOLDS if verdicts == {HOLDS} else INCONCLUSIVE
     return Outcome(verdict, "; ".join(o.detail for o in outcomes if o.detail))
+
+
+def higher_share(k_a: int, n_a: int, k_b: int, n_b: int, *,
+                 names: tuple[str, str] = ("A", "B")) -> Outcome:
+    """Whether A's share of successes ``k_a / n_a`` is higher than B's, judged on pooled
+    episodes: holds when their Wilson 95 % intervals lie apart with A above, fails when
+    apart with B above, inconclusive when they overlap."""
+    from thesis_lib.workbook.intervals import proportion_interval
+
+    a, b = proportion_interval(k_a, n_a), proportion_interval(k_b, n_b)
+    shown = (f"{names[0]} {a[0]:.0%} ({a[1]:.0%}–{a[2]:.0%} of {n_a}) vs {names[1]} "
+             f"{b[0]:.0%} ({b[1]:.0%}–{b[2]:.0%} of {n_b}), Wilson 95 %")
+    if a[1] > b[2]:
+        return Outcome(HOLDS, shown)
+    if a[2] < b[1]:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)
