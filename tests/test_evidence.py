@@ -161,3 +161,12 @@ def test_higher_share_needs_the_wilson_intervals_apart():
     assert evidence.higher_share(45, 50, 5, 50).verdict == evidence.HOLDS
     assert evidence.higher_share(5, 50, 45, 50).verdict == evidence.FAILS
     assert evidence.higher_share(1, 30, 0, 30).verdict == evidence.INCONCLUSIVE  # 3 % vs 0 %
+
+
+def test_paired_ratios_within_a_margin():
+    assert evidence.equivalent_ratios([1.01, 0.99, 1.02, 1.0], margin=0.1).verdict == \
+        evidence.HOLDS
+    assert evidence.equivalent_ratios([1.7, 1.8, 1.75], margin=0.1).verdict == evidence.FAILS
+    assert evidence.equivalent_ratios([0.8, 1.3, 1.05], margin=0.1).verdict == \
+        evidence.INCONCLUSIVE
+    assert evidence.equivalent_ratios([1.0], margin=0.1).verdict == evidence.INCONCLUSIVE

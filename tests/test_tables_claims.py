@@ -101,3 +101,18 @@ def test_budget_presets():
         preset("nope", "smoke")
     with pytest.raises(AttributeError):
         _ = preset("fig_3_2", "smoke").no_such_setting
+
+
+def test_a_number_on_another_basis_gets_no_delta():
+    ours = pd.DataFrame({"task": ["MNIST", "FMNIST"], "metric": "train_time_s",
+                         "ours": [1700.0, 96.0], "ci95_low": np.nan, "ci95_high": np.nan,
+                         "seeds": 1})
+    thesis_rows = pd.DataFrame({"task": ["MNIST", "FMNIST"], "metric": "train_time_s",
+                                "thesis": [1789.0, 0.59]})
+    table = tables.beside_thesis(ours, thesis_rows, on=["task", "metric"], budget="small",
+                                 other_basis={("FMNIST", "train_time_s"): "per epoch"})
+    assert table["delta"].tolist()[0] == -89.0 and np.isnan(table["delta"].tolist()[1])
+    assert table["note"].tolist()[1] == "no Δ: per epoch"
+    with pytest.raises(KeyError, match="not in the table"):
+        tables.beside_thesis(ours, thesis_rows, on=["task", "metric"], budget="small",
+                             other_basis={("PTB", "train_time_s"): "x"})

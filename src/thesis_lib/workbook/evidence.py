@@ -148,8 +148,8 @@ def equivalent(a: Sequence[float], b: Sequence[float], *, margin: float,
     shown = f"{names[0]} / {names[1]} = {r:.3f}"
     if np.isnan(lo):
         return Outcome(INCONCLUSIVE, f"{shown}; fewer than 2 values a side give no interval "
-                                     f"for the ±{100 * margin:.0f} % margin")
-    shown += f" (90 % interval {lo:.3f}–{hi:.3f}; margin ±{100 * margin:.0f} %)"
+                                     f"for the ±{100 * margin:g} % margin")
+    shown += f" (90 % interval {lo:.3f}–{hi:.3f}; margin ±{100 * margin:g} %)"
     if band[0] <= lo and hi <= band[1]:
         return Outcome(HOLDS, shown)
     if hi < band[0] or lo > band[1]:
@@ -233,5 +233,26 @@ def higher_share(k_a: int, n_a: int, k_b: int, n_b: int, *,
     if a[1] > b[2]:
         return Outcome(HOLDS, shown)
     if a[2] < b[1]:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)
+
+
+def equivalent_ratios(ratios: Sequence[float], *, margin: float, what: str = "ratio"
+                      ) -> Outcome:
+    """Whether paired ratios (e.g. CGLSTM's time / the LSTM's, one per task and seed) lie
+    within ``1 ± margin``: TOST on their logarithms, the 90 % t-interval of the geometric
+    mean inside the margin holds, entirely outside fails, otherwise inconclusive."""
+    r = _values(ratios)
+    if len(r) < 2 or (r <= 0).any():
+        return Outcome(INCONCLUSIVE, f"{what} {r.mean() if len(r) else float('nan'):.3f}: "
+                                     "fewer than 2 pairs give no interval")
+    logs = np.log(r)
+    half = float(stats.t.ppf(0.95, len(r) - 1) * logs.std(ddof=1) / np.sqrt(len(r)))
+    g, lo, hi = (float(np.exp(logs.mean() + d)) for d in (0.0, -half, half))
+    shown = (f"{what} {g:.3f} (geometric mean of {len(r)}; 90 % interval {lo:.3f}–{hi:.3f}; "
+             f"margin ±{100 * margin:g} %)")
+    if 1 - margin <= lo and hi <= 1 + margin:
+        return Outcome(HOLDS, shown)
+    if hi < 1 - margin or lo > 1 + margin:
         return Outcome(FAILS, shown)
     return Outcome(INCONCLUSIVE, shown)

@@ -205,7 +205,8 @@ REGISTRY = Registry((
     Artefact(
         "table_6_7", "ch6_table_6_7_equal_capacity.ipynb",
         "CGLSTM against an LSTM of equal capacity on row-wise MNIST and Fashion-MNIST",
-        "§6.4.4", data=(_THESIS + "table_6_7.csv",), datasets=("mnist", "fashion_mnist"),
+        "§6.4.4", data=(_THESIS + "table_6_7.csv", _THESIS + "prose_cglstm_benchmarks.csv"),
+        datasets=("mnist", "fashion_mnist"),
         params=(
             Param("datasets", "str_list", ["mnist", "fashion_mnist"],
                   "Which of the two image tasks to run.", choices=("mnist", "fashion_mnist")),

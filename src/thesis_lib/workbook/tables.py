@@ -12,7 +12,7 @@ budget every row is marked *not comparable*: those numbers only show that the pi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -90,19 +90,29 @@ def _outer_in_order(left: pd.DataFrame, right: pd.DataFrame, on: list[str], **kw
 
 
 def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], budget: str,
-                  *, budget_independent: bool = False) -> pd.DataFrame:
+                  *, budget_independent: bool = False,
+                  other_basis: Mapping[tuple, str] | None = None) -> pd.DataFrame:
     """Join our summary with the thesis' numbers on ``on`` (which includes ``metric``).
 
     Rows present on one side only are kept (with NaN on the other) so that nothing the
     thesis reports silently disappears from our table. ``budget_independent`` marks a
     computation that gives the same result at every budget (no training, no sampling), so
-    its smoke-budget rows are comparable.
+    its smoke-budget rows are comparable. ``other_basis`` names the rows (a tuple of their
+    ``on`` values) where the thesis' number is in another unit or on another basis, with
+    why: those rows get no Δ, and the note says so.
     """
     merged = _outer_in_order(thesis, ours, list(on))
     merged["thesis"] = pd.to_numeric(merged["thesis"], errors="coerce")
     merged["delta"] = merged["ours"] - merged["thesis"]
     merged["budget"] = budget
     merged["note"] = SMOKE_NOTE if budget == "smoke" and not budget_independent else ""
+    for key, why in (other_basis or {}).items():
+        rows = np.logical_and.reduce([merged[c] == v for c, v in zip(on, key, strict=True)])
+        if not rows.any():
+            raise KeyError(f"other_basis names a row that is not in the table: {key}")
+        merged.loc[rows, "delta"] = np.nan
+        merged.loc[rows, "note"] = "; ".join(n for n in (merged.loc[rows, "note"].iloc[0],
+                                                          f"no Δ: {why}") if n)
     cols = [*on, "thesis", "ours", "ci95_low", "ci95_high", "seeds", "budget", "delta", "note"]
     for c in cols:
         if c not in merged.columns:
