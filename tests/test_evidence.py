@@ -170,3 +170,18 @@ def test_paired_ratios_within_a_margin():
     assert evidence.equivalent_ratios([0.8, 1.3, 1.05], margin=0.1).verdict == \
         evidence.INCONCLUSIVE
     assert evidence.equivalent_ratios([1.0], margin=0.1).verdict == evidence.INCONCLUSIVE
+
+
+def test_best_at_every_k_and_ordered_timings():
+    rows = pd.DataFrame([{"model": m, "seed": s, "k": k, "mae": base + 0.01 * s + k}
+                         for k in (1, 3) for s in range(3)
+                         for m, base in (("CGLSTM", 0.1), ("GRU", 0.5))])
+    assert evidence.best_at_every(rows, "CGLSTM", over="k", by="model", value="mae",
+                                  lower=True).verdict == evidence.HOLDS
+    assert evidence.best_at_every(rows, "GRU", over="k", by="model", value="mae",
+                                  lower=True).verdict == evidence.FAILS
+    t = {"GRU": 1.0, "LSTM": 1.05, "CGLSTM": 2.0, "Transformer": 5.0}
+    ranks = [["GRU", "LSTM"], ["CGLSTM"], ["Transformer"]]
+    assert evidence.ordered(t, ranks).verdict == evidence.HOLDS
+    assert evidence.ordered({**t, "CGLSTM": 0.5}, ranks).verdict == evidence.FAILS
+    assert evidence.ordered({**t, "CGLSTM": 1.1}, ranks).verdict == evidence.INCONCLUSIVE

@@ -256,3 +256,38 @@ def equivalent_ratios(ratios: Sequence[float], *, margin: float, what: str = "ra
     if hi < 1 - margin or lo > 1 + margin:
         return Outcome(FAILS, shown)
     return Outcome(INCONCLUSIVE, shown)
+
+
+def per_seed_groups(results, by: str, value: str, seed_col: str = "seed"
+                    ) -> dict[str, np.ndarray]:
+    """``{name: values over seeds}`` from tidy rows (a DataFrame with ``by``, ``seed_col``
+    and ``value``), each seed's values averaged first."""
+    means = results.groupby([by, seed_col], sort=False)[value].mean().reset_index()
+    return {name: g[value].to_numpy(float) for name, g in means.groupby(by, sort=False)}
+
+
+def best_at_every(results, claimed: str, *, over: str, by: str, value: str,
+                  lower: bool = False, seed_col: str = "seed") -> Outcome:
+    """Whether ``claimed`` is the best (:func:`best`) at every value of ``over`` (e.g. every
+    horizon k): fails if it is beaten at one, holds if it wins at all."""
+    parts = []
+    for key, rows in results.groupby(over, sort=True):
+        o = best(per_seed_groups(rows, by, value, seed_col), claimed, lower=lower)
+        parts.append(Outcome(o.verdict, f"{over}={key}: {o.verdict}"))
+    return all_of(parts)
+
+
+def ordered(values: Mapping[str, float], ranks: Sequence[Sequence[str]], *,
+            tolerance: float = 0.10, what: str = "") -> Outcome:
+    """Whether single measurements (e.g. timings) follow ``ranks`` (groups, smallest first;
+    ``[["GRU", "LSTM"], ["CGLSTM"], ["Transformer"]]``: both of the first below the second,
+    below the third). Without spread to judge by, a gap counts only beyond ``tolerance``
+    (relative): holds when every step is at least that, fails when some later group is that
+    much below an earlier one, inconclusive otherwise."""
+    shown = ", ".join(f"{k} {v:.4g}" for k, v in values.items()) + (f" {what}" if what else "")
+    steps = list(zip(ranks, ranks[1:], strict=False))
+    if any(values[b] * (1 + tolerance) < values[a] for lo, hi in steps for a in lo for b in hi):
+        return Outcome(FAILS, f"{shown}; out of order by more than {tolerance:.0%}")
+    if all(values[a] * (1 + tolerance) <= values[b] for lo, hi in steps for a in lo for b in hi):
+        return Outcome(HOLDS, f"{shown}; each step at least {tolerance:.0%}")
+    return Outcome(INCONCLUSIVE, f"{shown}; a gap within {tolerance:.0%}")
