@@ -320,6 +320,7 @@ REGISTRY = Registry((
         "sec_7_3_4", "ch7_sec_7_3_4_dreamer_cglstm.ipynb",
         "DreamerV3 with a GRU or a CGLSTM RSSM cell (Fig 7.4) on CartPole: learning curves, "
         "open-loop imagination error, test return", "§7.3.4",
+        data=(_THESIS + "prose_headline_claims.csv",),
         settings="experiments.ch7_dreamer_cell:SETTINGS",
     ),
     Artefact(
