@@ -185,3 +185,10 @@ def test_best_at_every_k_and_ordered_timings():
     assert evidence.ordered(t, ranks).verdict == evidence.HOLDS
     assert evidence.ordered({**t, "CGLSTM": 0.5}, ranks).verdict == evidence.FAILS
     assert evidence.ordered({**t, "CGLSTM": 1.1}, ranks).verdict == evidence.INCONCLUSIVE
+
+
+def test_holm_adjusted_p_values_agree_with_the_step_down():
+    p = [0.01, 0.04, 0.03, float("nan")]
+    adj = evidence.holm_adjusted(p)
+    assert adj[:3] == pytest.approx([0.03, 0.06, 0.06]) and np.isnan(adj[3])
+    assert [a <= 0.05 for a in adj[:3]] == evidence.holm(p[:3])

@@ -291,3 +291,17 @@ def ordered(values: Mapping[str, float], ranks: Sequence[Sequence[str]], *,
     if all(values[a] * (1 + tolerance) <= values[b] for lo, hi in steps for a in lo for b in hi):
         return Outcome(HOLDS, f"{shown}; each step at least {tolerance:.0%}")
     return Outcome(INCONCLUSIVE, f"{shown}; a gap within {tolerance:.0%}")
+
+
+def holm_adjusted(pvalues: Sequence[float]) -> list[float]:
+    """Holm's adjusted p-values (compare each with the family-wise level directly); NaN
+    stays NaN and does not count towards the family."""
+    p = np.asarray(pvalues, dtype=float)
+    ok = np.flatnonzero(~np.isnan(p))
+    out = np.full(len(p), np.nan)
+    order = ok[np.argsort(p[ok])]
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(order) - rank) * p[i]))
+        out[i] = running
+    return out.tolist()
