@@ -29,3 +29,11 @@ def output_dir(artefact: str, budget: str) -> Path:
     the runner keeps its (cached, reported) results."""
     staged = os.environ.get(OUTPUT_DIR_ENV)
     return Path(staged) if staged else FIGURES_DIR / budget / "interactive" / artefact
+
+
+def published_dir(budget: str) -> Path:
+    """The folder of ``budget``'s published results, which a notebook that reads other
+    artefacts' results reads: the runner's output folder (the staging folder's grandparent)
+    when it runs the notebook, else ``figures/<budget>/``."""
+    staged = os.environ.get(OUTPUT_DIR_ENV)
+    return Path(staged).resolve().parent.parent if staged else FIGURES_DIR / budget

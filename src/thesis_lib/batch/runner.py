@@ -86,8 +86,9 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
         raise ParameterError("nothing was run:\n" + "\n".join(problems))
     manifest = Manifest(p.out_root / budget)
     if not force:
-        p.cached = [t for t in p.tasks if manifest.is_cached(t.artefact, t.cache_key,
-                                                             t.final_dir)]
+        readers = {a.id for a in artefacts if a.reads_results}
+        p.cached = [t for t in p.tasks if t.artefact not in readers
+                    and manifest.is_cached(t.artefact, t.cache_key, t.final_dir)]
         p.tasks = [t for t in p.tasks if t not in p.cached]
     return p
 
@@ -179,7 +180,11 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
                    file=out)
     if p.tasks:
         jobs = jobs or os.cpu_count() or 1
-        runs = _dask(p.tasks, scheduler) if scheduler else _local(p.tasks, jobs)
+        readers = {a.id for a in registry if a.reads_results}
+        waves = [[t for t in p.tasks if t.artefact not in readers],  # the results first,
+                 [t for t in p.tasks if t.artefact in readers]]  # then what reads them
+        runs = (rec for wave in waves if wave
+                for rec in (_dask(wave, scheduler) if scheduler else _local(wave, jobs)))
         with tqdm(total=len(p.tasks), desc=f"notebooks ({p.budget})", unit="nb", file=out,
                   disable=quiet, dynamic_ncols=True) as bar:
             for rec in runs:

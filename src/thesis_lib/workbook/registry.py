@@ -31,6 +31,9 @@ class Artefact:
     #: Fetched datasets it reads (thesis_lib.data names). Restricted to the notebook's own
     #: ``tasks`` or ``datasets`` parameter when it has one.
     datasets: tuple[str, ...] = ()
+    #: It reads the other artefacts' published results (their ``claims.json``): the runner
+    #: runs it after them, in the same batch, and never takes it from the cache.
+    reads_results: bool = False
 
     @property
     def path(self):
@@ -134,6 +137,12 @@ _BALANCE = Param("balance_by", "str", "bounce",
                  choices=("bounce", "velocity_sign"))
 
 REGISTRY = Registry((
+    Artefact(
+        "headline_claims", "headline_claims.ipynb",
+        "The thesis' headline claims (abstract, §1.2, chapter 8) and the verdicts that test "
+        "them", "abstract, §1.2, §8", data=(_THESIS + "prose_headline_claims.csv",),
+        reads_results=True,
+    ),
     Artefact(
         "fig_3_2", "ch3_fig_3_2_gradient_descent.ipynb",
         "Gradient descent on a one-dimensional loss (and Adam beside it)", "§3.2.2",

@@ -1,0 +1,111 @@
+"""The thesis' headline claims on one page: each quantitative claim of the abstract, §1.2
+and chapter 8, the artefact whose verdicts test it, and those verdicts, read from the same
+output folder (the ``headline_claims`` notebook runs after the artefacts it reads).
+
+A :class:`Headline` names its row of ``data/thesis/prose_headline_claims.csv`` and the
+claims that test it: ``(artefact, words)`` pairs, each matching the one verdict of that
+artefact whose claim text contains ``words``. Its verdict combines theirs as
+:func:`~thesis_lib.workbook.evidence.all_of` does (a failed part fails it, all holding
+holds it), with *not comparable* when a part is, and *not run* when an artefact has no
+results in the folder. A claim no artefact tests says why.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from thesis_lib.paths import published_dir
+from thesis_lib.workbook import thesis
+from thesis_lib.workbook.claims import NOT_COMPARABLE
+from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+
+NOT_RUN, UNTESTED = "not run", "not tested"
+
+
+@dataclass(frozen=True)
+class Headline:
+    quantity: str  # a row of prose_headline_claims.csv
+    tested_by: tuple[tuple[str, str], ...] = ()  # (artefact, words of its claim)
+    untested: str = ""  # why no artefact tests it
+
+
+HEADLINES: tuple[Headline, ...] = (
+    Headline("abstract_cglstm_mae_reduction_up_to_pct",
+             (("tables_6_4_6_5", "lowest MAE"), ("table_6_9", "lowest MAE"))),
+    Headline("contributions_cglstm_mae_reduction_up_to_pct",
+             (("tables_6_4_6_5", "lowest MAE"), ("table_6_9", "lowest MAE"))),
+    Headline("conclusions_cglstm_mae_reduction_up_to_pct",
+             (("tables_6_4_6_5", "lowest MAE"), ("table_6_9", "lowest MAE"))),
+    Headline("abstract_dreamer_cglstm_reward_gain_pct",
+             (("sec_7_3_4", "more test reward"),)),
+    Headline("abstract_adaptive_high_entropy_success_gain_pct",
+             untested="needs the test success of adaptive and fixed horizons grouped by the "
+                      "policy's entropy; the chapter-7 runs do not record it yet"),
+    Headline("contributions_adaptive_high_entropy_success_gain_pct",
+             untested="as the abstract's: no entropy-grouped test yet"),
+    Headline("conclusions_adaptive_high_entropy_success_gain_pct",
+             untested="as the abstract's: no entropy-grouped test yet"),
+    Headline("conclusions_adaptive_success_gain_pct",
+             (("tables_7_5_7_6", "reaches the goal more often than SAC"),)),
+    Headline("abstract_adaptive_inference_increase_pct",
+             (("tables_7_5_7_6", "inference per step costs about"),)),
+    Headline("conclusions_adaptive_inference_increase_pct",
+             (("tables_7_5_7_6", "inference per step costs about"),)),
+    Headline("conclusions_adaptive_return_gain_vs_sac_pct",
+             (("tables_7_3_7_4", "highest average return"),)),
+    Headline("conclusions_fixed_horizon_overhead_steps",
+             untested="no artefact runs a fixed horizon of 12; the workbook's fixed horizon "
+                      "is §7.4.1's 8"),
+)
+
+
+def folder(budget: str) -> Path:
+    """Where this budget's results are read from: the batch's output folder when the runner
+    executes the page, else ``figures/<budget>/`` (:func:`thesis_lib.paths.published_dir`)."""
+    return published_dir(budget)
+
+
+def _verdicts(budget_dir: Path, artefact: str) -> list[dict] | None:
+    f = Path(budget_dir) / artefact / "claims.json"
+    return json.loads(f.read_text()) if f.exists() else None
+
+
+def _combine(parts: list[str]) -> str:
+    if NOT_RUN in parts:
+        return NOT_RUN
+    if FAILS in parts:
+        return FAILS
+    if NOT_COMPARABLE in parts:
+        return NOT_COMPARABLE
+    return HOLDS if set(parts) == {HOLDS} else INCONCLUSIVE
+
+
+def table(budget_dir: Path, headlines: tuple[Headline, ...] = HEADLINES) -> pd.DataFrame:
+    """One row per headline claim: the thesis' words and number, the artefacts and claims
+    that test it with their verdicts, and the combined verdict."""
+    prose = thesis.load("prose_headline_claims").set_index("quantity")
+    rows = []
+    for h in headlines:
+        said = prose.loc[h.quantity]
+        parts, shown = [], []
+        for artefact, words in h.tested_by:
+            verdicts = _verdicts(budget_dir, artefact)
+            if verdicts is None:
+                parts.append(NOT_RUN)
+                shown.append(f"{artefact}: not run")
+                continue
+            hits = [v for v in verdicts if words in v["claim"]]
+            if len(hits) != 1:
+                raise KeyError(f"{h.quantity}: {len(hits)} claims of {artefact} contain "
+                               f"{words!r}; make the words name exactly one")
+            parts.append(hits[0]["verdict"])
+            shown.append(f"{artefact}: {hits[0]['claim']} → **{hits[0]['verdict']}**")
+        rows.append({"claim": said["note"], "thesis": f"{said['value']:g} {said['unit']}",
+                     "where": said["section"],
+                     "tested by": "; ".join(shown) or h.untested,
+                     "verdict": _combine(parts) if parts else UNTESTED})
+    return pd.DataFrame(rows)

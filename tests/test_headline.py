@@ -1,0 +1,58 @@
+"""The headline-claims page: verdicts read from the artefacts of the same run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from thesis_lib import paths
+from thesis_lib.batch import runner
+from thesis_lib.workbook import headline, thesis
+from thesis_lib.workbook.headline import Headline
+
+
+def _write(folder, artefact, verdicts):
+    (folder / artefact).mkdir(parents=True)
+    (folder / artefact / "claims.json").write_text(json.dumps(
+        [{"claim": c, "verdict": v} for c, v in verdicts]))
+
+
+def test_a_headline_combines_the_verdicts_of_the_claims_that_test_it(tmp_path):
+    _write(tmp_path, "a", [("X beats Y", "holds"), ("Z is fast", "fails")])
+    _write(tmp_path, "b", [("X beats Y too", "inconclusive")])
+    q = thesis.load("prose_headline_claims")["quantity"].tolist()
+    rows = headline.table(tmp_path, (
+        Headline(q[0], (("a", "X beats"),)),
+        Headline(q[1], (("a", "X beats"), ("a", "fast"))),
+        Headline(q[2], (("a", "X beats"), ("b", "too"))),
+        Headline(q[3], (("missing", "anything"),)),
+        Headline(q[4], untested="no artefact"),
+    ))
+    assert rows["verdict"].tolist() == ["holds", "fails", "inconclusive", "not run",
+                                        "not tested"]
+    assert "X beats Y → **holds**" in rows["tested by"].iloc[0]
+    with pytest.raises(KeyError, match="make the words name exactly one"):
+        headline.table(tmp_path, (Headline(q[0], (("a", "s"),)),))  # matches both claims
+
+
+def test_every_headline_claim_of_the_thesis_has_a_row():
+    said = set(thesis.load("prose_headline_claims")["quantity"])
+    assert {h.quantity for h in headline.HEADLINES} == said
+    assert all(h.tested_by or h.untested for h in headline.HEADLINES)
+
+
+def test_the_headline_page_reads_the_batch_folder_runs_last_and_is_never_cached(
+        tmp_path, monkeypatch):
+    monkeypatch.setenv(paths.OUTPUT_DIR_ENV, str(tmp_path / "smoke" / ".staging" / "x-1"))
+    assert paths.published_dir("smoke") == (tmp_path / "smoke").resolve()
+    monkeypatch.delenv(paths.OUTPUT_DIR_ENV)
+    assert paths.published_dir("small") == paths.FIGURES_DIR / "small"
+    ran = runner.execute_plan(runner.plan("smoke", tmp_path,
+                                          only=["headline_claims", "table_7_1"]),
+                              jobs=2, quiet=True)
+    assert ran == {"headline_claims": "ok", "table_7_1": "ok"}
+    runs = json.loads((tmp_path / "smoke" / "manifest.json").read_text())["runs"]
+    assert runs["headline_claims"]["started"] >= runs["table_7_1"]["ended"]  # after it
+    again = runner.plan("smoke", tmp_path, only=["headline_claims", "table_7_1"])
+    assert [t.artefact for t in again.tasks] == ["headline_claims"]  # table_7_1 is cached
