@@ -65,11 +65,13 @@ def test_manifest_and_report(smoke_run):
 def test_second_run_is_cached(smoke_run):
     out, _ = smoke_run
     t0 = time.time()
-    p = runner.plan("smoke", out)
-    assert p.tasks == [] and len(p.cached) == len(REGISTRY)
+    readers = [a.id for a in REGISTRY if a.reads_results]  # they re-read, never cached
+    p = runner.plan("smoke", out, only=[a.id for a in REGISTRY if not a.reads_results])
+    assert p.tasks == [] and len(p.cached) == len(REGISTRY) - len(readers)
     statuses = runner.execute_plan(p, quiet=True)
     assert set(statuses.values()) == {"cached"}
     assert time.time() - t0 < 10
+    assert [t.artefact for t in runner.plan("smoke", out).tasks] == readers
     # A changed parameter is not the same run.
     p = runner.plan("smoke", out, only=["fig_3_2"], extra={"adam_lr": 0.2})
     assert [t.artefact for t in p.tasks] == ["fig_3_2"]
