@@ -38,7 +38,8 @@ def test_a_headline_combines_the_verdicts_of_the_claims_that_test_it(tmp_path):
 
 def test_every_headline_claim_of_the_thesis_has_a_row():
     said = set(thesis.load("prose_headline_claims")["quantity"])
-    assert {h.quantity for h in headline.HEADLINES} == said
+    assert {h.quantity for h in headline.HEADLINES
+            if h.prose == "prose_headline_claims"} == said
     assert all(h.tested_by or h.untested for h in headline.HEADLINES)
 
 

@@ -425,3 +425,12 @@ def test_prose_key_values():
         "0.62",
     )
     assert wm["trunk_extra_time_per_episode_pct"] == "10"
+
+
+@pytest.mark.parametrize("prose_id", PROSE_IDS)
+def test_every_prose_file_is_read_by_a_notebook_or_the_workbook(prose_id):
+    root = DATA_DIR.parents[1]
+    readers = [*(root / "notebooks").glob("*.ipynb"),
+               *(root / "src" / "thesis_lib" / "workbook").glob("*.py")]
+    assert any(prose_id in p.read_text() for p in readers), (
+        f"{prose_id}.csv is read by no notebook: use it or remove it")

@@ -28,9 +28,10 @@ NOT_RUN, UNTESTED = "not run", "not tested"
 
 @dataclass(frozen=True)
 class Headline:
-    quantity: str  # a row of prose_headline_claims.csv
+    quantity: str  # a row of ``prose`` (data/thesis/<prose>.csv)
     tested_by: tuple[tuple[str, str], ...] = ()  # (artefact, words of its claim)
     untested: str = ""  # why no artefact tests it
+    prose: str = "prose_headline_claims"
 
 
 HEADLINES: tuple[Headline, ...] = (
@@ -57,6 +58,10 @@ HEADLINES: tuple[Headline, ...] = (
              (("tables_7_5_7_6", "inference per step costs about"),)),
     Headline("conclusions_adaptive_return_gain_vs_sac_pct",
              (("tables_7_3_7_4", "highest average return"),)),
+    Headline("fixed_horizon_wasted_compute_pct", prose="prose_horizon_motivation",
+             untested="§7.1.1's motivating test (a fixed horizon of 8 in a simple scene) is "
+                      "not described well enough to rerun; Figs 7.7/7.8 compare the "
+                      "predictor's cost of adaptive and fixed horizons instead"),
     Headline("conclusions_fixed_horizon_overhead_steps",
              untested="no artefact runs a fixed horizon of 12; the workbook's fixed horizon "
                       "is §7.4.1's 8"),
@@ -87,10 +92,9 @@ def _combine(parts: list[str]) -> str:
 def table(budget_dir: Path, headlines: tuple[Headline, ...] = HEADLINES) -> pd.DataFrame:
     """One row per headline claim: the thesis' words and number, the artefacts and claims
     that test it with their verdicts, and the combined verdict."""
-    prose = thesis.load("prose_headline_claims").set_index("quantity")
     rows = []
     for h in headlines:
-        said = prose.loc[h.quantity]
+        said = thesis.load(h.prose).set_index("quantity").loc[h.quantity]
         parts, shown = [], []
         for artefact, words in h.tested_by:
             verdicts = _verdicts(budget_dir, artefact)

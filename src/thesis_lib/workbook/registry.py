@@ -140,7 +140,8 @@ REGISTRY = Registry((
     Artefact(
         "headline_claims", "headline_claims.ipynb",
         "The thesis' headline claims (abstract, §1.2, chapter 8) and the verdicts that test "
-        "them", "abstract, §1.2, §8", data=(_THESIS + "prose_headline_claims.csv",),
+        "them", "abstract, §1.2, §8",
+        data=(_THESIS + "prose_headline_claims.csv", _THESIS + "prose_horizon_motivation.csv"),
         reads_results=True,
     ),
     Artefact(
@@ -204,7 +205,7 @@ REGISTRY = Registry((
     Artefact(
         "table_6_1", "ch6_table_6_1_parameters.ipynb",
         "Trainable parameters of the benchmark models, and which of them can see the future",
-        "§6.3", data=(_THESIS + "table_6_1.csv",),
+        "§6.3", data=(_THESIS + "table_6_1.csv", _THESIS + "prose_cglstm_overview.csv"),
     ),
     Artefact(
         "table_6_2", "ch6_table_6_2_hyperparameters.ipynb",
@@ -358,7 +359,8 @@ REGISTRY = Registry((
     Artefact(
         "eq_7_6", "ch7_eq_7_6_weighted_score.ipynb",
         "Eq. 7.6 (weighted success/efficiency) checked on the thesis' Tables 7.3–7.6", "§7.5",
-        data=tuple(_THESIS + f"table_7_{i}.csv" for i in (3, 4, 5, 6)),
+        data=(*(_THESIS + f"table_7_{i}.csv" for i in (3, 4, 5, 6)),
+              _THESIS + "prose_metric_weights.csv"),
         params=(
             Param("tolerance", "float", 0.005,
                   "How far a recomputed score may be from the printed one and still match "
