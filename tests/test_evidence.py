@@ -68,7 +68,8 @@ def test_a_gate_not_met_makes_a_claim_not_comparable_whatever_the_budget():
     landed = {"SAC": 0.0}
     gate = Gate("the best baseline lands in at least 50 % of test episodes",
                 lambda: landed["SAC"] >= 0.5, lambda: f"SAC lands {100 * landed['SAC']:.0f} %")
-    c = Claim("adaptive beats fixed", "§7.4", lambda: False, min_budget="smoke", gate=gate)
+    c = Claim("adaptive beats fixed", "§7.4", lambda: False, min_budget="smoke", gate=gate,
+              kind=claims.FINDING)
     (v,) = claims.evaluate([c], "full")
     assert v.verdict == claims.NOT_COMPARABLE and v.why_not == "gate"
     assert v.outcome == claims.FAILS and "SAC lands 0 %" in v.gate
@@ -79,7 +80,8 @@ def test_a_gate_not_met_makes_a_claim_not_comparable_whatever_the_budget():
 
 
 def test_outcomes_and_kinds_reach_the_verdicts():
-    cs = [Claim("A beats B", "§1", lambda: evidence.better(NOISY_A, NOISY_B), "smoke"),
+    cs = [Claim("A beats B", "§1", lambda: evidence.better(NOISY_A, NOISY_B), "smoke",
+                kind=claims.FINDING),
           Claim("our config equals Table 7.1", "§7", lambda: True, "smoke",
                 kind=claims.CONSISTENCY)]
     finding, check = claims.evaluate(cs, "smoke")
@@ -89,6 +91,8 @@ def test_outcomes_and_kinds_reach_the_verdicts():
     assert md.index("A beats B") < md.index("Consistency checks") < md.index("Table 7.1")
     with pytest.raises(ValueError, match="kind"):
         Claim("x", "§1", lambda: True, kind="fact")
+    with pytest.raises(TypeError, match="kind"):
+        Claim("x", "§1", lambda: True)  # every claim states its kind
 
 
 def test_mean_interval_respects_the_range():

@@ -55,15 +55,15 @@ def test_compare_text_flags_disagreement():
 
 
 def test_claims_verdicts_depend_on_budget():
-    cs = [claims.Claim("true claim", "§1", lambda: True, min_budget="small"),
-          claims.Claim("false claim", "§1", lambda: False, min_budget="smoke")]
+    cs = [claims.Claim("true claim", "§1", lambda: True, min_budget="small", kind="finding"),
+          claims.Claim("false claim", "§1", lambda: False, min_budget="smoke", kind="finding")]
     smoke = claims.evaluate(cs, "smoke")
     assert [v.verdict for v in smoke] == [claims.NOT_COMPARABLE, claims.FAILS]
     assert smoke[0].outcome == claims.HOLDS and smoke[0].why_not == "budget"
     assert [v.verdict for v in claims.evaluate(cs, "full")] == [claims.HOLDS, claims.FAILS]
     assert "not comparable at smoke (holds here)" in claims.to_markdown(smoke)
     with pytest.raises(ValueError):
-        claims.Claim("x", "§1", lambda: True, min_budget="huge")
+        claims.Claim("x", "§1", lambda: True, min_budget="huge", kind="finding")
     with pytest.raises(ValueError):
         claims.evaluate(cs, "huge")
 

@@ -5,12 +5,13 @@ function that decides it from the notebook's results, e.g.::
 
     Claim("CGLSTM has the lowest MAE at every k", "§6.3.3",
           lambda: evidence.best(mae_per_seed, "CGLSTM", lower=True),
+          kind="finding",
           gate=Gate("every model's validation loss has stopped improving",
                     lambda: converged, lambda: f"{n_still_falling} still falling"))
 
-There are two kinds of claim:
+Every claim states its kind (``kind=`` is required):
 
-- a **finding** (``kind="finding"``, the default) says something about the world the thesis
+- a **finding** (``kind="finding"``) says something about the world the thesis
   studies — a model is better, a cost is lower — and is what the workbook tests;
 - a **consistency** check (``kind="consistency"``) says that our setup matches the thesis
   (a count, a mapping, a transcribed table). It is reported apart and never counted as the
@@ -28,7 +29,7 @@ not met. What the check gave is still shown.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE, Outcome
 from thesis_lib.workbook.params import BUDGETS
@@ -61,7 +62,8 @@ class Claim:
     min_budget: str = "full"  # least budget whose data can decide it at all
     detail: Callable[[], str] | None = None  # the numbers behind the verdict
     comparable: bool = True  # False when our data cannot speak to it (e.g. a stand-in set)
-    kind: str = FINDING
+    #: "finding" or "consistency", always stated (keyword only)
+    kind: str = field(kw_only=True)
     gate: Gate | None = None
 
     def __post_init__(self) -> None:

@@ -5,7 +5,7 @@ they separate B from A, and is *inconclusive* otherwise. Each function here retu
 :class:`Outcome` (a verdict and the numbers behind it), so a notebook's claim reads::
 
     Claim("CGLSTM has a lower MAE than the GRU", "§6.4.9",
-          lambda: evidence.better(mae["CGLSTM"], mae["GRU"], lower=True))
+          lambda: evidence.better(mae["CGLSTM"], mae["GRU"], lower=True), kind="finding")
 
 Decisions (ours; the thesis reports no tests except Table 6.7's p-values):
 
