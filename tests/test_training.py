@@ -46,6 +46,8 @@ def test_fit_learns_and_keeps_the_best_epoch():
     acc = evaluate(model, lambda: batches(x, y, 64), F.cross_entropy,
                    lambda o, t: (o.argmax(-1) == t).float().mean() * 100)[1]
     assert acc == pytest.approx(max(hist.val_metric))
+    ends = hist.epoch_end_seconds  # the wall-clock axis of Fig 6.12
+    assert len(ends) == 8 and ends == sorted(ends) and ends[-1] == hist.train_seconds
 
 
 def test_resume_from_checkpoint_equals_an_uninterrupted_run(tmp_path):

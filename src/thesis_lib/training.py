@@ -68,6 +68,8 @@ class History:
     train_seconds: float = 0.0
     stopped_early: bool = False
     lr: list[float] = field(default_factory=list)  # the learning rate after each epoch
+    #: training seconds (validation excluded) up to the end of each epoch
+    epoch_end_seconds: list[float] = field(default_factory=list)
 
 
 def stopped_improving(history: History) -> bool:
@@ -182,6 +184,7 @@ def fit(model: nn.Module, train: EpochBatches, val: Batches, loss_fn: LossFn,
             total += float(loss.detach()) * yb.shape[0]
             n_seen += yb.shape[0]
         hist.train_seconds += time.perf_counter() - t0
+        hist.epoch_end_seconds.append(hist.train_seconds)
         hist.train_loss.append(total / n_seen)
         hist.lr.append(opt.param_groups[0]["lr"])
         vloss, vmetric, _ = evaluate(model, val, loss_fn, metric, device)

@@ -277,7 +277,8 @@ REGISTRY = Registry((
     ),
     Artefact(
         "table_6_6", "ch6_table_6_6_long_run.ipynb",
-        "FallingBall long run without early stopping: final loss and wall-clock", "§6.4.2",
+        "FallingBall long run without early stopping: final loss and wall-clock (Table 6.6), "
+        "loss curves against epoch and wall-clock (Figs 6.10-6.12)", "§6.4.2",
         data=(_THESIS + "table_6_6.csv", _THESIS + "prose_fallingball_long_run.csv"),
         params=(_FB_MODELS_PARAM, _BALANCE),
         settings="experiments.ch6_falling_ball:LONG_RUN",
