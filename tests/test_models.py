@@ -84,7 +84,12 @@ def test_transformers_causal_only_with_mask():
 @pytest.mark.parametrize("name", ["lstm", "gru", "rau", "cglstm"])
 def test_step_by_step_equals_forward(name, layers):
     torch.manual_seed(0)
-    model = PerStep(sequence_model(name, 4, 8, num_layers=layers), 3).eval()
+    _assert_steps_equal_forward(PerStep(sequence_model(name, 4, 8, num_layers=layers), 3))
+
+
+def _assert_steps_equal_forward(model):
+    """Stepping ``model`` one input at a time gives its forward pass: outputs and state."""
+    model.eval()
     x = torch.randn(2, 7, 4)
     full, final = model(x)
     state, outs = None, []
@@ -139,15 +144,7 @@ def test_the_feedback_reading_feeds_the_gated_state_into_the_next_step():
 def test_the_feedback_reading_is_causal_steppable_and_as_large_as_the_cell():
     leak = _leak(sequence_model("cglstm", 5, 16, variant="feedback"))
     assert torch.all(leak[:-1] == 0) and leak[-1] > 0
-    model = PerStep(_feedback(), 3).eval()
-    x = torch.randn(2, 7, 4)
-    full, final = model(x)
-    state, outs = None, []
-    for t in range(x.shape[1]):
-        y, state = model.step(x[:, t], state)
-        outs.append(y)
-    torch.testing.assert_close(torch.stack(outs, dim=1), full)
-    torch.testing.assert_close(state[0], final[0])
+    _assert_steps_equal_forward(PerStep(_feedback(), 3))
     assert count_parameters(table_6_1("cglstm", variant="feedback")) == TABLE_6_1["cglstm"]
     with pytest.raises(ValueError, match="one layer"):
         _feedback(num_layers=2)

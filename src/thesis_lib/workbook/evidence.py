@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from thesis_lib.workbook.intervals import proportion_interval
+
 HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
 ALPHA = 0.05
 
@@ -225,8 +227,6 @@ def higher_share(k_a: int, n_a: int, k_b: int, n_b: int, *,
     """Whether A's share of successes ``k_a / n_a`` is higher than B's, judged on pooled
     episodes: holds when their Wilson 95 % intervals lie apart with A above, fails when
     apart with B above, inconclusive when they overlap."""
-    from thesis_lib.workbook.intervals import proportion_interval
-
     a, b = proportion_interval(k_a, n_a), proportion_interval(k_b, n_b)
     shown = (f"{names[0]} {a[0]:.0%} ({a[1]:.0%}–{a[2]:.0%} of {n_a}) vs {names[1]} "
              f"{b[0]:.0%} ({b[1]:.0%}–{b[2]:.0%} of {n_b}), Wilson 95 %")
