@@ -71,6 +71,30 @@ def test_evaluate_rows_are_reproducible():
     assert len(soc) == 2 and soc["length"].min() >= 1
 
 
+class ReportsEntropy(gym.Wrapper):
+    """Reports a known entropy per step (NaN on the first, as a wrapper not yet predicting)."""
+
+    def reset(self, **kwargs):
+        self.t = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.t += 1
+        entropy = float("nan") if self.t == 1 else float(self.t)
+        return obs, reward, terminated, truncated, {**info, "entropy": entropy}
+
+
+def test_episode_entropy_is_the_mean_of_the_reported_steps():
+    agent = Constant(np.zeros(2, np.float32))
+    plain = evaluate(agent, gym.make("LunarLander-v3", continuous=True), 2, seed=0)
+    assert plain["entropy"].isna().all()  # no entropy reported: none made up
+    rows = evaluate(agent, ReportsEntropy(gym.make("LunarLander-v3", continuous=True)), 2,
+                    seed=0)
+    for n, entropy in zip(rows["length"], rows["entropy"], strict=True):
+        assert entropy == pytest.approx(np.mean(np.arange(2, n + 1)))  # steps 2..n
+
+
 def test_recurrent_state_is_carried_and_reset_per_episode():
     agent = Counting(np.zeros(2, np.float32))
     rows = evaluate(agent, gym.make("LunarLander-v3", continuous=True), 2, seed=0)
@@ -109,8 +133,10 @@ def test_look_ahead_counts_as_inference_adaptive_vs_fixed_in_one_run():
         rows = evaluate(sac, env, 2, seed=0)
         assert env.agent_seconds > env.timing.total_s > 0
         ms[name] = float((rows["inference_ms"] * rows["length"]).sum() / rows["length"].sum())
+        assert rows["entropy"].notna().all()  # the wrapper reports the policy's entropy
         if name == "adaptive":
             assert set(env.horizon_counts) == {1}
+            assert (rows["entropy"] < rule.breaks[0]).all()  # in set B's lowest bin
     plain = evaluate(sac, PredictiveHorizonWrapper(base, pred), 2, seed=0)  # not attached
     assert ms["adaptive"] < ms["fixed8"], ms
     assert plain["inference_ms"].mean() < ms["adaptive"]

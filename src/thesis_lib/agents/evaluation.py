@@ -56,11 +56,18 @@ def succeeded(reward: float, terminated: bool, info: dict[str, Any]) -> bool:
     return bool(terminated and reward == LANDED_REWARD)
 
 
+def _mean_finite(values: list[float]) -> float:
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
 def evaluate(agent, env: gym.Env, /, episodes: int, seed: int, noise_std: float = 0.0,
              deterministic: bool = True, **labels: Any) -> pd.DataFrame:
     """``episodes`` greedy episodes (episode ``i`` reset with ``seed + i``), one row each:
     ``labels``, episode, return, length, success, and the milliseconds per step spent in
-    the agent (``inference_ms``) and in the environment (``simulation_ms``)."""
+    the agent (``inference_ms``) and in the environment (``simulation_ms``), and the
+    episode's mean policy entropy (``entropy``) where the env reports one per step in
+    ``info["entropy"]`` (the predictive wrapper of chapter 7 does; NaN otherwise)."""
     if noise_std and hasattr(env, "agent_seconds"):
         raise ValueError("observation noise must reach the agent's own wrapper from inside: "
                          "build the env with the noise under it (AdaptiveRun.test_env) and "
@@ -73,7 +80,7 @@ def evaluate(agent, env: gym.Env, /, episodes: int, seed: int, noise_std: float 
         agent0 = getattr(env, "agent_seconds", 0.0)
         obs, _ = env.reset(seed=seed + i)
         reset_agent = getattr(env, "agent_seconds", 0.0) - agent0
-        ret, steps, state, done = 0.0, 0, None, False
+        ret, steps, state, done, entropies = 0.0, 0, None, False, []
         infer, sim = reset_agent, time.perf_counter() - t0 - reset_agent
         while not done:
             t0 = time.perf_counter()
@@ -86,10 +93,11 @@ def evaluate(agent, env: gym.Env, /, episodes: int, seed: int, noise_std: float 
             sim += time.perf_counter() - t1 - in_env
             infer += t1 - t0 + in_env
             ret, steps, done = ret + float(reward), steps + 1, terminated or truncated
+            entropies.append(float(info.get("entropy", np.nan)))
         rows.append({**labels, "episode": i, "return": ret, "length": steps,
                      "success": succeeded(float(reward), terminated, info),
                      "inference_ms": 1e3 * infer / steps, "simulation_ms": 1e3 * sim / steps,
-                     "seconds": infer + sim})
+                     "seconds": infer + sim, "entropy": _mean_finite(entropies)})
     return pd.DataFrame(rows)
 
 
