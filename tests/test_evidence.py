@@ -112,6 +112,16 @@ def test_wilson_interval_stays_in_zero_one():
         intervals.proportion_interval(31, 30)
 
 
+def test_newcombe_difference_interval_matches_his_worked_example():
+    # Newcombe (1998), Stat. Med. 17:873, example (a): 56/70 vs 48/80 → 0.0524 to 0.3339
+    d, lo, hi = intervals.proportion_difference_interval(56, 70, 48, 80)
+    assert d == pytest.approx(0.2) and lo == pytest.approx(0.0524, abs=5e-4)
+    assert hi == pytest.approx(0.3339, abs=5e-4)
+    d, lo, hi = intervals.proportion_difference_interval(10, 10, 0, 10)
+    assert d == 1.0 and hi == pytest.approx(1.0) and 0.5 < lo < 1.0  # never beyond ±1
+    assert np.isnan(intervals.proportion_difference_interval(1, 0, 1, 3)[0])
+
+
 def test_iqm_ignores_the_tails_and_the_bootstrap_needs_two_seeds():
     assert intervals.iqm([0, 1, 1, 1, 1, 1, 1, 100]) == pytest.approx(1.0)
     rng = np.random.default_rng(0)

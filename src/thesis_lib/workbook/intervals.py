@@ -5,6 +5,8 @@
   accuracy in [0, 100] %); NaN ends with one value, since one seed has no spread.
 - :func:`proportion_interval`: Wilson's 95 % interval for a share of episodes (success,
   collisions): always inside [0, 1], sensible at 0 and at n.
+- :func:`proportion_difference_interval`: Newcombe's 95 % interval for the difference of
+  two such shares (e.g. adaptive minus fixed success), from the two Wilson intervals.
 - :func:`iqm` and :func:`rl_summary`: the interquartile mean of episode returns and a
   stratified bootstrap 95 % interval (Agarwal et al. 2021, rliable): episodes are resampled
   within each seed, so every seed keeps its weight; one seed gives no interval.
@@ -56,6 +58,19 @@ def proportion_interval(successes: int, n: int) -> tuple[float, float, float]:
     lo = 0.0 if successes == 0 else max(0.0, centre - half)
     hi = 1.0 if successes == n else min(1.0, centre + half)  # exact ends, no round-off
     return (p, lo, hi)
+
+
+def proportion_difference_interval(k_a: int, n_a: int, k_b: int, n_b: int
+                                   ) -> tuple[float, float, float]:
+    """The difference of shares ``k_a / n_a - k_b / n_b`` and Newcombe's 95 % interval
+    (his method 10, built from the two Wilson intervals; always inside [-1, 1]). NaN when
+    either side has no episodes."""
+    a, lo_a, hi_a = proportion_interval(k_a, n_a)
+    b, lo_b, hi_b = proportion_interval(k_b, n_b)
+    if np.isnan(a) or np.isnan(b):
+        return (np.nan, np.nan, np.nan)
+    d = a - b
+    return (d, d - float(np.hypot(a - lo_a, hi_b - b)), d + float(np.hypot(hi_a - a, b - lo_b)))
 
 
 def iqm(values: Sequence[float]) -> float:

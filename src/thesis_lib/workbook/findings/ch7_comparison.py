@@ -1,0 +1,200 @@
+"""The claims of Tables 7.3–7.6 and Figs 7.11/7.12 (§7.6, §8.2), as checks on results.
+
+Each function takes what the comparison notebooks compute — ``per_seed`` rows of
+:func:`~thesis_lib.experiments.ch7_comparison.per_seed_table`, the test ``episodes`` of
+:meth:`~thesis_lib.experiments.ch7_comparison.TrainedModel.evaluate`, or the final training
+returns per model — and returns an :class:`~thesis_lib.workbook.evidence.Outcome`: holds,
+fails or inconclusive. A model that was not run makes its claim inconclusive, with the
+missing names in the detail; the notebook also marks such a claim not comparable.
+
+The high-entropy success gain (abstract, §1.2.3, §8.1.3) is tested on *scenarios*: a test
+episode (training seed, episode index) that both hybrids ran from the same reset. A
+scenario's entropy rank is the mean, over the two hybrids, of the percentile of that
+episode's mean policy entropy among the same model's test episodes (so neither policy's
+entropy scale dominates); the high-entropy scenarios are those ranked above the median.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from thesis_lib.experiments.ch7_comparison import BASELINES, MODELS, by_model
+from thesis_lib.workbook import evidence
+from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
+from thesis_lib.workbook.intervals import mean_interval, proportion_difference_interval
+
+ADAPTIVE = MODELS["sac_cglstm_adaptive"]
+FIXED = MODELS["sac_cglstm_fixed"]
+GRU, CGLSTM = MODELS["dreamer_gru"], MODELS["dreamer_cglstm"]
+MODEL_FREE = tuple(MODELS[k] for k in BASELINES)
+
+
+def missing(*names: str) -> Outcome:
+    """The outcome of a claim on models that were not run."""
+    return Outcome(INCONCLUSIVE, f"not run: {', '.join(names)}")
+
+
+def _absent(groups: Mapping[str, object], *names: str) -> list[str]:
+    return [n for n in names if n not in groups]
+
+
+# ----- Tables 7.3 and 7.5: success and return ----------------------------------------------
+def highest_return(per_seed: pd.DataFrame, model: str = ADAPTIVE) -> Outcome:
+    """``model`` has the highest average return of all models run, separated from each
+    over seeds (Holm-corrected): §7.6.2, Table 7.3 (the adaptive horizon) and Table 7.5
+    (DreamerV3 + CGLSTM)."""
+    ret = by_model(per_seed, "avg_return")
+    if _absent(ret, model) or len(ret) < 2:
+        return missing(model, "a rival")
+    return evidence.best(ret, model)
+
+
+def adaptive_beats_fixed_on_return(per_seed: pd.DataFrame) -> Outcome:
+    """The adaptive horizon's average return is above the fixed horizon's, separated over
+    seeds (§7.6.2)."""
+    ret = by_model(per_seed, "avg_return")
+    if absent := _absent(ret, ADAPTIVE, FIXED):
+        return missing(*absent)
+    return evidence.better(ret[ADAPTIVE], ret[FIXED], names=("adaptive", "fixed"))
+
+
+def succeeds_at_least_as_often(per_seed: pd.DataFrame, model: str,
+                               rivals: Sequence[str] | None = None) -> Outcome:
+    """No model of ``rivals`` (default: every other model run) is separated ahead of
+    ``model`` on success rate over seeds (Holm-corrected): Table 7.3's adaptive horizon,
+    and DreamerV3 + CGLSTM against DreamerV3 (GRU)."""
+    succ = by_model(per_seed, "success_rate_pct")
+    if rivals is not None:
+        if absent := _absent(succ, model, *rivals):
+            return missing(*absent)
+        succ = {m: succ[m] for m in (model, *rivals)}
+    if _absent(succ, model) or len(succ) < 2:
+        return missing(model, "a rival")
+    return evidence.at_least_as_good(succ, model)
+
+
+def adaptive_most_successful(per_seed: pd.DataFrame) -> Outcome:
+    """The adaptive horizon succeeds more often than SAC, PPO, TD3, DDPG and the fixed
+    horizon, separated from each over seeds (Holm-corrected): §7.6.2, §7.7, Table 7.5."""
+    succ = by_model(per_seed, "success_rate_pct")
+    rivals = {m: v for m, v in succ.items() if m in (*MODEL_FREE, FIXED)}
+    if ADAPTIVE not in succ or not rivals:
+        return missing(ADAPTIVE, "its rivals")
+    return evidence.best({ADAPTIVE: succ[ADAPTIVE], **rivals}, ADAPTIVE)
+
+
+def dreamers_most_successful(per_seed: pd.DataFrame) -> Outcome:
+    """Each DreamerV3 variant succeeds more often than every non-DreamerV3 model, separated
+    from all of them (Holm-corrected per variant): §7.6.2, Table 7.5."""
+    succ = by_model(per_seed, "success_rate_pct")
+    others = {m: v for m, v in succ.items() if m not in (GRU, CGLSTM)}
+    if _absent(succ, GRU, CGLSTM) or not others:
+        return missing(GRU, CGLSTM, "the others")
+    return evidence.all_of([evidence.best({d: succ[d], **others}, d) for d in (GRU, CGLSTM)])
+
+
+def final_returns(curves: Mapping[tuple[str, int], pd.DataFrame], smooth: int
+                  ) -> dict[str, list[float]]:
+    """The end of each training curve (Figs 7.11/7.12): the mean return of the last
+    ``smooth`` training episodes, per model name over its seeds, from ``{(key, seed):
+    curve}``."""
+    out: dict[str, list[float]] = {}
+    for (key, _seed), curve in curves.items():
+        out.setdefault(MODELS[key], []).append(float(curve["return"].tail(smooth).mean()))
+    return out
+
+
+def dreamers_end_above_baselines(final: Mapping[str, Sequence[float]]) -> Outcome:
+    """Both DreamerV3 variants end training with a higher return than SAC, PPO, TD3 and
+    DDPG, each separated from every baseline (Holm-corrected per variant): §7.6.1,
+    Figs 7.11/7.12. ``final``: :func:`final_returns`."""
+    model_free = {m: v for m, v in final.items() if m in MODEL_FREE}
+    if _absent(final, GRU, CGLSTM) or not model_free:
+        return missing(GRU, CGLSTM, "baselines")
+    return evidence.all_of([evidence.best({d: final[d], **model_free}, d)
+                            for d in (GRU, CGLSTM)])
+
+
+# ----- Tables 7.4 and 7.6: the look-ahead's cost --------------------------------------------
+def inference_ratio(per_seed: pd.DataFrame) -> pd.Series:
+    """The adaptive horizon's inference time per step over the fixed one's, per seed."""
+    ms = {m: g.set_index("seed")["avg_inference_time_ms"]
+          for m, g in per_seed.groupby("model", sort=False)}
+    if _absent(ms, ADAPTIVE, FIXED):
+        return pd.Series(dtype=float)
+    return (ms[ADAPTIVE] / ms[FIXED]).dropna()
+
+
+def inference_cost_about(per_seed: pd.DataFrame, increase_pct: float,
+                         band_points: float = 0.02) -> Outcome:
+    """The adaptive horizon's inference per step costs about ``increase_pct`` % more than
+    the fixed one's: the 95 % interval of the per-seed ratio covers ``1 + increase_pct /
+    100`` or lies within ± ``band_points`` of it (§8.2: 2 %; Tables 7.4/7.6)."""
+    ratio = inference_ratio(per_seed)
+    if ratio.empty:
+        return missing(ADAPTIVE, FIXED)
+    target = 1 + increase_pct / 100
+    return evidence.about(*mean_interval(ratio, low=0.0), target,
+                          band=(target - band_points, target + band_points),
+                          what="inference ratio adaptive / fixed")
+
+
+# ----- the high-entropy success gain (abstract, §1.2.3, §8.1.3) ----------------------------
+def entropy_scenarios(episodes: pd.DataFrame, models: tuple[str, str] = (ADAPTIVE, FIXED)
+                      ) -> pd.DataFrame:
+    """One row per scenario (``train_seed``, ``episode``) that both ``models`` ran with a
+    recorded entropy: each model's ``entropy`` and ``success`` (columns suffixed with the
+    model's position, ``_0`` and ``_1``), the scenario's entropy ``rank`` in (0, 1] (see
+    the module docstring) and ``high`` (rank above the median rank)."""
+    keys = ["train_seed", "episode"]
+    sides = []
+    for i, model in enumerate(models):
+        rows = episodes.loc[episodes["model"] == model, [*keys, "entropy", "success"]]
+        rows = rows[np.isfinite(rows["entropy"].to_numpy(float))]
+        rows = rows.assign(rank=rows["entropy"].rank(pct=True))
+        sides.append(rows.set_index(keys).add_suffix(f"_{i}"))
+    both = sides[0].join(sides[1], how="inner")
+    both["rank"] = (both["rank_0"] + both["rank_1"]) / 2
+    both["high"] = both["rank"] > both["rank"].median()
+    return both.drop(columns=["rank_0", "rank_1"]).reset_index()
+
+
+def success_by_entropy(scenarios: pd.DataFrame, models: tuple[str, str] = (ADAPTIVE, FIXED),
+                       groups: int = 4) -> pd.DataFrame:
+    """Success of each model per entropy group of the scenarios (quantiles of their
+    rank, lowest first): the share, its episodes, and the group's rank range."""
+    if scenarios.empty:
+        return pd.DataFrame(columns=["entropy group", "model", "success_rate", "episodes"])
+    q = pd.qcut(scenarios["rank"], min(groups, len(scenarios)), labels=False, duplicates="drop")
+    rows = []
+    for g, part in scenarios.groupby(q, sort=True):
+        for i, model in enumerate(models):
+            rows.append({"entropy group": int(g) + 1, "model": model,
+                         "rank from": float(part["rank"].min()),
+                         "rank to": float(part["rank"].max()),
+                         "success_rate": float(part[f"success_{i}"].mean()),
+                         "episodes": len(part)})
+    return pd.DataFrame(rows)
+
+
+def high_entropy_success_gain(episodes: pd.DataFrame, target_points: float,
+                              band: tuple[float, float]) -> Outcome:
+    """On the high-entropy scenarios the adaptive horizon succeeds more often than the fixed
+    one (their Wilson intervals apart), by about ``target_points`` percentage points (the
+    Newcombe 95 % interval of the difference covers it or lies inside ``band``): the
+    abstract's, §1.2.3's and §8.1.3's 15 % in SocNavGym, read as percentage points."""
+    if "entropy" not in episodes or _absent(set(episodes["model"]), ADAPTIVE, FIXED):
+        return missing(ADAPTIVE, FIXED)
+    high = entropy_scenarios(episodes).query("high")
+    if high.empty:
+        return Outcome(INCONCLUSIVE, "no scenario with a recorded entropy for both hybrids")
+    n, k_a, k_f = len(high), int(high["success_0"].sum()), int(high["success_1"].sum())
+    d, lo, hi = proportion_difference_interval(k_a, n, k_f, n)
+    relative = f"{100 * d / (k_f / n):+.0f} % relative" if k_f else "fixed never succeeds"
+    size = evidence.about(100 * d, 100 * lo, 100 * hi, target_points, band=band,
+                          what=f"gain in points ({relative})")
+    return evidence.all_of([evidence.higher_share(k_a, n, k_f, n, names=("adaptive", "fixed")),
+                            size])
