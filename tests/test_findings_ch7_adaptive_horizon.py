@@ -1,0 +1,48 @@
+"""The claims of Figs 7.7/7.8: each check holds, fails and is inconclusive on constructed
+per-seed rows."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.workbook.findings import ch7_adaptive_horizon as K
+
+FIXED = "fixed 8"
+
+
+def rows(column: str, **by_variant: list[float]) -> pd.DataFrame:
+    names = {"A": "set A", "B": "set B", "fixed": FIXED}
+    return pd.DataFrame([{"variant": names[v], "seed": s, column: x}
+                         for v, xs in by_variant.items() for s, x in enumerate(xs)])
+
+
+def test_gate_is_the_best_variants_mean_final_return():
+    r = rows("final_return", A=[100.0, 140.0], B=[50.0, 60.0])
+    assert K.learned(r, 120) == (True, "best 120.0 ≥ 120")
+    assert K.learned(r, 121)[0] is False
+
+
+def test_set_b_against_set_a():
+    assert K.set_b_beats_set_a(rows("final_return", A=[1.0, 1.2, 0.9], B=[5.0, 5.1, 4.8])
+                               ).verdict == HOLDS
+    assert K.set_b_beats_set_a(rows("final_return", A=[5.0, 5.1, 4.8], B=[1.0, 1.2, 0.9])
+                               ).verdict == FAILS
+    assert K.set_b_beats_set_a(rows("final_return", A=[1.0], B=[5.0])).verdict == INCONCLUSIVE
+    with pytest.raises(KeyError, match="set A"):
+        K.set_b_beats_set_a(rows("final_return", B=[5.0]))
+
+
+def test_set_b_wall_time_and_predictor_cost():
+    assert K.set_b_trains_faster(rows("wall_time_s", B=[10.0, 11.0, 10.5],
+                                      fixed=[20.0, 21.0, 19.0]), FIXED).verdict == HOLDS
+    assert K.set_b_trains_faster(rows("wall_time_s", B=[20.0, 21.0, 19.0],
+                                      fixed=[10.0, 11.0, 10.5]), FIXED).verdict == FAILS
+    cost = "predictor_ms_per_step"
+    assert K.predictor_cost_about(rows(cost, B=[1.02, 1.021, 1.019], fixed=[1.0] * 3), FIXED, 2
+                                  ).verdict == HOLDS
+    assert K.predictor_cost_about(rows(cost, B=[0.5, 0.52, 0.49], fixed=[1.0] * 3), FIXED, 2
+                                  ).verdict == FAILS  # a confident policy: far cheaper
+    assert K.predictor_cost_about(rows(cost, B=[0.5], fixed=[1.0]), FIXED, 2
+                                  ).verdict == INCONCLUSIVE  # one seed: no interval
