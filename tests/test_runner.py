@@ -14,12 +14,15 @@ import time
 from pathlib import Path
 
 import nbformat
+import numpy as np
+import pandas as pd
 import papermill as pm
 import pytest
 
 from thesis_lib.batch import runner
 from thesis_lib.batch.execute import FAILED, STAGING
 from thesis_lib.paths import REPO_ROOT
+from thesis_lib.workbook import tables
 from thesis_lib.workbook.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
@@ -46,6 +49,34 @@ def test_every_notebook_runs_at_smoke(smoke_run):
         assert info["budget"] == "smoke" and info["versions"]["torch"].startswith("2.13")
     assert not _partial_files(out) and not (budget_dir / STAGING).exists() or not any(
         (budget_dir / STAGING).iterdir())
+
+
+def _intervals(table: pd.DataFrame) -> list[tuple[str, float, float]]:
+    """(quantity, low, high) of every interval in a saved table: the long tables'
+    ``metric`` / ``ci95_low`` / ``ci95_high`` and any ``<quantity>_ci95_low`` column."""
+    out = []
+    if {"metric", "ci95_low", "ci95_high"} <= set(table.columns):
+        out += list(zip(table["metric"].astype(str), table["ci95_low"], table["ci95_high"],
+                        strict=True))
+    for c in (c for c in table.columns if c.endswith("_ci95_low")):
+        base = c.removesuffix("_ci95_low")
+        high = table.get(f"{base}_ci95_high", pd.Series(np.nan, index=table.index))
+        out += [(base, lo, hi) for lo, hi in zip(table[c], high, strict=True)]
+    numbers = pd.to_numeric(pd.Series([v for _, lo, hi in out for v in (lo, hi)], dtype=object),
+                            errors="coerce").to_numpy(float).reshape(-1, 2)
+    return [(m, lo, hi) for (m, _, _), (lo, hi) in zip(out, numbers, strict=True)]
+
+
+def test_no_interval_in_any_table_leaves_its_quantitys_range(smoke_run):
+    out, _ = smoke_run
+    checked, outside = 0, []
+    for f in sorted((out / "smoke").glob("*/*.csv")):
+        for metric, lo, hi in _intervals(pd.read_csv(f, comment="#")):
+            low, high = tables.value_range(metric)
+            checked += 1
+            if (low is not None and lo < low) or (high is not None and hi > high):
+                outside.append(f"{f.parent.name}/{f.name}: {metric} [{lo}, {hi}]")
+    assert checked > 100 and outside == []
 
 
 def test_manifest_and_report(smoke_run):
