@@ -137,8 +137,12 @@ def smallest_timestep_best(scores: pd.DataFrame, timesteps: Sequence[float] = TI
     """§2.6: the smallest timestep (0.25) gives the lowest loss whatever the window. Holds
     when, at every window, it is separated below every other timestep (Holm over the
     rivals, :func:`evidence.best_at_every`), fails when beaten at some window, inconclusive
-    otherwise."""
-    return evidence.best_at_every(scores, min(timesteps), over="window", by="timestep",
+    otherwise.
+
+    The timesteps are named as text (``"0.25"``): :func:`evidence.best` joins the names of
+    the rivals that beat the claimed one, or that it does not separate, into its detail."""
+    named = scores.assign(timestep=scores["timestep"].map(str))
+    return evidence.best_at_every(named, str(min(timesteps)), over="window", by="timestep",
                                   value="test_mse", lower=True)
 
 
