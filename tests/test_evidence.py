@@ -34,6 +34,17 @@ def test_best_needs_every_rival_separated_and_fails_when_one_is_ahead():
         evidence.best(groups, "RAU")
 
 
+def test_best_and_at_least_as_good_name_non_string_groups_in_their_detail():
+    # float names (timesteps): a rival separated ahead, or one inside the noise, is named
+    ahead = {0.25: SEPARATED_LOW, 0.5: SEPARATED_HIGH, 1.0: [0.1, 0.12, 0.11, 0.1]}
+    out = evidence.best(ahead, 0.25)
+    assert out.verdict == evidence.FAILS and out.detail.startswith("0.5 separated ahead")
+    close = evidence.best({0.25: SEPARATED_HIGH, 0.5: [0.89, 0.93, 0.91, 0.94]}, 0.25)
+    assert close.verdict == evidence.INCONCLUSIVE and "not separated from 0.5" in close.detail
+    behind = evidence.at_least_as_good(ahead, 0.25)
+    assert behind.verdict == evidence.FAILS and "0.5 separated ahead of 0.25" in behind.detail
+
+
 def test_holm_is_stricter_than_uncorrected_tests():
     assert evidence.holm([0.01, 0.04, 0.03]) == [True, False, False]  # 0.03 > 0.05 / 2
     assert evidence.holm([0.01, 0.02, 0.03]) == [True, True, True]

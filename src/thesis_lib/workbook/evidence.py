@@ -23,7 +23,7 @@ Decisions (ours; the thesis reports no tests except Table 6.7's p-values):
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,6 +79,12 @@ def holm(pvalues: Sequence[float], alpha: float = ALPHA) -> list[bool]:
     return significant
 
 
+def _names(names: Sequence[object]) -> str:
+    """Group names joined for a detail; a name may be any hashable (a float timestep, say),
+    so each is written with ``str``."""
+    return ", ".join(map(str, names))
+
+
 def _fmt(x: np.ndarray) -> str:
     return f"{x.mean():.4g} (n={len(x)})"
 
@@ -100,8 +106,8 @@ def better(a: Sequence[float], b: Sequence[float], *, lower: bool = False,
     return Outcome(INCONCLUSIVE, f"{shown}; inside the seeds' noise (p = {p_ab:.3g})")
 
 
-def best(groups: Mapping[str, Sequence[float]], claimed: str, *, lower: bool = False,
-         alpha: float = ALPHA) -> Outcome:
+def best(groups: Mapping[Hashable, Sequence[float]], claimed: Hashable, *,
+         lower: bool = False, alpha: float = ALPHA) -> Outcome:
     """Whether ``claimed`` is the best of ``groups`` (name → per-seed values): separated
     from every rival (Holm over the rivals), or beaten by a rival that is separated from it
     the other way (also Holm), or neither."""
@@ -117,13 +123,13 @@ def best(groups: Mapping[str, Sequence[float]], claimed: str, *, lower: bool = F
     means = ", ".join(f"{g} {_values(v).mean():.4g}" for g, v in groups.items())
     beaten_by = [r for r, s in zip(rivals, holm(p_lose, alpha), strict=True) if s]
     if beaten_by:
-        return Outcome(FAILS, f"{', '.join(beaten_by)} separated ahead of {claimed} ({means})")
+        return Outcome(FAILS, f"{_names(beaten_by)} separated ahead of {claimed} ({means})")
     if all(holm(p_win, alpha)):
         return Outcome(HOLDS, f"{claimed} separated from every rival, Holm-corrected ({means})")
     if any(np.isnan(p_win)):
         return Outcome(INCONCLUSIVE, f"fewer than 2 seeds a side ({means})")
     close = [r for r, s in zip(rivals, holm(p_win, alpha), strict=True) if not s]
-    return Outcome(INCONCLUSIVE, f"not separated from {', '.join(close)} ({means})")
+    return Outcome(INCONCLUSIVE, f"not separated from {_names(close)} ({means})")
 
 
 def ratio_interval(a: Sequence[float], b: Sequence[float], level: float = 0.90
@@ -191,7 +197,7 @@ def at_least(estimate: float, low: float, high: float, threshold: float, *,
     return Outcome(INCONCLUSIVE, shown)
 
 
-def at_least_as_good(groups: Mapping[str, Sequence[float]], claimed: str, *,
+def at_least_as_good(groups: Mapping[Hashable, Sequence[float]], claimed: Hashable, *,
                      lower: bool = False, alpha: float = ALPHA) -> Outcome:
     """Whether ``claimed`` does at least as well as every rival: it fails when a rival is
     separated ahead of it (Holm over the rivals), holds when every rival is separated
@@ -206,7 +212,7 @@ def at_least_as_good(groups: Mapping[str, Sequence[float]], claimed: str, *,
     p_lose = [welch_p(sign * _values(groups[r]), mine) for r in rivals]
     ahead = [r for r, s in zip(rivals, holm(p_lose, alpha), strict=True) if s]
     if ahead:
-        return Outcome(FAILS, f"{', '.join(ahead)} separated ahead of {claimed} ({means})")
+        return Outcome(FAILS, f"{_names(ahead)} separated ahead of {claimed} ({means})")
     behind = holm([welch_p(mine, sign * _values(groups[r])) for r in rivals], alpha)
     tied = [len(mine) > 0 and np.array_equal(np.unique(mine), np.unique(sign * _values(groups[r])))
             and len(np.unique(mine)) == 1 for r in rivals]
@@ -266,7 +272,7 @@ def per_seed_groups(results, by: str, value: str, seed_col: str = "seed"
     return {name: g[value].to_numpy(float) for name, g in means.groupby(by, sort=False)}
 
 
-def best_at_every(results, claimed: str, *, over: str, by: str, value: str,
+def best_at_every(results, claimed: Hashable, *, over: str, by: str, value: str,
                   lower: bool = False, seed_col: str = "seed") -> Outcome:
     """Whether ``claimed`` is the best (:func:`best`) at every value of ``over`` (e.g. every
     horizon k): fails if it is beaten at one, holds if it wins at all."""

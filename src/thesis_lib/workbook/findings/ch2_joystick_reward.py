@@ -1,9 +1,7 @@
-"""The reward along a scripted approach to the goal (thesis §2.5, Figure 2.3).
-
-The notebook drives SocNavGym-v1 to the goal by joystick once per reward function and
-keeps a *trace*: one row per step with ``seed``, ``reward_fn``, ``step``,
-``goal_distance``, ``reward`` and ``outcome``. The thesis' claims are decided here from
-that trace, on our stand-in for the SNGNN reward (``discomfort``).
+"""The claims of Fig 2.3 (§2.5; notebook ``ch2_fig_2_3_joystick_reward``), as checks on the
+notebook's joystick *trace*: SocNavGym-v1 driven to the goal once per reward function, one
+row per step with ``seed``, ``reward_fn``, ``step``, ``goal_distance``, ``reward`` and
+``outcome``. They read our stand-in for the SNGNN reward the thesis drove (``discomfort``).
 """
 
 from __future__ import annotations
@@ -14,7 +12,6 @@ STAND_IN = "discomfort"
 """our stand-in for the SNGNN-based reward the thesis drove (not available here)"""
 
 
-# ----- the thesis' claims, as checks on results ----
 def rises_by_half_way(trace: pd.DataFrame, reward_fn: str = STAND_IN) -> pd.Series:
     """Per episode (index: seed), whether ``reward_fn``'s cumulative reward half-way
     through the episode (step ``len // 2``) is above its value after the first step."""

@@ -1,0 +1,61 @@
+"""The claims of §2.5.1 (notebook ``ch2_sec_2_5_1_sac_frames``: SAC in the world frame
+against the robot frame, :mod:`thesis_lib.experiments.ch2_sac_frames`), as checks on the
+notebook's greedy test episodes: one row per episode, with ``frame``, ``train_seed``,
+``return``, ``success`` and how it ended (``human_collision``, ``object_collision``,
+``out_of_map``, ``max_steps_reached``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import pandas as pd
+
+from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.evidence import Outcome
+
+FRAME_NAMES = ("world", "robot")
+"""the two frames of the observation, in the notebook's order"""
+
+
+def episode_share(episodes: pd.DataFrame, frame: str, column: str
+                  ) -> tuple[float, float, float]:
+    """The share of ``frame``'s test episodes where ``column`` is true, with its Wilson
+    95 % interval: (share, low, high)."""
+    rows = episodes[episodes["frame"] == frame]
+    return intervals.proportion_interval(int(rows[column].sum()), len(rows))
+
+
+def failed(episodes: pd.DataFrame) -> pd.Series:
+    """Per test episode, whether it ended in a collision (with a human or an object) or
+    off the map."""
+    return episodes["human_collision"] | episodes["object_collision"] | episodes["out_of_map"]
+
+
+def robot_frame_returns_higher(episodes: pd.DataFrame) -> Outcome:
+    """§2.5.1: the robot frame reaches a higher mean test return than the world frame.
+    Each training seed's mean return over its test episodes; holds when the seeds separate
+    robot above world (one-sided Welch at 5 %, :func:`evidence.better`), fails when they
+    separate it the other way, inconclusive otherwise (or with one seed a frame)."""
+    returns = evidence.per_seed_groups(episodes, "frame", "return", seed_col="train_seed")
+    return evidence.better(returns["robot"], returns["world"], names=("robot", "world"))
+
+
+def rarely_reaches_goal(episodes: pd.DataFrame, frames: Iterable[str] = FRAME_NAMES,
+                        bound: float = 0.2) -> Outcome:
+    """§2.5.1: neither frame learns to reach the goal often. Holds when every frame's
+    Wilson 95 % interval of its success share lies below ``bound`` (20 %), fails when one
+    lies entirely above it, inconclusive otherwise."""
+    return evidence.all_of([
+        evidence.at_least(-s[0], -s[2], -s[1], -bound, what=f"{f}: −share")
+        for f, s in ((f, episode_share(episodes, f, "success")) for f in frames)])
+
+
+def mostly_fails(episodes: pd.DataFrame, frames: Iterable[str] = FRAME_NAMES,
+                 bound: float = 0.5) -> Outcome:
+    """§2.5.1: most test episodes end in a collision or off the map (:func:`failed`).
+    Holds when every frame's Wilson 95 % interval of that share lies at or above ``bound``
+    (half), fails when one lies entirely below it, inconclusive otherwise."""
+    episodes = episodes.assign(failed=failed(episodes))
+    return evidence.all_of([evidence.at_least(*episode_share(episodes, f, "failed"), bound,
+                                              what=f"{f}: share") for f in frames])
