@@ -1,4 +1,9 @@
-"""The thesis' FallingBall findings (§6.3–6.4.2), as checks on the notebooks' results.
+"""The FallingBall findings (§6.3–6.4.2) of :mod:`thesis_lib.experiments.ch6_falling_ball`,
+as checks on the results of its notebooks: Fig 6.2 (``ch6_fig_6_2_falling_ball_data``,
+§6.3), Figs 6.3–6.8 (``ch6_figs_6_3_6_8_visual_comparison``), Fig 6.9
+(``ch6_fig_6_9_training_curves``), Table 6.3 (``ch6_table_6_3_prediction_time``) and
+Tables 6.4–6.5 (``ch6_tables_6_4_6_5_k_step_errors``), all §6.4.1, and Table 6.6
+(``ch6_table_6_6_long_run``, §6.4.2).
 
 Each function takes the results a notebook already has (the tidy DataFrames its Run cell
 builds) and decides one finding with a function of :mod:`thesis_lib.workbook.evidence`,
@@ -6,8 +11,6 @@ so a notebook's verdict cell reads ``lambda: claims.cglstm_lowest_validation_los
 and the unit tests can make every finding hold, fail and, where the evidence allows it, be
 inconclusive on constructed results. The model names are the notebooks' display names
 (:data:`~thesis_lib.experiments.ch6_falling_ball.DISPLAY`).
-
-This module holds no trainer, so it enters no trained model's cache key.
 """
 
 from __future__ import annotations
