@@ -1,0 +1,72 @@
+"""The window-slide findings of thesis §7.4.1 (Figs 7.5 / 7.6) as checks on our results,
+one named function per claim, beside :mod:`.ch7_window_study`.
+
+Each takes ``per_seed``, the notebook's table of :func:`.ch7_window_study.summary` rows
+with a ``seed`` column (one row per window and seed), and returns an
+:class:`~thesis_lib.workbook.evidence.Outcome`. The windows are compared over seeds: each
+seed's value is one sample (:func:`~thesis_lib.workbook.evidence.per_seed_groups`).
+
+They decide with the workbook's statistics (:mod:`thesis_lib.workbook.evidence`), so they
+live in a module of their own that only notebooks and tests import: no trainer's cache key
+covers it, and the experiment module itself stays free of the workbook.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from thesis_lib.workbook import evidence
+from thesis_lib.workbook.evidence import Outcome
+
+
+# ----- the thesis' claims, as checks on results ----
+def windows_over_seeds(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
+    """``{window: column per seed}``, each window named as text (``"64"``):
+    :func:`~thesis_lib.workbook.evidence.best` joins the names of the windows that beat or
+    match the claimed one into its words, which integer names cannot be (the verdict would
+    raise instead of failing); the words read the same."""
+    groups = evidence.per_seed_groups(per_seed, "window", column)
+    return {str(w): v for w, v in groups.items()}
+
+
+def lower_loss(per_seed: pd.DataFrame, a: int, b: int, column: str) -> Outcome:
+    """Window ``a`` has a lower ``column`` than window ``b``, separated over seeds
+    (:func:`~thesis_lib.workbook.evidence.better`, one-sided Welch at 5 %)."""
+    g = windows_over_seeds(per_seed, column)
+    return evidence.better(g[str(a)], g[str(b)], lower=True, names=(f"window {a}", f"window {b}"))
+
+
+def lowest_training_loss(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
+    """§7.4.1, Fig 7.5: ``window`` ends with the lowest final training loss, separated from
+    every other window over seeds (:func:`~thesis_lib.workbook.evidence.best`: Welch at 5 %,
+    Holm-corrected)."""
+    return evidence.best(windows_over_seeds(per_seed, "final_train_loss"), str(window),
+                         lower=True)
+
+
+def training_loss_order(per_seed: pd.DataFrame) -> Outcome:
+    """§7.4.1, Fig 7.5: window 32 has the second-lowest training loss, 64 < 32 < 16, each
+    step separated over seeds (:func:`lower_loss`); fails if a step is separated the other
+    way."""
+    return evidence.all_of([lower_loss(per_seed, 64, 32, "final_train_loss"),
+                            lower_loss(per_seed, 32, 16, "final_train_loss")])
+
+
+def lowest_validation_loss(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
+    """§7.4.1, Fig 7.6: ``window`` has the lowest best validation loss (the loss early
+    stopping keeps), the same test as :func:`lowest_training_loss`."""
+    return evidence.best(windows_over_seeds(per_seed, "best_val_loss"), str(window),
+                         lower=True)
+
+
+def window_16_second_on_validation(per_seed: pd.DataFrame) -> Outcome:
+    """§7.4.1, Fig 7.6: on validation, window 16 comes ahead of 32 (best validation loss
+    lower, separated over seeds: :func:`lower_loss`)."""
+    return lower_loss(per_seed, 16, 32, "best_val_loss")
+
+
+def costliest_update(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
+    """§7.4.1: ``window`` costs the most milliseconds per update, separated from every other
+    window over seeds (:func:`~thesis_lib.workbook.evidence.best`: Welch at 5 %, Holm)."""
+    return evidence.best(windows_over_seeds(per_seed, "ms_per_update"), str(window))
