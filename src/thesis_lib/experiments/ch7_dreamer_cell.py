@@ -28,6 +28,10 @@ DREAMER = per_budget(
 )
 
 
+#: The two RSSM cells compared (the ``cell`` argument of ``train_dreamer``) and their names.
+CELLS = {"gru": "DreamerV3 (GRU)", "cglstm": "DreamerV3 + CGLSTM"}
+
+
 @dataclass(frozen=True, kw_only=True)
 class DreamerCellSettings(ExperimentSettings):
     """§7.3.4: both cells on one environment."""

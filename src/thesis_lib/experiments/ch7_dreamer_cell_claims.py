@@ -1,0 +1,52 @@
+"""The findings of thesis §7.3.4 (DreamerV3 with a CGLSTM RSSM cell) and the abstract's
+reward gain as checks on our results, beside :mod:`.ch7_dreamer_cell`.
+
+Each takes ``per_seed``, the notebook's table of one row per cell and training seed
+(``model`` named as in :data:`.ch7_dreamer_cell.CELLS`, ``seed``, ``test_return``,
+``open_loop_mse_mean``), and returns an :class:`~thesis_lib.workbook.evidence.Outcome`.
+
+They decide with the workbook's statistics (:mod:`thesis_lib.workbook.evidence`), so they
+live in a module of their own that only notebooks and tests import: no trainer's cache key
+covers it, and the experiment module itself stays free of the workbook.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from thesis_lib.experiments.ch7_dreamer_cell import CELLS
+from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.evidence import Outcome
+
+# ----- the thesis' claims, as checks on results ----
+#: Our reading of "about 5 % more reward" (abstract): within ±5 points of it.
+GAIN_BAND = 5.0
+
+
+def _by_cell(per_seed: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    return {m: g.set_index("seed") for m, g in per_seed.groupby("model")}
+
+
+def predicts_better_open_loop(per_seed: pd.DataFrame) -> Outcome:
+    """§7.3.4: with the CGLSTM cell the world model predicts better open loop: a lower mean
+    MSE over the imagined steps than the GRU's, separated over seeds
+    (:func:`~thesis_lib.workbook.evidence.better`, one-sided Welch at 5 %)."""
+    by_cell = _by_cell(per_seed)
+    return evidence.better(by_cell[CELLS["cglstm"]]["open_loop_mse_mean"],
+                           by_cell[CELLS["gru"]]["open_loop_mse_mean"], lower=True,
+                           names=("CGLSTM", "GRU"))
+
+
+def reward_gain_about(per_seed: pd.DataFrame, claimed_gain_pct: float,
+                      band: float = GAIN_BAND) -> Outcome:
+    """Abstract, §7.3.4: DreamerV3 + CGLSTM collects about ``claimed_gain_pct`` % more test
+    reward than DreamerV3 (GRU). The gain is taken seed by seed (the same training seed for
+    both cells); its 95 % interval over seeds must cover the claim or lie within ``±band``
+    points of it (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one
+    seed)."""
+    by_cell = _by_cell(per_seed)
+    gains = 100 * (by_cell[CELLS["cglstm"]]["test_return"]
+                   / by_cell[CELLS["gru"]]["test_return"] - 1)
+    return evidence.about(*intervals.mean_interval(gains), claimed_gain_pct,
+                          band=(claimed_gain_pct - band, claimed_gain_pct + band),
+                          what="reward gain %")
