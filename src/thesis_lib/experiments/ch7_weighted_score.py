@@ -1,0 +1,40 @@
+"""Eq. 7.6's weighted success/efficiency score (thesis §7.5) recomputed from the thesis'
+own Tables 7.3-7.6, and the findings about it as checks.
+
+Each check takes ``printed``, the notebook's join of a results table with its efficiency
+table, one row per environment and model: ``environment``, ``model``,
+``weighted_success_efficiency`` (the printed score) and ``eq_7_6`` (Eq. 7.6 recomputed
+from the printed success rate and path length,
+:func:`thesis_lib.agents.metrics.weighted_success_efficiency`). The numbers are exact
+transcriptions, so each check is a plain comparison within a stated ``tolerance`` and
+returns a bool.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+# ----- the thesis' claims, as checks on results ----
+#: The score column the thesis prints, and ours.
+PRINTED, RECOMPUTED = "weighted_success_efficiency", "eq_7_6"
+
+
+def follows_eq_7_6(printed: pd.DataFrame, tolerance: float) -> bool:
+    """§7.5, Eq. 7.6: every printed score is within ``tolerance`` (the printed rounding) of
+    Eq. 7.6 recomputed from the printed inputs."""
+    return bool(((printed[PRINTED] - printed[RECOMPUTED]).abs() <= tolerance).all())
+
+
+def top_scorers(printed: pd.DataFrame, environment: str, column: str, tolerance: float
+                ) -> set[str]:
+    """The models of ``environment`` whose ``column`` is within ``tolerance`` of the top
+    score: ties count as ties."""
+    rows = printed[printed["environment"] == environment]
+    return set(rows.loc[rows[column] >= rows[column].max() - tolerance, "model"])
+
+
+def has_highest_score(printed: pd.DataFrame, environment: str, model: str,
+                      tolerance: float) -> bool:
+    """§7.6.2, Tables 7.4 / 7.6: ``model`` has the highest Eq. 7.6 score (recomputed) of
+    ``environment``, a tie within ``tolerance`` counting as highest."""
+    return model in top_scorers(printed, environment, RECOMPUTED, tolerance)
