@@ -1,14 +1,12 @@
-"""The window-slide findings of thesis §7.4.1 (Figs 7.5 / 7.6) as checks on our results,
-one named function per claim, beside :mod:`.ch7_window_study`.
+"""The window-slide claims of §7.4.1 (notebook ``ch7_figs_7_5_7_6_window_size``: Figs 7.5 /
+7.6, :mod:`thesis_lib.experiments.ch7_window_study`) as checks on our results, one named
+function per claim.
 
-Each takes ``per_seed``, the notebook's table of :func:`.ch7_window_study.summary` rows
-with a ``seed`` column (one row per window and seed), and returns an
-:class:`~thesis_lib.workbook.evidence.Outcome`. The windows are compared over seeds: each
-seed's value is one sample (:func:`~thesis_lib.workbook.evidence.per_seed_groups`).
-
-They decide with the workbook's statistics (:mod:`thesis_lib.workbook.evidence`), so they
-live in a module of their own that only notebooks and tests import: no trainer's cache key
-covers it, and the experiment module itself stays free of the workbook.
+Each takes ``per_seed``, the notebook's table of
+:func:`~thesis_lib.experiments.ch7_window_study.summary` rows with a ``seed`` column (one
+row per window and seed), and returns an :class:`~thesis_lib.workbook.evidence.Outcome`.
+The windows are compared over seeds: each seed's value is one sample
+(:func:`~thesis_lib.workbook.evidence.per_seed_groups`).
 """
 
 from __future__ import annotations
@@ -20,7 +18,6 @@ from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import Outcome
 
 
-# ----- the thesis' claims, as checks on results ----
 def windows_over_seeds(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
     """``{window: column per seed}``, each window named as text (``"64"``):
     :func:`~thesis_lib.workbook.evidence.best` joins the names of the windows that beat or

@@ -1,5 +1,6 @@
-"""Eq. 7.6's weighted success/efficiency score (thesis §7.5) recomputed from the thesis'
-own Tables 7.3-7.6, and the findings about it as checks.
+"""The claims about Eq. 7.6's weighted success/efficiency score (notebook
+``ch7_eq_7_6_weighted_score``: §7.5 and §7.6.2, on the thesis' own Tables 7.3-7.6) as
+checks on the printed numbers.
 
 Each check takes ``printed``, the notebook's join of a results table with its efficiency
 table, one row per environment and model: ``environment``, ``model``,
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import pandas as pd
 
-# ----- the thesis' claims, as checks on results ----
 #: The score column the thesis prints, and ours.
 PRINTED, RECOMPUTED = "weighted_success_efficiency", "eq_7_6"
 

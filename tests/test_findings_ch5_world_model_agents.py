@@ -1,20 +1,14 @@
-"""The findings of chapter 5 (§5.3, Figs 5.5-5.7) and of chapter 7's window study
-(§7.4.1), DreamerV3 cell swap (§7.3.4) and Eq. 7.6 (§7.5) as named checks: each made to
-hold, to fail and, where its evidence function allows, to be inconclusive on small
-constructed results."""
+"""Chapter 5's findings (:mod:`thesis_lib.workbook.findings.ch5_world_model_agents`: Fig 5.5,
+Figs 5.6 / 5.7 and §5.3's trunks): each check holds, fails and, where its evidence function
+allows, is inconclusive on small constructed results."""
 
 from __future__ import annotations
 
 import pandas as pd
-import pytest
 
 from thesis_lib.envs.socnav.metrics import NINE_METRICS
-from thesis_lib.experiments import ch5_world_model_agents_claims as C5
-from thesis_lib.experiments import ch7_dreamer_cell_claims as DC
-from thesis_lib.experiments import ch7_weighted_score as S
-from thesis_lib.experiments import ch7_window_study_claims as WS
-from thesis_lib.experiments.ch7_dreamer_cell import CELLS
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.workbook.findings import ch5_world_model_agents as C5
 
 AGENTS = ("Dueling DQN", "WM Dueling DQN", "2StepAhead", "MASPM", "2StepAhead-MASPM")
 
@@ -27,15 +21,15 @@ def tidy(by: str, values: dict, column: str, **more: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
+    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
+
+
 # ----- Fig 5.5 (§5.3.1) ---------------------------------------------------------------------
 def fig_5_5(finals: dict, solved_at: dict | None = None, episodes: dict | None = None):
     solved_at = solved_at or {a: [float("nan")] * len(v) for a, v in finals.items()}
     episodes = episodes or {a: [100] * len(v) for a, v in finals.items()}
     return tidy("agent", finals, "final", solved_at=solved_at, episodes=episodes)
-
-
-def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
-    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
 
 
 def test_highest_final_reward_holds_fails_and_is_inconclusive():
@@ -194,111 +188,3 @@ def test_wider_trunk_extra_time_pairs_the_seeds():
     one = trunks({"128-128": [0.5], "512-128": [0.5]}, {"128-128": [1.0], "512-128": [1.1]})
     outcome = C5.wider_trunk_extra_time(one, 10.0)
     assert outcome.verdict == INCONCLUSIVE and "no interval" in outcome.detail
-
-
-# ----- §7.4.1: the window slides ------------------------------------------------------------
-def windows(train: dict, val: dict | None = None, ms: dict | None = None) -> pd.DataFrame:
-    val = val or train
-    ms = ms or {w: [1.0] * len(v) for w, v in train.items()}
-    return tidy("window", train, "final_train_loss", best_val_loss=val, ms_per_update=ms)
-
-
-def test_lowest_training_and_validation_loss():
-    low64 = windows({16: spread(0.5), 32: spread(0.4), 64: spread(0.1)})
-    assert WS.lowest_training_loss(low64).verdict == HOLDS
-    assert WS.lowest_validation_loss(low64).verdict == HOLDS
-    low16 = windows({16: spread(0.1), 32: spread(0.4), 64: spread(0.5)})
-    outcome = WS.lowest_training_loss(low16)  # the windows are named in words, not as ints
-    assert outcome.verdict == FAILS and outcome.detail.startswith("16, 32 separated ahead of 64")
-    assert WS.lowest_validation_loss(low16).verdict == FAILS
-    one_seed = windows({16: [0.5], 32: [0.4], 64: [0.1]})
-    assert WS.lowest_training_loss(one_seed).verdict == INCONCLUSIVE
-    close = windows({16: spread(0.3, step=0.3), 32: spread(0.3, step=0.3), 64: spread(0.1)})
-    outcome = WS.lowest_training_loss(close)
-    assert outcome.verdict == INCONCLUSIVE
-    assert outcome.detail.startswith("not separated from 16, 32")
-    assert WS.lowest_validation_loss(one_seed).verdict == INCONCLUSIVE
-
-
-def test_training_loss_order_64_then_32_then_16():
-    assert WS.training_loss_order(
-        windows({16: spread(0.5), 32: spread(0.3), 64: spread(0.1)})).verdict == HOLDS
-    assert WS.training_loss_order(
-        windows({16: spread(0.2), 32: spread(0.3), 64: spread(0.1)})).verdict == FAILS
-    assert WS.training_loss_order(
-        windows({16: spread(0.5), 32: spread(0.3, step=0.3), 64: spread(0.1)})
-    ).verdict == INCONCLUSIVE
-
-
-def test_window_16_second_on_validation():
-    train = {w: spread(0.3) for w in (16, 32, 64)}
-    ahead = windows(train, val={16: spread(0.2), 32: spread(0.4), 64: spread(0.1)})
-    outcome = WS.window_16_second_on_validation(ahead)
-    assert outcome.verdict == HOLDS and outcome.detail.startswith("window 16")
-    behind = windows(train, val={16: spread(0.4), 32: spread(0.2), 64: spread(0.1)})
-    assert WS.window_16_second_on_validation(behind).verdict == FAILS
-    one = windows({w: [0.3] for w in (16, 32, 64)}, val={16: [0.2], 32: [0.4], 64: [0.1]})
-    assert WS.window_16_second_on_validation(one).verdict == INCONCLUSIVE
-
-
-def test_costliest_update():
-    train = {w: spread(0.3) for w in (16, 32, 64)}
-    dear = windows(train, ms={16: spread(1.0), 32: spread(2.0), 64: spread(4.0)})
-    assert WS.costliest_update(dear).verdict == HOLDS
-    cheap = windows(train, ms={16: spread(4.0), 32: spread(2.0), 64: spread(1.0)})
-    assert WS.costliest_update(cheap).verdict == FAILS
-    level = windows(train, ms={16: spread(1.0, step=1.0), 32: spread(1.0, step=1.0),
-                               64: spread(1.2, step=1.0)})
-    assert WS.costliest_update(level).verdict == INCONCLUSIVE
-
-
-# ----- §7.3.4: DreamerV3's cell -------------------------------------------------------------
-def cells(test_return: dict, mse: dict | None = None) -> pd.DataFrame:
-    named = {CELLS[c]: v for c, v in test_return.items()}
-    mse = {CELLS[c]: v for c, v in (mse or {c: [1.0] * len(v)
-                                             for c, v in test_return.items()}).items()}
-    return tidy("model", named, "test_return", open_loop_mse_mean=mse)
-
-
-def test_predicts_better_open_loop():
-    ret = {"gru": [100.0] * 3, "cglstm": [100.0] * 3}
-    better = cells(ret, {"gru": spread(0.5), "cglstm": spread(0.1)})
-    outcome = DC.predicts_better_open_loop(better)
-    assert outcome.verdict == HOLDS and outcome.detail.startswith("CGLSTM")
-    worse = cells(ret, {"gru": spread(0.1), "cglstm": spread(0.5)})
-    assert DC.predicts_better_open_loop(worse).verdict == FAILS
-    one = cells({"gru": [100.0], "cglstm": [100.0]}, {"gru": [0.5], "cglstm": [0.1]})
-    assert DC.predicts_better_open_loop(one).verdict == INCONCLUSIVE
-
-
-def test_reward_gain_about_5_percent_pairs_the_seeds():
-    near = cells({"gru": [100.0, 200.0, 300.0], "cglstm": [105.0, 210.0, 315.0]})
-    assert DC.reward_gain_about(near, 5.0).verdict == HOLDS
-    far = cells({"gru": [100.0, 200.0, 300.0], "cglstm": [150.0, 302.0, 450.0]})
-    assert DC.reward_gain_about(far, 5.0).verdict == FAILS
-    edge = cells({"gru": [100.0, 100.0, 100.0], "cglstm": [110.0, 111.0, 112.0]})
-    assert DC.reward_gain_about(edge, 5.0).verdict == INCONCLUSIVE  # across the band's end
-    one = cells({"gru": [100.0], "cglstm": [105.0]})
-    assert DC.reward_gain_about(one, 5.0).verdict == INCONCLUSIVE
-
-
-# ----- §7.5: Eq. 7.6 ------------------------------------------------------------------------
-def scores(rows: list[tuple[str, str, float, float]]) -> pd.DataFrame:
-    return pd.DataFrame(rows, columns=["environment", "model", S.PRINTED, S.RECOMPUTED])
-
-
-def test_follows_eq_7_6_within_the_tolerance():
-    close = scores([("LL", "PPO", 70.002, 70.0), ("LL", "SAC", 69.0, 69.004)])
-    assert S.follows_eq_7_6(close, tolerance=0.005) is True
-    off = scores([("LL", "PPO", 70.002, 70.0), ("LL", "SAC", 99.0, 69.3)])
-    assert S.follows_eq_7_6(off, tolerance=0.005) is False
-
-
-@pytest.mark.parametrize(("tolerance", "highest"), [(0.005, True), (0.0, False)])
-def test_has_highest_score_counts_ties_within_the_tolerance(tolerance, highest):
-    table = scores([("LL", "proposed", 99.0, 70.0), ("LL", "DDPG", 70.0, 70.003),
-                    ("LL", "PPO", 80.0, 50.0), ("Lite", "proposed", 10.0, 90.0)])
-    assert S.has_highest_score(table, "LL", "proposed", tolerance) is highest
-    assert S.top_scorers(table, "LL", S.PRINTED, tolerance) == {"proposed"}
-    assert S.has_highest_score(table, "LL", "PPO", tolerance) is False
-    assert S.has_highest_score(table, "Lite", "proposed", tolerance) is True

@@ -1,5 +1,8 @@
-"""Chapter 5's findings (§5.3, Figs 5.5-5.7) as checks on our results, one named function
-per claim of the three chapter-5 notebooks, beside :mod:`.ch5_world_model_agents`.
+"""The claims of chapter 5 (:mod:`thesis_lib.experiments.ch5_world_model_agents`) as
+checks on our results, one named function per claim of its three notebooks: Fig 5.5's
+training curves (``ch5_fig_5_5_training_curves``, §5.3.1), Figs 5.6 / 5.7's test metrics
+(``ch5_figs_5_6_5_7_test_metrics``, §5.3.2) and §5.3's trunk comparison
+(``ch5_sec_5_3_trunk_comparison``).
 
 Each takes the table its notebook already has and returns an
 :class:`~thesis_lib.workbook.evidence.Outcome` (or a bool for an exact comparison):
@@ -11,10 +14,6 @@ Each takes the table its notebook already has and returns an
   the nine metrics;
 - ``per_seed`` of §5.3's trunks: one row per trunk and seed with ``final`` and
   ``ms_per_step``.
-
-They decide with the workbook's statistics (:mod:`thesis_lib.workbook.evidence`), so they
-live in a module of their own that only notebooks and tests import: no trainer's cache key
-covers it, and the experiment module itself stays free of the workbook.
 """
 
 from __future__ import annotations
@@ -27,7 +26,6 @@ from thesis_lib.experiments.ch5_world_model_agents import CONTROLLERS
 from thesis_lib.workbook import evidence, intervals
 from thesis_lib.workbook.evidence import FAILS, INCONCLUSIVE, Outcome
 
-# ----- the thesis' claims, as checks on results ----
 #: The agent §5.3.1 and §5.3.2 put first.
 BEST_AGENT = "2StepAhead-MASPM"
 #: The agent without a world model.

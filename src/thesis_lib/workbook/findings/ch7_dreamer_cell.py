@@ -1,13 +1,11 @@
-"""The findings of thesis §7.3.4 (DreamerV3 with a CGLSTM RSSM cell) and the abstract's
-reward gain as checks on our results, beside :mod:`.ch7_dreamer_cell`.
+"""The claims of §7.3.4 (notebook ``ch7_sec_7_3_4_dreamer_cglstm``: DreamerV3 with a CGLSTM
+RSSM cell, :mod:`thesis_lib.experiments.ch7_dreamer_cell`) and the abstract's reward gain
+as checks on our results.
 
 Each takes ``per_seed``, the notebook's table of one row per cell and training seed
-(``model`` named as in :data:`.ch7_dreamer_cell.CELLS`, ``seed``, ``test_return``,
-``open_loop_mse_mean``), and returns an :class:`~thesis_lib.workbook.evidence.Outcome`.
-
-They decide with the workbook's statistics (:mod:`thesis_lib.workbook.evidence`), so they
-live in a module of their own that only notebooks and tests import: no trainer's cache key
-covers it, and the experiment module itself stays free of the workbook.
+(``model`` named as in :data:`thesis_lib.experiments.ch7_dreamer_cell.CELLS`, ``seed``,
+``test_return``, ``open_loop_mse_mean``), and returns an
+:class:`~thesis_lib.workbook.evidence.Outcome`.
 """
 
 from __future__ import annotations
@@ -18,7 +16,6 @@ from thesis_lib.experiments.ch7_dreamer_cell import CELLS
 from thesis_lib.workbook import evidence, intervals
 from thesis_lib.workbook.evidence import Outcome
 
-# ----- the thesis' claims, as checks on results ----
 #: Our reading of "about 5 % more reward" (abstract): within ±5 points of it.
 GAIN_BAND = 5.0
 

@@ -1,0 +1,76 @@
+"""§7.4.1's window findings (:mod:`thesis_lib.workbook.findings.ch7_window_study`: Figs 7.5 /
+7.6): each check holds, fails and is inconclusive on small constructed results."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.workbook.findings import ch7_window_study as WS
+
+
+def tidy(by: str, values: dict, column: str, **more: dict) -> pd.DataFrame:
+    """One row per group and seed: ``values[group][seed]`` in ``column``, and the same for
+    every other column in ``more``."""
+    rows = [{by: g, "seed": s, column: v, **{c: more[c][g][s] for c in more}}
+            for g, vs in values.items() for s, v in enumerate(vs)]
+    return pd.DataFrame(rows)
+
+
+def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
+    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
+
+
+def windows(train: dict, val: dict | None = None, ms: dict | None = None) -> pd.DataFrame:
+    val = val or train
+    ms = ms or {w: [1.0] * len(v) for w, v in train.items()}
+    return tidy("window", train, "final_train_loss", best_val_loss=val, ms_per_update=ms)
+
+
+def test_lowest_training_and_validation_loss():
+    low64 = windows({16: spread(0.5), 32: spread(0.4), 64: spread(0.1)})
+    assert WS.lowest_training_loss(low64).verdict == HOLDS
+    assert WS.lowest_validation_loss(low64).verdict == HOLDS
+    low16 = windows({16: spread(0.1), 32: spread(0.4), 64: spread(0.5)})
+    outcome = WS.lowest_training_loss(low16)  # the windows are named in words, not as ints
+    assert outcome.verdict == FAILS and outcome.detail.startswith("16, 32 separated ahead of 64")
+    assert WS.lowest_validation_loss(low16).verdict == FAILS
+    one_seed = windows({16: [0.5], 32: [0.4], 64: [0.1]})
+    assert WS.lowest_training_loss(one_seed).verdict == INCONCLUSIVE
+    close = windows({16: spread(0.3, step=0.3), 32: spread(0.3, step=0.3), 64: spread(0.1)})
+    outcome = WS.lowest_training_loss(close)
+    assert outcome.verdict == INCONCLUSIVE
+    assert outcome.detail.startswith("not separated from 16, 32")
+    assert WS.lowest_validation_loss(one_seed).verdict == INCONCLUSIVE
+
+
+def test_training_loss_order_64_then_32_then_16():
+    assert WS.training_loss_order(
+        windows({16: spread(0.5), 32: spread(0.3), 64: spread(0.1)})).verdict == HOLDS
+    assert WS.training_loss_order(
+        windows({16: spread(0.2), 32: spread(0.3), 64: spread(0.1)})).verdict == FAILS
+    assert WS.training_loss_order(
+        windows({16: spread(0.5), 32: spread(0.3, step=0.3), 64: spread(0.1)})
+    ).verdict == INCONCLUSIVE
+
+
+def test_window_16_second_on_validation():
+    train = {w: spread(0.3) for w in (16, 32, 64)}
+    ahead = windows(train, val={16: spread(0.2), 32: spread(0.4), 64: spread(0.1)})
+    outcome = WS.window_16_second_on_validation(ahead)
+    assert outcome.verdict == HOLDS and outcome.detail.startswith("window 16")
+    behind = windows(train, val={16: spread(0.4), 32: spread(0.2), 64: spread(0.1)})
+    assert WS.window_16_second_on_validation(behind).verdict == FAILS
+    one = windows({w: [0.3] for w in (16, 32, 64)}, val={16: [0.2], 32: [0.4], 64: [0.1]})
+    assert WS.window_16_second_on_validation(one).verdict == INCONCLUSIVE
+
+
+def test_costliest_update():
+    train = {w: spread(0.3) for w in (16, 32, 64)}
+    dear = windows(train, ms={16: spread(1.0), 32: spread(2.0), 64: spread(4.0)})
+    assert WS.costliest_update(dear).verdict == HOLDS
+    cheap = windows(train, ms={16: spread(4.0), 32: spread(2.0), 64: spread(1.0)})
+    assert WS.costliest_update(cheap).verdict == FAILS
+    level = windows(train, ms={16: spread(1.0, step=1.0), 32: spread(1.0, step=1.0),
+                               64: spread(1.2, step=1.0)})
+    assert WS.costliest_update(level).verdict == INCONCLUSIVE
