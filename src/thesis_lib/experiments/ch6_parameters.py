@@ -1,0 +1,49 @@
+"""Table 6.1: how big each benchmark model is, and whether its outputs see the future
+(thesis §6 introduction, §6.2 Eq. 6.5–6.8, §6.3 Table 6.1).
+
+The Table 6.1 notebook builds the five row-wise MNIST classifiers with
+:func:`thesis_lib.models.table_6_1`, counts their parameters and probes each body with
+:func:`thesis_lib.models.future_leak` (the mean change of every output step when only the
+last input step changes). This module decides the thesis' findings on those results.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+#: The two models whose parameter counts the chapter-6 introduction compares.
+CGLSTM, TRANSFORMER = "CGLSTM", "Encoder Transformer"
+#: The Table 6.1 layer whose causality §6.2's equations claim: the author's layer.
+PUBLISHED_LAYER = "CGLSTM (published)"
+
+
+# ----- the thesis' claims, as checks on results ----
+def parameter_saving_pct(params: Mapping[str, float]) -> float:
+    """How many per cent fewer trainable parameters the CGLSTM has than the Encoder
+    Transformer, from ``params`` (model → count, Table 6.1's names)."""
+    return 100 * (1 - float(params[CGLSTM]) / float(params[TRANSFORMER]))
+
+
+def fewer_parameters_than_the_transformer(params: Mapping[str, float], claimed_pct: float,
+                                          tolerance: float = 1.0) -> bool:
+    """§6 (introduction): the CGLSTM has about ``claimed_pct`` % fewer parameters than the
+    Encoder Transformer. Holds when our counts' saving is within ``tolerance`` percentage
+    points (1 point) of the claim; counts are exact, so this is a plain comparison."""
+    return abs(parameter_saving_pct(params) - claimed_pct) <= tolerance
+
+
+def earliest_leak(leak: Sequence[float] | np.ndarray) -> float:
+    """The largest change of any output step before the last, when only the last input
+    step changed (one :func:`thesis_lib.models.future_leak` curve)."""
+    return float(np.asarray(leak, dtype=float)[:-1].max())
+
+
+def recurrent_cell(leaks: Mapping[str, Sequence[float] | np.ndarray],
+                   layer: str = PUBLISHED_LAYER) -> bool:
+    """§6.2, Eq. 6.5–6.8: the CGLSTM layer behind Table 6.1 is a recurrent cell, so none of
+    its outputs depends on a later input. Holds when no output step of ``layer``'s probe
+    (``leaks``: label → future-leak curve) before the last moved at all (tolerance zero:
+    a causal layer's earlier outputs are exactly unchanged)."""
+    return earliest_leak(leaks[layer]) == 0
