@@ -1,0 +1,106 @@
+"""The thesis' SocNavGym prediction claims (§6.4.9, Table 6.9, Fig 6.14), decided on the
+results of the Table 6.9 notebook.
+
+The results are tidy rows, one per model, seed (and horizon ``k``): ``errors`` (``mae``),
+``overlap`` (``iou``, Fig 6.14's overlap score) and ``pred_times``
+(``prediction_time_s``), each ``model`` named as ``ch6_socnav_prediction.DISPLAY`` names
+it. The claims compare the thesis' four models (:data:`FOUR`); our extra rows (the causal
+cell, the no-change forecast) are left out.
+Every function returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds*,
+*fails*, or *inconclusive* when the seeds do not separate what the claim compares or a
+model the claim names was not run. This module is apart from the trainer's, so an edit
+here keeps every cached predictor (a trainer's key covers the modules it imports).
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from thesis_lib.experiments.ch6_socnav_prediction import DISPLAY
+from thesis_lib.workbook import evidence, intervals
+
+#: Table 6.9's four models, as the results name them.
+FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))
+#: "About x % above GRU's": the ratio of prediction times within ±5 points of 1 + x / 100.
+TIME_BAND = 0.05
+
+
+def four_models(results: pd.DataFrame) -> list[str]:
+    """Which of Table 6.9's four models ``results`` has rows for (in :data:`FOUR`'s
+    order)."""
+    present = set(results["model"])
+    return [m for m in FOUR if m in present]
+
+
+def _ran(results: pd.DataFrame, *names: str) -> bool:
+    four = four_models(results)
+    return set(names) <= set(four) and len(four) > 1
+
+
+def not_run() -> evidence.Outcome:
+    """The verdict on a claim whose model was not run: inconclusive."""
+    return evidence.Outcome(evidence.INCONCLUSIVE, "a model the claim names was not run")
+
+
+def time_ratios(pred_times: pd.DataFrame) -> pd.Series:
+    """CGLSTM's time per prediction over GRU's, per seed (empty unless both were run)."""
+    if not {"CGLSTM", "GRU"} <= set(four_models(pred_times)):
+        return pd.Series(dtype=float)
+    t = pred_times.set_index("seed")
+    return (t.loc[t["model"] == "CGLSTM", "prediction_time_s"]
+            / t.loc[t["model"] == "GRU", "prediction_time_s"])
+
+
+def _best_at_every_k(results: pd.DataFrame, model: str, value: str, lower: bool
+                     ) -> evidence.Outcome:
+    if not _ran(results, model):
+        return not_run()
+    four = results[results["model"].isin(four_models(results))]
+    return evidence.best_at_every(four, model, over="k", by="model", value=value, lower=lower)
+
+
+# ----- the thesis' claims, as checks on results ----
+def lowest_mae_at_every_k(errors: pd.DataFrame, model: str = "CGLSTM") -> evidence.Outcome:
+    """§6.4.9, Table 6.9: the CGLSTM has the lowest MAE of the four models at every horizon
+    k. Holds when the seeds separate it from each rival at every k (one-sided Welch at 5 %,
+    Holm-corrected over the rivals), fails when a rival is separated ahead of it at some k,
+    inconclusive otherwise or when it was not run."""
+    return _best_at_every_k(errors, model, "mae", lower=True)
+
+
+def fastest_predictor(pred_times: pd.DataFrame, model: str = "GRU") -> evidence.Outcome:
+    """§6.4.9, Table 6.9: the GRU is the fastest of the four predictors. Holds when its time
+    per prediction is separated below every rival's over seeds (one-sided Welch at 5 %,
+    Holm-corrected), fails when a rival is separated below it, inconclusive otherwise."""
+    if not _ran(pred_times, model):
+        return not_run()
+    four = pred_times[pred_times["model"].isin(four_models(pred_times))]
+    return evidence.best(evidence.per_seed_groups(four, "model", "prediction_time_s"),
+                         model, lower=True)
+
+
+def prediction_time_about(pred_times: pd.DataFrame, claimed_extra_pct: float,
+                          band: float = TIME_BAND) -> evidence.Outcome:
+    """§6.4.9: the CGLSTM's time per prediction is about ``claimed_extra_pct`` % above the
+    GRU's. The per-seed ratio CGLSTM / GRU has a t-based 95 % interval over seeds: covering
+    ``1 + claimed_extra_pct / 100`` or inside ±``band`` (5 points) of it holds, entirely
+    outside that band fails, otherwise (or with one seed) inconclusive."""
+    target = 1 + claimed_extra_pct / 100
+    return evidence.about(*intervals.mean_interval(time_ratios(pred_times), low=0.0), target,
+                          band=(target - band, target + band), what="CGLSTM / GRU")
+
+
+def highest_overlap_at_every_k(overlap: pd.DataFrame, model: str = "CGLSTM"
+                               ) -> evidence.Outcome:
+    """§6.4.9, Fig 6.14: the CGLSTM's predictions overlap the actual future most (highest
+    IoU) at every k, separated from each of the other three models over seeds at every k
+    (one-sided Welch at 5 %, Holm-corrected)."""
+    return _best_at_every_k(overlap, model, "iou", lower=False)
+
+
+def lowest_overlap_at_every_k(overlap: pd.DataFrame, model: str = "Vanilla LSTM"
+                              ) -> evidence.Outcome:
+    """§6.4.9, Fig 6.14: the Vanilla LSTM's predictions overlap the actual future least
+    (lowest IoU) at every k, separated from each of the other three models over seeds at
+    every k (one-sided Welch at 5 %, Holm-corrected)."""
+    return _best_at_every_k(overlap, model, "iou", lower=True)
