@@ -1,5 +1,7 @@
-"""The thesis' SocNavGym prediction claims (§6.4.9, Table 6.9, Fig 6.14), decided on the
-results of the Table 6.9 notebook.
+"""The SocNavGym prediction findings (§6.4.9) of
+:mod:`thesis_lib.experiments.ch6_socnav_prediction`, as checks on the results of its
+notebook ``ch6_table_6_9_socnav_prediction``: Table 6.9 (MAE at every horizon k, time per
+prediction) and Fig 6.14 (the overlap of predicted and actual futures).
 
 The results are tidy rows, one per model, seed (and horizon ``k``): ``errors`` (``mae``),
 ``overlap`` (``iou``, Fig 6.14's overlap score) and ``pred_times``
@@ -8,8 +10,9 @@ it. The claims compare the thesis' four models (:data:`FOUR`); our extra rows (t
 cell, the no-change forecast) are left out.
 Every function returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds*,
 *fails*, or *inconclusive* when the seeds do not separate what the claim compares or a
-model the claim names was not run. This module is apart from the trainer's, so an edit
-here keeps every cached predictor (a trainer's key covers the modules it imports).
+model the claim names was not run. This module is on the workbook floor, apart from the
+trainer's, so an edit here keeps every cached predictor (a trainer's key covers the modules
+it imports).
 """
 
 from __future__ import annotations

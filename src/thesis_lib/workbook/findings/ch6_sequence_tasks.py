@@ -1,12 +1,17 @@
-"""The thesis' chapter-6 benchmark claims (§6.4.3–6.4.7, Tables 6.7 and 6.8), decided on
-the result rows of :func:`thesis_lib.experiments.ch6_sequence_tasks.run`.
+"""The chapter-6 benchmark findings (§6.4.3–6.4.7) of
+:mod:`thesis_lib.experiments.ch6_sequence_tasks`, as checks on the result rows of its
+:func:`~thesis_lib.experiments.ch6_sequence_tasks.run` in its notebooks: Table 6.7
+(``ch6_table_6_7_equal_capacity``, §6.4.4: matched-capacity accuracy and training time)
+and Table 6.8 (``ch6_table_6_8_benchmarks``, §6.4.3–6.4.7: the best test score per task,
+IMDB within a point).
 
 Every function takes the rows the notebook already has (a DataFrame with one row per task,
 model and seed: ``task`` as the thesis' tables name it, ``model``, ``seed`` and the metric
 columns) and returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds*, *fails*,
 or *inconclusive* when the seeds do not separate what the claim compares. The statistics
-are :mod:`thesis_lib.workbook.evidence`'s. This module is apart from the trainer's, so an
-edit here keeps every cached run (a trainer's key covers the modules it imports).
+are :mod:`thesis_lib.workbook.evidence`'s. This module is on the workbook floor, apart from
+the trainer's, so an edit here keeps every cached run (a trainer's key covers the modules
+it imports).
 """
 
 from __future__ import annotations

@@ -1,10 +1,13 @@
-"""Table 6.1: how big each benchmark model is, and whether its outputs see the future
-(thesis §6 introduction, §6.2 Eq. 6.5–6.8, §6.3 Table 6.1).
+"""The Table 6.1 findings (thesis §6 introduction, §6.2 Eq. 6.5–6.8, §6.3), as checks on
+the results of its notebook ``ch6_table_6_1_parameters``: how big each benchmark model is,
+and whether its outputs see the future.
 
-The Table 6.1 notebook builds the five row-wise MNIST classifiers with
+The notebook builds the five row-wise MNIST classifiers with
 :func:`thesis_lib.models.table_6_1`, counts their parameters and probes each body with
 :func:`thesis_lib.models.future_leak` (the mean change of every output step when only the
-last input step changes). This module decides the thesis' findings on those results.
+last input step changes); no experiment module trains anything for it. The checks take
+those counts and curves (Table 6.1's model names) and are plain comparisons: they return
+a ``bool``, which the notebook's claim reads as holds or fails.
 """
 
 from __future__ import annotations
