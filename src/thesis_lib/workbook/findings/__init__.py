@@ -1,5 +1,7 @@
 """The thesis' findings as named checks on results: one module per experiment module of
-:mod:`thesis_lib.experiments`, named after it, with one function per claim of its notebooks.
+:mod:`thesis_lib.experiments`, named after it (or, for a tabulation notebook with findings,
+after the study: ``ch2_joystick_reward``, ``ch6_parameters``, ``ch7_weighted_score``), with one
+function per claim of its notebooks.
 
 Each function takes the results a notebook computes and returns an
 :class:`~thesis_lib.workbook.evidence.Outcome` (holds, fails or inconclusive); its unit
