@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from thesis_lib import paths
@@ -57,3 +58,13 @@ def test_the_headline_page_reads_the_batch_folder_runs_last_and_is_never_cached(
     assert runs["headline_claims"]["started"] >= runs["table_7_1"]["ended"]  # after it
     again = runner.plan("smoke", tmp_path, only=["headline_claims", "table_7_1"])
     assert [t.artefact for t in again.tasks] == ["headline_claims"]  # table_7_1 is cached
+
+
+def test_the_return_gain_check_follows_table_7_3_both_ways():
+    table = pd.DataFrame({"model": ["SAC", "SAC + CGLSTM (Adaptive Prediction Horizon)"],
+                          "avg_return": [200.0, 219.0]})
+    assert headline.return_gain_pct(table) == pytest.approx(9.5)
+    assert headline.return_gain_follows_table(table, 9.5)
+    assert not headline.return_gain_follows_table(table, 3.5)
+    published = thesis.load("table_7_3")  # the thesis' own table: 3.5 %, not §8.2's 9.5 %
+    assert headline.return_gain_pct(published) == pytest.approx(3.5, abs=0.1)

@@ -67,6 +67,21 @@ HEADLINES: tuple[Headline, ...] = (
 )
 
 
+def return_gain_pct(table_7_3: pd.DataFrame) -> float:
+    """The adaptive-horizon agent's average return above SAC's in Table 7.3 (rows
+    ``model``, column ``avg_return``), in %."""
+    ret = table_7_3.set_index("model")["avg_return"]
+    adaptive = next(m for m in ret.index if "Adaptive" in m)
+    return float(100 * (ret[adaptive] / ret["SAC"] - 1))
+
+
+def return_gain_follows_table(table_7_3: pd.DataFrame, said_pct: float,
+                              tolerance_points: float = 0.5) -> bool:
+    """Whether §8.2's return gain over SAC (``said_pct``) is what Table 7.3 gives, within
+    ``tolerance_points`` percentage points: a check of the thesis' own numbers."""
+    return abs(return_gain_pct(table_7_3) - said_pct) < tolerance_points
+
+
 def folder(budget: str) -> Path:
     """Where this budget's results are read from: the batch's output folder when the runner
     executes the page, else ``figures/<budget>/`` (:func:`thesis_lib.paths.published_dir`)."""
