@@ -61,10 +61,15 @@ def test_equivalence_within_a_margin():
 
 
 def test_about_and_at_least():
-    assert evidence.about(5.2, 3.0, 7.0, 5.0).verdict == evidence.HOLDS  # covers 5
+    assert evidence.about(5.2, 4.0, 6.0, 5.0, band=(3.5, 6.5)).verdict == evidence.HOLDS
+    wide = evidence.about(5.2, 0.0, 12.0, 5.0, band=(3.5, 6.5))  # covers 5, and 0 and 12
+    assert wide.verdict == evidence.INCONCLUSIVE
+    with pytest.raises(ValueError, match="must contain the target"):
+        evidence.about(5.0, 4.0, 6.0, 5.0, band=(6.0, 7.0))
     assert evidence.about(-1.0, -3.0, 1.0, 5.0, band=(2.5, 7.5)).verdict == evidence.FAILS
     assert evidence.about(2.0, 1.0, 3.0, 5.0, band=(2.5, 7.5)).verdict == evidence.INCONCLUSIVE
-    assert evidence.about(5.0, np.nan, np.nan, 5.0).verdict == evidence.INCONCLUSIVE
+    assert evidence.about(5.0, np.nan, np.nan, 5.0, band=(4.0, 6.0)
+                          ).verdict == evidence.INCONCLUSIVE
     assert evidence.at_least(0.8, 0.6, 0.9, 0.5).verdict == evidence.HOLDS
     assert evidence.at_least(0.2, 0.1, 0.3, 0.5).verdict == evidence.FAILS
     assert evidence.at_least(0.5, 0.3, 0.7, 0.5).verdict == evidence.INCONCLUSIVE

@@ -128,7 +128,8 @@ def test_about_two_percent_above_gru_is_inconclusive_with_one_seed_or_at_the_ban
     edge = times({"GRU": [1.0e-3] * 3, "CGLSTM": [1.06e-3, 1.075e-3, 1.09e-3]})
     assert socnav_claims.prediction_time_about(edge, 2.0).verdict == INCONCLUSIVE
     wide = times({"GRU": [1.0e-3] * 3, "CGLSTM": [1.0e-3, 1.1e-3, 1.25e-3]})
-    assert socnav_claims.prediction_time_about(wide, 2.0).verdict == HOLDS  # covers 1.02
+    # covers 1.02 but reaches far beyond the band: too wide to call it "about 2 %"
+    assert socnav_claims.prediction_time_about(wide, 2.0).verdict == INCONCLUSIVE
     no_gru = times({"CGLSTM": [1.0e-3, 1.1e-3]})
     assert socnav_claims.prediction_time_about(no_gru, 2.0).verdict == INCONCLUSIVE
 

@@ -76,7 +76,8 @@ def test_inference_cost_about_two_percent():
 
     assert K.inference_cost_about(rows([1.02, 1.021, 1.019], [1.0] * 3), 2).verdict == HOLDS
     assert K.inference_cost_about(rows([1.5, 1.52, 1.49], [1.0] * 3), 2).verdict == FAILS
-    assert K.inference_cost_about(rows([0.8, 1.3, 1.05], [1.0] * 3), 2).verdict == HOLDS  # wide
+    wide = K.inference_cost_about(rows([0.8, 1.3, 1.05], [1.0] * 3), 2)
+    assert wide.verdict == INCONCLUSIVE  # covers 1.02, but also 0.7 and 1.3
     assert K.inference_cost_about(rows([1.045, 1.05, 1.04], [1.0] * 3), 2
                                   ).verdict == INCONCLUSIVE
     assert K.inference_ratio(rows([2.0, 3.0], [1.0, 2.0])).tolist() == [2.0, 1.5]
@@ -105,14 +106,14 @@ def test_entropy_scenarios_rank_each_model_on_its_own_scale():
     assert groups.loc[groups["model"] == K.ADAPTIVE, "success_rate"].eq(1.0).all()
 
 
-@pytest.mark.parametrize(("adaptive_high", "fixed_high", "verdict"), [
-    (0.85, 0.70, HOLDS),  # +15 points on the high-entropy half
-    (0.70, 0.85, FAILS),  # the fixed horizon ahead
-    (0.74, 0.70, INCONCLUSIVE),  # inside the noise
-    (1.00, 0.30, FAILS),  # separated, but +70 points is not "about 15"
+@pytest.mark.parametrize(("adaptive_high", "fixed_high", "n", "verdict"), [
+    (0.85, 0.70, 2_000, HOLDS),  # +15 points on the high-entropy half, interval in 10-20
+    (0.85, 0.70, 400, INCONCLUSIVE),  # separated and covering 15, but too wide for 10-20
+    (0.70, 0.85, 400, FAILS),  # the fixed horizon ahead
+    (0.74, 0.70, 400, INCONCLUSIVE),  # inside the noise
+    (1.00, 0.30, 400, FAILS),  # separated, but +70 points is not "about 15"
 ])
-def test_high_entropy_success_gain(adaptive_high, fixed_high, verdict):
-    n = 400  # 8 training seeds of 50 episodes would do the same
+def test_high_entropy_success_gain(adaptive_high, fixed_high, n, verdict):
     rng = np.random.default_rng(0)
     e = rng.permutation(n) / n
     high = e > 0.5

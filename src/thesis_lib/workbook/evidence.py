@@ -16,8 +16,9 @@ Decisions (ours; the thesis reports no tests except Table 6.7's p-values):
   is separated from A the other way, and is inconclusive otherwise.
 - **Equality** ("practically the same time") is an equivalence test (two one-sided tests,
   TOST) on the ratio of means within a stated relative ``margin`` (:func:`equivalent`).
-- **"About x"** (:func:`about`): the 95 % interval of the quantity covers ``x`` or lies
-  within a stated band around it.
+- **"About x"** (:func:`about`): an equivalence test, the 95 % interval of the quantity
+  inside the claim's stated band around ``x`` (covering ``x`` is not enough when the
+  interval also reaches beyond the band).
 """
 
 from __future__ import annotations
@@ -166,17 +167,22 @@ def equivalent(a: Sequence[float], b: Sequence[float], *, margin: float,
 
 
 def about(estimate: float, low: float, high: float, target: float, *,
-          band: tuple[float, float] | None = None, what: str = "value") -> Outcome:
-    """Whether a quantity is "about ``target``": its interval ``[low, high]`` covers the
-    target, or lies inside ``band`` (holds); lies entirely outside ``band`` (or, with no
-    band, excludes the target and an interval is given: fails); otherwise inconclusive."""
-    lo_band, hi_band = band if band is not None else (target, target)
-    shown = f"{what} {estimate:.3g} (interval {low:.3g}–{high:.3g}; the thesis: {target:g}"
-    shown += f", band {lo_band:g}–{hi_band:g})" if band is not None else ")"
+          band: tuple[float, float], what: str = "value") -> Outcome:
+    """Whether a quantity is "about ``target``", an equivalence test against the claim's
+    tolerance ``band`` (which contains ``target``): its 95 % interval ``[low, high]`` inside
+    the band holds; entirely outside it fails; otherwise inconclusive. An interval that
+    covers the target but reaches beyond the band is inconclusive: it cannot tell "about
+    the target" from the values outside the tolerance (e.g. 1.85 with interval 0-7.25
+    against "about 1.10 ± 0.05")."""
+    lo_band, hi_band = band
+    if not lo_band <= target <= hi_band:
+        raise ValueError(f"the band {band} must contain the target {target}")
+    shown = (f"{what} {estimate:.3g} (interval {low:.3g}–{high:.3g}; the thesis: {target:g}"
+             f", band {lo_band:g}–{hi_band:g})")
     if np.isnan(low) or np.isnan(high):
         return Outcome(INCONCLUSIVE, f"{what} {estimate:.3g}: no interval (one seed), so no "
                                      f"verdict on 'about {target:g}'")
-    if low <= target <= high or (lo_band <= low and high <= hi_band):
+    if lo_band <= low and high <= hi_band:
         return Outcome(HOLDS, shown)
     if high < lo_band or low > hi_band:
         return Outcome(FAILS, shown)

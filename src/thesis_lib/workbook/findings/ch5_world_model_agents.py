@@ -62,8 +62,8 @@ def world_models_beat_plain(per_seed: pd.DataFrame, plain: str = PLAIN_AGENT) ->
 def solves_in_about(per_seed: pd.DataFrame, agent: str = "2StepAhead",
                     episodes: float = SOLVED_IN, band: float = SOLVED_BAND) -> Outcome:
     """§5.3.1: ``agent`` solves the task in about ``episodes`` training episodes. When every
-    seed solved it, the 95 % interval of the episode count over seeds covers ``episodes``
-    or lies within ``±band`` of it (:func:`~thesis_lib.workbook.evidence.about`). When a
+    seed solved it, the 95 % interval of the episode count over seeds lies within
+    ``±band`` of ``episodes`` (:func:`~thesis_lib.workbook.evidence.about`). When a
     seed never solved it, the claim fails if every run lasted past the band's upper end,
     and is inconclusive if some run ended before it."""
     rows = per_seed[per_seed["agent"] == agent]
@@ -151,8 +151,8 @@ def wider_trunk_higher_reward(per_seed: pd.DataFrame) -> Outcome:
 def wider_trunk_extra_time(per_seed: pd.DataFrame, claimed_extra_pct: float,
                            band: float = TIME_BAND) -> Outcome:
     """§5.3: the 512-128 trunk costs about ``claimed_extra_pct`` % more time. The ratio of
-    the two trunks' ms per step, seed by seed, has a 95 % interval over seeds that covers
-    ``1 + claimed_extra_pct / 100`` or lies within ``±band`` of it
+    the two trunks' ms per step, seed by seed, has a 95 % interval over seeds that lies
+    within ``±band`` of ``1 + claimed_extra_pct / 100``
     (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one seed)."""
     trunk = _by_trunk(per_seed)
     ratio = intervals.mean_interval(trunk["512-128"]["ms_per_step"]

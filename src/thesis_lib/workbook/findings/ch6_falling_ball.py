@@ -59,8 +59,8 @@ def balancing_lowers_error(results: pd.DataFrame, claimed: float, *, metric: str
 
     The reduction is :func:`~thesis_lib.experiments.ch6_falling_ball.balance_reduction`
     per seed (the mean over models), its 95 % interval over seeds (clipped at 100 %); it is
-    "about" the claim (:func:`~thesis_lib.workbook.evidence.about`) when the interval covers
-    ``claimed`` or lies within ``±band`` points of it (10 by default), fails when it lies
+    "about" the claim (:func:`~thesis_lib.workbook.evidence.about`) when the interval lies
+    within ``±band`` points of ``claimed`` (10 by default), fails when it lies
     entirely outside that band, and is inconclusive otherwise or with one seed. ``results``:
     rows with ``dataset``, ``model``, ``seed`` and ``test_<metric>_k1``; without both the
     balanced and the unbalanced set there is no interval (inconclusive)."""

@@ -85,8 +85,8 @@ def fastest_predictor(pred_times: pd.DataFrame, model: str = "GRU") -> evidence.
 def prediction_time_about(pred_times: pd.DataFrame, claimed_extra_pct: float,
                           band: float = TIME_BAND) -> evidence.Outcome:
     """§6.4.9: the CGLSTM's time per prediction is about ``claimed_extra_pct`` % above the
-    GRU's. The per-seed ratio CGLSTM / GRU has a t-based 95 % interval over seeds: covering
-    ``1 + claimed_extra_pct / 100`` or inside ±``band`` (5 points) of it holds, entirely
+    GRU's. The per-seed ratio CGLSTM / GRU has a t-based 95 % interval over seeds: inside
+    ±``band`` (5 points) of ``1 + claimed_extra_pct / 100`` holds, entirely
     outside that band fails, otherwise (or with one seed) inconclusive."""
     target = 1 + claimed_extra_pct / 100
     return evidence.about(*intervals.mean_interval(time_ratios(pred_times), low=0.0), target,

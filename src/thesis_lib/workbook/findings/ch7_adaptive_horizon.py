@@ -43,8 +43,8 @@ def set_b_trains_faster(per_seed: pd.DataFrame, fixed: str) -> Outcome:
 def predictor_cost_about(per_seed: pd.DataFrame, fixed: str, increase_pct: float,
                          band_points: float = 0.02) -> Outcome:
     """Set B's predictor time per step is about ``increase_pct`` % above the ``fixed``
-    variant's: the 95 % interval of the per-seed ratio covers ``1 + increase_pct / 100`` or
-    lies within ± ``band_points`` of it (§8.2's 2 %)."""
+    variant's: the 95 % interval of the per-seed ratio lies within ± ``band_points`` of
+    ``1 + increase_pct / 100`` (§8.2's 2 %)."""
     ratio = (_column(per_seed, "set B", "predictor_ms_per_step")
              / _column(per_seed, fixed, "predictor_ms_per_step")).dropna()
     target = 1 + increase_pct / 100

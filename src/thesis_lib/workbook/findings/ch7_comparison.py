@@ -131,8 +131,8 @@ def inference_ratio(per_seed: pd.DataFrame) -> pd.Series:
 def inference_cost_about(per_seed: pd.DataFrame, increase_pct: float,
                          band_points: float = 0.02) -> Outcome:
     """The adaptive horizon's inference per step costs about ``increase_pct`` % more than
-    the fixed one's: the 95 % interval of the per-seed ratio covers ``1 + increase_pct /
-    100`` or lies within ± ``band_points`` of it (§8.2: 2 %; Tables 7.4/7.6)."""
+    the fixed one's: the 95 % interval of the per-seed ratio lies within ± ``band_points``
+    of ``1 + increase_pct / 100`` (§8.2: 2 %; Tables 7.4/7.6)."""
     ratio = inference_ratio(per_seed)
     if ratio.empty:
         return missing(ADAPTIVE, FIXED)
@@ -184,7 +184,7 @@ def high_entropy_success_gain(episodes: pd.DataFrame, target_points: float,
                               band: tuple[float, float]) -> Outcome:
     """On the high-entropy scenarios the adaptive horizon succeeds more often than the fixed
     one (their Wilson intervals apart), by about ``target_points`` percentage points (the
-    Newcombe 95 % interval of the difference covers it or lies inside ``band``): the
+    Newcombe 95 % interval of the difference inside ``band``): the
     abstract's, §1.2.3's and §8.1.3's 15 % in SocNavGym, read as percentage points."""
     if "entropy" not in episodes or _absent(set(episodes["model"]), ADAPTIVE, FIXED):
         return missing(ADAPTIVE, FIXED)

@@ -38,8 +38,8 @@ def reward_gain_about(per_seed: pd.DataFrame, claimed_gain_pct: float,
                       band: float = GAIN_BAND) -> Outcome:
     """Abstract, §7.3.4: DreamerV3 + CGLSTM collects about ``claimed_gain_pct`` % more test
     reward than DreamerV3 (GRU). The gain is taken seed by seed (the same training seed for
-    both cells); its 95 % interval over seeds must cover the claim or lie within ``±band``
-    points of it (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one
+    both cells); its 95 % interval over seeds must lie within ``±band``
+    points of the claim (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one
     seed)."""
     by_cell = _by_cell(per_seed)
     gains = 100 * (by_cell[CELLS["cglstm"]]["test_return"]
