@@ -104,6 +104,9 @@ def test_entropy_scenarios_rank_each_model_on_its_own_scale():
     groups = K.success_by_entropy(s)
     assert list(groups["entropy group"].unique()) == [1, 2, 3, 4]
     assert groups.loc[groups["model"] == K.ADAPTIVE, "success_rate"].eq(1.0).all()
+    fixed = groups[groups["model"] == K.FIXED]  # never succeeds: Wilson's interval from 0
+    assert fixed["success_rate_ci95_low"].eq(0.0).all()
+    assert fixed["success_rate_ci95_high"].between(0.1, 0.3).all()  # 25 scenarios a group
 
 
 @pytest.mark.parametrize(("adaptive_high", "fixed_high", "n", "verdict"), [

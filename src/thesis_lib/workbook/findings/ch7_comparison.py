@@ -24,7 +24,11 @@ import pandas as pd
 from thesis_lib.experiments.ch7_comparison import BASELINES, MODELS, by_model
 from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
-from thesis_lib.workbook.intervals import mean_interval, proportion_difference_interval
+from thesis_lib.workbook.intervals import (
+    mean_interval,
+    proportion_difference_interval,
+    proportion_interval,
+)
 
 ADAPTIVE = MODELS["sac_cglstm_adaptive"]
 FIXED = MODELS["sac_cglstm_fixed"]
@@ -165,17 +169,21 @@ def entropy_scenarios(episodes: pd.DataFrame, models: tuple[str, str] = (ADAPTIV
 def success_by_entropy(scenarios: pd.DataFrame, models: tuple[str, str] = (ADAPTIVE, FIXED),
                        groups: int = 4) -> pd.DataFrame:
     """Success of each model per entropy group of the scenarios (quantiles of their
-    rank, lowest first): the share, its episodes, and the group's rank range."""
+    rank, lowest first): the share with its Wilson 95 % interval, its episodes, and the
+    group's rank range."""
     if scenarios.empty:
-        return pd.DataFrame(columns=["entropy group", "model", "success_rate", "episodes"])
+        return pd.DataFrame(columns=["entropy group", "model", "success_rate",
+                                     "success_rate_ci95_low", "success_rate_ci95_high",
+                                     "episodes"])
     q = pd.qcut(scenarios["rank"], min(groups, len(scenarios)), labels=False, duplicates="drop")
     rows = []
     for g, part in scenarios.groupby(q, sort=True):
         for i, model in enumerate(models):
+            share, low, high = proportion_interval(int(part[f"success_{i}"].sum()), len(part))
             rows.append({"entropy group": int(g) + 1, "model": model,
                          "rank from": float(part["rank"].min()),
-                         "rank to": float(part["rank"].max()),
-                         "success_rate": float(part[f"success_{i}"].mean()),
+                         "rank to": float(part["rank"].max()), "success_rate": share,
+                         "success_rate_ci95_low": low, "success_rate_ci95_high": high,
                          "episodes": len(part)})
     return pd.DataFrame(rows)
 
