@@ -5,24 +5,13 @@ allows, is inconclusive on small constructed results."""
 from __future__ import annotations
 
 import pandas as pd
+from constructed import spread, tidy
 
 from thesis_lib.envs.socnav.metrics import NINE_METRICS
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch5_world_model_agents as C5
 
 AGENTS = ("Dueling DQN", "WM Dueling DQN", "2StepAhead", "MASPM", "2StepAhead-MASPM")
-
-
-def tidy(by: str, values: dict, column: str, **more: dict) -> pd.DataFrame:
-    """One row per group and seed: ``values[group][seed]`` in ``column``, and the same for
-    every other column in ``more``."""
-    rows = [{by: g, "seed": s, column: v, **{c: more[c][g][s] for c in more}}
-            for g, vs in values.items() for s, v in enumerate(vs)]
-    return pd.DataFrame(rows)
-
-
-def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
-    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
 
 
 # ----- Fig 5.5 (§5.3.1) ---------------------------------------------------------------------

@@ -5,22 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from constructed import THREE, seed_rows
+from constructed import spread_sd as spread
 
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch6_socnav_prediction as socnav_claims
-
-THREE = (-1.0, 0.0, 1.0)  # a seed's offset from the mean, in units of the spread
-
-
-def spread(mean: float, sd: float, offsets=THREE) -> list[float]:
-    return [mean + sd * o for o in offsets]
-
-
-def seed_rows(values: dict[str, list[float]], column: str, **fixed) -> pd.DataFrame:
-    """One row per model and seed: ``values`` maps a model to its per-seed ``column``."""
-    return pd.DataFrame([{**fixed, "model": m, "seed": s, column: v}
-                         for m, vs in values.items() for s, v in enumerate(vs)])
-
 
 # ----- Table 6.9 and Fig 6.14 ----------------------------------------------------------
 KS = (1, 3, 5, 10)

@@ -4,22 +4,11 @@ cell): each check holds, fails and is inconclusive on small constructed results.
 from __future__ import annotations
 
 import pandas as pd
+from constructed import spread, tidy
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_dreamer_cell as DC
-
-
-def tidy(by: str, values: dict, column: str, **more: dict) -> pd.DataFrame:
-    """One row per group and seed: ``values[group][seed]`` in ``column``, and the same for
-    every other column in ``more``."""
-    rows = [{by: g, "seed": s, column: v, **{c: more[c][g][s] for c in more}}
-            for g, vs in values.items() for s, v in enumerate(vs)]
-    return pd.DataFrame(rows)
-
-
-def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
-    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
 
 
 def cells(test_return: dict, mse: dict | None = None) -> pd.DataFrame:

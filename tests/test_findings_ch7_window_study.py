@@ -4,21 +4,10 @@
 from __future__ import annotations
 
 import pandas as pd
+from constructed import spread, tidy
 
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_window_study as WS
-
-
-def tidy(by: str, values: dict, column: str, **more: dict) -> pd.DataFrame:
-    """One row per group and seed: ``values[group][seed]`` in ``column``, and the same for
-    every other column in ``more``."""
-    rows = [{by: g, "seed": s, column: v, **{c: more[c][g][s] for c in more}}
-            for g, vs in values.items() for s, v in enumerate(vs)]
-    return pd.DataFrame(rows)
-
-
-def spread(centre: float, n: int = 3, step: float = 0.01) -> list[float]:
-    return [centre + step * (i - (n - 1) / 2) for i in range(n)]
 
 
 def windows(train: dict, val: dict | None = None, ms: dict | None = None) -> pd.DataFrame:
