@@ -34,6 +34,7 @@ import fcntl
 import functools
 import hashlib
 import json
+import os
 import shutil
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -44,6 +45,10 @@ from thesis_lib.outputs import write_json
 from thesis_lib.paths import SRC_DIR
 
 PACKAGE = "thesis_lib"
+#: Set by the batch runner for notebooks that run after its training stage: a folder under
+#: which a run must already be trained. A run there that would start training raises
+#: :class:`NotTrained` instead, naming it (a training run the notebook did not declare).
+TRAINED_ONLY_ENV = "THESIS_TRAINED_ONLY"
 #: Files that modules read besides their imports (the causal CGLSTM's C++ kernels); a test
 #: checks that every listed path exists, so a rename cannot drop one from a key silently.
 DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
@@ -162,7 +167,7 @@ def class_modules(*objects: Any) -> tuple[str, ...]:
     return tuple(sorted(names))
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
     """JSON for what ``json`` cannot write itself: mappings (typed settings) as dicts,
     dataclasses as their fields, anything else as its ``str``."""
     if isinstance(value, Mapping):
@@ -175,8 +180,12 @@ def _jsonable(value: Any) -> Any:
 def run_key(settings: Any, sources: Sequence[str]) -> str:
     """The key of a run: its settings (JSON, keys sorted) and its sources' hash."""
     blob = json.dumps([settings, sources_hash(*sorted(set(sources)))], sort_keys=True,
-                      default=_jsonable)
+                      default=jsonable)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+class NotTrained(RuntimeError):
+    """A run under :data:`TRAINED_ONLY_ENV` was not trained before the notebook needed it."""
 
 
 # ----- one cached run ----------------------------------------------------------------------
@@ -201,8 +210,9 @@ class CachedRun:
 
     def __init__(self, stem: Path, settings: Any, modules: Sequence[str]):
         self.stem = Path(stem)
-        self.settings = json.loads(json.dumps(settings, sort_keys=True, default=_jsonable))
-        self.key = run_key(self.settings, modules)
+        self.settings = json.loads(json.dumps(settings, sort_keys=True, default=jsonable))
+        self.modules = sorted(set(modules))
+        self.key = run_key(self.settings, self.modules)
         self.meta_path = self.path(".json")
         self.parts = self.stem.with_name(self.stem.name + "_parts")
 
@@ -237,18 +247,26 @@ class CachedRun:
         """Start (or resume) the run: returns True when parts of a run with this key are
         there to resume from. A run with another key (or any run, with ``fresh``) is
         cleared first: its ``outputs`` suffixes and its parts."""
+        guarded = os.environ.get(TRAINED_ONLY_ENV)
+        if guarded and self.stem.resolve().is_relative_to(Path(guarded).resolve()):
+            raise NotTrained(
+                f"{self.stem.name} is not trained: the runner's training stage trains every "
+                f"run a notebook declares before the notebook starts, and this one was not "
+                f"declared (add it to the artefact's training_runs in the experiment module)")
         if not fresh and self.meta.get("key") == self.key:
             return self.parts.is_dir() and any(self.parts.iterdir())
         for suffix in outputs:
             self.path(suffix).unlink(missing_ok=True)
         shutil.rmtree(self.parts, ignore_errors=True)
-        write_json(self.meta_path, {"key": self.key, "settings": self.settings,
-                                    "finished": False})
+        write_json(self.meta_path, self._identity(finished=False))
         return False
+
+    def _identity(self, finished: bool) -> dict[str, Any]:
+        return {"key": self.key, "settings": self.settings, "finished": finished,
+                "modules": self.modules, "sources": sources_hash(*self.modules)}
 
     def finish(self, **meta: Any) -> None:
         """Mark the run finished (call it after its outputs are written) and drop its
         parts. ``meta`` is recorded beside the key and settings."""
-        write_json(self.meta_path, {"key": self.key, "settings": self.settings,
-                                    "finished": True, **meta})
+        write_json(self.meta_path, {**self._identity(finished=True), **meta})
         shutil.rmtree(self.parts, ignore_errors=True)

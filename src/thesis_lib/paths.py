@@ -23,6 +23,13 @@ CHECKPOINT_DIR_ENV = "THESIS_CHECKPOINT_DIR"
 TORCH_THREADS_ENV = "THESIS_TORCH_THREADS"
 
 
+def checkpoint_root(budget: str) -> Path:
+    """Where a budget's long runs keep checkpoints: the runner's folder when it runs the
+    notebook (``<out>/<budget>/.checkpoints``), else ``figures/<budget>/.checkpoints``."""
+    base = os.environ.get(CHECKPOINT_DIR_ENV)
+    return Path(base) if base else FIGURES_DIR / budget / ".checkpoints"
+
+
 def output_dir(artefact: str, budget: str) -> Path:
     """The folder an artefact writes into: the runner's staging folder when set, else
     ``figures/<budget>/interactive/<artefact>/``. An interactive session never writes where

@@ -140,7 +140,7 @@ def training_seconds(checkpoint: Path) -> float:
 
 def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed: int,
           checkpoint: Path, progress: bool = False, save_every: int | None = None,
-          **algo_kwargs: Any) -> BaseAlgorithm:
+          depends_on: Any = None, **algo_kwargs: Any) -> BaseAlgorithm:
     """Train ``algo`` for ``total_timesteps`` env steps on ``make_env()``, or load it.
 
     A finished ``checkpoint`` trained with the same settings (algorithm, policy, steps,
@@ -149,7 +149,9 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
     ``save_every`` steps (default: a tenth of the run). ``algo_kwargs`` go to the SB3
     constructor (``policy`` defaults to ``"MlpPolicy"``). An off-policy replay buffer
     defaults to SB3's size capped at ``total_timesteps``: the same learning (no transition
-    is dropped either way), smaller checkpoints."""
+    is dropped either way), smaller checkpoints. ``depends_on`` is anything else the model
+    depends on that neither the settings nor the env's configuration show (e.g. the key of
+    the world model its observations come through): it joins the run's key."""
     cls, checkpoint = algorithm(algo), Path(checkpoint)
     env = make_env()
     kwargs = {"policy": "MlpPolicy", **algo_kwargs}
@@ -159,7 +161,8 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         kwargs["buffer_size"] = min(default, total_timesteps)
     settings = json.loads(json.dumps(
         {"algo": algo, "total_timesteps": total_timesteps, "seed": seed, "env": describe_env(env),
-         "algo_kwargs": {k: v for k, v in kwargs.items() if k not in _NOT_SETTINGS}},
+         "algo_kwargs": {k: v for k, v in kwargs.items() if k not in _NOT_SETTINGS},
+         **({"depends_on": depends_on} if depends_on is not None else {})},
         default=str))
     run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
     device = kwargs.pop("device", "auto")

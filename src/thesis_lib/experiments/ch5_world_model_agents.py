@@ -1,19 +1,21 @@
 """Chapter 5's experiment: Dueling Double DQN agents over the world-model inputs, trained
 on SocNavGym-v1, and the scripted ORCA and SFM robots, each tested on the same episodes.
 
-    wm = world_model(preset, seed=0, checkpoint_dir=cache)
-    model = train_agent("2stepahead_maspm", wm, preset, seed=0, checkpoint_dir=cache)
+    run = declare("2stepahead_maspm", seed=0, preset=preset, store=store)
+    model = run.train()  # the shared world model first, then the agent
+    wm = world_model(preset, checkpoint_dir=world_model_dir(store))
     table = evaluate_agent(model, "2stepahead_maspm", wm, episodes=100)
 
-Trained agents are cached under ``checkpoint_dir`` (a shared folder), one file per agent,
-trunk, seed and world model, so the chapter's three notebooks train each agent once; a
-file lock makes a second notebook wait for a model the first is training, and an agent
-killed mid-run resumes from its last saved part (:func:`thesis_lib.agents.sb3_runs.train`).
+Each agent is a declared training run (:func:`declare`) in the budget's store, one per
+input, trunk and seed, so the chapter's three notebooks train each agent once (the batch
+runner trains them first, spread over its workers); a file lock makes a second process
+wait for a model the first is training, and an agent killed mid-run resumes from its last
+saved part (:func:`thesis_lib.agents.sb3_runs.train`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -29,6 +31,7 @@ from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot
 from thesis_lib.envs.socnav.recorder import EpisodeRecorder
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
+from thesis_lib.training_runs import TrainingRun, checkpoint_in
 from thesis_lib.world_models.latent import WorldModel, fit
 from thesis_lib.world_models.train import LSTMSettings, VAESettings
 
@@ -131,41 +134,73 @@ def make_env(builder: str, wm: WorldModel | None, config: SocNavConfig = SOCNAV_
     return PredictiveObservation(SocNavEnv(config), builder, wm if builder != "vanilla" else None)
 
 
-def checkpoint(builder: str, wm: WorldModel | None, seed: int, checkpoint_dir: Path,
-               net_arch: tuple[int, ...] = (512, 128)) -> Path:
-    """Where the agent is kept: named by input, trunk, seed and (for world-model inputs)
-    the world model's key, so a retrained world model retrains its agents."""
-    wm_tag = "none" if builder == "vanilla" or wm is None else wm.lstm_run.key
-    return Path(checkpoint_dir) / f"{builder}-{'x'.join(map(str, net_arch))}-s{seed}-wm{wm_tag}.zip"
+def world_model_dir(store: str | Path) -> Path:
+    """Where the shared world model is kept, beside the agents in the store."""
+    return Path(store) / "socnav_ch5_world_model"
 
 
-def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], seed: int,
-                checkpoint_dir: Path, net_arch: tuple[int, ...] = (512, 128),
-                progress: bool = False, device: str = "cpu"):
-    """Train (or load) the Dueling Double DQN on ``builder``'s inputs for
-    ``preset["agent"]["steps"]`` environment steps."""
+def declare(builder: str, seed: int, preset: Mapping[str, Any], store: str | Path,
+            net_arch: tuple[int, ...] = (512, 128)) -> TrainingRun:
+    """The training run of the Dueling Double DQN on ``builder``'s inputs: named by input,
+    trunk and seed, keyed by the agent's and (for world-model inputs) the world model's
+    settings, so the chapter's three notebooks share it."""
     if builder not in BUILDERS:
         raise ValueError(f"unknown agent input {builder!r}; valid: {', '.join(BUILDERS)}")
     a = AgentTraining.of(preset["agent"])
-    path = checkpoint(builder, wm, seed, checkpoint_dir, net_arch)
+    wm = None if builder == "vanilla" else WorldModelTraining.of(preset["world_model"])
+    name = f"socnav-dqn_{builder}-{'x'.join(map(str, net_arch))}-s{seed}"
+    ckpt = checkpoint_in(store, name, {"agent": a, "world_model": wm, "seed": seed,
+                                       "net_arch": list(net_arch)}, ".zip")
+    return TrainingRun(name, ckpt, train_declared,
+                       {"builder": builder, "seed": seed, "checkpoint": ckpt, "agent": a,
+                        "world_model_settings": wm, "store": Path(store),
+                        "net_arch": tuple(net_arch)}, a.steps,
+                       f"dqn_{builder}@socnav-v1:{'x'.join(map(str, net_arch))}")
+
+
+def train_declared(builder: str, seed: int, checkpoint: Path, agent: AgentTraining,
+                   world_model_settings: WorldModelTraining | None, store: Path,
+                   net_arch: tuple[int, ...] = (512, 128), device: str = "cpu"):
+    """A declared agent's training: the shared world model first (trained once, by whichever
+    run needs it first), then the agent (:func:`train_agent`)."""
+    wm = (None if world_model_settings is None else
+          world_model({"world_model": world_model_settings}, checkpoint_dir=world_model_dir(store)))
+    return train_agent(builder, wm, {"agent": agent}, seed, checkpoint, net_arch, device=device)
+
+
+def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], seed: int,
+                checkpoint: Path, net_arch: tuple[int, ...] = (512, 128),
+                progress: bool = False, device: str = "cpu"):
+    """Train (or load) the Dueling Double DQN on ``builder``'s inputs for
+    ``preset["agent"]["steps"]`` environment steps, at ``checkpoint`` (:func:`declare`'s).
+    The world model's key joins the agent's: a retrained world model retrains it."""
+    if builder not in BUILDERS:
+        raise ValueError(f"unknown agent input {builder!r}; valid: {', '.join(BUILDERS)}")
+    a = AgentTraining.of(preset["agent"])
     hp = hyperparameters(builder, net_arch, a["author_overrides"],
                          learning_starts=a["learning_starts"], train_freq=a["train_freq"])
     hp["buffer_size"] = min(hp["buffer_size"], a["steps"])
     torch.manual_seed(seed)
+    wm_key = None if builder == "vanilla" or wm is None else wm.lstm_run.key
     return sb3_runs.train("DuelingDoubleDQN", lambda: make_env(builder, wm), a["steps"], seed,
-                          path, progress=progress, device=device, **hp)
+                          checkpoint, progress=progress, device=device,
+                          depends_on={"world_model": wm_key}, **hp)
 
 
-def training_curve(builder: str, wm: WorldModel | None, seed: int, checkpoint_dir: Path,
-                   net_arch: tuple[int, ...] = (512, 128)) -> pd.DataFrame:
-    """The training episodes of a trained agent: step, return, length, outcome."""
-    return sb3_runs.training_curve(checkpoint(builder, wm, seed, checkpoint_dir, net_arch))
+def training_runs(agents: Sequence[str] | None = None, trunks: Sequence[tuple[int, ...]] = (
+        (512, 128),)):
+    """The declaration of a chapter-5 notebook: ``agents`` (default: all five) on each of
+    ``trunks``, for every seed."""
+    def runs(params: Mapping[str, Any], preset: WorldModelAgentsSettings,
+             seeds: Sequence[int], store: Path) -> list[TrainingRun]:
+        return [declare(builder, seed, preset, store, arch) for builder in
+                (agents or list(AGENTS.values())) for arch in trunks for seed in seeds]
+    return runs
 
 
-def training_seconds(builder: str, wm: WorldModel | None, seed: int, checkpoint_dir: Path,
-                     net_arch: tuple[int, ...] = (512, 128)) -> float:
-    """Wall-clock seconds the agent's training took."""
-    return sb3_runs.training_seconds(checkpoint(builder, wm, seed, checkpoint_dir, net_arch))
+#: Figs 5.5-5.7: the five agents; §5.3: the plain agent on both trunks.
+agents_runs = training_runs()
+trunk_runs = training_runs(["vanilla"], [(128, 128), (512, 128)])
 
 
 def evaluate_agent(model, builder: str, wm: WorldModel | None, episodes: int,

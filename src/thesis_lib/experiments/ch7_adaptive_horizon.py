@@ -8,11 +8,15 @@ LunarLander-v3 (continuous) with the same seeds and steps; only the horizon rule
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+from thesis_lib.agents.adaptive_sac import ENV_ID, ENV_KWARGS, train_adaptive_sac
+from thesis_lib.agents.horizon import SET_A, SET_B, AdaptiveHorizon, FixedHorizon
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
+from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 #: SAC's hyper-parameters for LunarLanderContinuous from the rl-baselines3-zoo; the budgets
 #: change ``learning_starts``, the batch and the network around them.
@@ -68,7 +72,8 @@ class AdaptiveHorizonSettings(ExperimentSettings, LookAhead):
 SETTINGS = per_budget(
     smoke=AdaptiveHorizonSettings(
         seeds=1, steps=300, smooth=2, **LOOKAHEAD["smoke"],
-        sac={"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [32, 32]}}),
+        sac={**SAC_ZOO, "learning_starts": 100, "batch_size": 32,
+             "policy_kwargs": {"net_arch": [32, 32]}}),
     small=AdaptiveHorizonSettings(
         seeds=1, steps=5_000, smooth=5, **LOOKAHEAD["small"],
         sac={**SAC_ZOO, "learning_starts": 500, "policy_kwargs": {"net_arch": [64, 64]}}),
@@ -77,3 +82,52 @@ SETTINGS = per_budget(
         sac={**SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
              "policy_kwargs": {"net_arch": [256, 256]}}),
 )
+
+
+def rule_tag(rule: Callable[[float], int]) -> str:
+    """A horizon rule in a file name: ``fixed8``, ``adaptive1-2-4-8-16``."""
+    if isinstance(rule, FixedHorizon):
+        return f"fixed{rule.steps}"
+    if isinstance(rule, AdaptiveHorizon):
+        return "adaptive" + "-".join(map(str, rule.horizons))
+    return type(rule).__name__.lower()
+
+
+def hybrid_checkpoint(store: str | Path, rule: Callable[[float], int], steps: int, seed: int,
+                      look: Mapping[str, Any], sac: Mapping[str, Any], *,
+                      env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> Path:
+    """Where a SAC + CGLSTM run lives in the store: named by environment, rule and seed and
+    keyed by everything it trains with, so Figs 7.7/7.8 and Tables 7.3-7.6 share a run
+    whenever their settings match."""
+    settings = {"rule": repr(rule), "steps": steps, "seed": seed, "env_id": env_id,
+                "env_kwargs": dict(env_kwargs), "sac": dict(sac),
+                **{k: dict(look[k]) for k in ("predictor", "trainer", "wrapper")}}
+    name = f"{env_id.split('-')[0].lower()}-sac_cglstm_{rule_tag(rule)}-s{seed}"
+    return checkpoint_in(store, name, settings, ".zip")
+
+
+def hybrid_run(store: str | Path, rule: Callable[[float], int], steps: int, seed: int,
+               look: Mapping[str, Any], sac: Mapping[str, Any], *, env_id: str = ENV_ID,
+               env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> TrainingRun:
+    """The declared training run of one SAC + CGLSTM variant."""
+    ckpt = hybrid_checkpoint(store, rule, steps, seed, look, sac, env_id=env_id,
+                             env_kwargs=env_kwargs)
+    kwargs = {"rule": rule, "steps": steps, "seed": seed, "checkpoint": ckpt, "env_id": env_id,
+              "env_kwargs": dict(env_kwargs), "sac": dict(sac),
+              **{k: dict(look[k]) for k in ("predictor", "trainer", "wrapper")}}
+    family = f"sac_cglstm_{'fixed' if isinstance(rule, FixedHorizon) else 'adaptive'}"
+    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train_adaptive_sac, kwargs, steps,
+                       f"{family}@{env_id}:{dict(look['predictor']).get('hidden')}")
+
+
+def variants(fixed_horizon: int) -> dict[str, Callable[[float], int]]:
+    """Figs 7.7/7.8's three horizon rules, by the labels the notebook shows."""
+    return {"set A": AdaptiveHorizon(SET_A), "set B": AdaptiveHorizon(SET_B),
+            f"fixed {fixed_horizon}": FixedHorizon(fixed_horizon)}
+
+
+def training_runs(params: Mapping[str, Any], preset: AdaptiveHorizonSettings,
+                  seeds: Sequence[int], store: Path) -> list[TrainingRun]:
+    """Figs 7.7/7.8: every variant for every seed."""
+    return [hybrid_run(store, rule, preset.steps, seed, preset, preset.sac)
+            for rule in variants(preset.fixed_horizon).values() for seed in seeds]

@@ -4,7 +4,7 @@ the rows of Tables 7.3–7.6 and the curves of Figs 7.11 / 7.12.
 
     env = ENVIRONMENTS["lunarlander"]
     trained = train_model("sac_cglstm_adaptive", env, 20_000, seed=0,
-                          folder=run.checkpoints, settings=run.preset)
+                          store=run.training_store, settings=run.preset)
     episodes = trained.evaluate(episodes=50, seed=TEST_SEED, noise_std=env.test_noise)
     table = per_seed_table(episodes)  # Tables 7.3–7.6 columns per (model, seed)
 
@@ -28,7 +28,7 @@ episodes (episode ``i`` reset with ``seed + i``) with the same observation noise
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,12 +40,13 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
 from thesis_lib.agents import evaluation, sb3_runs
-from thesis_lib.agents.adaptive_sac import AdaptiveRun, train_adaptive_sac
-from thesis_lib.agents.dreamer import DreamerConfig, train_dreamer
+from thesis_lib.agents.adaptive_sac import AdaptiveRun
+from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
-from thesis_lib.experiments.ch7_adaptive_horizon import LOOKAHEAD, SAC_ZOO, LookAhead
-from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
+from thesis_lib.experiments.ch7_adaptive_horizon import LOOKAHEAD, SAC_ZOO, LookAhead, hybrid_run
+from thesis_lib.experiments.ch7_dreamer_cell import DREAMER, dreamer_run
 from thesis_lib.settings import BUDGETS, ExperimentSettings, per_budget
+from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 
 @dataclass(frozen=True)
@@ -176,38 +177,73 @@ def horizon_rule(key: str, settings: Mapping[str, Any]) -> FixedHorizon | Adapti
     return FixedHorizon(int(settings["fixed_horizon"]))
 
 
-def train_model(key: str, environment: Environment, steps: int, seed: int,
-                folder: str | Path, settings: Mapping[str, Any],
-                device: str = "cpu") -> TrainedModel:
-    """Train model ``key`` for ``steps`` env steps (or load the finished run) into
-    ``folder/<key>_seed<seed>.zip``; ``settings`` as in the module docstring."""
+def _sb3_kwargs(key: str, settings: Mapping[str, Any]) -> dict[str, Any]:
+    return dict(settings["sb3"][key.upper()])
+
+
+def declare(key: str, environment: Environment, steps: int, seed: int, store: str | Path,
+            settings: Mapping[str, Any]) -> TrainingRun:
+    """The training run of model ``key`` in the store: its path is keyed by what that model
+    trains with (not by the rest of the preset), so notebooks whose settings for it match
+    share it."""
     check_models([key])
-    checkpoint = Path(folder) / f"{key}_seed{seed}.zip"
-    if key in SB3_BASELINES:
-        algo = key.upper()
-        kwargs = dict(settings["sb3"][algo])
-        if std := kwargs.pop("action_noise_std", None):  # SB3 takes a noise object
-            n = environment.make().action_space.shape[0]
-            kwargs["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, float(std)))
-        model = sb3_runs.train(algo, environment.make, steps, seed, checkpoint,
-                               device=device, **kwargs)
-        curve = sb3_runs.training_curve(checkpoint)[["step", "return"]]
-        return TrainedModel(key, seed, environment, model, curve,
-                            sb3_runs.training_seconds(checkpoint))
     if key in DREAMERS:
-        config = DreamerConfig.of(settings["dreamer"])
-        checkpoint = checkpoint.with_suffix(".pt")
-        agent = train_dreamer(environment.make, steps, seed, checkpoint, DREAMERS[key],
-                              config, device=device)
-        curve = sb3_runs.training_curve(checkpoint)[["step", "return"]]
-        return TrainedModel(key, seed, environment, agent, curve,
-                            sb3_runs.training_seconds(checkpoint))
-    run = train_adaptive_sac(horizon_rule(key, settings), steps, seed, checkpoint,
-                             env_id=environment.env_id, env_kwargs=environment.env_kwargs,
-                             predictor=settings["predictor"], trainer=settings["trainer"],
-                             wrapper=settings["wrapper"], sac=settings["sac"], device=device)
-    return TrainedModel(key, seed, environment, run.model,
-                        run.episodes[["step", "return"]], run.train_seconds, run)
+        return dreamer_run(store, environment.env_id, DREAMERS[key], steps, seed,
+                           DreamerConfig.of(settings["dreamer"]), environment.env_kwargs)
+    if key not in SB3_BASELINES:
+        return hybrid_run(store, horizon_rule(key, settings), steps, seed, settings,
+                          settings["sac"], env_id=environment.env_id,
+                          env_kwargs=environment.env_kwargs)
+    kwargs = _sb3_kwargs(key, settings)
+    name = f"{environment.env_id.split('-')[0].lower()}-{key}-s{seed}"
+    ckpt = checkpoint_in(store, name, {"env": environment, "steps": steps, "seed": seed,
+                                       "sb3": kwargs}, ".zip")
+    return TrainingRun(name, ckpt, train_baseline,
+                       {"key": key, "environment": environment, "steps": steps, "seed": seed,
+                        "checkpoint": ckpt, "kwargs": kwargs}, steps,
+                       f"{key}@{environment.env_id}:{kwargs['policy_kwargs']['net_arch']}")
+
+
+def train_baseline(key: str, environment: Environment, steps: int, seed: int,
+                   checkpoint: Path, kwargs: Mapping[str, Any], device: str = "cpu"):
+    """Train (or load) the SB3 baseline ``key`` with SB3 keyword arguments ``kwargs``
+    (``action_noise_std``: SB3's ``NormalActionNoise`` of that σ)."""
+    kwargs = dict(kwargs)
+    if std := kwargs.pop("action_noise_std", None):  # SB3 takes a noise object
+        n = environment.make().action_space.shape[0]
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, float(std)))
+    return sb3_runs.train(key.upper(), environment.make, steps, seed, checkpoint,
+                          device=device, **kwargs)
+
+
+def train_model(key: str, environment: Environment, steps: int, seed: int,
+                store: str | Path, settings: Mapping[str, Any],
+                device: str = "cpu") -> TrainedModel:
+    """Train model ``key`` for ``steps`` env steps (or load the finished run) in the store
+    ``store`` at :func:`declare`'s path; ``settings`` as in the module docstring."""
+    run = declare(key, environment, steps, seed, store, settings)
+    trained = run.train(device=device)
+    if key in SB3_BASELINES or key in DREAMERS:
+        curve = sb3_runs.training_curve(run.checkpoint)[["step", "return"]]
+        return TrainedModel(key, seed, environment, trained, curve,
+                            sb3_runs.training_seconds(run.checkpoint))
+    return TrainedModel(key, seed, environment, trained.model,
+                        trained.episodes[["step", "return"]], trained.train_seconds, trained)
+
+
+def training_runs(environment: str) -> Callable[..., list[TrainingRun]]:
+    """The declaration of Tables 7.3/7.4 (``"lunarlander"``) or 7.5/7.6 (``"litesocnav"``):
+    every selected model (the notebook's ``models``) for every seed."""
+    def runs(params: Mapping[str, Any], preset: ComparisonSettings, seeds: Sequence[int],
+             store: Path) -> list[TrainingRun]:
+        keys = check_models(params.get("models", MODELS))
+        return [declare(key, ENVIRONMENTS[environment], preset.steps, seed, store, preset)
+                for seed in seeds for key in keys]
+    return runs
+
+
+lunarlander_runs = training_runs("lunarlander")
+litesocnav_runs = training_runs("litesocnav")
 
 
 #: The columns of Tables 7.3–7.6 (as transcribed in data/thesis) → the keys of

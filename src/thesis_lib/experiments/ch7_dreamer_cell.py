@@ -8,10 +8,17 @@ how far their world models' open-loop imagination drifts from the real trajector
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
 
 from thesis_lib.agents.dreamer.config import DreamerConfig
+from thesis_lib.agents.dreamer.runs import train_dreamer
 from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 #: DreamerV3's sizes per budget: smoke takes seconds, small is the config's defaults (CPU
 #: sized), full is the thesis' chapter-7 setting (§7.4.3: batch 64 and hidden 256 for all
@@ -63,3 +70,45 @@ SETTINGS = per_budget(
                              test_episodes=100, smooth=20, quality_episodes=50, context=25,
                              imagine=50),
 )
+
+
+def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
+    return gym.make(env_id, **dict(env_kwargs or {}))
+
+
+def dreamer_checkpoint(store: str | Path, env_id: str, cell: str, steps: int, seed: int,
+                       config: DreamerConfig, env_kwargs: Mapping[str, Any] | None = None
+                       ) -> Path:
+    """Where a DreamerV3 run lives in the store, keyed by everything it trains with (shared
+    by §7.3.4 and Tables 7.3-7.6 when they match)."""
+    settings = {"env_id": env_id, "env_kwargs": dict(env_kwargs or {}), "cell": cell,
+                "steps": steps, "seed": seed, "config": asdict(DreamerConfig.of(config))}
+    return checkpoint_in(store, f"{env_id.split('-')[0].lower()}-dreamer_{cell}-s{seed}",
+                         settings, ".pt")
+
+
+def train(env_id: str, cell: str, steps: int, seed: int, checkpoint: Path,
+          config: DreamerConfig, env_kwargs: Mapping[str, Any] | None = None,
+          device: str = "cpu"):
+    """Train (or load) DreamerV3 with ``cell`` on ``env_id``: :func:`train_dreamer` on a
+    named environment, so a run can be declared and sent to a worker."""
+    return train_dreamer(lambda: make_env(env_id, env_kwargs), steps, seed, checkpoint, cell,
+                         config, device=device)
+
+
+def dreamer_run(store: str | Path, env_id: str, cell: str, steps: int, seed: int,
+                config: DreamerConfig, env_kwargs: Mapping[str, Any] | None = None
+                ) -> TrainingRun:
+    """The declared training run of one DreamerV3 agent."""
+    ckpt = dreamer_checkpoint(store, env_id, cell, steps, seed, config, env_kwargs)
+    kwargs = {"env_id": env_id, "cell": cell, "steps": steps, "seed": seed,
+              "checkpoint": ckpt, "config": config, "env_kwargs": dict(env_kwargs or {})}
+    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train, kwargs, steps,
+                       f"dreamer_{cell}@{env_id}:{config.deter}")
+
+
+def training_runs(params: Mapping[str, Any], preset: DreamerCellSettings,
+                  seeds: Sequence[int], store: Path) -> list[TrainingRun]:
+    """§7.3.4: both cells for every seed."""
+    return [dreamer_run(store, preset.env_id, cell, preset.steps, seed, preset.config)
+            for cell in CELLS for seed in seeds]

@@ -28,7 +28,7 @@ Decisions, each a named argument:
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,7 @@ from thesis_lib.agents.predictor import SequenceBuffer, SequencePredictor
 from thesis_lib.agents.sb3_runs import train as sb3_train
 from thesis_lib.experiments.ch7_adaptive_horizon import SAC_ZOO
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
+from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 Policy = Callable[[np.ndarray], np.ndarray]
 HISTORY_COLUMNS = ("window", "update", "train_loss", "val_loss", "seconds")
@@ -186,6 +187,37 @@ SETTINGS = per_budget(
                              val_episodes=100, updates=20_000, eval_every=100,
                              val_windows=2_048, patience=20),
 )
+
+
+def lunarlander() -> gym.Env:
+    """LunarLander-v3, continuous: the environment of Figs 7.5/7.6."""
+    return gym.make("LunarLander-v3", continuous=True)
+
+
+def train_behaviour(steps: int, seed: int, checkpoint: Path, sac: Mapping[str, Any],
+                    device: str = "cpu"):
+    """Train (or load) the behaviour SAC on LunarLander (what ``behaviour_policy("sac")``
+    acts with)."""
+    return sb3_train("SAC", lunarlander, steps, seed, checkpoint, device=device, **sac)
+
+
+def declare_behaviour(preset: WindowStudySettings, store: str | Path) -> TrainingRun | None:
+    """The behaviour SAC's training run (None for the random behaviour)."""
+    if preset.behaviour != "sac":
+        return None
+    name = "lunarlander-sac_behaviour-s0"
+    sac = dict(preset.sac)
+    ckpt = checkpoint_in(store, name, {"steps": preset.sac_steps, "seed": 0, "sac": sac}, ".zip")
+    return TrainingRun(name, ckpt, train_behaviour, {"steps": preset.sac_steps, "seed": 0,
+                                                     "checkpoint": ckpt, "sac": sac},
+                       preset.sac_steps, "sac@LunarLander-v3:[256, 256]")
+
+
+def training_runs(params: Mapping[str, Any], preset: WindowStudySettings,
+                  seeds: Sequence[int], store: Path) -> list[TrainingRun]:
+    """Figs 7.5/7.6: the behaviour SAC, when the preset collects with one."""
+    run = declare_behaviour(preset, store)
+    return [run] if run is not None else []
 
 
 def train_window(data: WindowData, window: int,

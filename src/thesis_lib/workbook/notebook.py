@@ -29,8 +29,9 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.outputs import atomic_write, write_json, write_text
-from thesis_lib.paths import CHECKPOINT_DIR_ENV, FIGURES_DIR, TORCH_THREADS_ENV, output_dir
+from thesis_lib.paths import TORCH_THREADS_ENV, checkpoint_root, output_dir
 from thesis_lib.settings import ExperimentSettings
+from thesis_lib.training_runs import STORE
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
@@ -114,9 +115,13 @@ class Run:
     def checkpoints(self) -> Path:
         """Where long runs keep checkpoints and finished pieces between executions: beside
         the results, outside the staging folder, so a rerun after a kill resumes."""
-        base = os.environ.get(CHECKPOINT_DIR_ENV)
-        root = Path(base) if base else FIGURES_DIR / self.budget / ".checkpoints"
-        return root / self.artefact.id
+        return checkpoint_root(self.budget) / self.artefact.id
+
+    @property
+    def training_store(self) -> Path:
+        """The store of declared training runs (:mod:`thesis_lib.training_runs`), shared by
+        every notebook of the budget: the batch runner trains them there first."""
+        return checkpoint_root(self.budget) / STORE
 
     def shared_checkpoints(self, group: str) -> Path:
         """A checkpoint folder that several notebooks share (same budget), for finished

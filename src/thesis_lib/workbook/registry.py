@@ -9,9 +9,12 @@ executes it at the smoke budget and checks its ``parameters`` cell against ``par
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT
+from thesis_lib.training_runs import TrainingRun
 from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 
 
@@ -34,6 +37,10 @@ class Artefact:
     #: It reads the other artefacts' published results (their ``claims.json``): the runner
     #: runs it after them, in the same batch, and never takes it from the cache.
     reads_results: bool = False
+    #: Its declared training runs: ``module:NAME`` under ``thesis_lib``, a function
+    #: ``(params, preset, seeds, store) -> list[TrainingRun]`` (:mod:`thesis_lib.training_runs`).
+    #: The runner trains them before the notebook runs.
+    runs: str = ""
 
     @property
     def path(self):
@@ -44,6 +51,18 @@ class Artefact:
         """The experiment module behind the notebook (``chN_*``), or "" for a tabulation."""
         module = self.settings.partition(":")[0]
         return module.removeprefix("experiments.") if module.startswith("experiments.") else ""
+
+    def training_runs(self, params: dict, store: Path) -> list[TrainingRun]:
+        """The runs this notebook trains with validated ``params``, in ``store``."""
+        if not self.runs:
+            return []
+        from thesis_lib.workbook.budgets import preset
+
+        module, _, name = self.runs.partition(":")
+        declare = getattr(importlib.import_module(f"thesis_lib.{module}"), name)
+        settings = preset(self.id, params["budget"])
+        seeds = params["seeds"] if params.get("seeds") is not None else range(settings.seeds)
+        return declare(params, settings, list(seeds), Path(store))
 
     def validate(self, values: dict) -> dict:
         """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`)
@@ -172,6 +191,7 @@ REGISTRY = Registry((
         "SAC with the simple reward: world-frame against robot-frame observations", "§2.5.1",
         data=(_THESIS + "prose_sac_rewards.csv",),
         settings="experiments.ch2_sac_frames:SETTINGS",
+        runs="experiments.ch2_sac_frames:training_runs",
     ),
     Artefact(
         "sec_2_6", "ch2_sec_2_6_timestep_window.ipynb",
@@ -189,18 +209,21 @@ REGISTRY = Registry((
         "Dueling DQN trunk 128-128 vs 512-128: final reward and time per episode", "§5.3",
         data=(_THESIS + "prose_world_model_rewards.csv",),
         settings="experiments.ch5_world_model_agents:SETTINGS",
+        runs="experiments.ch5_world_model_agents:trunk_runs",
     ),
     Artefact(
         "fig_5_5", "ch5_fig_5_5_training_curves.ipynb",
         "Training curves of the five chapter-5 agents (Dueling DQN and world-model inputs)",
         "§5.3.1", data=(_THESIS + "prose_world_model_rewards.csv",),
         settings="experiments.ch5_world_model_agents:SETTINGS",
+        runs="experiments.ch5_world_model_agents:agents_runs",
     ),
     Artefact(
         "figs_5_6_5_7", "ch5_figs_5_6_5_7_test_metrics.ipynb",
         "The nine test metrics of the agents and the scripted robots, and a Pareto check",
         "§5.3.2",
         settings="experiments.ch5_world_model_agents:SETTINGS",
+        runs="experiments.ch5_world_model_agents:agents_runs",
     ),
     Artefact(
         "table_6_1", "ch6_table_6_1_parameters.ipynb",
@@ -301,6 +324,7 @@ REGISTRY = Registry((
         "(LunarLander)", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv",),
         settings="experiments.ch7_window_study:SETTINGS",
+        runs="experiments.ch7_window_study:training_runs",
     ),
     Artefact(
         "figs_7_7_7_8", "ch7_figs_7_7_7_8_adaptive_horizon.ipynb",
@@ -308,6 +332,7 @@ REGISTRY = Registry((
         "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv", _THESIS + "prose_headline_claims.csv"),
         settings="experiments.ch7_adaptive_horizon:SETTINGS",
+        runs="experiments.ch7_adaptive_horizon:training_runs",
     ),
     Artefact(
         "tables_7_3_7_4", "ch7_tables_7_3_7_4_lunarlander.ipynb",
@@ -317,6 +342,7 @@ REGISTRY = Registry((
               _THESIS + "prose_headline_claims.csv"),
         params=(_CH7_MODELS,),
         settings="experiments.ch7_comparison:LUNARLANDER",
+        runs="experiments.ch7_comparison:lunarlander_runs",
     ),
     Artefact(
         "tables_7_5_7_6", "ch7_tables_7_5_7_6_litesocnavgym.ipynb",
@@ -326,6 +352,7 @@ REGISTRY = Registry((
               _THESIS + "prose_headline_claims.csv"),
         params=(_CH7_MODELS,),
         settings="experiments.ch7_comparison:LITESOCNAVGYM",
+        runs="experiments.ch7_comparison:litesocnav_runs",
     ),
     Artefact(
         "sec_7_3_4", "ch7_sec_7_3_4_dreamer_cglstm.ipynb",
@@ -333,6 +360,7 @@ REGISTRY = Registry((
         "open-loop imagination error, test return", "§7.3.4",
         data=(_THESIS + "prose_headline_claims.csv",),
         settings="experiments.ch7_dreamer_cell:SETTINGS",
+        runs="experiments.ch7_dreamer_cell:training_runs",
     ),
     Artefact(
         "table_7_1", "ch7_table_7_1_entropy_horizon.ipynb",
