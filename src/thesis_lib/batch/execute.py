@@ -27,8 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch.tasks import Task
+from thesis_lib.cache import TRAINED_ONLY_ENV
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import CHECKPOINT_DIR_ENV, OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
+from thesis_lib.training_runs import STORE
 from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
@@ -46,6 +48,17 @@ def terminate_children(sig: int = signal.SIGTERM) -> None:
                 proc.send_signal(sig)
 
 
+def register_child(proc: subprocess.Popen) -> None:
+    """Count ``proc`` among the children :func:`terminate_children` stops."""
+    with _children_lock:
+        _children.add(proc)
+
+
+def unregister_child(proc: subprocess.Popen) -> None:
+    with _children_lock:
+        _children.discard(proc)
+
+
 def _swap_in(stage: Path, final: Path) -> None:
     """Replace ``final`` by ``stage``: two renames, never a partly written folder."""
     if final.exists():
@@ -59,8 +72,10 @@ def _swap_in(stage: Path, final: Path) -> None:
 
 def _child_env(task: Task, stage: Path) -> dict[str, str]:
     threads = str(task.torch_threads)
+    checkpoints = task.budget_dir / ".checkpoints"
+    # the training stage has trained every declared run: a notebook only loads from the store
     return {**os.environ, OUTPUT_DIR_ENV: str(stage), TORCH_THREADS_ENV: threads,
-            CHECKPOINT_DIR_ENV: str(task.budget_dir / ".checkpoints"),
+            CHECKPOINT_DIR_ENV: str(checkpoints), TRAINED_ONLY_ENV: str(checkpoints / STORE),
             BATCH_ENV: "1", "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads,
             "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
 
@@ -80,13 +95,11 @@ def execute(task: Task) -> dict[str, Any]:
                                  str(stage / "task.json")], cwd=REPO_ROOT,
                                 env=_child_env(task, stage), stdout=log, stderr=log,
                                 stdin=subprocess.DEVNULL)
-        with _children_lock:
-            _children.add(proc)
+        register_child(proc)
         try:
             rc = proc.wait()
         finally:
-            with _children_lock:
-                _children.discard(proc)
+            unregister_child(proc)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = stage / RESULT

@@ -2,7 +2,9 @@
 
 Each record holds the parameters, budget, seeds, git commit and dirty flag, package
 versions, device, start/end time, duration, status, cache key and, for failures, the
-cell and error. The runner is its only writer and rewrites it atomically after every
+cell and error; and, under ``training``, one record per training run the runner trained
+(its worker and host, seconds, the step a resumed run started from, the error of a failed
+one). The runner is its only writer and rewrites it atomically after every
 finished notebook, so a killed batch leaves a manifest that is true of what completed.
 """
 
@@ -39,12 +41,16 @@ class Manifest:
     def __init__(self, budget_dir: Path):
         self.path = Path(budget_dir) / MANIFEST
         self.runs: dict[str, dict[str, Any]] = {}
+        #: The training stage's record of each training run it trained, by run name.
+        self.training: dict[str, dict[str, Any]] = {}
         if self.path.exists():
             try:
-                runs = json.loads(self.path.read_text()).get("runs")
+                data = json.loads(self.path.read_text())
+                runs = data.get("runs")
                 if not isinstance(runs, dict):
                     raise ValueError("no 'runs' mapping")
                 self.runs = runs
+                self.training = data.get("training") or {}
             except (ValueError, AttributeError) as e:  # edited by hand or another tool
                 kept = self.path.with_suffix(".json.unreadable")
                 os.replace(self.path, kept)
@@ -63,5 +69,9 @@ class Manifest:
         self.runs[rec["artefact"]] = rec
         self.save()
 
+    def record_training(self, rec: dict[str, Any]) -> None:
+        self.training[rec["run"]] = rec
+        self.save()
+
     def save(self) -> None:
-        write_json(self.path, {"runs": self.runs})
+        write_json(self.path, {"runs": self.runs, "training": self.training})

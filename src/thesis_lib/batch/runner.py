@@ -1,8 +1,17 @@
-"""Plan, skip what is cached, execute the rest in parallel, record and report.
+"""Plan, skip what is cached, train the declared runs, execute the notebooks, record, report.
 
-All parameters of all selected notebooks are validated before the first notebook starts;
-one bad value stops the batch with exit code 2 and touches nothing. A failing notebook
-does not stop the others: the batch ends with a summary and exit code 1.
+All parameters of all selected notebooks are validated before anything starts; one bad
+value stops the batch with exit code 2 and touches nothing. Then two stages:
+
+1. *training*: every training run the notebooks to execute declare
+   (:mod:`thesis_lib.training_runs`), once each, unless finished, as independent tasks over
+   the local cores (``--jobs``) or a Dask cluster (``--scheduler``); a bar per run and a
+   heartbeat line show how far they are;
+2. *notebooks*: the notebooks, which load the trained runs. A notebook whose run failed is
+   failed with that run named, without executing; the others run.
+
+A failing run or notebook does not stop the others: the batch ends with a summary and exit
+code 1.
 """
 
 from __future__ import annotations
@@ -21,11 +30,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.batch import report
+from thesis_lib.batch import report, training
 from thesis_lib.batch.execute import STAGING, execute, terminate_children
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
+from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.cache import library_hash
+from thesis_lib.training_runs import STORE, TrainingRun, unique
 from thesis_lib.workbook.params import ParameterError
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
@@ -36,6 +47,18 @@ class Plan:
     out_root: Path
     tasks: list[Task] = field(default_factory=list)
     cached: list[Task] = field(default_factory=list)
+    #: Each artefact's declared training runs, and the device its notebook asks for.
+    runs: dict[str, list[TrainingRun]] = field(default_factory=dict)
+    devices: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def store(self) -> Path:
+        return self.out_root / self.budget / ".checkpoints" / STORE
+
+    def needed_runs(self, tasks: list[Task] | None = None) -> list[TrainingRun]:
+        """The runs ``tasks`` (default: those to execute) declare, each once."""
+        tasks = self.tasks if tasks is None else tasks
+        return unique(r for t in tasks for r in self.runs.get(t.artefact, []))
 
 
 def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
@@ -82,6 +105,11 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
             problems.append(str(e))
             continue
         p.tasks.append(make_task(a, params, p.out_root, lib))
+        try:
+            p.runs[a.id] = a.training_runs(params, p.store)
+        except (ValueError, TypeError) as e:
+            problems.append(f"{a.id}: its training runs cannot be declared: {e}")
+        p.devices[a.id] = params["device"]
     if problems:
         raise ParameterError("nothing was run:\n" + "\n".join(problems))
     manifest = Manifest(p.out_root / budget)
@@ -107,7 +135,8 @@ def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
         pool.shutdown(wait=True)
 
 
-def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
+def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
+          keys: list[str] | None = None) -> Iterator[dict[str, Any]]:
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
 
@@ -116,11 +145,24 @@ def _dask(tasks: list[Task], scheduler: str) -> Iterator[dict[str, Any]]:
     except (OSError, TimeoutError) as e:
         raise RuntimeError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Is "
                            "`dask scheduler` running there, and the port open?") from None
+    keys = keys or [f"nb-{t.artefact}-{t.cache_key}" for t in tasks]
     with client:
-        futures = client.map(execute, tasks, pure=False, key=[f"nb-{t.artefact}-{t.cache_key}"
-                                                              for t in tasks])
+        futures = client.map(fn, tasks, pure=False, key=keys)
         for f in dask_completed(futures):
             yield f.result()
+
+
+def _local_runs(tasks: list[training.RunTask], jobs: int) -> Iterator[dict[str, Any]]:
+    pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="train")
+    futures = [pool.submit(training.train, t) for t in tasks]
+    try:
+        for f in futures_completed(futures):
+            yield f.result()
+    finally:
+        for f in futures:
+            f.cancel()
+        terminate_children()
+        pool.shutdown(wait=True)
 
 
 def _status_line(status: str, artefact: str, seconds: float | str) -> str:
@@ -158,15 +200,66 @@ def _exclusive(budget_dir: Path):
 
 
 def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
-                 registry: Registry = REGISTRY, quiet: bool = False) -> dict[str, str]:
+                 registry: Registry = REGISTRY, quiet: bool = False,
+                 heartbeat_s: float = HEARTBEAT_S) -> dict[str, str]:
     """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes."""
     budget_dir = p.out_root / p.budget
     with _exclusive(budget_dir):
-        return _execute_locked(p, budget_dir, jobs, scheduler, registry, quiet)
+        return _execute_locked(p, budget_dir, jobs, scheduler, registry, quiet, heartbeat_s)
+
+
+def _train_stage(p: Plan, manifest: Manifest, jobs: int, scheduler: str | None, quiet: bool,
+                 heartbeat_s: float, out: Any) -> dict[Path, dict[str, Any]]:
+    """Train every unfinished run the plan's notebooks need; their records, by checkpoint."""
+    from tqdm import tqdm
+
+    owner = {r.checkpoint: t.artefact for t in p.tasks for r in p.runs.get(t.artefact, [])}
+    todo = [r for r in p.needed_runs() if r.status().state != "done"]
+    if not todo:
+        return {}
+    for r in todo:  # a stale file would show an old count
+        r.progress_file.unlink(missing_ok=True)
+    tasks = [training.RunTask(r, p.devices.get(owner[r.checkpoint], "auto")) for r in todo]
+    by_name = {r.name: r for r in todo}
+    records: dict[Path, dict[str, Any]] = {}
+    tqdm.write(f"training {len(todo)} run(s) ({p.budget}) on "
+               f"{scheduler or f'{jobs} local process(es)'}", file=out)
+    with Watch("training", len(todo), out, quiet=quiet, heartbeat_s=heartbeat_s,
+               write=lambda line: tqdm.write(line, file=out)) as watch:
+        for r in todo:
+            watch.begin(r.name, r)
+        keys = [f"run-{r.checkpoint.stem}" for r in todo]
+        results = (_dask(tasks, scheduler, training.train, keys) if scheduler
+                   else _local_runs(tasks, jobs))
+        for rec in results:
+            run = by_name[rec["run"]]
+            records[run.checkpoint] = rec
+            manifest.record_training(rec)
+            watch.end(run.name, rec["status"] == "ok")
+            mark = "trained" if rec["status"] == "ok" else "FAILED "
+            resumed = f", resumed at step {rec['resumed_at']:,}" if rec.get("resumed_at") else ""
+            tqdm.write(f"  {mark} {run.name:<44} {rec['seconds']:>8} s  on {rec['worker']}"
+                       f"{resumed}", file=out)
+    return records
+
+
+def _blocked(task: Task, failed: list[dict[str, Any]]) -> dict[str, Any]:
+    """The record of a notebook not executed because training runs it needs failed."""
+    first = failed[0]
+    err = first.get("error") or {}
+    now = time.time()
+    return {"artefact": task.artefact, "cache_key": task.cache_key, "params": task.params,
+            "budget": task.budget, "status": "failed", "started": now, "ended": now,
+            "seconds": 0.0, "error": {
+                "cell": None, "ename": "TrainingRunFailed",
+                "evalue": f"training run {first['run']} failed ({err.get('ename')}: "
+                          f"{err.get('evalue')}); log: {first.get('log')}"
+                          + (f"; and {len(failed) - 1} more run(s)" if len(failed) > 1 else ""),
+                "runs": [f["run"] for f in failed]}}
 
 
 def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
-                    registry: Registry, quiet: bool) -> dict[str, str]:
+                    registry: Registry, quiet: bool, heartbeat_s: float) -> dict[str, str]:
     from tqdm import tqdm
 
     # Leftovers of a killed batch: never results, always safe to drop.
@@ -180,18 +273,36 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
                    file=out)
     if p.tasks:
         jobs = jobs or os.cpu_count() or 1
+        trained = _train_stage(p, manifest, jobs, scheduler, quiet, heartbeat_s, out)
+        runnable = []
+        for t in p.tasks:
+            failed = [rec for r in p.runs.get(t.artefact, [])
+                      if (rec := trained.get(r.checkpoint)) and rec["status"] != "ok"]
+            if failed:
+                rec = {**_blocked(t, failed), **git, "executor": scheduler or f"local x{jobs}"}
+                manifest.record(rec)
+                statuses[t.artefact] = "failed"
+                tqdm.write(_status_line("failed", t.artefact, 0.0) + f"  (training run "
+                           f"{failed[0]['run']} failed)", file=out)
+            else:
+                runnable.append(t)
         readers = {a.id for a in registry if a.reads_results}
-        waves = [[t for t in p.tasks if t.artefact not in readers],  # the results first,
-                 [t for t in p.tasks if t.artefact in readers]]  # then what reads them
+        waves = [[t for t in runnable if t.artefact not in readers],  # the results first,
+                 [t for t in runnable if t.artefact in readers]]  # then what reads them
         runs = (rec for wave in waves if wave
                 for rec in (_dask(wave, scheduler) if scheduler else _local(wave, jobs)))
-        with tqdm(total=len(p.tasks), desc=f"notebooks ({p.budget})", unit="nb", file=out,
-                  disable=quiet, dynamic_ncols=True) as bar:
+        with (tqdm(total=len(runnable), desc=f"notebooks ({p.budget})", unit="nb", file=out,
+                   disable=quiet, dynamic_ncols=True) as bar,
+              Watch("notebooks", len(runnable), out, quiet=True, heartbeat_s=heartbeat_s,
+                    write=lambda line: tqdm.write(line, file=out)) as watch):
+            for t in runnable:
+                watch.begin(t.artefact)
             for rec in runs:
                 rec.update(git)
                 rec["executor"] = scheduler or f"local x{jobs}"
                 manifest.record(rec)
                 statuses[rec["artefact"]] = rec["status"]
+                watch.end(rec["artefact"], rec["status"] == "ok")
                 tqdm.write(_status_line(rec["status"], rec["artefact"], rec["seconds"]),
                            file=out)
                 bar.update()
@@ -233,10 +344,12 @@ def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) 
     scheduler = kwargs.pop("scheduler", None)
     quiet = kwargs.pop("quiet", False)
     registry = kwargs.pop("registry", REGISTRY)
+    heartbeat_s = kwargs.pop("heartbeat_s", HEARTBEAT_S)
     t0 = time.time()
     p = plan(budget, Path(out_root), registry=registry, **kwargs)
     if not p.tasks and not p.cached:
         print(f"no registered notebook supports the {budget!r} budget", file=sys.stderr)
-    statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet, registry=registry)
+    statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet, registry=registry,
+                            heartbeat_s=heartbeat_s)
     print(f"{len(statuses)} notebooks in {time.time() - t0:.1f} s", file=sys.stderr)
     return 1 if "failed" in statuses.values() else 0
