@@ -7,6 +7,7 @@ Examples::
     python -m thesis_lib.run --only table_7_1 fig_3_2 --force
     python -m thesis_lib.run --only fig_3_2 -p learning_rates=[0.1,0.5]
     python -m thesis_lib.run --scheduler tcp://10.0.0.5:8786   # a Dask cluster
+    python -m thesis_lib.run --plan --budget full       # the training runs and CPU-hours left
     python -m thesis_lib.run --list
     python -m thesis_lib.run --describe table_6_8 --budget full   # parameters and settings
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
+from pathlib import Path
 
 import yaml
 
@@ -62,6 +64,11 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--force", action="store_true", help="rerun even when cached")
     ap.add_argument("--out", default=str(FIGURES_DIR), help="output root (default: figures/)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--plan", action="store_true",
+                    help="print the training runs the batch would train, which are done, and "
+                         "the CPU-hours left; train nothing")
+    ap.add_argument("--heartbeat", type=float, default=60.0, metavar="SECONDS",
+                    help="seconds between heartbeat lines while training (default: 60)")
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
     ap.add_argument("--markdown", action="store_true",
                     help="with --list: the Markdown table the README shows")
@@ -94,6 +101,18 @@ def describe(artefact_id: str, budget: str) -> str:
     return "\n".join(lines)
 
 
+def _print_plan(p, jobs: int) -> int:
+    """``--plan``: every declared run of the selected notebooks and the CPU-hours left."""
+    import os
+
+    from thesis_lib.batch.estimate import estimate
+
+    est = estimate(p.runs, p.budget)
+    print(f"budget {p.budget}: {len(p.tasks)} notebook(s); store {p.store}")
+    print("\n".join(est.lines(jobs or os.cpu_count() or 1)))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.list and args.markdown:
@@ -115,13 +134,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs < 0:
         print("error: --jobs must be 0 (= number of cores) or positive", file=sys.stderr)
         return 2
-    from thesis_lib.batch.runner import run
+    from thesis_lib.batch.runner import plan, run
 
     only = [i for item in (args.only or []) for i in item.replace(",", " ").split()]
     try:
+        if args.plan:
+            return _print_plan(plan(args.budget, Path(args.out), only=only or None,
+                                    seeds=args.seeds, device=args.device,
+                                    extra=dict(args.param), force=True), args.jobs)
         return run(args.budget, args.out, only=only or None, seeds=args.seeds,
                    device=args.device, extra=dict(args.param), force=args.force,
-                   jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet)
+                   jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
+                   heartbeat_s=args.heartbeat)
     except (ParameterError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,103 @@
+"""What a batch will cost before it starts: ``python -m thesis_lib.run --plan``.
+
+Every training run the selected notebooks declare, whether it is done, partly done (the
+steps of its latest part) or still to train, and the CPU-hours left, from measured steps
+per second: first the rate of the same *family* (model, environment, sizes) among the runs
+this store has finished, else the rate ``benchmarks/steps_per_second.py`` measured on a
+reference machine (``data/measured/steps_per_second.csv``). A run trains on one core, so
+its hours are CPU-hours; a run with neither rate is counted apart, never guessed.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from thesis_lib.paths import DATA_DIR
+from thesis_lib.training_runs import TrainingRun, unique
+
+#: Steps per second measured per budget and family by ``benchmarks/steps_per_second.py``.
+RATES_FILE = DATA_DIR / "measured" / "steps_per_second.csv"
+RATE_COLUMNS = ("budget", "family", "steps_per_second", "machine", "measured")
+
+
+def reference_rates(budget: str, path: Path = RATES_FILE) -> dict[str, float]:
+    """The reference machine's steps per second at ``budget``, by family."""
+    if not Path(path).exists():
+        return {}
+    table = pd.read_csv(path)
+    rows = table[table["budget"] == budget]
+    return {str(f): float(r) for f, r in zip(rows["family"], rows["steps_per_second"],
+                                              strict=True) if r > 0}
+
+
+def store_rates(runs: list[TrainingRun]) -> dict[str, float]:
+    """Steps per second of the finished ``runs`` (the steps trained since any resume, over
+    the recorded training seconds), the median per family."""
+    seen: dict[str, list[float]] = {}
+    for r in runs:
+        st = r.status()
+        secs = st.meta.get("train_seconds")
+        if st.state == "done" and secs:
+            trained = r.steps - int(st.meta.get("resumed_at") or 0)
+            if trained > 0:
+                seen.setdefault(r.family, []).append(trained / float(secs))
+    return {f: statistics.median(v) for f, v in seen.items()}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    table: pd.DataFrame  # one row per run
+    cpu_hours_left: float
+    unknown: int  # runs left without a measured rate
+
+    def lines(self, cores: int) -> list[str]:
+        t = self.table
+        out = [f"{'run':<48} {'notebooks':<28} {'state':<16} {'steps':>10} "
+               f"{'steps/s':>8} {'rate from':<10} {'CPU-h left':>10}"]
+        for _, r in t.iterrows():
+            state = r.state if r.state != "partial" else f"partial {r.done_steps:,}"
+            rate = f"{r.rate:,.0f}" if r.rate == r.rate else "?"
+            hours = f"{r.hours_left:.2f}" if r.hours_left == r.hours_left else "?"
+            out.append(f"{r.run:<48} {r.notebooks:<28} {state:<16} {r.steps:>10,} "
+                       f"{rate:>8} {r.rate_source:<10} {hours:>10}")
+        done = int((t["state"] == "done").sum())
+        longest = t["hours_left"].max() if len(t) else 0.0
+        longest = 0.0 if longest != longest else longest
+        wall = max(self.cpu_hours_left / cores, longest)
+        out.append(f"{len(t)} runs, {done} done; about {self.cpu_hours_left:,.1f} CPU-hours "
+                   f"left" + (f" plus {self.unknown} run(s) without a measured rate"
+                              if self.unknown else "")
+                   + f"; on {cores} core(s) at least {wall:,.1f} h of wall time (the longest "
+                     f"run alone: {longest:,.1f} h)")
+        return out
+
+
+def estimate(runs_by_artefact: Mapping[str, list[TrainingRun]], budget: str,
+             rates_file: Path = RATES_FILE) -> Estimate:
+    """The runs of ``runs_by_artefact`` (each once), where each stands, and the hours left."""
+    runs = unique(r for rs in runs_by_artefact.values() for r in rs)
+    users: dict[Path, list[str]] = {}
+    for artefact, rs in runs_by_artefact.items():
+        for r in rs:
+            users.setdefault(Path(r.checkpoint).resolve(), []).append(artefact)
+    local, reference = store_rates(runs), reference_rates(budget, rates_file)
+    rows = []
+    for r in runs:
+        st = r.status()
+        rate, source = (local[r.family], "this store") if r.family in local else (
+            (reference[r.family], "reference") if r.family in reference else (float("nan"), "-"))
+        left = 0 if st.state == "done" else r.steps - st.steps
+        rows.append({"run": r.name, "notebooks": ",".join(users[Path(r.checkpoint).resolve()]),
+                     "family": r.family, "state": st.state, "steps": r.steps,
+                     "done_steps": st.steps, "rate": rate, "rate_source": source,
+                     "hours_left": left / rate / 3600 if left else 0.0})
+    table = pd.DataFrame(rows, columns=["run", "notebooks", "family", "state", "steps",
+                                        "done_steps", "rate", "rate_source", "hours_left"])
+    todo = table["state"] != "done"
+    unknown = int((todo & table["rate"].isna()).sum())
+    return Estimate(table, float(table["hours_left"].sum(skipna=True)), unknown)
