@@ -7,14 +7,12 @@ import pandas as pd
 import pytest
 import torch
 
+from thesis_lib.agents import sb3_runs
 from thesis_lib.envs.socnav import SOCNAV_V1
 from thesis_lib.envs.socnav.metrics import NINE_METRICS, dominated_by
 from thesis_lib.experiments import ch5_world_model_agents as W
 from thesis_lib.world_models import VAE, LSTMWorldModel
 from thesis_lib.world_models.latent import WorldModel
-
-PRESET = {"agent": {"steps": 120, "learning_starts": 32, "train_freq": 4}}
-
 
 def test_hyperparameters_follow_the_author_per_model():
     base = W.hyperparameters("vanilla")
@@ -26,31 +24,39 @@ def test_hyperparameters_follow_the_author_per_model():
     assert W.hyperparameters("maspm", use_author_overrides=False)["gamma"] == 0.99
 
 
-def test_agents_are_cached_by_input_trunk_seed_and_world_model(tmp_path, monkeypatch):
+def test_agents_are_declared_per_input_trunk_and_seed_and_keyed_by_the_world_model(
+        tmp_path, monkeypatch):
+    preset = {"agent": W.AgentTraining(steps=120, learning_starts=32, train_freq=4),
+              "world_model": W.SETTINGS["smoke"].world_model}
+    runs = [W.declare(b, s, preset, tmp_path, arch) for b in ("vanilla", "maspm")
+            for s in (0, 1) for arch in ((512, 128), (128, 128))]
+    assert len({r.checkpoint for r in runs}) == 8 and len({r.name for r in runs}) == 8
+    assert all(r.checkpoint.parent == tmp_path and r.steps == 120 for r in runs)
+    assert W.declare("vanilla", 0, preset, tmp_path).kwargs["world_model_settings"] is None
+    assert W.declare("maspm", 0, preset, tmp_path).checkpoint == runs[4].checkpoint  # stable
+
     torch.manual_seed(0)
     wm = WorldModel(VAE(SOCNAV_V1.obs_size).eval(), LSTMWorldModel(16).eval())
     wm.lstm_run = type("Run", (), {"key": "abc"})()
-    paths = {W.checkpoint(b, wm, s, tmp_path, arch) for b in ("vanilla", "maspm")
-             for s in (0, 1) for arch in ((512, 128), (128, 128))}
-    assert len(paths) == 8
-    assert "wmabc" in W.checkpoint("maspm", wm, 0, tmp_path).name
-    assert "wmnone" in W.checkpoint("vanilla", wm, 0, tmp_path).name  # needs no model
-
-    model = W.train_agent("maspm", wm, PRESET, 0, tmp_path)
-    assert model.num_timesteps >= 120 and W.training_seconds("maspm", wm, 0, tmp_path) > 0
-    curve = W.training_curve("maspm", wm, 0, tmp_path)
+    ckpt = runs[4].checkpoint
+    model = W.train_agent("maspm", wm, preset, 0, ckpt)
+    assert model.num_timesteps >= 120 and sb3_runs.training_seconds(ckpt) > 0
+    curve = sb3_runs.training_curve(ckpt)
     assert list(curve.columns) == ["step", "return", "length", "outcome"]
 
     def no_training(*args, **kwargs):
         raise AssertionError("a trained agent must be loaded, not retrained")
 
     monkeypatch.setattr("stable_baselines3.dqn.dqn.DQN.learn", no_training)
-    again = W.train_agent("maspm", wm, PRESET, 0, tmp_path)
+    again = W.train_agent("maspm", wm, preset, 0, ckpt)
     obs = torch.zeros(1, 80)
     with torch.no_grad():
         assert torch.equal(model.q_net(obs), again.q_net(obs))
+    wm.lstm_run.key = "retrained"  # another world model: the agent's key changes
+    with pytest.raises(AssertionError, match="must be loaded"):
+        W.train_agent("maspm", wm, preset, 0, ckpt)
     with pytest.raises(ValueError, match="unknown agent input"):
-        W.train_agent("dreamer", wm, PRESET, 0, tmp_path)
+        W.declare("dreamer", 0, preset, tmp_path)
 
 
 def test_evaluation_tables_have_the_nine_metrics_per_episode():

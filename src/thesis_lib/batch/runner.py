@@ -22,6 +22,7 @@ import os
 import shutil
 import signal
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -136,7 +137,7 @@ def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
 
 
 def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
-          keys: list[str] | None = None) -> Iterator[dict[str, Any]]:
+          keys: list[str] | None = None, on_error: Any = None) -> Iterator[dict[str, Any]]:
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
 
@@ -148,8 +149,14 @@ def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
     keys = keys or [f"nb-{t.artefact}-{t.cache_key}" for t in tasks]
     with client:
         futures = client.map(fn, tasks, pure=False, key=keys)
+        task_of = dict(zip(keys, tasks, strict=True))
         for f in dask_completed(futures):
-            yield f.result()
+            try:
+                yield f.result()
+            except Exception as e:  # the task never ran: lost, or not importable there
+                if on_error is None:
+                    raise
+                yield on_error(task_of[f.key], e)
 
 
 def _local_runs(tasks: list[training.RunTask], jobs: int) -> Iterator[dict[str, Any]]:
@@ -192,11 +199,13 @@ def _exclusive(budget_dir: Path):
             terminate_children()
             raise SystemExit(128 + signum)
 
-        previous = signal.signal(signal.SIGTERM, on_term)
+        main = threading.current_thread() is threading.main_thread()  # signals: main only
+        previous = signal.signal(signal.SIGTERM, on_term) if main else None
         try:
             yield
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            if main:
+                signal.signal(signal.SIGTERM, previous)
 
 
 def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
@@ -229,7 +238,7 @@ def _train_stage(p: Plan, manifest: Manifest, jobs: int, scheduler: str | None, 
         for r in todo:
             watch.begin(r.name, r)
         keys = [f"run-{r.checkpoint.stem}" for r in todo]
-        results = (_dask(tasks, scheduler, training.train, keys) if scheduler
+        results = (_dask(tasks, scheduler, training.train, keys, training.lost) if scheduler
                    else _local_runs(tasks, jobs))
         for rec in results:
             run = by_name[rec["run"]]

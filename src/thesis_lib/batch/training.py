@@ -83,6 +83,7 @@ def train(task: RunTask) -> dict[str, Any]:
     record: dict[str, Any] = {"run": run.name, "checkpoint": run.checkpoint.name,
                               "steps": run.steps, "family": run.family,
                               "worker": worker_name(), "host": socket.gethostname(),
+                              "worker_pid": os.getpid(),
                               "started": time.time(), "status": "failed", "error": None}
     with open(task.path(LOG), "w") as log:
         proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.training",
@@ -110,6 +111,16 @@ def train(task: RunTask) -> dict[str, Any]:
     task.path(TASK).unlink(missing_ok=True)
     result.unlink(missing_ok=True)
     return record
+
+
+def lost(task: RunTask, error: BaseException) -> dict[str, Any]:
+    """The record of a run whose task never came back from the cluster (the scheduler gave
+    up on it, or a worker could not unpickle it)."""
+    now = time.time()
+    return {"run": task.name, "checkpoint": task.run.checkpoint.name, "steps": task.run.steps,
+            "family": task.run.family, "worker": None, "status": "failed", "started": now,
+            "ended": now, "seconds": 0.0, "resumed_at": None,
+            "error": {"ename": type(error).__name__, "evalue": str(error)}}
 
 
 def _main(task_file: str) -> int:

@@ -56,11 +56,8 @@ class Artefact:
         """The runs this notebook trains with validated ``params``, in ``store``."""
         if not self.runs:
             return []
-        from thesis_lib.workbook.budgets import preset
-
-        module, _, name = self.runs.partition(":")
-        declare = getattr(importlib.import_module(f"thesis_lib.{module}"), name)
-        settings = preset(self.id, params["budget"])
+        declare = _resolve(self.runs)
+        settings = _resolve(self.settings)[params["budget"]]
         seeds = params["seeds"] if params.get("seeds") is not None else range(settings.seeds)
         return declare(params, settings, list(seeds), Path(store))
 
@@ -84,6 +81,18 @@ class Artefact:
                 "(or `make data`)."
             )
         return out
+
+
+def _resolve(where: str):
+    """``module:NAME`` under ``thesis_lib`` (or, for tests, any importable module)."""
+    module, _, name = where.partition(":")
+    try:
+        found = importlib.import_module(f"thesis_lib.{module}")
+    except ModuleNotFoundError as e:
+        if not f"thesis_lib.{module}".startswith(e.name or "\0"):
+            raise  # the module exists, but something it imports does not
+        found = importlib.import_module(module)
+    return getattr(found, name)
 
 
 def dataset_ready(name: str) -> bool:
