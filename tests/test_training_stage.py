@@ -13,10 +13,10 @@ import threading
 import time
 from pathlib import Path
 
+import fake_training
 import nbformat
 import pytest
 
-import fake_training
 from thesis_lib import progress
 from thesis_lib.batch import runner
 from thesis_lib.workbook.params import Param

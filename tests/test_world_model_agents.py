@@ -14,6 +14,7 @@ from thesis_lib.experiments import ch5_world_model_agents as W
 from thesis_lib.world_models import VAE, LSTMWorldModel
 from thesis_lib.world_models.latent import WorldModel
 
+
 def test_hyperparameters_follow_the_author_per_model():
     base = W.hyperparameters("vanilla")
     assert base["gamma"] == 0.99 and base["policy_kwargs"]["net_arch"] == [512, 128]
