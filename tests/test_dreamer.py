@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 import torch.nn.functional as F
@@ -332,15 +334,33 @@ class KilledAt(gym.Wrapper):
         return super().step(action)
 
 
+def scalars(folder):
+    """TensorBoard scalars under ``folder``: tag -> [(step, value)], as TensorBoard reads
+    them (a resumed log's purged steps left out)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(folder)).Reload()
+    return {tag: [(e.step, e.value) for e in events.Scalars(tag)]
+            for tag in events.Tags()["scalars"]}
+
+
 def test_train_dreamer_loads_and_resumes(tmp_path, monkeypatch):
-    ckpt, config = tmp_path / "dreamer.pt", TINY.replace(learning_starts=140)
+    ckpt, config = tmp_path / "dreamer.pt", TINY.replace(learning_starts=100)
+    watched = tmp_path / "dreamer_progress.json"
+    monkeypatch.setenv("THESIS_PROGRESS_FILE", str(watched))
     with pytest.raises(KeyboardInterrupt):
-        train_dreamer(lambda: KilledAt(150), 200, 0, ckpt, "gru", config, save_every=100)
+        train_dreamer(lambda: KilledAt(150), 200, 0, ckpt, "gru", config, save_every=100,
+                      log_every=5)
     assert not ckpt.exists()
-    assert sorted(p.name for p in (tmp_path / "dreamer_parts").iterdir()) == [
-        "part_100_steps.pt", "part_replay_buffer_100_steps.npz"]
+    parts = tmp_path / "dreamer_parts"
+    assert sorted(p.name for p in parts.iterdir()) == [
+        "part_100_steps.pt", "part_monitor_100_steps.csv", "part_replay_buffer_100_steps.npz"]
+    at_part = (parts / "part_monitor_100_steps.csv").read_text()
+    assert (tmp_path / "dreamer.monitor.csv").read_text().startswith(at_part)
+    killed = scalars(tmp_path / "dreamer_tb")
+    assert max(s for s, _ in killed["train/wm_loss"]) > 100  # logged after the part
     agent = train_dreamer(lambda: gym.make("CartPole-v1"), 200, 0, ckpt, "gru", config,
-                          save_every=100)
+                          save_every=100, log_every=5)
     assert agent.num_timesteps == 200 and ckpt.exists()
     assert not (tmp_path / "dreamer_parts").exists()
     assert len(agent.replay) >= 200  # the buffer carried on from step 100
@@ -349,6 +369,19 @@ def test_train_dreamer_loads_and_resumes(tmp_path, monkeypatch):
     curve = training_curve(ckpt)
     assert list(curve.columns) == ["step", "return", "length", "outcome"]
     assert curve["step"].is_monotonic_increasing and curve["step"].max() <= 200
+    assert len(curve) >= 4 and (curve["outcome"] == "").all()  # CartPole names no outcome
+    monitor = (tmp_path / "dreamer.monitor.csv").read_text()
+    assert monitor.startswith(at_part) and len(monitor) > len(at_part)  # cut back, appended
+    rows = pd.read_csv(tmp_path / "dreamer.monitor.csv", skiprows=1, keep_default_na=False)
+    assert list(rows.columns) == ["r", "l", "t", "outcome"]
+    assert (rows["l"].cumsum() == curve["step"]).all()
+    logged = scalars(tmp_path / "dreamer_tb")  # one log, the killed run's tail purged
+    assert {"train/wm_loss", "train/actor_loss", "episode/return"} <= set(logged)
+    steps = [s for s, _ in logged["train/wm_loss"]]
+    assert steps == sorted(steps) and len(set(steps)) == len(steps) and max(steps) <= 200
+    assert [v for s, v in logged["episode/length"]] == list(rows["l"])
+    state = json.loads(watched.read_text())
+    assert state["steps"] == state["total"] == 200 and state["first"] == 100
 
     def no_training(*args, **kwargs):
         raise AssertionError("trained again instead of loading the checkpoint")

@@ -7,9 +7,13 @@
 A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.json`` (its key: the settings the model was trained with and
 the sources of this module and of the env's classes; any difference retrains from
-scratch), ``<name>_curve.csv`` (one row per training episode) and, while training,
-``<name>_parts/`` (the latest intermediate model and, for off-policy algorithms, its
-replay buffer). A run killed mid-way resumes from the latest part; it
+scratch), ``<name>.monitor.csv`` (SB3's Monitor CSV, one row per training episode with its
+``outcome``; :func:`training_curve` reads it), ``<name>_tb/`` (SB3's TensorBoard log,
+``<algo>_1``) and, while training, ``<name>_parts/`` (the latest intermediate model, for
+off-policy algorithms its replay buffer, and a copy of the Monitor CSV). While training,
+the step count goes to :class:`thesis_lib.progress.Progress` (the batch runner's progress
+file). A run killed mid-way resumes from the latest part: the Monitor CSV is cut back to
+the part's copy and appended to, the TensorBoard log carries on in the same folder; it
 reaches the same step count, but not bit for bit the same model as an uninterrupted run
 (the environment starts a new episode and the generators are reseeded from the seed and
 the step). On-policy algorithms count whole rollouts, so PPO may pass the total a little.
@@ -36,9 +40,21 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from thesis_lib.agents.dueling_dqn import DuelingDoubleDQN
+from thesis_lib.agents.training_logs import (
+    MONITOR,
+    TENSORBOARD,
+    ProgressCallback,
+    close_logger,
+    fresh_tensorboard,
+    keep_monitor,
+    monitor_part,
+    monitored,
+    read_monitor,
+    stop_monitor,
+)
 from thesis_lib.cache import CachedRun, class_modules
 from thesis_lib.envs.socnav.recorder import EpisodeRecorder
-from thesis_lib.outputs import atomic_write, write_text
+from thesis_lib.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
                                               "DDPG": DDPG, "DQN": DQN,
@@ -65,12 +81,13 @@ def describe_env(env: gym.Env) -> Any:
 
 
 class _LatestPart(BaseCallback):
-    """Every ``every`` steps the model (and replay buffer), written at the end of a rollout
-    so that the buffer holds every counted step; only the latest pair is kept."""
+    """Every ``every`` steps the model (and replay buffer) and a copy of the Monitor CSV,
+    written at the end of a rollout so that the buffer holds every counted step; only the
+    latest set is kept."""
 
-    def __init__(self, every: int, folder: Path):
+    def __init__(self, every: int, run: CachedRun):
         super().__init__()
-        self.every, self.folder, self.last = every, folder, 0
+        self.every, self.run, self.folder, self.last = every, run, run.parts, 0
 
     def _on_training_start(self) -> None:
         self.last = self.model.num_timesteps
@@ -83,8 +100,10 @@ class _LatestPart(BaseCallback):
         if steps - self.last < self.every:
             return
         self.last, tag = steps, f"{steps}_steps"
-        keep = (f"part_{tag}.zip", f"part_replay_buffer_{tag}.pkl")
+        keep = (f"part_{tag}.zip", f"part_replay_buffer_{tag}.pkl",
+                monitor_part(self.folder, steps).name)
         self.folder.mkdir(parents=True, exist_ok=True)
+        keep_monitor(self.run, self.folder / keep[2])
         atomic_write(self.folder / keep[0], self.model.save)
         if isinstance(self.model, OffPolicyAlgorithm):
             atomic_write(self.folder / keep[1], self.model.save_replay_buffer)
@@ -93,42 +112,15 @@ class _LatestPart(BaseCallback):
                 old.unlink()
 
 
-class _Curve(BaseCallback):
-    """Appends ``step,return,length,outcome`` to a CSV at every finished training episode."""
-
-    def __init__(self, path: Path):
-        super().__init__()
-        self.path = path
-
-    def _on_step(self) -> bool:
-        for info in self.locals["infos"]:
-            if "episode" in info:
-                ep = info["episode"]
-                with self.path.open("a") as f:
-                    f.write(f"{self.num_timesteps},{ep['r']},{ep['l']},"
-                            f"{info.get('outcome') or ''}\n")
-        return True
-
-
-def start_curve(run: CachedRun, resumed_at: int | None) -> None:
-    """The training curve ``<stem>_curve.csv`` of a run that starts now: empty, or cut back
-    to the part it resumes from (shared with :func:`thesis_lib.agents.dreamer.train_dreamer`)."""
-    curve = run.path("_curve.csv")
-    if resumed_at is None or not curve.exists():
-        write_text(curve, "step,return,length,outcome\n")
-        return
-    rows = pd.read_csv(curve, keep_default_na=False)
-    atomic_write(curve, lambda p: rows[rows["step"] <= resumed_at].to_csv(p, index=False))
-
-
 def _buffer(parts: Path, steps: int | str) -> Path:
     return parts / f"part_replay_buffer_{steps}_steps.pkl"
 
 
 def training_curve(checkpoint: Path) -> pd.DataFrame:
-    """The training episodes of ``checkpoint``'s run: step, return, length, outcome."""
-    path = Path(checkpoint).with_name(Path(checkpoint).stem + "_curve.csv")
-    return pd.read_csv(path, keep_default_na=False)
+    """The training episodes of ``checkpoint``'s run: step (the cumulative episode length),
+    return, length, outcome, read from its Monitor CSV ``<stem>.monitor.csv`` (see
+    :func:`thesis_lib.agents.training_logs.read_monitor`)."""
+    return read_monitor(Path(checkpoint).with_name(Path(checkpoint).stem + MONITOR))
 
 
 def training_seconds(checkpoint: Path) -> float:
@@ -166,32 +158,41 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         default=str))
     run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
     device = kwargs.pop("device", "auto")
+    kwargs.pop("tensorboard_log", None)  # always <stem>_tb
     with run.locked():
-        if run.finished(".zip"):
+        if run.finished(".zip", MONITOR):
             return cls.load(checkpoint, env=env, device=device)
-        run.begin(outputs=(".zip", "_curve.csv"))
+        run.begin(outputs=(".zip", MONITOR))
         parts = run.parts
         done = sorted(int(m[1]) for p in parts.glob("part_*_steps.zip")
-                      if (m := _PART.search(p.name))
+                      if (m := _PART.search(p.name)) and monitor_part(parts, m[1]).exists()
                       and (not off_policy or _buffer(parts, m[1]).exists()))
+        resumed_at = done[-1] if done else None
+        tensorboard = str(run.path(TENSORBOARD) if done else fresh_tensorboard(run))
+        env = monitored(env, run, monitor_part(parts, resumed_at) if done else None)
         if done:  # resume from the latest complete part (model and, off-policy, its buffer)
-            model = cls.load(parts / f"part_{done[-1]}_steps.zip", env=env, device=device)
-            model.set_random_seed(seed + done[-1])  # a resumed run is reproducible, not identical
+            model = cls.load(parts / f"part_{resumed_at}_steps.zip", env=env, device=device,
+                             tensorboard_log=tensorboard)
+            model.set_random_seed(seed + resumed_at)  # reproducible, not identical
             if off_policy:
-                model.load_replay_buffer(_buffer(parts, done[-1]))
+                model.load_replay_buffer(_buffer(parts, resumed_at))
         else:
             policy = kwargs.pop("policy")
-            model = cls(policy, env, seed=seed, device=device, **copy.deepcopy(kwargs))
-        start_curve(run, done[-1] if done else None)
+            model = cls(policy, env, seed=seed, device=device, tensorboard_log=tensorboard,
+                        **copy.deepcopy(kwargs))
         every = save_every or max(total_timesteps // 10, 1)
-        callbacks = [_LatestPart(every, parts), _Curve(run.path("_curve.csv"))]
+        callbacks = [_LatestPart(every, run), ProgressCallback(total_timesteps)]
         t0 = time.perf_counter()
-        model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
-                    reset_num_timesteps=not done, progress_bar=progress)
+        try:  # a resumed run continues the same TensorBoard log (<algo>_1)
+            model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
+                        reset_num_timesteps=not done, tb_log_name=algo, progress_bar=progress)
+        finally:
+            stop_monitor(env)
+            close_logger(model)
         seconds = time.perf_counter() - t0
         atomic_write(checkpoint, lambda p: model.save(p))
         run.finish(sb3=sb3.__version__, device=str(model.device), train_seconds=seconds,
-                   resumed_at=done[-1] if done else None)
+                   resumed_at=resumed_at)
     return model
 
 
