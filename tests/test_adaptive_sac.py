@@ -28,6 +28,10 @@ def test_tiny_run_records_horizons_and_reloads(tmp_path, monkeypatch):
     state = progress.read(watched)
     assert state["steps"] == state["total"] == 250
     assert list((tmp_path / "set_a_seed0_tb" / "SAC_1").glob("events.out.tfevents.*"))
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    logged = EventAccumulator(str(tmp_path / "set_a_seed0_tb" / "SAC_1")).Reload()
+    assert {"predictor/loss", "train/actor_loss"} <= set(logged.Tags()["scalars"])
     curve = training_curve(ckpt)  # the Monitor CSV: one row per episode, as the recorder's
     rows = pd.read_csv(tmp_path / "set_a_seed0.monitor.csv", skiprows=1, keep_default_na=False)
     assert list(rows.columns) == ["r", "l", "t", "outcome"] and len(rows) == len(curve)

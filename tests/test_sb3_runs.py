@@ -52,6 +52,10 @@ def test_trains_saves_then_loads(tmp_path, monkeypatch):
                                      "out_of_map", "timeout"}
     assert (curve["outcome"] != "").all()
     assert list((tmp_path / "sac_tb" / "SAC_1").glob("events.out.tfevents.*"))
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    logged = EventAccumulator(str(tmp_path / "sac_tb" / "SAC_1")).Reload()
+    assert "train/actor_loss" in logged.Tags()["scalars"]  # written at the end of learn too
     state = progress.read(watched)
     assert state["steps"] == state["total"] == 200 and state["first"] == 0
 

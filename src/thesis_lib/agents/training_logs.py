@@ -114,9 +114,11 @@ class ProgressCallback(BaseCallback):
 
 
 def close_logger(model: Any) -> None:
-    """Close an SB3 model's logger (flushes its TensorBoard events), if it has one yet."""
+    """Write what an SB3 model's logger recorded since its last dump (SB3 dumps every few
+    episodes, not at the end) and close it (flushing its TensorBoard events)."""
     try:
         logger = model.logger
     except AttributeError:  # learn never configured one
         return
+    logger.dump(model.num_timesteps)
     logger.close()
