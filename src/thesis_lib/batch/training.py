@@ -136,6 +136,9 @@ def _main(task_file: str) -> int:
     out: dict[str, Any] = {"status": "failed", "resumed_at": before.steps or None,
                            "state_before": before.state}
     try:
+        if device.startswith("cuda") and not torch.cuda.is_available():
+            raise RuntimeError(f"device={device!r} but torch sees no CUDA device on "
+                               f"{socket.gethostname()}; use --device cpu or auto")
         task.run.train(device=device)
     except Exception as e:
         out["error"] = {"ename": type(e).__name__, "evalue": str(e),
