@@ -67,6 +67,30 @@ def squashed_mc_entropy(model: SAC, obs: np.ndarray, n_samples: int = MC_SAMPLES
     return _out(-logp.view(n_samples, b).mean(dim=0), vectorized)
 
 
+@torch.no_grad()
+def act_with_entropy(model: SAC, obs: np.ndarray, deterministic: bool = True
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """``model.predict(obs, deterministic)[0]`` and :func:`actor_entropy` ``(model, obs)``
+    from one actor pass: the same numbers, bit for bit, at half the cost (each of the two
+    calls would convert the observation and run the actor on its own)."""
+    policy = model.policy
+    policy.set_training_mode(False)  # as predict does
+    obs_t, vectorized = policy.obs_to_tensor(obs)
+    if model.use_sde:
+        raise ValueError("entropy estimators do not support SAC with use_sde=True")
+    mean, log_std, kwargs = model.actor.get_action_dist_params(obs_t)
+    actions = model.actor.action_dist.actions_from_params(mean, log_std,
+                                                          deterministic=deterministic, **kwargs)
+    actions = actions.cpu().numpy().reshape((-1, *policy.action_space.shape))
+    if policy.squash_output:
+        actions = policy.unscale_action(actions)
+    else:
+        actions = np.clip(actions, policy.action_space.low, policy.action_space.high)
+    if not vectorized:
+        actions = actions.squeeze(axis=0)
+    return actions, _out((log_std + HALF_LOG_2PIE).sum(dim=-1), vectorized)
+
+
 EntropyEstimator = Callable[[SAC, np.ndarray], np.ndarray]
 ENTROPY_ESTIMATORS: dict[str, EntropyEstimator] = {
     "gaussian": actor_entropy,

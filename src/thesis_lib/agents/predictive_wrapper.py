@@ -50,7 +50,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from thesis_lib.agents.entropy import entropy_estimator
+from thesis_lib.agents.entropy import act_with_entropy, actor_entropy, entropy_estimator
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon
 from thesis_lib.agents.predictor import SequencePredictor
 
@@ -131,8 +131,12 @@ class PredictiveHorizonWrapper(gym.Wrapper):
         estimate = entropy_estimator(self.entropy_name)
 
         def policy_fn(obs: np.ndarray) -> tuple[np.ndarray, float]:
-            action, _ = model.predict(obs, deterministic=self.deterministic)
-            return np.asarray(action, dtype=np.float32), float(estimate(model, obs))
+            if estimate is actor_entropy:  # one actor pass for both (the same numbers)
+                action, entropy = act_with_entropy(model, obs, self.deterministic)
+            else:
+                action, _ = model.predict(obs, deterministic=self.deterministic)
+                entropy = estimate(model, obs)
+            return np.asarray(action, dtype=np.float32), float(entropy)
 
         self.policy_fn = policy_fn
         return self

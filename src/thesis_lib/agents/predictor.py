@@ -26,7 +26,9 @@ Decisions, each a named parameter:
   frozen (``std_floor`` keeps constant features finite). Stored as buffers, so they travel
   with the checkpoint.
 - Rollouts slide the window exactly (``W`` entries, oldest dropped), re-running the cell on
-  the whole window at each step: cost grows linearly with the horizon.
+  the whole window at each step: cost grows linearly with the horizon. The window is
+  normalised once and the CGLSTM's gates are evaluated at the last step only
+  (``forward_last``), which gives the same numbers, bit for bit, at a third of the cost.
 - Windows shorter than ``W`` (the start of an episode) are run as they are: the cells are
   recurrent and accept any length.
 """
@@ -98,13 +100,22 @@ class SequencePredictor(nn.Module):
         y, _ = self.body(self._inputs(window))
         return self.head(y[:, -1])
 
+    def _raw_last(self, inputs: Tensor) -> Tensor:
+        """The head on the last step, from normalised inputs: ``_raw_out``'s value, with
+        the body's per-step outputs computed for the last step only (inference)."""
+        y, _ = self.body.forward_last(inputs)
+        return self.head(y)
+
+    def _denormalise(self, last_state: Tensor, out: Tensor) -> Tensor:
+        if self.target == "delta":
+            return last_state + out * self.d_std + self.d_mean
+        return out * self.s_std + self.s_mean
+
     # -- prediction ------------------------------------------------------------------------
     def forward(self, window: Tensor) -> Tensor:
         """The next state after the window's last entry, in raw units."""
-        out = self._raw_out(window)
-        if self.target == "delta":
-            return window[:, -1, :self.state_dim] + out * self.d_std + self.d_mean
-        return out * self.s_std + self.s_mean
+        return self._denormalise(window[:, -1, :self.state_dim],
+                                 self._raw_last(self._inputs(window)))
 
     def loss(self, windows: Tensor) -> Tensor:
         """MSE in normalised target units on training windows ``[B, W + 1, F]``."""
@@ -129,16 +140,19 @@ class SequencePredictor(nn.Module):
         if actions.dim() != 3 or actions.shape[-1] != self.action_dim:
             raise ValueError(f"actions must be [B, T, {self.action_dim}], got "
                              f"{list(actions.shape)}")
-        w = window[:, -self.window:].clone()
-        w[:, -1, self.state_dim:] = self.entry(w[:, -1, :self.state_dim], actions[:, 0])[
-            :, self.state_dim:]
+        # The window is normalised once; each predicted entry is normalised on its own
+        # (elementwise, so the same values as normalising the whole window every step).
+        last = window[:, -1, :self.state_dim]
+        x = self._inputs(window[:, -self.window:])
+        x[:, -1, self.state_dim:] = self._inputs(
+            self.entry(last, actions[:, 0]).unsqueeze(1))[:, 0, self.state_dim:]
         out = []
         for k in range(actions.shape[1]):
-            s_next = self(w)
-            out.append(s_next)
+            last = self._denormalise(last, self._raw_last(x))
+            out.append(last)
             if k + 1 < actions.shape[1]:
-                w = torch.cat([w, self.entry(s_next, actions[:, k + 1]).unsqueeze(1)], 1)
-                w = w[:, -self.window:]
+                new = self._inputs(self.entry(last, actions[:, k + 1]).unsqueeze(1))
+                x = torch.cat([x, new], 1)[:, -self.window:]
         return torch.stack(out, dim=1)
 
     # -- checkpoints -----------------------------------------------------------------------

@@ -45,6 +45,13 @@ class SequenceModel(nn.Module):
                 f"input_size={x.shape[-1] if x.dim() else '?'}"
             )
 
+    def forward_last(self, x: Tensor, state: Any = None) -> tuple[Tensor, Any]:
+        """The last step's output ``[B, output_size]`` and the final state: what a
+        many-to-one head reads. The same values as ``forward(x, state)[0][:, -1]``; a model
+        whose per-step outputs cost more than their recurrence computes less (CGLSTM)."""
+        y, state = self(x, state)
+        return y[:, -1], state
+
     def step(self, x_t: Tensor, state: Any = None) -> tuple[Tensor, Any]:
         if not self.steppable:
             raise TypeError(f"{type(self).__name__} sees the whole sequence at once and has "

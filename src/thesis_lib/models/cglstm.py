@@ -43,6 +43,10 @@ from thesis_lib.models.base import SequenceModel, check_init, shift_right
 from thesis_lib.models.cosine_gate import cosine_gated_output
 
 LSTMState = tuple[Tensor, Tensor]
+#: ``CGLSTM.forward_last`` gates at least this many rows (steps × batch), and at least two
+#: steps: fewer rows take other BLAS and kernel paths, whose last bits differ from the
+#: whole sequence's (tests/test_models.py checks the values are bit for bit the same).
+LAST_ROWS = 8
 
 
 class _CosineGatedLSTM(SequenceModel):
@@ -95,6 +99,28 @@ class CGLSTM(_CosineGatedLSTM):
         h0 = state[0][-1] if state is not None else h.new_zeros(h.shape[0], h.shape[2])
         y = cosine_gated_output(x, h, h0, self.input_map, self.out, self.eps, self.fused)
         return y, (h_n, c_n)
+
+    def forward_last(self, x: Tensor, state: LSTMState | None = None
+                     ) -> tuple[Tensor, LSTMState]:
+        """``forward(x, state)[0][:, -1]`` and the state, with the gates evaluated on the
+        last few steps only (the gate of step t reads only ``x_t``, ``h_t`` and ``h_{t-1}``).
+        Bit for bit the same value; for inference (its gradients can differ in the last
+        bits, since the weight gradients then sum fewer rows)."""
+        self.check_input(x)
+        lstm = self.lstm
+        if state is None:  # what nn.LSTM.forward does, less its checks: same numbers
+            zeros = x.new_zeros(lstm.num_layers, x.shape[0], lstm.hidden_size)
+            state = (zeros, zeros)
+        lstm._update_flat_weights()
+        h, h_n, c_n = torch.lstm(x, state, lstm._flat_weights, lstm.bias, lstm.num_layers,
+                                 lstm.dropout, lstm.training, lstm.bidirectional,
+                                 lstm.batch_first)
+        b, t = h.shape[0], h.shape[1]
+        s = min(t, max(2, -(-LAST_ROWS // b)))
+        h0 = h[:, -s - 1] if s < t else state[0][-1]
+        y = cosine_gated_output(x[:, -s:], h[:, -s:], h0, self.input_map, self.out, self.eps,
+                                self.fused)
+        return y[:, -1], (h_n, c_n)
 
 
 class CGLSTMFeedback(_CosineGatedLSTM):

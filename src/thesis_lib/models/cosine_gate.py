@@ -79,6 +79,17 @@ def fused_kernels() -> ModuleType | None:
         return None
 
 
+def fused_forward(im: Tensor, h: Tensor, h0: Tensor, w1: Tensor, w2: Tensor, b: Tensor,
+                  eps: float) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """:class:`FusedCosineGate`'s forward: ``y`` ``[T, B, H]`` and what its backward
+    keeps (``ht``, ``stats``, ``z``). Called directly where no gradient is needed."""
+    ext = fused_kernels()
+    T, B, H = h.shape
+    ht, stats = ext.gate_forward(im, h, h0, eps)
+    z = torch.addmm(b, ht, w1.t()).addmm_(h.view(T * B, H), w2.t())
+    return ext.gate_scale(z, stats).view(T, B, H), ht, stats, z
+
+
 class FusedCosineGate(torch.autograd.Function):
     """CPU kernels. Time-major inputs: ``im``, ``h`` ``[T, B, H]`` contiguous, ``h0``
     ``[B, H]``; returns ``y`` ``[T, B, H]``."""
@@ -86,13 +97,10 @@ class FusedCosineGate(torch.autograd.Function):
     @staticmethod
     def forward(ctx, im: Tensor, h: Tensor, h0: Tensor, w1: Tensor, w2: Tensor, b: Tensor,
                 eps: float) -> Tensor:
-        ext = fused_kernels()
-        T, B, H = h.shape
-        ht, stats = ext.gate_forward(im, h, h0, eps)
-        z = torch.addmm(b, ht, w1.t()).addmm_(h.view(T * B, H), w2.t())
+        y, ht, stats, z = fused_forward(im, h, h0, w1, w2, b, eps)
         ctx.save_for_backward(im, h, h0, ht, stats, z, w1, w2)
         ctx.eps = eps
-        return ext.gate_scale(z, stats).view(T, B, H)
+        return y
 
     @staticmethod
     @once_differentiable
@@ -178,7 +186,9 @@ def cosine_gated_output(x: Tensor, h: Tensor, h0: Tensor, input_map: nn.Linear,
     if fused:
         # nn.LSTM(batch_first=True) returns a view of time-major memory: work in that order.
         im = input_map(x.transpose(0, 1)).contiguous()
-        y = FusedCosineGate.apply(im, h.transpose(0, 1).contiguous(), h0.contiguous(),
-                                  w1.contiguous(), w2.contiguous(), out.bias, eps)
-        return y.transpose(0, 1)
+        args = (im, h.transpose(0, 1).contiguous(), h0.contiguous(), w1.contiguous(),
+                w2.contiguous(), out.bias, eps)
+        if torch.is_grad_enabled():
+            return FusedCosineGate.apply(*args).transpose(0, 1)
+        return fused_forward(*args)[0].transpose(0, 1)  # no autograd wrapper to pay for
     return CosineGatedOutput.apply(input_map(x), h, h0.unsqueeze(1), w1, w2, out.bias, eps)
