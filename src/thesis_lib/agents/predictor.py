@@ -124,7 +124,7 @@ class SequencePredictor(nn.Module):
             goal = (target - inp[:, -1, :self.state_dim] - self.d_mean) / self.d_std
         else:
             goal = (target - self.s_mean) / self.s_std
-        return F.mse_loss(self._raw_out(inp), goal)
+        return F.mse_loss(self._raw_last(self._inputs(inp)), goal)
 
     def entry(self, state: Tensor, action: Tensor) -> Tensor:
         """``[state | action | 0]`` for ``[B, S]`` and ``[B, A]``: one step of a window."""
@@ -184,6 +184,7 @@ class SequenceBuffer:
         self.actions = np.zeros((capacity, action_dim), dtype=np.float32)
         self.dones = np.zeros(capacity, dtype=bool)
         self.pos, self.full, self.n_added = 0, False, 0
+        self._starts: tuple[int, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return self.capacity if self.full else self.pos
@@ -203,7 +204,13 @@ class SequenceBuffer:
             else np.arange(self.pos)
 
     def valid_starts(self) -> np.ndarray:
-        """Chronological start positions of the windows that cross no episode end."""
+        """Chronological start positions of the windows that cross no episode end (kept
+        until the next ``add``: a training round samples several batches)."""
+        if self._starts is None or self._starts[0] != self.n_added:
+            self._starts = (self.n_added, self._valid_starts())
+        return self._starts[1]
+
+    def _valid_starts(self) -> np.ndarray:
         order = self._order()
         n_starts = len(order) - self.window
         if n_starts <= 0:
@@ -280,7 +287,9 @@ class PredictorTrainer(BaseCallback):
         self.train_every, self.gradient_steps = train_every, gradient_steps
         self.batch_size, self.learning_starts = batch_size, learning_starts
         self.norm_until, self.store_terminal = norm_until, store_terminal
-        self.optimizer = torch.optim.Adam(predictor.parameters(), lr=learning_rate)
+        # foreach: the same update, bit for bit on CPU (tested), in fewer kernel calls
+        self.optimizer = torch.optim.Adam(predictor.parameters(), lr=learning_rate,
+                                          foreach=True)
         self.rng = np.random.default_rng(seed)
         self.losses: list[float] = []
         self.loss_steps: list[int] = []
