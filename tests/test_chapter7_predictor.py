@@ -13,6 +13,7 @@ import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
 from thesis_lib.agents.entropy import (
     ENTROPY_ESTIMATORS,
     HALF_LOG_2PIE,
+    act_with_entropy,
     actor_entropy,
     entropy_estimator,
     squashed_mc_entropy,
@@ -258,3 +259,81 @@ def test_unknown_names_raise():
     with pytest.raises(ValueError, match="hold"):
         PredictiveHorizonWrapper(env, _predictor(env), candidate_plan="replan")
     assert set(ENTROPY_ESTIMATORS) == {"gaussian", "squashed_mc"}
+
+
+def _reference_rollout(pred: SequencePredictor, window: torch.Tensor, actions: torch.Tensor
+                       ) -> torch.Tensor:
+    """The rollout as first written: the whole window re-normalised and every step of the
+    CGLSTM gated, at each predicted step."""
+    def full(w):
+        y, _ = pred.body(pred._inputs(w))
+        out = pred.head(y[:, -1])
+        if pred.target == "delta":
+            return w[:, -1, :pred.state_dim] + out * pred.d_std + pred.d_mean
+        return out * pred.s_std + pred.s_mean
+
+    w = window[:, -pred.window:].clone()
+    w[:, -1, pred.state_dim:] = pred.entry(w[:, -1, :pred.state_dim], actions[:, 0])[
+        :, pred.state_dim:]
+    out = []
+    for k in range(actions.shape[1]):
+        out.append(full(w))
+        if k + 1 < actions.shape[1]:
+            w = torch.cat([w, pred.entry(out[-1], actions[:, k + 1]).unsqueeze(1)], 1)
+            w = w[:, -pred.window:]
+    return torch.stack(out, 1)
+
+
+@pytest.mark.parametrize("cell", ["cglstm", "gru"])
+@pytest.mark.parametrize("target", ["delta", "state"])
+def test_rollout_equals_the_reference_bit_for_bit(cell, target):
+    torch.manual_seed(0)
+    pred = SequencePredictor(8, 2, window=32, hidden=32, cell=cell, target=target).eval()
+    with torch.no_grad():
+        for buf in (pred.s_mean, pred.s_std, pred.a_mean, pred.a_std, pred.d_mean, pred.d_std):
+            buf.copy_(torch.rand_like(buf) + 0.5)
+        for b, length, horizon in ((4, 1, 8), (4, 31, 8), (4, 32, 8), (4, 40, 3), (1, 32, 8),
+                                   (7, 5, 2)):
+            window, acts = torch.randn(b, length, 11), torch.randn(b, horizon, 2)
+            assert torch.equal(pred.rollout(window, acts), _reference_rollout(pred, window, acts))
+
+
+def test_training_loss_and_gradients_equal_the_fully_gated_ones_bit_for_bit():
+    buf = _linear_buffer(0)
+    torch.manual_seed(0)
+    pred = SequencePredictor(3, 1, window=W, hidden=H)
+    pred.set_normalisation(*buf.transitions())
+    batch = torch.as_tensor(buf.sample(64, np.random.default_rng(0)))
+    inp, target = batch[:, :-1], batch[:, -1, :3]
+    goal = (target - inp[:, -1, :3] - pred.d_mean) / pred.d_std
+    ref = torch.nn.functional.mse_loss(pred._raw_out(inp), goal)  # every step gated
+    loss = pred.loss(batch)
+    assert torch.equal(loss, ref)
+    params = list(pred.parameters())
+    for a, b in zip(torch.autograd.grad(loss, params), torch.autograd.grad(ref, params),
+                    strict=True):
+        assert torch.equal(a, b)
+
+
+def test_valid_starts_follow_every_add():
+    buf = SequenceBuffer(3, 1, capacity=50, window=4)
+    for _ in range(6):
+        buf.add(np.zeros(3), np.zeros(1), False)
+    assert buf.valid_starts().tolist() == [0, 1]
+    buf.add(np.zeros(3), np.zeros(1), True)
+    assert buf.valid_starts().tolist() == [0, 1, 2]
+    buf.add(np.zeros(3), np.zeros(1), False)
+    assert buf.valid_starts().tolist() == [0, 1, 2]  # a window may not cross the done
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_act_with_entropy_equals_predict_and_actor_entropy(deterministic):
+    env = gym.make("LunarLander-v3", continuous=True)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16]}, device="cpu", seed=0)
+    for obs in (env.observation_space.sample(), np.stack([env.observation_space.sample()] * 3)):
+        torch.manual_seed(1)
+        action, entropy = act_with_entropy(model, obs, deterministic)
+        torch.manual_seed(1)
+        ref_action, _ = model.predict(obs, deterministic=deterministic)
+        assert np.array_equal(action, ref_action) and action.dtype == ref_action.dtype
+        assert np.array_equal(entropy, actor_entropy(model, obs))

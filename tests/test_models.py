@@ -338,3 +338,35 @@ def test_table_6_3_keeps_the_workbooks_start_as_an_option():
     assert not _zero(cg.out.bias)
     for name, count in TABLE_6_3.items():
         assert count_parameters(table_6_3(name, init="workbook")) == count
+
+
+@pytest.mark.parametrize("fused", [None, False], ids=["cpp-or-fallback", "pytorch"])
+def test_forward_last_is_the_last_step_of_forward_bit_for_bit(fused):
+    torch.manual_seed(0)
+    cell = CGLSTM(11, 32)
+    cell.fused = fused
+    models = [cell, sequence_model("lstm", 11, 32), sequence_model("gru", 11, 32)]
+    with torch.no_grad():
+        for m in models:
+            for b, t in ((1, 1), (1, 32), (4, 1), (4, 2), (4, 9), (4, 32), (64, 33)):
+                x = torch.randn(b, t, 11)
+                y, state = m(x)
+                last, last_state = m.forward_last(x)
+                assert torch.equal(last, y[:, -1]), (type(m).__name__, b, t)
+                for s, s_last in zip(state, last_state, strict=True):
+                    assert torch.equal(s, s_last)
+        h0 = (torch.randn(1, 4, 32), torch.randn(1, 4, 32))
+        x = torch.randn(4, 3, 11)
+        assert torch.equal(cell.forward_last(x, h0)[0], cell(x, h0)[0][:, -1])
+
+
+def test_forward_last_trains_like_forward():
+    """Its gradients equal forward's up to rounding (bit for bit in the predictor's shapes,
+    which tests/test_chapter7_predictor.py checks)."""
+    torch.manual_seed(0)
+    m = CGLSTM(11, 32)
+    x = torch.randn(64, 32, 11)
+    g_last = torch.autograd.grad(m.forward_last(x)[0].square().sum(), list(m.parameters()))
+    g_full = torch.autograd.grad(m(x)[0][:, -1].square().sum(), list(m.parameters()))
+    for a, b in zip(g_last, g_full, strict=True):
+        torch.testing.assert_close(a, b)

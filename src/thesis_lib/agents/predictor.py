@@ -28,7 +28,7 @@ Decisions, each a named parameter:
 - Rollouts slide the window exactly (``W`` entries, oldest dropped), re-running the cell on
   the whole window at each step: cost grows linearly with the horizon. The window is
   normalised once and the CGLSTM's gates are evaluated at the last step only
-  (``forward_last``), which gives the same numbers, bit for bit, at a third of the cost.
+  (``forward_last``), which gives the same numbers, bit for bit, at about half the cost.
 - Windows shorter than ``W`` (the start of an episode) are run as they are: the cells are
   recurrent and accept any length.
 """

@@ -104,8 +104,9 @@ class CGLSTM(_CosineGatedLSTM):
                      ) -> tuple[Tensor, LSTMState]:
         """``forward(x, state)[0][:, -1]`` and the state, with the gates evaluated on the
         last few steps only (the gate of step t reads only ``x_t``, ``h_t`` and ``h_{t-1}``).
-        Bit for bit the same value; for inference (its gradients can differ in the last
-        bits, since the weight gradients then sum fewer rows)."""
+        Bit for bit the same value. Its weight gradients sum fewer rows, so in general
+        they may differ from ``forward``'s in the last bits; in the look-ahead predictor's
+        shapes they are the same (tests/test_chapter7_predictor.py)."""
         self.check_input(x)
         lstm = self.lstm
         if state is None:  # what nn.LSTM.forward does, less its checks: same numbers
