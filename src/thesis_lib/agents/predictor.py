@@ -26,7 +26,9 @@ Decisions, each a named parameter:
   frozen (``std_floor`` keeps constant features finite). Stored as buffers, so they travel
   with the checkpoint.
 - Rollouts slide the window exactly (``W`` entries, oldest dropped), re-running the cell on
-  the whole window at each step: cost grows linearly with the horizon.
+  the whole window at each step: cost grows linearly with the horizon. The window is
+  normalised once and the CGLSTM's gates are evaluated at the last step only
+  (``forward_last``), which gives the same numbers, bit for bit, at about half the cost.
 - Windows shorter than ``W`` (the start of an episode) are run as they are: the cells are
   recurrent and accept any length.
 """
@@ -98,13 +100,22 @@ class SequencePredictor(nn.Module):
         y, _ = self.body(self._inputs(window))
         return self.head(y[:, -1])
 
+    def _raw_last(self, inputs: Tensor) -> Tensor:
+        """The head on the last step, from normalised inputs: ``_raw_out``'s value, with
+        the body's per-step outputs computed for the last step only (inference)."""
+        y, _ = self.body.forward_last(inputs)
+        return self.head(y)
+
+    def _denormalise(self, last_state: Tensor, out: Tensor) -> Tensor:
+        if self.target == "delta":
+            return last_state + out * self.d_std + self.d_mean
+        return out * self.s_std + self.s_mean
+
     # -- prediction ------------------------------------------------------------------------
     def forward(self, window: Tensor) -> Tensor:
         """The next state after the window's last entry, in raw units."""
-        out = self._raw_out(window)
-        if self.target == "delta":
-            return window[:, -1, :self.state_dim] + out * self.d_std + self.d_mean
-        return out * self.s_std + self.s_mean
+        return self._denormalise(window[:, -1, :self.state_dim],
+                                 self._raw_last(self._inputs(window)))
 
     def loss(self, windows: Tensor) -> Tensor:
         """MSE in normalised target units on training windows ``[B, W + 1, F]``."""
@@ -113,7 +124,7 @@ class SequencePredictor(nn.Module):
             goal = (target - inp[:, -1, :self.state_dim] - self.d_mean) / self.d_std
         else:
             goal = (target - self.s_mean) / self.s_std
-        return F.mse_loss(self._raw_out(inp), goal)
+        return F.mse_loss(self._raw_last(self._inputs(inp)), goal)
 
     def entry(self, state: Tensor, action: Tensor) -> Tensor:
         """``[state | action | 0]`` for ``[B, S]`` and ``[B, A]``: one step of a window."""
@@ -129,16 +140,19 @@ class SequencePredictor(nn.Module):
         if actions.dim() != 3 or actions.shape[-1] != self.action_dim:
             raise ValueError(f"actions must be [B, T, {self.action_dim}], got "
                              f"{list(actions.shape)}")
-        w = window[:, -self.window:].clone()
-        w[:, -1, self.state_dim:] = self.entry(w[:, -1, :self.state_dim], actions[:, 0])[
-            :, self.state_dim:]
+        # The window is normalised once; each predicted entry is normalised on its own
+        # (elementwise, so the same values as normalising the whole window every step).
+        last = window[:, -1, :self.state_dim]
+        x = self._inputs(window[:, -self.window:])
+        x[:, -1, self.state_dim:] = self._inputs(
+            self.entry(last, actions[:, 0]).unsqueeze(1))[:, 0, self.state_dim:]
         out = []
         for k in range(actions.shape[1]):
-            s_next = self(w)
-            out.append(s_next)
+            last = self._denormalise(last, self._raw_last(x))
+            out.append(last)
             if k + 1 < actions.shape[1]:
-                w = torch.cat([w, self.entry(s_next, actions[:, k + 1]).unsqueeze(1)], 1)
-                w = w[:, -self.window:]
+                new = self._inputs(self.entry(last, actions[:, k + 1]).unsqueeze(1))
+                x = torch.cat([x, new], 1)[:, -self.window:]
         return torch.stack(out, dim=1)
 
     # -- checkpoints -----------------------------------------------------------------------
@@ -170,6 +184,7 @@ class SequenceBuffer:
         self.actions = np.zeros((capacity, action_dim), dtype=np.float32)
         self.dones = np.zeros(capacity, dtype=bool)
         self.pos, self.full, self.n_added = 0, False, 0
+        self._starts: tuple[int, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return self.capacity if self.full else self.pos
@@ -189,7 +204,13 @@ class SequenceBuffer:
             else np.arange(self.pos)
 
     def valid_starts(self) -> np.ndarray:
-        """Chronological start positions of the windows that cross no episode end."""
+        """Chronological start positions of the windows that cross no episode end (kept
+        until the next ``add``: a training round samples several batches)."""
+        if self._starts is None or self._starts[0] != self.n_added:
+            self._starts = (self.n_added, self._valid_starts())
+        return self._starts[1]
+
+    def _valid_starts(self) -> np.ndarray:
         order = self._order()
         n_starts = len(order) - self.window
         if n_starts <= 0:
@@ -266,7 +287,9 @@ class PredictorTrainer(BaseCallback):
         self.train_every, self.gradient_steps = train_every, gradient_steps
         self.batch_size, self.learning_starts = batch_size, learning_starts
         self.norm_until, self.store_terminal = norm_until, store_terminal
-        self.optimizer = torch.optim.Adam(predictor.parameters(), lr=learning_rate)
+        # foreach: the same update, bit for bit on CPU (tested), in fewer kernel calls
+        self.optimizer = torch.optim.Adam(predictor.parameters(), lr=learning_rate,
+                                          foreach=True)
         self.rng = np.random.default_rng(seed)
         self.losses: list[float] = []
         self.loss_steps: list[int] = []
