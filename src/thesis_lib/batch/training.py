@@ -125,8 +125,11 @@ def lost(task: RunTask, error: BaseException) -> dict[str, Any]:
 
 def _main(task_file: str) -> int:
     """The child process: train the run, write ``<stem>_result.json``."""
-    task: RunTask = pickle.loads(Path(task_file).read_bytes())
     import torch
+
+    import thesis_lib.envs  # noqa: F401  (registers the library's envs, e.g. LiteSocNavGym-v0)
+
+    task: RunTask = pickle.loads(Path(task_file).read_bytes())
 
     torch.set_num_threads(task.torch_threads)
     device = task.device
