@@ -199,3 +199,21 @@ def test_a_killed_worker_leaves_a_part_that_another_worker_resumes(tmp_path, clu
     assert rec["status"] == "ok" and rec["resumed_at"] >= 50 and rec["worker_pid"] != worker_pid
     value = fake_training.train_counter(150, 0, tmp_path / "uninterrupted.out")["value"]
     assert (out / "smoke" / "counter" / "table.csv").read_text() == f"seed,value\n0,{value}\n"
+
+
+def test_readme_states_what_full_costs(tmp_path):
+    """The README's estimate for ``full`` is what ``--plan`` prints on an empty store."""
+    import re
+
+    from thesis_lib.batch.estimate import estimate
+    from thesis_lib.paths import REPO_ROOT
+
+    readme = (REPO_ROOT / "README.md").read_text()
+    block = re.search(r"<!-- plan:full:start.*?-->\n(.*?)\n<!-- plan:full:end -->", readme,
+                      flags=re.S)
+    assert block, "README lacks the full budget's estimate"
+    p = runner.plan("full", tmp_path)
+    assert len(p.needed_runs()) > 100  # every run of every notebook
+    assert block.group(1) == estimate(p.runs, "full").markdown(), (
+        "README's estimate is stale: paste `python -m thesis_lib.run --plan --markdown "
+        "--budget full --out /tmp/empty`")

@@ -36,16 +36,14 @@ def reference_rates(budget: str, path: Path = RATES_FILE) -> dict[str, float]:
 
 
 def store_rates(runs: list[TrainingRun]) -> dict[str, float]:
-    """Steps per second of the finished ``runs`` (the steps trained since any resume, over
-    the recorded training seconds), the median per family."""
+    """Steps per second of the finished ``runs`` that trained in one go (a resumed run's
+    seconds cover only part of it in some trainers), the median per family."""
     seen: dict[str, list[float]] = {}
     for r in runs:
         st = r.status()
         secs = st.meta.get("train_seconds")
-        if st.state == "done" and secs:
-            trained = r.steps - int(st.meta.get("resumed_at") or 0)
-            if trained > 0:
-                seen.setdefault(r.family, []).append(trained / float(secs))
+        if st.state == "done" and secs and not st.meta.get("resumed_at"):
+            seen.setdefault(r.family, []).append(r.steps / float(secs))
     return {f: statistics.median(v) for f, v in seen.items()}
 
 
