@@ -74,7 +74,8 @@ def act_with_entropy(model: SAC, obs: np.ndarray, deterministic: bool = True
     from one actor pass: the same numbers, bit for bit, at half the cost (each of the two
     calls would convert the observation and run the actor on its own)."""
     policy = model.policy
-    policy.set_training_mode(False)  # as predict does
+    if policy.training:  # as predict does (it walks every submodule: only when needed)
+        policy.set_training_mode(False)
     obs_t, vectorized = policy.obs_to_tensor(obs)
     if model.use_sde:
         raise ValueError("entropy estimators do not support SAC with use_sde=True")

@@ -203,7 +203,8 @@ class PredictiveHorizonWrapper(gym.Wrapper):
         window = np.stack([*self._history, current])  # the current entry's action is set below
         w = torch.as_tensor(window).unsqueeze(0).expand(self.n_candidates, -1, -1)
         acts = torch.as_tensor(cand).unsqueeze(1).expand(-1, horizon, -1)
-        self.predictor.eval()
+        if self.predictor.training:  # eval() walks every submodule: only when needed
+            self.predictor.eval()
         preds = self.predictor.rollout(w, acts)[:, -1].numpy()
         if self.clip_predictions:
             sp = self.env.observation_space

@@ -245,7 +245,8 @@ def train_predictor(predictor: SequencePredictor, buffer: SequenceBuffer,
                     optimizer: torch.optim.Optimizer, steps: int, batch_size: int = 64,
                     rng: np.random.Generator | None = None) -> list[float]:
     """``steps`` Adam (or any optimiser) steps on random windows; the losses."""
-    predictor.train()
+    if not predictor.training:  # train() walks every submodule: only when needed
+        predictor.train()
     losses = []
     for _ in range(steps):
         batch = torch.as_tensor(buffer.sample(batch_size, rng))
