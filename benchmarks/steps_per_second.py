@@ -2,6 +2,7 @@
 reference rates ``python -m thesis_lib.run --plan`` estimates CPU-hours from.
 
     .venv/bin/python benchmarks/steps_per_second.py --budget full --seconds 120 --jobs 2
+    .venv/bin/python benchmarks/steps_per_second.py --budget full --match dreamer --seconds 300
 
 For each family (model, environment, sizes) the first declared run trains in a scratch
 store for ``--seconds``, in a child process with one torch thread, exactly as the batch
@@ -95,6 +96,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=120.0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", nargs="*", help="artefact ids (default: every one with runs)")
+    ap.add_argument("--match", default="", help="only families whose name contains this")
     ap.add_argument("--out", type=Path, default=RATES_FILE)
     a = ap.parse_args()
     store = Path("/nonexistent-store")
@@ -104,7 +106,8 @@ def main() -> None:
             runs += art.training_runs(art.validate({"budget": a.budget}), store)
     first: dict[str, TrainingRun] = {}
     for r in unique(runs):
-        first.setdefault(r.family, r)
+        if a.match in r.family:
+            first.setdefault(r.family, r)
     print(f"{len(first)} families at {a.budget}, {a.seconds:g} s each, {a.jobs} at a time")
     with tempfile.TemporaryDirectory(prefix="steps_per_second_") as scratch:
         todo = [rerooted(r, store, Path(scratch)) for r in first.values()]
