@@ -113,14 +113,14 @@ def main() -> None:
         todo = [rerooted(r, store, Path(scratch)) for r in first.values()]
         with ThreadPoolExecutor(a.jobs) as pool:
             rows = list(pool.map(lambda r: measure(r, a.seconds), todo))
-    machine = f"{platform.node()} ({os.cpu_count()} cores, {platform.processor() or '?'})"
-    new = pd.DataFrame(rows).dropna().assign(
+    machine = f"{platform.node()} ({os.cpu_count()} cores, {platform.machine()})"
+    new = pd.DataFrame(rows).dropna().round({"steps_per_second": 2}).assign(
         budget=a.budget, machine=machine, measured=datetime.date.today().isoformat())
     old = pd.read_csv(a.out) if a.out.exists() else pd.DataFrame(columns=RATE_COLUMNS)
     keep = old[~((old["budget"] == a.budget) & old["family"].isin(new["family"]))]
     table = pd.concat([keep, new[list(RATE_COLUMNS)]], ignore_index=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    table.sort_values(["budget", "family"]).to_csv(a.out, index=False, float_format="%.2f")
+    table.sort_values(["budget", "family"]).to_csv(a.out, index=False)
     print(f"wrote {a.out} ({len(new)} families measured)")
 
 
