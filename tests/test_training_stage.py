@@ -201,19 +201,20 @@ def test_a_killed_worker_leaves_a_part_that_another_worker_resumes(tmp_path, clu
     assert (out / "smoke" / "counter" / "table.csv").read_text() == f"seed,value\n0,{value}\n"
 
 
-def test_readme_states_what_full_costs(tmp_path):
-    """The README's estimate for ``full`` is what ``--plan`` prints on an empty store."""
+@pytest.mark.parametrize("budget", ["small", "full"])
+def test_readme_states_what_a_budget_costs(tmp_path, budget):
+    """The README's estimates are what ``--plan`` prints on an empty store."""
     import re
 
     from thesis_lib.batch.estimate import estimate
     from thesis_lib.paths import REPO_ROOT
 
     readme = (REPO_ROOT / "README.md").read_text()
-    block = re.search(r"<!-- plan:full:start.*?-->\n(.*?)\n<!-- plan:full:end -->", readme,
-                      flags=re.S)
-    assert block, "README lacks the full budget's estimate"
-    p = runner.plan("full", tmp_path)
-    assert len(p.needed_runs()) > 100  # every run of every notebook
-    assert block.group(1) == estimate(p.runs, "full").markdown(), (
-        "README's estimate is stale: paste `python -m thesis_lib.run --plan --markdown "
-        "--budget full --out /tmp/empty`")
+    block = re.search(rf"<!-- plan:{budget}:start.*?-->\n(.*?)\n<!-- plan:{budget}:end -->",
+                      readme, flags=re.S)
+    assert block, f"README lacks the {budget} budget's estimate"
+    p = runner.plan(budget, tmp_path)
+    assert len(p.needed_runs()) > 50  # every run of every notebook
+    assert block.group(1) == estimate(p.runs, budget).markdown(), (
+        f"README's {budget} estimate is stale: paste `python -m thesis_lib.run --plan "
+        f"--markdown --budget {budget} --out /tmp/empty`")

@@ -71,7 +71,7 @@ def parser() -> argparse.ArgumentParser:
                     help="seconds between heartbeat lines while training (default: 60)")
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
     ap.add_argument("--markdown", action="store_true",
-                    help="with --list: the Markdown table the README shows")
+                    help="with --list or --plan: the Markdown table the README shows")
     ap.add_argument("--describe", metavar="ID",
                     help="print an artefact's parameters and its settings at --budget")
     return ap
@@ -101,13 +101,16 @@ def describe(artefact_id: str, budget: str) -> str:
     return "\n".join(lines)
 
 
-def _print_plan(p, jobs: int) -> int:
+def _print_plan(p, jobs: int, markdown: bool = False) -> int:
     """``--plan``: every declared run of the selected notebooks and the CPU-hours left."""
     import os
 
     from thesis_lib.batch.estimate import estimate
 
     est = estimate(p.runs, p.budget)
+    if markdown:
+        print(est.markdown())
+        return 0
     print(f"budget {p.budget}: {len(p.tasks)} notebook(s); store {p.store}")
     print("\n".join(est.lines(jobs or os.cpu_count() or 1)))
     return 0
@@ -141,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.plan:
             return _print_plan(plan(args.budget, Path(args.out), only=only or None,
                                     seeds=args.seeds, device=args.device,
-                                    extra=dict(args.param), force=True), args.jobs)
+                                    extra=dict(args.param), force=True), args.jobs,
+                               args.markdown)
         return run(args.budget, args.out, only=only or None, seeds=args.seeds,
                    device=args.device, extra=dict(args.param), force=args.force,
                    jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,

@@ -59,7 +59,7 @@ class Estimate:
                f"{'steps/s':>8} {'rate from':<10} {'CPU-h left':>10}"]
         for _, r in t.iterrows():
             state = r.state if r.state != "partial" else f"partial {r.done_steps:,}"
-            rate = f"{r.rate:,.0f}" if r.rate == r.rate else "?"
+            rate = _rate(r.rate)
             hours = f"{r.hours_left:.2f}" if r.hours_left == r.hours_left else "?"
             out.append(f"{r.run:<48} {r.notebooks:<28} {state:<16} {r.steps:>10,} "
                        f"{rate:>8} {r.rate_source:<10} {hours:>10}")
@@ -73,6 +73,35 @@ class Estimate:
                    + f"; on {cores} core(s) at least {wall:,.1f} h of wall time (the longest "
                      f"run alone: {longest:,.1f} h)")
         return out
+
+
+    def markdown(self) -> str:
+        """Per notebook: its runs, their steps and CPU-hours (shared runs count for every
+        notebook that needs them, once in the total)."""
+        t = self.table.assign(notebook=self.table["notebooks"].str.split(",")).explode(
+            "notebook")
+        lines = ["| notebook | training runs | env steps | CPU-hours |",
+                 "| --- | ---: | ---: | ---: |"]
+        for nb, g in t.groupby("notebook", sort=False):
+            lines.append(f"| `{nb}` | {len(g)} | {g['steps'].sum():,} | "
+                         f"{_hours(g)} |")
+        lines.append(f"| **all, each run once** | {len(self.table)} | "
+                     f"{self.table['steps'].sum():,} | {_hours(self.table)} |")
+        return "\n".join(lines)
+
+
+def _rate(rate: float) -> str:
+    """Steps per second as text: ``1,702``, ``16``, ``0.42``; ``?`` unmeasured."""
+    if rate != rate:
+        return "?"
+    return f"{rate:,.0f}" if rate >= 10 else f"{rate:.2g}"
+
+
+def _hours(rows: pd.DataFrame) -> str:
+    todo = rows[rows["state"] != "done"]
+    unknown = int(todo["rate"].isna().sum())
+    hours = f"{rows['hours_left'].sum(skipna=True):,.1f}"
+    return hours + (f" + {unknown} unmeasured" if unknown else "")
 
 
 def estimate(runs_by_artefact: Mapping[str, list[TrainingRun]], budget: str,
