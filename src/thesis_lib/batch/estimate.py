@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from thesis_lib.paths import DATA_DIR
-from thesis_lib.training_runs import TrainingRun, unique
+from thesis_lib.training_runs import RunStatus, TrainingRun, unique
 
 #: Steps per second measured per budget and family by ``benchmarks/steps_per_second.py``.
 RATES_FILE = DATA_DIR / "measured" / "steps_per_second.csv"
@@ -35,12 +35,13 @@ def reference_rates(budget: str, path: Path = RATES_FILE) -> dict[str, float]:
                                               strict=True) if r > 0}
 
 
-def store_rates(runs: list[TrainingRun]) -> dict[str, float]:
-    """Steps per second of the finished ``runs`` that trained in one go (a resumed run's
-    seconds cover only part of it in some trainers), the median per family."""
+def store_rates(runs: list[TrainingRun], statuses: list[RunStatus] | None = None
+                ) -> dict[str, float]:
+    """Steps per second of the finished ``runs`` (their ``statuses``, read when not given)
+    that trained in one go (a resumed run's seconds cover only part of it in some
+    trainers), the median per family."""
     seen: dict[str, list[float]] = {}
-    for r in runs:
-        st = r.status()
+    for r, st in zip(runs, statuses or [r.status() for r in runs], strict=True):
         secs = st.meta.get("train_seconds")
         if st.state == "done" and secs and not st.meta.get("resumed_at"):
             seen.setdefault(r.family, []).append(r.steps / float(secs))
@@ -112,10 +113,10 @@ def estimate(runs_by_artefact: Mapping[str, list[TrainingRun]], budget: str,
     for artefact, rs in runs_by_artefact.items():
         for r in rs:
             users.setdefault(Path(r.checkpoint).resolve(), []).append(artefact)
-    local, reference = store_rates(runs), reference_rates(budget, rates_file)
+    statuses = [r.status() for r in runs]  # each run's files read once
+    local, reference = store_rates(runs, statuses), reference_rates(budget, rates_file)
     rows = []
-    for r in runs:
-        st = r.status()
+    for r, st in zip(runs, statuses, strict=True):
         rate, source = (local[r.family], "this store") if r.family in local else (
             (reference[r.family], "reference") if r.family in reference else (float("nan"), "-"))
         left = 0 if st.state == "done" else r.steps - st.steps

@@ -48,15 +48,18 @@ def terminate_children(sig: int = signal.SIGTERM) -> None:
                 proc.send_signal(sig)
 
 
-def register_child(proc: subprocess.Popen) -> None:
-    """Count ``proc`` among the children :func:`terminate_children` stops."""
+def run_child(cmd: list[str], env: dict[str, str], log: Any, **popen: Any) -> int:
+    """Run ``cmd`` from the repository root with its output in ``log``, counted among the
+    children :func:`terminate_children` stops; its exit code."""
+    proc = subprocess.Popen(cmd, cwd=REPO_ROOT, env=env, stdout=log, stderr=log,
+                            stdin=subprocess.DEVNULL, **popen)
     with _children_lock:
         _children.add(proc)
-
-
-def unregister_child(proc: subprocess.Popen) -> None:
-    with _children_lock:
-        _children.discard(proc)
+    try:
+        return proc.wait()
+    finally:
+        with _children_lock:
+            _children.discard(proc)
 
 
 def _swap_in(stage: Path, final: Path) -> None:
@@ -91,15 +94,8 @@ def execute(task: Task) -> dict[str, Any]:
         "status": "failed", "error": None,
     }
     with open(stage / LOG, "w") as log:
-        proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.execute",
-                                 str(stage / "task.json")], cwd=REPO_ROOT,
-                                env=_child_env(task, stage), stdout=log, stderr=log,
-                                stdin=subprocess.DEVNULL)
-        register_child(proc)
-        try:
-            rc = proc.wait()
-        finally:
-            unregister_child(proc)
+        rc = run_child([sys.executable, "-m", "thesis_lib.batch.execute",
+                        str(stage / "task.json")], _child_env(task, stage), log)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = stage / RESULT

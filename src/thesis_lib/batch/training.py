@@ -18,7 +18,6 @@ import os
 import pickle
 import signal
 import socket
-import subprocess
 import sys
 import threading
 import time
@@ -27,9 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.batch.execute import register_child, unregister_child
+from thesis_lib.batch.execute import run_child
 from thesis_lib.outputs import atomic_write, write_json
-from thesis_lib.paths import REPO_ROOT, TORCH_THREADS_ENV
+from thesis_lib.paths import TORCH_THREADS_ENV
 from thesis_lib.progress import PROGRESS_ENV
 from thesis_lib.training_runs import TrainingRun
 
@@ -86,15 +85,8 @@ def train(task: RunTask) -> dict[str, Any]:
                               "worker_pid": os.getpid(),
                               "started": time.time(), "status": "failed", "error": None}
     with open(task.path(LOG), "w") as log:
-        proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.training",
-                                 str(task.path(TASK))], cwd=REPO_ROOT, env=env, stdout=log,
-                                stderr=log, stdin=subprocess.DEVNULL,
-                                preexec_fn=_die_with_parent)
-        register_child(proc)
-        try:
-            rc = proc.wait()
-        finally:
-            unregister_child(proc)
+        rc = run_child([sys.executable, "-m", "thesis_lib.batch.training",
+                        str(task.path(TASK))], env, log, preexec_fn=_die_with_parent)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = task.path(RESULT)

@@ -93,7 +93,8 @@ class Watch:
             runs, busy = dict(self.runs), dict(self.busy)
             done, failed = self.done, self.failed
         now = time.time()
-        parts = [describe(n, _fresh(r)) for n, r in runs.items() if _fresh(r)]
+        seen = {n: _fresh(r) for n, r in runs.items()}  # one read of each progress file
+        parts = [describe(n, p) for n, p in seen.items() if p]
         parts += [f"{n} ({duration(now - t)})" for n, t in busy.items()]
         shown = "; ".join(parts[:4]) + (f"; +{len(parts) - 4} more" if len(parts) > 4 else "")
         head = (f"[{self.stage} {duration(now - self.started)}] {done}/{self.total} done"
