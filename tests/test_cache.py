@@ -73,6 +73,25 @@ def test_an_edited_dependency_changes_the_key_an_unrelated_file_does_not(fake_li
     assert run_key({"lr": 1e-2}, ["thesis_lib.trainer"]) != key
 
 
+def test_an_edited_bookkeeping_module_keeps_the_key(fake_library):
+    """The package's own __init__ is bookkeeping: a version bump retrains nothing."""
+    key = run_key({"lr": 1e-3}, ["thesis_lib.trainer"])
+    (fake_library / "__init__.py").write_text('__version__ = "9"\n')
+    cache.sources_hash.cache_clear()
+    assert run_key({"lr": 1e-3}, ["thesis_lib.trainer"]) == key
+    (fake_library / "sub" / "__init__.py").write_text("Z = 1\n")  # not bookkeeping
+    cache.sources_hash.cache_clear()
+    assert run_key({"lr": 1e-3}, ["thesis_lib.trainer"]) != key
+
+
+def test_bookkeeping_modules_import_only_bookkeeping():
+    """Left out of the hash, they must not hide a science module behind them."""
+    for name in cache.BOOKKEEPING:
+        file = cache._module_file(name)
+        assert file is not None, name
+        assert cache._imports(name, file) <= cache.BOOKKEEPING, name
+
+
 def test_a_renamed_dependency_is_an_error_not_a_silent_drop(fake_library):
     (fake_library / "sub" / "dep.py").rename(fake_library / "sub" / "renamed.py")
     module_sources.cache_clear()

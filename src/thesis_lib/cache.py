@@ -15,7 +15,11 @@ beside which live
 The key hashes the settings and the library source files the trainer really depends on,
 which are derived from the imports of the trainer's module (:func:`module_sources`), not
 typed by hand: an edit to a module the trainer imports retrains, an edit elsewhere (another
-chapter, the runner, a notebook) keeps the model.
+chapter, the runner, a notebook) keeps the model. The foundation's bookkeeping modules
+(:data:`BOOKKEEPING`: this cache, settings, paths, outputs, progress, declarations) are
+left out of the hash: they record, locate and validate a run but compute none of it, and the
+values they validate are in the key already. Without that, adding a budget or a cache
+feature would retrain every model of the workbook.
 
     run = CachedRun.keyed(folder, "fallingball-cglstm-s0", settings, [__name__])
     with run.locked():
@@ -54,6 +58,14 @@ TRAINED_ONLY_ENV = "THESIS_TRAINED_ONLY"
 DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
     "thesis_lib.models.cosine_gate": ("models/csrc/cosine_gate.cpp",),
 }
+
+#: Modules whose edits keep every trained model: they compute nothing a run's numbers depend
+#: on (what they validate, the settings, is hashed as values). A test checks that they import
+#: no science module, so leaving them out can hide no dependency.
+BOOKKEEPING: frozenset[str] = frozenset({
+    PACKAGE, f"{PACKAGE}.cache", f"{PACKAGE}.outputs", f"{PACKAGE}.paths",
+    f"{PACKAGE}.progress", f"{PACKAGE}.settings", f"{PACKAGE}.training_runs",
+})
 
 
 # ----- hashing files ------------------------------------------------------------------------
@@ -145,10 +157,11 @@ def module_sources(*modules: str) -> tuple[Path, ...]:
 
 @functools.cache
 def sources_hash(*modules: str) -> str:
-    """A digest of :func:`module_sources`, once per process: an edit mid-run must not
-    change a running job's keys."""
+    """A digest of :func:`module_sources` less the :data:`BOOKKEEPING` modules' files, once
+    per process: an edit mid-run must not change a running job's keys."""
+    skip = {_module_file(name) for name in BOOKKEEPING}
     h = hashlib.sha256()
-    hash_files(h, module_sources(*modules), SRC_DIR)
+    hash_files(h, [p for p in module_sources(*modules) if p not in skip], SRC_DIR)
     return h.hexdigest()
 
 
