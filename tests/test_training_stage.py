@@ -84,6 +84,8 @@ def test_runs_train_once_before_the_notebooks_with_progress_and_heartbeat(tmp_pa
     assert set(trained) == {"counter-s0", "counter-s1"}
     assert all(r["status"] == "ok" and r["worker"] and r["resumed_at"] is None
                for r in trained.values())
+    # the child's CPU: at least its imports, at most its wall time on its one thread + a margin
+    assert all(0 < r["cpu_seconds"] <= 1.5 * r["seconds"] for r in trained.values()), trained
     expect = {s: fake_training.train_counter(40, s, tmp_path / f"ref{s}.out")["value"]
               for s in (0, 1)}
     table = (out / "smoke" / "counter" / "table.csv").read_text()

@@ -3,10 +3,11 @@
 :func:`train` runs in an executor thread (the local pool) or on a Dask worker. It starts a
 fresh Python process for the run (one torch thread, its progress in the run's
 ``<stem>_progress.json``), waits for it and returns the run's record for the manifest: status,
-seconds, the worker and host, the step a resumed run started from, and the error of a
-failed one. The child dies with its parent (``PR_SET_PDEATHSIG``), so a killed worker never
-leaves a run training unseen; its lock goes with it, and the run's latest part is there for
-whichever worker takes the task next.
+seconds of wall time and of the child's CPU (user + system: what a run costs on one core,
+whatever else shared the machine), the worker and host, the step a resumed run started
+from, and the error of a failed one. The child dies with its parent (``PR_SET_PDEATHSIG``),
+so a killed worker never leaves a run training unseen; its lock goes with it, and the run's
+latest part is there for whichever worker takes the task next.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import ctypes
 import json
 import os
 import pickle
+import resource
 import signal
 import socket
 import sys
@@ -142,6 +144,8 @@ def _main(task_file: str) -> int:
         meta = task.run.status().meta
         out.update(status="ok", error=None, train_seconds=meta.get("train_seconds"),
                    device=meta.get("device"))
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    out["cpu_seconds"] = round(usage.ru_utime + usage.ru_stime, 2)
     write_json(task.path(RESULT), out)
     return 0
 
