@@ -6,11 +6,13 @@ reference rates ``python -m thesis_lib.run --plan`` estimates CPU-hours from.
 
 For each family (model, environment, sizes) the first declared run trains in a scratch
 store for ``--seconds``, in a child process with one torch thread, exactly as the batch
-runner trains it (``thesis_lib.batch.training``); its progress file is sampled every second
-and the rate is the steps over the last 40 % of that time (past the random warm-up when the
-warm-up is shorter). A run that finishes sooner is rated over its whole run. The world model
-of a chapter-5 agent is trained at its smallest size budget (the same networks, so the same
-cost per step, in seconds instead of hours). Writes ``data/measured/steps_per_second.csv``,
+runner trains it (``thesis_lib.batch.training``); its progress file and its CPU time (user +
+system, from ``/proc``) are sampled every second, and the rate is its steps per CPU-second
+over the last 40 % of that time (past the random warm-up when the warm-up is shorter): one
+core's rate, even on a machine that other work shares (then give it more ``--seconds``). A
+run that finishes sooner is rated over its whole run. The world model of a chapter-5 agent
+is trained at its smallest size budget (the same networks, so the same cost per step, in
+seconds instead of hours). Writes ``data/measured/steps_per_second.csv``,
 keeping the rows of other budgets; families that report no progress in time are left out
 and ``--plan`` counts their runs as unmeasured.
 """
@@ -33,10 +35,11 @@ from pathlib import Path
 import pandas as pd
 
 from thesis_lib import progress
-from thesis_lib.batch.estimate import RATE_COLUMNS, RATES_FILE
 from thesis_lib.batch.training import RunTask
 from thesis_lib.paths import REPO_ROOT, TORCH_THREADS_ENV
+from thesis_lib.run import _param
 from thesis_lib.training_runs import TrainingRun, unique
+from thesis_lib.workbook.costs import RATE_COLUMNS, RATES_FILE
 from thesis_lib.workbook.registry import REGISTRY
 
 TAIL = 0.4  # the share of the time, at the end, that the rate is measured over
@@ -56,6 +59,15 @@ def rerooted(run: TrainingRun, old: Path, new: Path) -> TrainingRun:
     return dataclasses.replace(run, checkpoint=move(run.checkpoint), kwargs=kwargs)
 
 
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU seconds of process ``pid`` so far (``/proc``), None once gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def measure(run: TrainingRun, seconds: float) -> dict:
     """Train ``run`` for up to ``seconds`` and return its family's row."""
     task = RunTask(run, "cpu")
@@ -67,17 +79,15 @@ def measure(run: TrainingRun, seconds: float) -> dict:
     proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.training", str(pkl)],
                             cwd=REPO_ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    samples, t0 = [], time.time()
+    samples, t0, last = [], time.time(), None
     while time.time() - t0 < seconds and proc.poll() is None:
         time.sleep(1.0)
-        p = progress.read(run.progress_file)
-        if p:
-            samples.append((p["updated"], p["steps"]))
+        p, cpu = progress.read(run.progress_file), cpu_seconds(proc.pid)
+        if p and cpu is not None and p["updated"] != last:  # a fresh count: pair it now
+            samples.append((cpu, p["steps"]))
+            last = p["updated"]
     proc.kill()
     proc.wait()
-    p = progress.read(run.progress_file)
-    if p:
-        samples.append((p["updated"], p["steps"]))
     samples = sorted(set(samples))
     rate = float("nan")
     if len(samples) >= 2:
@@ -97,13 +107,18 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", nargs="*", help="artefact ids (default: every one with runs)")
     ap.add_argument("--match", default="", help="only families whose name contains this")
+    ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a notebook parameter (YAML value) for the artefacts that take it, "
+                         "e.g. models=[dreamer_gru,dreamer_cglstm]")
     ap.add_argument("--out", type=Path, default=RATES_FILE)
     a = ap.parse_args()
     store = Path("/nonexistent-store")
     runs = []
+    extra = dict(_param(p) for p in a.param)
     for art in REGISTRY.select(a.only):
         if art.runs and a.budget in art.budgets:
-            runs += art.training_runs(art.validate({"budget": a.budget}), store)
+            mine = {k: v for k, v in extra.items() if k in {q.name for q in art.params}}
+            runs += art.training_runs(art.validate({"budget": a.budget, **mine}), store)
     first: dict[str, TrainingRun] = {}
     for r in unique(runs):
         if a.match in r.family:

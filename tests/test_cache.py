@@ -110,6 +110,11 @@ def test_class_modules_follow_the_wrapper_chain():
     assert "thesis_lib.envs.socnav.core" in class_modules(env)
     assert class_modules(gym.make("CartPole-v1")) == ()
 
+    class Subclass(type(env.unwrapped)):  # defined outside the library, runs its code
+        pass
+
+    assert "thesis_lib.envs.socnav.core" in class_modules(Subclass())
+
 
 def test_cached_run_finishes_clears_and_resumes(tmp_path):
     run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.cache"])
@@ -138,3 +143,13 @@ def test_keyed_runs_with_other_settings_live_side_by_side(tmp_path):
             r.begin()
             r.finish()
     assert a.finished() and b.finished()
+
+
+@pytest.mark.parametrize("trainer", ["thesis_lib.agents.sb3_runs", "thesis_lib.agents.adaptive_sac",
+                                     "thesis_lib.agents.dreamer.runs"])
+def test_the_rl_trainers_keys_do_not_hang_on_the_library_envs(trainer):
+    """A run on a library env adds that env's modules (``class_modules``); a run on
+    gymnasium's LunarLander or CartPole must not retrain when the social-navigation code
+    changes."""
+    files = _rel(module_sources(trainer))
+    assert not {f for f in files if f.startswith("envs/")}, sorted(files)

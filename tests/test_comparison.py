@@ -11,6 +11,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
 from thesis_lib.experiments import ch7_comparison as C
 from thesis_lib.workbook import thesis
+from thesis_lib.workbook.animation import record_episode
 from thesis_lib.workbook.budgets import preset
 from thesis_lib.workbook.registry import REGISTRY
 
@@ -25,7 +26,9 @@ def test_unknown_model_lists_the_valid_ones(tmp_path):
 def test_registry_offers_exactly_the_built_models():
     for artefact in ("tables_7_3_7_4", "tables_7_5_7_6"):
         param = {p.name: p for p in REGISTRY.get(artefact).params}["models"]
-        assert tuple(param.choices) == tuple(C.MODELS) == tuple(param.default)
+        assert tuple(param.choices) == tuple(C.MODELS) and param.default is None
+        for budget in ("smoke", "small", "full"):  # None: every model but at medium
+            assert preset(artefact, budget).models == tuple(C.MODELS)
 
 
 def test_horizon_rules():
@@ -61,6 +64,11 @@ def test_hybrid_is_tested_with_noise_under_its_wrapper(tmp_path):
     assert not np.allclose(noisy["return"], clean["return"])
     # the look-ahead runs inside the wrapper's step and is counted as inference
     assert (noisy["inference_ms"] > noisy["simulation_ms"]).all()
+    # the watched episode is the table's episode 0: same reset, noise and actions
+    watched = record_episode(trained.agent, trained.test_env(0.085, seed=100,
+                                                             render_mode="rgb_array"), seed=100)
+    assert watched.total_return == pytest.approx(noisy["return"].iloc[0])
+    assert watched.length == noisy["length"].iloc[0] and "horizon" in watched.captions[-1]
 
 
 def test_per_seed_table_by_hand():

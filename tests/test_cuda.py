@@ -12,6 +12,7 @@ from thesis_lib.agents import sb3_runs
 from thesis_lib.agents.adaptive_sac import train_adaptive_sac
 from thesis_lib.agents.dreamer import train_dreamer
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon
+from thesis_lib.envs.socnav.recorder import record_test_episodes
 from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
 from thesis_lib.models import sequence_model
 
@@ -29,7 +30,7 @@ def test_sb3_sac_trains_on_cuda(tmp_path):
     model = sb3_runs.train("SAC", lambda: gym.make("Pendulum-v1"), 120, 0,
                            tmp_path / "sac.zip", learning_starts=50, device="cuda")
     assert model.device.type == "cuda"
-    assert sb3_runs.evaluate(model, gym.make("Pendulum-v1"), 1, 0)["length"].iloc[0] > 0
+    assert record_test_episodes(model, gym.make("Pendulum-v1"), 1, 0)["length"].iloc[0] > 0
 
 
 def test_hybrid_trains_on_cuda(tmp_path):

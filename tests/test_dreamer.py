@@ -307,7 +307,7 @@ def test_agent_open_loop_on_an_env_trajectory():
 
 
 def test_config_per_budget():
-    assert set(DREAMER) == {"smoke", "small", "full"}
+    assert set(DREAMER) == {"smoke", "small", "medium", "full"}
     full = DREAMER["full"]  # §7.4.3: batch 64 and hidden 256; the paper's latents and rates
     assert (full.deter, full.units, full.batch_size) == (256, 256, 64)
     assert (full.classes, full.groups) == (32, 32)

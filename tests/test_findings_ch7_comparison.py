@@ -37,6 +37,32 @@ def test_highest_return_and_adaptive_against_fixed():
     assert absent.verdict == INCONCLUSIVE and K.FIXED in absent.detail
 
 
+def test_adaptive_against_plain_sac():
+    assert K.adaptive_beats_sac_on_return(per_seed({K.ADAPTIVE: HIGH, SAC: LOW})
+                                          ).verdict == HOLDS
+    assert K.adaptive_beats_sac_on_return(per_seed({K.ADAPTIVE: LOW, SAC: HIGH})
+                                          ).verdict == FAILS
+    assert K.adaptive_beats_sac_on_return(per_seed({K.ADAPTIVE: NOISY, SAC: [5.0, 6.0, 7.0]})
+                                          ).verdict == INCONCLUSIVE
+    assert K.adaptive_beats_sac_on_return(per_seed({K.ADAPTIVE: HIGH})).detail == "not run: SAC"
+
+
+def clean_episodes(landed: dict[int, int], n: int = 20, model: str = SAC) -> pd.DataFrame:
+    """``n`` noise-free test episodes per seed, ``landed[seed]`` of them successful."""
+    return pd.DataFrame([{"model": model, "train_seed": s, "episode": i, "success": i < k}
+                         for s, k in landed.items() for i in range(n)])
+
+
+def test_the_gate_needs_plain_sac_to_have_learned_on_every_seed():
+    ok, shown = K.learned_every_seed(clean_episodes({0: 20, 1: 12}))
+    assert ok and "seed 0: 100 % of 20, seed 1: 60 % of 20" in shown
+    ok, shown = K.learned_every_seed(clean_episodes({0: 20, 1: 9}))  # one seed below half
+    assert not ok and "seed 1: 45 %" in shown
+    assert not K.learned_every_seed(clean_episodes({0: 10}, n=10))[0]  # too few episodes
+    assert not K.learned_every_seed(clean_episodes({0: 20}, model=PPO))[0]  # SAC not run
+    assert not K.learned_every_seed(pd.DataFrame())[0]
+
+
 def test_success_claims():
     rows = per_seed({K.ADAPTIVE: HIGH, SAC: LOW, PPO: LOW, K.FIXED: LOW, K.GRU: HIGH})
     assert K.adaptive_most_successful(rows).verdict == HOLDS  # DreamerV3 is not a rival

@@ -68,3 +68,27 @@ def test_the_return_gain_check_follows_table_7_3_both_ways():
     assert not headline.return_gain_follows_table(table, 3.5)
     published = thesis.load("table_7_3")  # the thesis' own table: 3.5 %, not §8.2's 9.5 %
     assert headline.return_gain_pct(published) == pytest.approx(3.5, abs=0.1)
+
+
+def test_at_medium_an_artefact_that_runs_small_there_is_read_from_small(tmp_path):
+    """tables_7_5_7_6 has no medium of its own: its small results stand for it; tables_7_3_7_4
+    has one, so its small results never stand in for the medium run."""
+    words = (("tables_7_5_7_6", "high-entropy half"),)
+    q = thesis.load("prose_headline_claims")["quantity"].tolist()
+    _write(tmp_path / "small", "tables_7_5_7_6", [("the high-entropy half wins", "fails")])
+    _write(tmp_path / "small", "tables_7_3_7_4", [("the high-entropy half wins", "holds")])
+    (tmp_path / "medium").mkdir()
+    assert headline.table(tmp_path / "medium", (Headline(q[0], words),))["verdict"].tolist() \
+        == ["fails"]
+    own = (("tables_7_3_7_4", "high-entropy half"),)
+    assert headline.table(tmp_path / "medium", (Headline(q[0], own),))["verdict"].tolist() \
+        == ["not run"]
+    assert headline.table(tmp_path / "small", (Headline(q[0], own, on="X"),)
+                          )["claim"].iloc[0].endswith("(tested here on X)")
+
+
+def test_medium_runs_only_what_it_changes_unless_asked(tmp_path):
+    ids = {t.artefact for t in runner.plan("medium", tmp_path).tasks}
+    assert ids == {"figs_7_7_7_8", "tables_7_3_7_4", "headline_claims"}
+    asked = runner.plan("medium", tmp_path, only=["table_7_1"])
+    assert [t.artefact for t in asked.tasks] == ["table_7_1"]

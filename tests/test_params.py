@@ -30,7 +30,7 @@ def test_defaults_are_valid():
         ({"seeds": [1, 1]}, "must not repeat"),
         ({"seeds": []}, "non-empty"),
         ({"seeds": [True]}, "wrong type"),  # bool is not a seed
-        ({"budget": "huge"}, "valid: smoke, small, full"),  # unknown budget
+        ({"budget": "huge"}, "valid: smoke, small, medium, full"),  # unknown budget
         ({"budget": 1}, "expected a string"),
         ({"device": "gpu"}, "'auto', 'cpu', 'cuda'"),
     ],

@@ -292,3 +292,33 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     p = runner.plan("smoke", tmp_path, only=["table_7_1"])
     with pytest.raises(RuntimeError, match="cannot reach the Dask scheduler"):
         runner.execute_plan(p, scheduler="tcp://127.0.0.1:9", quiet=True)
+
+
+def test_a_stopped_runner_starts_no_child_and_keeps_no_late_result(tmp_path, monkeypatch):
+    """The class behind a notebook that finished after SIGTERM: its thread was between two
+    steps when the stop came (starting its child, or swapping its result in)."""
+    from thesis_lib.batch import execute as ex
+
+    with open(tmp_path / "log", "w") as log:
+        try:
+            ex.terminate_children()
+            with pytest.raises(ex.Stopped, match="not started"):
+                ex.run_child([sys.executable, "-c", "pass"], dict(os.environ), log)
+            ex.allow_children()
+            assert ex.run_child([sys.executable, "-c", "pass"], dict(os.environ), log) == 0
+            # a notebook whose child finished just as the runner stopped: nothing is swapped in
+            task = runner.plan("smoke", tmp_path, only=["table_7_1"]).tasks[0]
+            real = ex.run_child
+
+            def finish_then_stop(*a, **kw):
+                rc = real(*a, **kw)
+                ex.terminate_children()
+                return rc
+
+            monkeypatch.setattr(ex, "run_child", finish_then_stop)
+            with pytest.raises(ex.Stopped, match="not kept"):
+                ex.execute(task)
+            assert not task.final_dir.exists()
+            assert not any((task.budget_dir / STAGING).iterdir())
+        finally:
+            ex.allow_children()

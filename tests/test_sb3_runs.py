@@ -13,6 +13,7 @@ from stable_baselines3 import SAC
 from thesis_lib import progress
 from thesis_lib.agents import sb3_runs
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
+from thesis_lib.envs.socnav.recorder import record_test_episodes
 
 CFG = replace(SOCNAV_V1, action="continuous", reward="simple", robot_view=False,
               n_humans=(2, 2), max_humans=2, observation="workbook",  # a world frame
@@ -121,8 +122,8 @@ def test_evaluate_one_row_per_episode_and_deterministic(tmp_path):
     """Same seeds, two separate trainings: the same evaluation table (on CPU)."""
     model = sb3_runs.train("SAC", make_env, 100, 0, tmp_path / "a.zip", **TINY)
     twin = sb3_runs.train("SAC", make_env, 100, 0, tmp_path / "b.zip", **TINY)
-    a = sb3_runs.evaluate(model, make_env(), episodes=3, seed=7, frame="world")
-    b = sb3_runs.evaluate(twin, make_env(), episodes=3, seed=7, frame="world")
+    a = record_test_episodes(model, make_env(), episodes=3, seed=7, frame="world")
+    b = record_test_episodes(twin, make_env(), episodes=3, seed=7, frame="world")
     assert len(a) == 3 and list(a["episode"]) == [0, 1, 2] and set(a["frame"]) == {"world"}
     assert set(a["success"].astype(int)) <= {0, 1}
     assert (a["return"] == a["cumulative_reward"]).all()
@@ -133,6 +134,6 @@ def test_evaluate_without_metrics_records_return_and_length():
     import gymnasium as gym
 
     model = SAC("MlpPolicy", gym.make("Pendulum-v1"), seed=0, **TINY)
-    table = sb3_runs.evaluate(model, gym.make("Pendulum-v1"), episodes=2, seed=0)
+    table = record_test_episodes(model, gym.make("Pendulum-v1"), episodes=2, seed=0)
     assert list(table.columns) == ["seed", "episode", "return", "length"]
     assert (table["length"] == 200).all()

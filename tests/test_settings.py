@@ -11,7 +11,7 @@ from collections.abc import Mapping
 import pytest
 
 from thesis_lib.paths import SRC_DIR
-from thesis_lib.settings import BUDGETS, ExperimentSettings, Settings, per_budget
+from thesis_lib.settings import BUDGETS, ExperimentSettings, Settings, medium_is_small, per_budget
 from thesis_lib.training import FitSettings
 from thesis_lib.workbook.budgets import preset, settings_table
 from thesis_lib.workbook.registry import REGISTRY
@@ -115,6 +115,26 @@ def test_per_budget_needs_every_budget_and_one_class():
     with pytest.raises(TypeError, match="one Settings class"):
         per_budget(smoke=FitSettings(epochs=1), small=FitSettings(epochs=2),
                    full=ExperimentSettings(seeds=1))
+
+
+def test_medium_is_small_unless_given():
+    small, medium = FitSettings(epochs=2), FitSettings(epochs=5)
+    table = per_budget(smoke=FitSettings(epochs=1), small=small, full=FitSettings(epochs=9))
+    assert list(table) == list(BUDGETS) == ["smoke", "small", "medium", "full"]
+    assert table["medium"] is small and medium_is_small(table)
+    table = per_budget(smoke=FitSettings(epochs=1), small=small, medium=medium,
+                       full=FitSettings(epochs=9))
+    assert table["medium"] is medium and not medium_is_small(table)
+    # equal values stated again are not "small's": the registry must say which it is
+    assert not medium_is_small(per_budget(smoke=small, small=small, medium=FitSettings(epochs=2),
+                                          full=small))
+    with pytest.raises(ValueError, match="unknown: \\['huge'\\]"):
+        per_budget(smoke=small, small=small, full=small, huge=small)
+
+
+@pytest.mark.parametrize("artefact", [a.id for a in REGISTRY])
+def test_the_registry_says_which_artefacts_have_a_medium_of_their_own(artefact):
+    assert REGISTRY.get(artefact).own_medium != medium_is_small(settings_table(artefact))
 
 
 def test_typed_fields_have_real_types():

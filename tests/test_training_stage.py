@@ -48,8 +48,8 @@ def _counter_notebook(path: Path, artefact: str) -> None:
     params.metadata["tags"] = ["parameters"]
     nb.cells = [params, nbformat.v4.new_code_cell(
         "import json, os, pathlib\nimport fake_training\n"
-        "from thesis_lib.paths import checkpoint_root\n"
-        "store = checkpoint_root(budget) / 'runs'\n"
+        "from thesis_lib.paths import training_store\n"
+        "store = training_store()\n"
         "p = {'steps': steps, 'fail': fail, 'step_seconds': step_seconds}\n"
         "rows = [fake_training.declare(s, p, store).train() for s in (seeds or [0, 1])]\n"
         "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
@@ -133,7 +133,7 @@ def test_plan_estimates_the_hours_left_from_measured_rates(tmp_path):
     out = tmp_path / "out"
     extra = {"steps": 40, "step_seconds": 0.01}
     assert runner.run("smoke", out, registry=reg, extra=extra, seeds=[0], quiet=True) == 0
-    from thesis_lib.batch.estimate import estimate
+    from thesis_lib.workbook.costs import estimate
 
     p = runner.plan("smoke", out, registry=reg, extra=extra, seeds=[0, 1], force=True)
     est = estimate(p.runs, "smoke", rates_file=tmp_path / "none.csv")
@@ -203,20 +203,20 @@ def test_a_killed_worker_leaves_a_part_that_another_worker_resumes(tmp_path, clu
     assert (out / "smoke" / "counter" / "table.csv").read_text() == f"seed,value\n0,{value}\n"
 
 
-@pytest.mark.parametrize("budget", ["small", "full"])
+@pytest.mark.parametrize("budget", ["small", "medium", "full"])
 def test_readme_states_what_a_budget_costs(tmp_path, budget):
     """The README's estimates are what ``--plan`` prints on an empty store."""
     import re
 
-    from thesis_lib.batch.estimate import estimate
     from thesis_lib.paths import REPO_ROOT
+    from thesis_lib.workbook.costs import estimate
 
     readme = (REPO_ROOT / "README.md").read_text()
     block = re.search(rf"<!-- plan:{budget}:start.*?-->\n(.*?)\n<!-- plan:{budget}:end -->",
                       readme, flags=re.S)
     assert block, f"README lacks the {budget} budget's estimate"
     p = runner.plan(budget, tmp_path)
-    assert len(p.needed_runs()) > 50  # every run of every notebook
+    assert len(p.needed_runs()) > {"medium": 10}.get(budget, 50)  # every run of the batch
     assert block.group(1) == estimate(p.runs, budget).markdown(), (
         f"README's {budget} estimate is stale: paste `python -m thesis_lib.run --plan "
         f"--markdown --budget {budget} --out /tmp/empty`")

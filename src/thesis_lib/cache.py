@@ -167,15 +167,15 @@ def sources_hash(*modules: str) -> str:
 
 def class_modules(*objects: Any) -> tuple[str, ...]:
     """The library modules that define the classes of ``objects`` and of the environments
-    they wrap (``.env`` chains of gymnasium wrappers): what an env-trained model depends
-    on beside its trainer. Classes from outside the library are left out (their versions
-    are pinned in ``environment.txt``)."""
+    they wrap (``.env`` chains of gymnasium wrappers), and of the classes those inherit
+    from: what an env-trained model depends on beside its trainer. Classes from outside the
+    library are left out (their versions are pinned in ``environment.txt``)."""
     names: set[str] = set()
     for obj in objects:
         while obj is not None:
-            module = type(obj).__module__
-            if module.split(".")[0] == PACKAGE:
-                names.add(module)
+            # the class and what it inherits: a subclass of a library env runs its code
+            names.update(c.__module__ for c in type(obj).__mro__
+                         if c.__module__.split(".")[0] == PACKAGE)
             obj = getattr(obj, "env", None)
     return tuple(sorted(names))
 

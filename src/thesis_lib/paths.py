@@ -19,6 +19,10 @@ THESIS_TEXT = REPO_ROOT.parent / "shared" / "thesis.txt"
 OUTPUT_DIR_ENV = "THESIS_OUTPUT_DIR"
 #: Where the runner keeps long runs' checkpoints (``<budget>/.checkpoints``).
 CHECKPOINT_DIR_ENV = "THESIS_CHECKPOINT_DIR"
+#: Where the declared training runs live, one store for every budget of an output root
+#: (``<out>/.checkpoints/runs``): runs are keyed by their settings, so a budget that reuses
+#: another's settings (``medium`` = ``small`` for most studies) reuses its runs.
+TRAINING_STORE_ENV = "THESIS_TRAINING_STORE"
 #: Threads torch may use inside one notebook (the runner sets 1 per parallel job).
 TORCH_THREADS_ENV = "THESIS_TORCH_THREADS"
 
@@ -28,6 +32,13 @@ def checkpoint_root(budget: str) -> Path:
     notebook (``<out>/<budget>/.checkpoints``), else ``figures/<budget>/.checkpoints``."""
     base = os.environ.get(CHECKPOINT_DIR_ENV)
     return Path(base) if base else FIGURES_DIR / budget / ".checkpoints"
+
+
+def training_store() -> Path:
+    """The store of declared training runs: the runner's (``<out>/.checkpoints/runs``)
+    when it runs the notebook, else ``figures/.checkpoints/runs``."""
+    base = os.environ.get(TRAINING_STORE_ENV)
+    return Path(base) if base else FIGURES_DIR / ".checkpoints" / "runs"
 
 
 def output_dir(artefact: str, budget: str) -> Path:

@@ -105,7 +105,7 @@ def _print_plan(p, jobs: int, markdown: bool = False) -> int:
     """``--plan``: every declared run of the selected notebooks and the CPU-hours left."""
     import os
 
-    from thesis_lib.batch.estimate import estimate
+    from thesis_lib.workbook.costs import estimate
 
     est = estimate(p.runs, p.budget)
     if markdown:

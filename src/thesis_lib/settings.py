@@ -29,7 +29,9 @@ from collections.abc import Iterator, Mapping
 from typing import Any, TypeVar
 
 #: The budgets, from the cheapest: every experiment gives its settings at each of them.
-BUDGETS: tuple[str, ...] = ("smoke", "small", "full")
+BUDGETS: tuple[str, ...] = ("smoke", "small", "medium", "full")
+#: The budgets an experiment must state; one that leaves ``medium`` out runs it as ``small``.
+REQUIRED_BUDGETS: tuple[str, ...] = ("smoke", "small", "full")
 
 S = TypeVar("S", bound="Settings")
 
@@ -158,16 +160,26 @@ def _attribute_docs(cls: type) -> dict[str, str]:
 
 def per_budget(**values: S) -> Mapping[str, S]:
     """An experiment's settings at every budget: ``per_budget(smoke=..., small=...,
-    full=...)``, all of one class and every budget given."""
-    missing = [b for b in BUDGETS if b not in values]
+    full=...)``, all of one class. ``medium=`` is optional: left out, ``medium`` is the very
+    ``small`` object (:func:`medium_is_small` tells), for the experiments whose question a
+    bigger run than ``small`` does not change."""
+    missing = [b for b in REQUIRED_BUDGETS if b not in values]
     unknown = [b for b in values if b not in BUDGETS]
     if missing or unknown:
-        raise ValueError(f"per_budget needs exactly the budgets {', '.join(BUDGETS)} "
-                         f"(missing: {missing or 'none'}, unknown: {unknown or 'none'})")
+        raise ValueError(f"per_budget needs the budgets {', '.join(REQUIRED_BUDGETS)} and "
+                         f"may take medium (missing: {missing or 'none'}, unknown: "
+                         f"{unknown or 'none'})")
     classes = {type(v) for v in values.values()}
     if len(classes) != 1 or not issubclass(classes.pop(), Settings):
         raise TypeError("per_budget takes one Settings class for every budget")
-    return dict(values)
+    values.setdefault("medium", values["small"])
+    return {b: values[b] for b in BUDGETS}
+
+
+def medium_is_small(table: Mapping[str, Settings]) -> bool:
+    """Whether an experiment's ``medium`` settings are its ``small`` ones (the same object:
+    :func:`per_budget` without ``medium=``, or :func:`same_for_all`)."""
+    return table["medium"] is table["small"]
 
 
 def same_for_all(value: S) -> Mapping[str, S]:

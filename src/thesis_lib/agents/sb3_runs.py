@@ -53,7 +53,6 @@ from thesis_lib.agents.training_logs import (
     stop_monitor,
 )
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.envs.socnav.recorder import EpisodeRecorder
 from thesis_lib.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
@@ -194,21 +193,3 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
         run.finish(sb3=sb3.__version__, device=str(model.device), train_seconds=seconds,
                    resumed_at=resumed_at)
     return model
-
-
-def evaluate(model: BaseAlgorithm, env: gym.Env, episodes: int, seed: int,
-             deterministic: bool = True, **labels: Any) -> pd.DataFrame:
-    """``episodes`` test episodes (episode ``i`` reset with seed ``seed + i``), one row
-    each: ``labels``, episode, seed, the env's ``info["metrics"]`` when it reports them
-    (SocNav envs), and always ``return`` and ``length``."""
-    recorder, rows = EpisodeRecorder(env, **labels), []
-    for i in range(episodes):
-        obs, _ = recorder.reset(seed=seed + i)
-        ret, length, done, info = 0.0, 0, False, {}
-        while not done:
-            action, _ = model.predict(obs, deterministic=deterministic)
-            obs, r, terminated, truncated, info = recorder.step(action)
-            ret, length, done = ret + float(r), length + 1, terminated or truncated
-        row = dict(recorder.rows[-1]) if "metrics" in info else {**labels, "seed": seed + i}
-        rows.append({**row, "episode": i, "return": ret, "length": length})
-    return pd.DataFrame(rows)

@@ -29,7 +29,13 @@ from typing import Any
 from thesis_lib.batch.tasks import Task
 from thesis_lib.cache import TRAINED_ONLY_ENV
 from thesis_lib.outputs import write_json
-from thesis_lib.paths import CHECKPOINT_DIR_ENV, OUTPUT_DIR_ENV, REPO_ROOT, TORCH_THREADS_ENV
+from thesis_lib.paths import (
+    CHECKPOINT_DIR_ENV,
+    OUTPUT_DIR_ENV,
+    REPO_ROOT,
+    TORCH_THREADS_ENV,
+    TRAINING_STORE_ENV,
+)
 from thesis_lib.training_runs import STORE
 from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
@@ -38,22 +44,39 @@ RESULT, LOG = "result.json", "kernel.log"
 
 _children: set[subprocess.Popen] = set()
 _children_lock = threading.Lock()
+#: Set once the runner stops: no child starts after it and no result is swapped in, so a
+#: task whose thread was between two steps when the signal came cannot finish unseen.
+_stopping = threading.Event()
+
+
+class Stopped(RuntimeError):
+    """The runner is stopping: the task was not started, or its result is not kept."""
 
 
 def terminate_children(sig: int = signal.SIGTERM) -> None:
-    """Stop every notebook process this process started (the runner calls it on exit)."""
+    """Stop every notebook process this process started, and start none from now on (the
+    runner calls it on exit)."""
     with _children_lock:
+        _stopping.set()
         for proc in list(_children):
             if proc.poll() is None:
                 proc.send_signal(sig)
 
 
+def allow_children() -> None:
+    """Let children start again (a new batch in the same process, after a stopped one)."""
+    _stopping.clear()
+
+
 def run_child(cmd: list[str], env: dict[str, str], log: Any, **popen: Any) -> int:
     """Run ``cmd`` from the repository root with its output in ``log``, counted among the
-    children :func:`terminate_children` stops; its exit code."""
-    proc = subprocess.Popen(cmd, cwd=REPO_ROOT, env=env, stdout=log, stderr=log,
-                            stdin=subprocess.DEVNULL, **popen)
-    with _children_lock:
+    children :func:`terminate_children` stops; its exit code. Raises :class:`Stopped`
+    once the runner is stopping."""
+    with _children_lock:  # a stop cannot fall between the check and the registration
+        if _stopping.is_set():
+            raise Stopped("the runner is stopping; not started")
+        proc = subprocess.Popen(cmd, cwd=REPO_ROOT, env=env, stdout=log, stderr=log,
+                                stdin=subprocess.DEVNULL, **popen)
         _children.add(proc)
     try:
         return proc.wait()
@@ -73,12 +96,19 @@ def _swap_in(stage: Path, final: Path) -> None:
         os.replace(stage, final)
 
 
+def training_store(out_root: Path) -> Path:
+    """The store of declared training runs under an output root, shared by its budgets."""
+    return Path(out_root) / ".checkpoints" / STORE
+
+
 def _child_env(task: Task, stage: Path) -> dict[str, str]:
     threads = str(task.torch_threads)
     checkpoints = task.budget_dir / ".checkpoints"
+    store = training_store(task.budget_dir.parent)
     # the training stage has trained every declared run: a notebook only loads from the store
     return {**os.environ, OUTPUT_DIR_ENV: str(stage), TORCH_THREADS_ENV: threads,
-            CHECKPOINT_DIR_ENV: str(checkpoints), TRAINED_ONLY_ENV: str(checkpoints / STORE),
+            CHECKPOINT_DIR_ENV: str(checkpoints), TRAINING_STORE_ENV: str(store),
+            TRAINED_ONLY_ENV: str(store),
             BATCH_ENV: "1", "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads,
             "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
 
@@ -120,7 +150,11 @@ def execute(task: Task) -> dict[str, Any]:
         for f in ("task.json", RESULT):
             (stage / f).unlink(missing_ok=True)
         record["outputs"] = sorted(p.name for p in stage.iterdir())
-        _swap_in(stage, task.final_dir)
+        with _children_lock:  # never after a stop: the manifest would not record it
+            if _stopping.is_set():
+                shutil.rmtree(stage, ignore_errors=True)
+                raise Stopped(f"the runner stopped; {task.artefact}'s result is not kept")
+            _swap_in(stage, task.final_dir)
         record["executed_notebook"] = f"{task.artefact}/{task.artefact}.ipynb"
         return record
     record.setdefault("versions", package_versions())  # the same environment as the notebook's

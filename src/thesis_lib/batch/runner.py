@@ -32,13 +32,19 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch import report, training
-from thesis_lib.batch.execute import STAGING, execute, terminate_children
+from thesis_lib.batch.execute import (
+    STAGING,
+    allow_children,
+    execute,
+    terminate_children,
+    training_store,
+)
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.cache import library_hash
-from thesis_lib.training_runs import STORE, TrainingRun, unique
-from thesis_lib.workbook.params import ParameterError
+from thesis_lib.training_runs import TrainingRun, unique
+from thesis_lib.workbook.params import BUDGETS, ParameterError
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 
@@ -54,7 +60,7 @@ class Plan:
 
     @property
     def store(self) -> Path:
-        return self.out_root / self.budget / ".checkpoints" / STORE
+        return training_store(self.out_root)
 
     def needed_runs(self, tasks: list[Task] | None = None) -> list[TrainingRun]:
         """The runs ``tasks`` (default: those to execute) declare, each once."""
@@ -66,10 +72,15 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
          seeds: list[int] | None = None, device: str | None = None,
          extra: dict[str, Any] | None = None, force: bool = False,
          registry: Registry = REGISTRY) -> Plan:
-    """Validate every selected notebook's parameters and split into to-run and cached."""
+    """Validate every selected notebook's parameters and split into to-run and cached.
+    Without ``only``, ``medium`` selects the artefacts with settings of their own there
+    (:attr:`Artefact.own_medium`) and the pages that read results; the others would run
+    their ``small`` settings again (name them in ``only`` to do so)."""
     artefacts = registry.select(list(dict.fromkeys(only)) if only else None)
-    if budget not in ("smoke", "small", "full"):
-        raise ParameterError(f"unknown budget {budget!r}; valid: smoke, small, full")
+    if budget not in BUDGETS:
+        raise ParameterError(f"unknown budget {budget!r}; valid: {', '.join(BUDGETS)}")
+    if budget == "medium" and not only:
+        artefacts = [a for a in artefacts if a.own_medium or a.reads_results]
     extra = dict(extra or {})
     core = sorted(set(extra) & {"budget", "seeds", "device"})
     if core:
@@ -129,10 +140,12 @@ def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
     try:
         for f in futures_completed(futures):
             yield f.result()
-    finally:
+    except BaseException:  # a signal, Ctrl-C or a failure: stop the rest, start nothing
         for f in futures:
             f.cancel()
         terminate_children()
+        raise
+    finally:
         pool.shutdown(wait=True)
 
 
@@ -165,10 +178,12 @@ def _local_runs(tasks: list[training.RunTask], jobs: int) -> Iterator[dict[str, 
     try:
         for f in futures_completed(futures):
             yield f.result()
-    finally:
+    except BaseException:
         for f in futures:
             f.cancel()
         terminate_children()
+        raise
+    finally:
         pool.shutdown(wait=True)
 
 
@@ -214,6 +229,7 @@ def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
     """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes."""
     budget_dir = p.out_root / p.budget
     with _exclusive(budget_dir):
+        allow_children()  # a batch before this one, in this process, may have been stopped
         return _execute_locked(p, budget_dir, jobs, scheduler, registry, quiet, heartbeat_s)
 
 

@@ -29,7 +29,7 @@ from thesis_lib.agents.predictive_inputs import BUILDERS, PredictiveObservation
 from thesis_lib.data.socnav_rollouts import RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot
-from thesis_lib.envs.socnav.recorder import EpisodeRecorder
+from thesis_lib.envs.socnav.recorder import EpisodeRecorder, record_test_episodes
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 from thesis_lib.world_models.latent import WorldModel, fit
@@ -206,8 +206,8 @@ trunk_runs = training_runs(["vanilla"], [(128, 128), (512, 128)])
 def evaluate_agent(model, builder: str, wm: WorldModel | None, episodes: int,
                    seed: int = TEST_SEED, **labels: Any) -> pd.DataFrame:
     """Greedy test episodes, one tidy row each with the nine metrics."""
-    return sb3_runs.evaluate(model, make_env(builder, wm), episodes, seed,
-                             agent=name_of(builder), **labels)
+    return record_test_episodes(model, make_env(builder, wm), episodes, seed,
+                                agent=name_of(builder), **labels)
 
 
 def evaluate_controller(name: str, episodes: int, seed: int = TEST_SEED,

@@ -13,8 +13,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from thesis_lib.agents.adaptive_sac import ENV_ID, ENV_KWARGS, train_adaptive_sac
 from thesis_lib.agents.horizon import SET_A, SET_B, AdaptiveHorizon, FixedHorizon
+from thesis_lib.paths import DATA_DIR
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
@@ -22,6 +25,20 @@ from thesis_lib.training_runs import TrainingRun, checkpoint_in
 #: change ``learning_starts``, the batch and the network around them.
 SAC_ZOO: Mapping[str, Any] = {"learning_rate": 7.3e-4, "batch_size": 256, "tau": 0.01,
                               "learning_starts": 1_000}
+#: Plain SAC's landings every 10k steps, by ``benchmarks/steps_to_competence.py``.
+STEPS_TO_COMPETENCE_FILE = DATA_DIR / "measured" / "steps_to_competence.csv"
+#: ``medium``: the env steps after which plain SAC with :data:`SAC_MEDIUM` lands in at least
+#: 90 % of the noise-free test episodes on every measured seed (:func:`steps_to_competence`
+#: on :data:`STEPS_TO_COMPETENCE_FILE`), with a margin; a test holds it to the file.
+MEDIUM_STEPS = 150_000
+#: ``medium``'s SAC: the thesis' batch 64 and networks [256, 256] (§7.4.3), rl-zoo's rates and
+#: learning starts (10k). Chosen over rl-zoo's batch 256 by the measurement of
+#: :data:`STEPS_TO_COMPETENCE_FILE` (the Tables 7.3/7.4 notebook plots both); a batch of 64
+#: also costs less per step, and it is the thesis' own setting.
+SAC_MEDIUM: Mapping[str, Any] = {**SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
+                                 "policy_kwargs": {"net_arch": [256, 256]}}
+#: The configuration of ``benchmarks/steps_to_competence.py`` that :data:`SAC_MEDIUM` is.
+MEDIUM_MEASURED_AS = "thesis"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -47,6 +64,9 @@ LOOKAHEAD = per_budget(
                     trainer={"train_every": 10, "gradient_steps": 5, "batch_size": 64,
                              "learning_starts": 500},
                     wrapper={"min_train_steps": 20}),
+    # medium: small's look-ahead. The thesis' hidden-256 CGLSTM (full) costs several times
+    # SAC's own step on a CPU (the full rates of data/measured/steps_per_second.csv); the
+    # rules compared share one predictor, so its size is not what the claims are about.
     # §7.4.3: hidden 256 and batch 64 for every model
     full=LookAhead(predictor={"window": 32, "hidden": 256},
                    trainer={"train_every": 10, "gradient_steps": 10, "batch_size": 64,
@@ -77,11 +97,31 @@ SETTINGS = per_budget(
     small=AdaptiveHorizonSettings(
         seeds=1, steps=5_000, smooth=5, **LOOKAHEAD["small"],
         sac={**SAC_ZOO, "learning_starts": 500, "policy_kwargs": {"net_arch": [64, 64]}}),
+    # medium: the learned regime, sized by plain SAC's steps to competence; its set B and
+    # fixed-8 runs are the Tables 7.3/7.4 hybrids of the same seed (one run, trained once)
+    medium=AdaptiveHorizonSettings(
+        seeds=2, steps=MEDIUM_STEPS, smooth=10, **LOOKAHEAD["medium"], sac=SAC_MEDIUM),
     full=AdaptiveHorizonSettings(
         seeds=1, steps=500_000, smooth=20, **LOOKAHEAD["full"],
         sac={**SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
              "policy_kwargs": {"net_arch": [256, 256]}}),
 )
+
+
+def steps_to_competence(measured: pd.DataFrame, gate: float = 0.9, confirm: int = 2
+                        ) -> pd.DataFrame:
+    """Per configuration and seed of ``measured`` (rows ``config``, ``seed``, ``step``,
+    ``success_rate``): the first step that opens ``confirm`` tests in a row at or above
+    ``gate`` (NaN if none), and the last step tested."""
+    rows = []
+    for (config, seed), g in measured.sort_values("step").groupby(["config", "seed"]):
+        ok = (g["success_rate"] >= gate).to_numpy()
+        first = next((int(g["step"].iloc[i]) for i in range(len(ok) - confirm + 1)
+                      if ok[i:i + confirm].all()), float("nan"))
+        rows.append({"config": config, "seed": seed, "competent_from_step": first,
+                     "last_step_tested": int(g["step"].max())})
+    return pd.DataFrame(rows, columns=["config", "seed", "competent_from_step",
+                                       "last_step_tested"])
 
 
 def rule_tag(rule: Callable[[float], int]) -> str:

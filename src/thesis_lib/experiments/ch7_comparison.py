@@ -28,6 +28,7 @@ episodes (episode ``i`` reset with ``seed + i``) with the same observation noise
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,9 +44,15 @@ from thesis_lib.agents import evaluation, sb3_runs
 from thesis_lib.agents.adaptive_sac import AdaptiveRun
 from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
-from thesis_lib.experiments.ch7_adaptive_horizon import LOOKAHEAD, SAC_ZOO, LookAhead, hybrid_run
+from thesis_lib.experiments.ch7_adaptive_horizon import (
+    LOOKAHEAD,
+    MEDIUM_STEPS,
+    SAC_ZOO,
+    LookAhead,
+    hybrid_run,
+)
 from thesis_lib.experiments.ch7_dreamer_cell import DREAMER, dreamer_run
-from thesis_lib.settings import BUDGETS, ExperimentSettings, per_budget
+from thesis_lib.settings import BUDGETS, REQUIRED_BUDGETS, ExperimentSettings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 
@@ -57,8 +64,10 @@ class Environment:
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     test_noise: float = 0.0  # σ of the test-time observation noise (§7.6.2)
 
-    def make(self) -> gym.Env:
-        return gym.make(self.env_id, **dict(self.env_kwargs))
+    def make(self, **overrides: Any) -> gym.Env:
+        """The environment; ``overrides`` (e.g. ``render_mode="rgb_array"``) join its
+        keyword arguments."""
+        return gym.make(self.env_id, **{**dict(self.env_kwargs), **overrides})
 
 
 ENVIRONMENTS: dict[str, Environment] = {
@@ -96,6 +105,18 @@ class TrainedModel:
     def name(self) -> str:
         return MODELS[self.key]
 
+    def test_env(self, noise_std: float = 0.0, seed: int = 0,
+                 render_mode: str | None = None) -> gym.Env:
+        """The env one test episode of :meth:`evaluate` runs in, with the observation noise
+        of ``noise_std`` (under the predictive wrapper for the hybrids); ``render_mode``
+        to watch it (:mod:`thesis_lib.workbook.animation`)."""
+        extra = {"render_mode": render_mode} if render_mode else {}
+        if self.run is not None:
+            run = dataclasses.replace(self.run, env_kwargs={**self.run.env_kwargs, **extra})
+            return run.test_env(noise_std, seed=seed)
+        env = self.environment.make(**extra)
+        return evaluation.ObservationNoise(env, noise_std) if noise_std else env
+
     def evaluate(self, episodes: int, seed: int, noise_std: float = 0.0) -> pd.DataFrame:
         """Greedy test episodes (:func:`thesis_lib.agents.evaluation.evaluate`), labelled
         with ``model`` (the thesis' name) and ``train_seed``. For the hybrids the noise
@@ -129,35 +150,44 @@ class ComparisonSettings(ExperimentSettings, LookAhead):
     """keyword arguments of SB3's SAC in the hybrids (the same as the SAC baseline's)"""
     dreamer: DreamerConfig
     """the sizes and rates of both DreamerV3 variants"""
+    models: tuple[str, ...] = tuple(MODELS)
+    """the models trained when the notebook's ``models`` is None (the others keep their
+    rows with the thesis' numbers and ``--plan``'s estimate of what they would cost)"""
 
 
 def _comparison(budget: str, steps: int) -> ComparisonSettings:
-    net = {"smoke": [32, 32], "small": [64, 64], "full": [256, 256]}[budget]
-    start = {"smoke": 100, "small": 1_000, "full": 10_000}[budget]
-    batch = {"smoke": 32, "small": 256, "full": 64}[budget]  # §7.4.3: batch 64 at full
+    net = {"smoke": [32, 32], "small": [64, 64], "medium": [256, 256], "full": [256, 256]}[budget]
+    start = {"smoke": 100, "small": 1_000, "medium": 10_000, "full": 10_000}[budget]
+    # §7.4.3: batch 64 at full, and at medium (see ch7_adaptive_horizon.SAC_MEDIUM)
+    batch = {"smoke": 32, "small": 256, "medium": 64, "full": 64}[budget]
     off = {"batch_size": batch, "learning_starts": start, "policy_kwargs": {"net_arch": net}}
     sac = {**SAC_ZOO, **off}
-    ppo = {"n_steps": {"smoke": 128, "small": 1_024, "full": 1_024}[budget],
-           "batch_size": min(batch, 64), "n_epochs": {"smoke": 2, "small": 4, "full": 4}[budget],
+    ppo = {"n_steps": {"smoke": 128}.get(budget, 1_024), "batch_size": min(batch, 64),
+           "n_epochs": {"smoke": 2}.get(budget, 4),
            "gamma": 0.999, "gae_lambda": 0.98, "ent_coef": 0.01,
            "policy_kwargs": {"net_arch": net}}
     return ComparisonSettings(
-        seeds={"smoke": 1, "small": 3, "full": 5}[budget],  # §7.4.3: five seeds
+        seeds={"smoke": 1, "small": 3, "medium": 2, "full": 5}[budget],  # §7.4.3: five seeds
         steps=steps,
-        test_episodes={"smoke": 2, "small": 10, "full": 500}[budget],
-        smooth={"smoke": 2, "small": 5, "full": 20}[budget],
+        test_episodes={"smoke": 2, "small": 10, "medium": 50, "full": 500}[budget],
+        smooth={"smoke": 2, "small": 5, "medium": 10, "full": 20}[budget],
         sb3={"SAC": sac, "PPO": ppo,
              "TD3": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1},
              "DDPG": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1}},
-        sac=sac, dreamer=DREAMER[budget], **LOOKAHEAD[budget])
+        sac=sac, dreamer=DREAMER[budget], **LOOKAHEAD[budget],
+        # medium: DreamerV3 takes hours per run here (--plan), so it is left to be asked for
+        models=tuple(k for k in MODELS if budget != "medium" or k not in DREAMERS))
 
 
-#: Tables 7.3 / 7.4 and Fig 7.12 (LunarLander).
+#: Tables 7.3 / 7.4 and Fig 7.12 (LunarLander). ``medium``: where plain SAC has learned
+#: (:data:`~thesis_lib.experiments.ch7_adaptive_horizon.MEDIUM_STEPS`).
 LUNARLANDER = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
-                                               "full": 500_000}[b]) for b in BUDGETS})
-#: Tables 7.5 / 7.6 and Fig 7.11 (LiteSocNavGym).
+                                               "medium": MEDIUM_STEPS, "full": 500_000}[b])
+                            for b in BUDGETS})
+#: Tables 7.5 / 7.6 and Fig 7.11 (LiteSocNavGym); ``medium`` is ``small``.
 LITESOCNAVGYM = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
-                                                 "full": 5_000_000}[b]) for b in BUDGETS})
+                                                 "full": 5_000_000}[b])
+                              for b in REQUIRED_BUDGETS})
 
 
 def check_models(keys: Iterable[str]) -> list[str]:
@@ -236,7 +266,7 @@ def training_runs(environment: str) -> Callable[..., list[TrainingRun]]:
     every selected model (the notebook's ``models``) for every seed."""
     def runs(params: Mapping[str, Any], preset: ComparisonSettings, seeds: Sequence[int],
              store: Path) -> list[TrainingRun]:
-        keys = check_models(params.get("models", MODELS))
+        keys = check_models(params.get("models") or preset.models)
         return [declare(key, ENVIRONMENTS[environment], preset.steps, seed, store, preset)
                 for seed in seeds for key in keys]
     return runs

@@ -17,6 +17,8 @@ Every notebook's second code cell is::
 - ``evidence``  whether the seeds separate what a claim compares (Welch, Holm, TOST)
 - ``intervals`` intervals that keep to their quantity's range; IQM and its bootstrap
 - ``source``    :func:`show_source`: the library's own code, rendered beside the equations
+- ``costs``     what declared training runs cost: ``--plan``'s CPU-hours, from measured rates
+- ``animation`` watch an agent: one rendered test episode, saved as a GIF
 """
 
 from thesis_lib.workbook.claims import Claim, Gate

@@ -7,7 +7,10 @@ claims that test it: ``(artefact, words)`` pairs, each matching the one verdict 
 artefact whose claim text contains ``words``. Its verdict combines theirs as
 :func:`~thesis_lib.workbook.evidence.all_of` does (a failed part fails it, all holding
 holds it), with *not comparable* when a part is, and *not run* when an artefact has no
-results in the folder. A claim no artefact tests says why.
+results in the folder. A claim no artefact tests says why. At ``medium``, an artefact whose
+``medium`` is its ``small`` (:attr:`~thesis_lib.workbook.registry.Artefact.own_medium`) is
+read from the ``small`` folder beside it when the ``medium`` one lacks it: the same
+settings, the same results.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from thesis_lib.paths import published_dir
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.claims import NOT_COMPARABLE
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.workbook.registry import REGISTRY
 
 NOT_RUN, UNTESTED = "not run", "not tested"
 
@@ -32,6 +36,7 @@ class Headline:
     tested_by: tuple[tuple[str, str], ...] = ()  # (artefact, words of its claim)
     untested: str = ""  # why no artefact tests it
     prose: str = "prose_headline_claims"
+    on: str = ""  # where we test it, when not where the thesis measured it
 
 
 HEADLINES: tuple[Headline, ...] = (
@@ -45,6 +50,8 @@ HEADLINES: tuple[Headline, ...] = (
              (("sec_7_3_4", "more test reward"),)),
     Headline("abstract_adaptive_high_entropy_success_gain_pct",
              (("tables_7_5_7_6", "high-entropy half"),)),
+    Headline("abstract_adaptive_high_entropy_success_gain_pct",
+             (("tables_7_3_7_4", "high-entropy half"),), on="LunarLander, noisy test"),
     Headline("contributions_adaptive_high_entropy_success_gain_pct",
              (("tables_7_5_7_6", "high-entropy half"),)),
     Headline("conclusions_adaptive_high_entropy_success_gain_pct",
@@ -56,7 +63,7 @@ HEADLINES: tuple[Headline, ...] = (
     Headline("conclusions_adaptive_inference_increase_pct",
              (("tables_7_5_7_6", "inference per step costs about"),)),
     Headline("conclusions_adaptive_return_gain_vs_sac_pct",
-             (("tables_7_3_7_4", "highest average return"),)),
+             (("tables_7_3_7_4", "beats plain SAC"),)),
     Headline("fixed_horizon_wasted_compute_pct", prose="prose_horizon_motivation",
              untested="§7.1.1's motivating test (a fixed horizon of 8 in a simple scene) is "
                       "not described well enough to rerun; Figs 7.7/7.8 compare the "
@@ -88,8 +95,16 @@ def folder(budget: str) -> Path:
     return published_dir(budget)
 
 
-def _verdicts(budget_dir: Path, artefact: str) -> list[dict] | None:
+def _claims_file(budget_dir: Path, artefact: str) -> Path:
     f = Path(budget_dir) / artefact / "claims.json"
+    if not f.exists() and Path(budget_dir).name == "medium" and \
+            not REGISTRY.get(artefact).own_medium:
+        return Path(budget_dir).parent / "small" / artefact / "claims.json"
+    return f
+
+
+def _verdicts(budget_dir: Path, artefact: str) -> list[dict] | None:
+    f = _claims_file(budget_dir, artefact)
     return json.loads(f.read_text()) if f.exists() else None
 
 
@@ -122,7 +137,8 @@ def table(budget_dir: Path, headlines: tuple[Headline, ...] = HEADLINES) -> pd.D
                                f"{words!r}; make the words name exactly one")
             parts.append(hits[0]["verdict"])
             shown.append(f"{artefact}: {hits[0]['claim']} → **{hits[0]['verdict']}**")
-        rows.append({"claim": said["note"], "thesis": f"{said['value']:g} {said['unit']}",
+        claim = said["note"] + (f" (tested here on {h.on})" if h.on else "")
+        rows.append({"claim": claim, "thesis": f"{said['value']:g} {said['unit']}",
                      "where": said["section"],
                      "tested by": "; ".join(shown) or h.untested,
                      "verdict": _combine(parts) if parts else UNTESTED})

@@ -23,20 +23,22 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
 from thesis_lib.outputs import atomic_write, write_json, write_text
-from thesis_lib.paths import TORCH_THREADS_ENV, checkpoint_root, output_dir
+from thesis_lib.paths import TORCH_THREADS_ENV, checkpoint_root, output_dir, training_store
 from thesis_lib.settings import ExperimentSettings
-from thesis_lib.training_runs import STORE
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
 from thesis_lib.workbook.params import CORE_NAMES
 from thesis_lib.workbook.registry import REGISTRY, Artefact
+
+if TYPE_CHECKING:
+    from thesis_lib.workbook.animation import Episode
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
 _IPYTHON_NAMES = frozenset({"In", "Out", "get_ipython", "exit", "quit", "open"})
@@ -120,8 +122,9 @@ class Run:
     @property
     def training_store(self) -> Path:
         """The store of declared training runs (:mod:`thesis_lib.training_runs`), shared by
-        every notebook of the budget: the batch runner trains them there first."""
-        return checkpoint_root(self.budget) / STORE
+        every notebook and budget (:func:`thesis_lib.paths.training_store`): the batch
+        runner trains them there first."""
+        return training_store()
 
     def shared_checkpoints(self, group: str) -> Path:
         """A checkpoint folder that several notebooks share (same budget), for finished
@@ -152,6 +155,15 @@ class Run:
         return atomic_write(self.out / f"{name}.png",
                             lambda p: fig.savefig(p, format="png", dpi=120, bbox_inches="tight",
                                                   metadata={"Software": None}))
+
+    def save_animation(self, episode: Episode, name: str = "episode") -> Path:
+        """Write a recorded episode (:func:`thesis_lib.workbook.animation.record_episode`) as
+        ``<name>.gif``."""
+        from thesis_lib.workbook import animation  # the agents' stack, only when asked for
+
+        return atomic_write(self.out / f"{name}.gif",
+                            lambda p: animation.save_gif(episode.frames, p,
+                                                         captions=episode.captions))
 
     def check_claims(self, claims: Iterable[claims_mod.Claim]) -> str:
         """Decide the thesis' claims on our results; write ``claims.json``; return Markdown."""

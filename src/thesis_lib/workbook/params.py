@@ -108,7 +108,8 @@ def _check_device(v: str) -> str | None:
 
 
 CORE: tuple[Param, ...] = (
-    Param("budget", "str", "smoke", "One of smoke (CI), small (a laptop), full (the thesis).",
+    Param("budget", "str", "smoke", "One of smoke (CI), small (a laptop), medium (chapter 7 "
+          "where the agents have learned; the others run small there), full (the thesis).",
           choices=BUDGETS),
     Param("seeds", "seeds", None, "A list such as [0, 1, 2]; None takes the budget's seeds.",
           optional=True),

@@ -41,6 +41,10 @@ class Artefact:
     #: ``(params, preset, seeds, store) -> list[TrainingRun]`` (:mod:`thesis_lib.training_runs`).
     #: The runner trains them before the notebook runs.
     runs: str = ""
+    #: Whether it has settings of its own at ``medium``. Otherwise ``medium`` runs its
+    #: ``small`` settings (the same training runs and tables): a study whose question a
+    #: bigger run than ``small`` would not change. A test holds this to the settings table.
+    own_medium: bool = False
 
     @property
     def path(self):
@@ -147,10 +151,11 @@ _FB_MODELS = ("lstm", "gru", "transformer", "cglstm", "cglstm_cell")  # next_sta
 _FB_DATASETS = ("balanced", "unbalanced", "full")
 _CH7 = ("sac", "ppo", "td3", "ddpg", "dreamer_gru", "dreamer_cglstm", "sac_cglstm_fixed",
         "sac_cglstm_adaptive")
-_CH7_MODELS = Param("models", "str_list", list(_CH7),
+_CH7_MODELS = Param("models", "str_list", None,
                     "Chapter-7 models to train and test "
-                    "(thesis_lib.experiments.ch7_comparison.MODELS).",
-                    choices=_CH7)
+                    "(thesis_lib.experiments.ch7_comparison.MODELS); None: the budget's "
+                    "(settings `models`: all but DreamerV3 at medium).",
+                    choices=_CH7, optional=True)
 _FB_MODELS_PARAM = Param("models", "str_list", list(_FB_MODELS[:4]),
                          "FallingBall predictors: the Table 6.3 four, and 'cglstm_cell' (the "
                          "causal cell, an extra row).", choices=_FB_MODELS)
@@ -341,7 +346,7 @@ REGISTRY = Registry((
         "fixed 8 against wall time (Fig 7.8) and the horizons used", "§7.4.1",
         data=(_THESIS + "prose_horizon_preliminary.csv", _THESIS + "prose_headline_claims.csv"),
         settings="experiments.ch7_adaptive_horizon:SETTINGS",
-        runs="experiments.ch7_adaptive_horizon:training_runs",
+        runs="experiments.ch7_adaptive_horizon:training_runs", own_medium=True,
     ),
     Artefact(
         "tables_7_3_7_4", "ch7_tables_7_3_7_4_lunarlander.ipynb",
@@ -351,7 +356,7 @@ REGISTRY = Registry((
               _THESIS + "prose_headline_claims.csv"),
         params=(_CH7_MODELS,),
         settings="experiments.ch7_comparison:LUNARLANDER",
-        runs="experiments.ch7_comparison:lunarlander_runs",
+        runs="experiments.ch7_comparison:lunarlander_runs", own_medium=True,
     ),
     Artefact(
         "tables_7_5_7_6", "ch7_tables_7_5_7_6_litesocnavgym.ipynb",
@@ -409,11 +414,16 @@ REGISTRY = Registry((
 ))
 
 
+def _budgets_shown(a: Artefact) -> str:
+    return ", ".join(b if b != "medium" or a.own_medium else "medium (= small)"
+                     for b in a.budgets)
+
+
 def markdown_index(registry: Registry = REGISTRY) -> str:
     """The registry as the Markdown table the README shows (kept equal by a test)."""
     rows = ["| artefact | thesis | what it shows | budgets | notebook | experiment |",
             "| --- | --- | --- | --- | --- | --- |"]
-    rows += [f"| `{a.id}` | {a.section} | {a.title} | {', '.join(a.budgets)} | "
+    rows += [f"| `{a.id}` | {a.section} | {a.title} | {_budgets_shown(a)} | "
              f"[{a.notebook}](notebooks/{a.notebook}) | "
              + (f"[`{a.experiment}`](src/thesis_lib/experiments/{a.experiment}.py)"
                 if a.experiment else "(tabulation)") + " |" for a in registry]

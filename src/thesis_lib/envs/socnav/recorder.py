@@ -4,6 +4,8 @@
     ... run episodes ...
     env.frame()  # DataFrame: agent, episode, seed, outcome, success, path_length, ...
 
+    record_test_episodes(model, SocNavEnv(), episodes=50, seed=10_000, frame="world")
+
 Every per-episode metric of :mod:`thesis_lib.envs.socnav.metrics` becomes a column.
 """
 
@@ -34,3 +36,22 @@ class EpisodeRecorder(gym.Wrapper):
 
     def frame(self) -> pd.DataFrame:
         return pd.DataFrame(self.rows)
+
+
+def record_test_episodes(model: Any, /, env: gym.Env, episodes: int, seed: int,
+                         deterministic: bool = True, **labels: Any) -> pd.DataFrame:
+    """``episodes`` test episodes of ``model`` (SB3's ``predict`` face; episode ``i`` reset
+    with seed ``seed + i``), one row each: ``labels`` (which may name the ``agent``),
+    episode, seed, the env's ``info["metrics"]`` when it reports them (SocNav envs), and
+    always ``return`` and ``length``."""
+    recorder, rows = EpisodeRecorder(env, **labels), []
+    for i in range(episodes):
+        obs, _ = recorder.reset(seed=seed + i)
+        ret, length, done, info = 0.0, 0, False, {}
+        while not done:
+            action, _ = model.predict(obs, deterministic=deterministic)
+            obs, r, terminated, truncated, info = recorder.step(action)
+            ret, length, done = ret + float(r), length + 1, terminated or truncated
+        row = dict(recorder.rows[-1]) if "metrics" in info else {**labels, "seed": seed + i}
+        rows.append({**row, "episode": i, "return": ret, "length": length})
+    return pd.DataFrame(rows)

@@ -21,7 +21,13 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from thesis_lib.experiments.ch7_comparison import BASELINES, MODELS, by_model
+from thesis_lib.experiments.ch7_comparison import (
+    BASELINES,
+    COMPETENCE,
+    COMPETENCE_EPISODES,
+    MODELS,
+    by_model,
+)
 from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
 from thesis_lib.workbook.intervals import (
@@ -32,6 +38,7 @@ from thesis_lib.workbook.intervals import (
 
 ADAPTIVE = MODELS["sac_cglstm_adaptive"]
 FIXED = MODELS["sac_cglstm_fixed"]
+SAC = MODELS["sac"]
 GRU, CGLSTM = MODELS["dreamer_gru"], MODELS["dreamer_cglstm"]
 MODEL_FREE = tuple(MODELS[k] for k in BASELINES)
 
@@ -63,6 +70,33 @@ def adaptive_beats_fixed_on_return(per_seed: pd.DataFrame) -> Outcome:
     if absent := _absent(ret, ADAPTIVE, FIXED):
         return missing(*absent)
     return evidence.better(ret[ADAPTIVE], ret[FIXED], names=("adaptive", "fixed"))
+
+
+def adaptive_beats_sac_on_return(per_seed: pd.DataFrame) -> Outcome:
+    """The adaptive horizon's average return is above plain SAC's, its base learner without
+    the look-ahead, separated over seeds (§7.6.2, §8.2: +3.5 % in Table 7.3)."""
+    ret = by_model(per_seed, "avg_return")
+    if absent := _absent(ret, ADAPTIVE, SAC):
+        return missing(*absent)
+    return evidence.better(ret[ADAPTIVE], ret[SAC], names=("adaptive", "SAC"))
+
+
+# ----- the competence gate: the hybrids' base learner has learned ----------------------------
+def learned_every_seed(clean: pd.DataFrame, model: str = SAC, share: float = COMPETENCE,
+                       episodes: int = COMPETENCE_EPISODES) -> tuple[bool, str]:
+    """Whether ``model`` succeeds in at least ``share`` of at least ``episodes`` noise-free
+    test episodes (rows with ``model``, ``train_seed``, ``success``) on *every* training
+    seed, and the shares in words. The chapter-7 hybrids are SAC with a look-ahead, so
+    their comparisons mean something once plain SAC has learned the task on each seed."""
+    rows = clean[clean["model"] == model] if len(clean) else clean
+    if rows.empty:
+        return False, f"{model} has no noise-free test episodes"
+    per = rows.groupby("train_seed")["success"].agg(["mean", "size"])
+    ok = bool(((per["mean"] >= share) & (per["size"] >= episodes)).all())
+    shown = ", ".join(f"seed {s}: {100 * r['mean']:.0f} % of {int(r['size'])}"
+                      for s, r in per.iterrows())
+    return ok, f"{model} lands {shown} ({'all' if ok else 'not all'} ≥ {100 * share:.0f} % " \
+               f"of ≥ {episodes})"
 
 
 def succeeds_at_least_as_often(per_seed: pd.DataFrame, model: str,

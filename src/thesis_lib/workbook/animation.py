@@ -1,0 +1,98 @@
+"""Watch an agent: one greedy test episode rendered frame by frame, with what the agent saw
+(its horizon and policy entropy, where the env reports them) written on each frame, saved
+as an animated GIF by Pillow (which matplotlib brings).
+
+    env = run_.test_env(noise_std=0.085, seed=TEST_SEED, render_mode="rgb_array")
+    episode = record_episode(agent, env, seed=TEST_SEED)
+    run.save_animation(episode, "adaptive_test_episode")
+
+The episode is the one :func:`thesis_lib.agents.evaluation.evaluate` runs as its episode 0
+with the same ``seed``: the same reset, the same noise, the same greedy actions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from thesis_lib.agents.evaluation import succeeded
+
+
+@dataclass
+class Episode:
+    """The frames of one rendered episode and what happened in it."""
+
+    frames: list[np.ndarray] = field(default_factory=list)
+    captions: list[str] = field(default_factory=list)
+    total_return: float = 0.0
+    length: int = 0
+    success: bool = False
+
+    def summary(self) -> str:
+        return (f"{self.length} steps, return {self.total_return:.1f}, "
+                f"{'success' if self.success else 'no success'}")
+
+
+def record_episode(agent: Any, env: gym.Env, seed: int, *, every: int = 2,
+                   max_steps: int | None = None) -> Episode:
+    """Run one greedy episode of ``agent`` (SB3's ``predict`` face) on ``env``, built with
+    ``render_mode="rgb_array"``, reset with ``seed``; keep every ``every``-th frame (and the
+    last), each with a caption of the step, reward so far and, where ``info`` has them, the
+    horizon and the policy's entropy."""
+    if env.render_mode != "rgb_array":
+        raise ValueError(f"record_episode needs an env made with render_mode='rgb_array', "
+                         f"not {env.render_mode!r}")
+    if every < 1:
+        raise ValueError(f"every must be >= 1, not {every}")
+    ep = Episode()
+    obs, info = env.reset(seed=seed)
+    state, done, reward, terminated = None, False, 0.0, False
+
+    def keep(last: bool = False) -> None:
+        if ep.length % every == 0 or last:
+            parts = [f"step {ep.length}", f"return {ep.total_return:.0f}"]
+            if info.get("horizon"):
+                parts.append(f"horizon {info['horizon']}")
+            if np.isfinite(info.get("entropy", np.nan)):
+                parts.append(f"entropy {info['entropy']:.2f}")
+            ep.frames.append(np.asarray(env.render()))
+            ep.captions.append("  ".join(parts))
+
+    keep()
+    while not done and (max_steps is None or ep.length < max_steps):
+        action, state = agent.predict(obs, state=state, episode_start=np.array([ep.length == 0]),
+                                      deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        ep.total_return += float(reward)
+        ep.length += 1
+        done = terminated or truncated
+        keep(last=done)
+    ep.success = bool(done) and succeeded(float(reward), terminated, info)
+    return ep
+
+
+def save_gif(frames: Sequence[np.ndarray], path: str | Path, *, captions: Sequence[str] = (),
+             fps: int = 25, scale: float = 0.5) -> Path:
+    """Write ``frames`` (H × W × 3 arrays) as a looping GIF at ``path``, each shrunk by
+    ``scale`` and, where given, with its caption in the top-left corner."""
+    from PIL import Image, ImageDraw
+
+    if not frames:
+        raise ValueError("no frames to save")
+    images = []
+    for i, frame in enumerate(frames):
+        img = Image.fromarray(np.asarray(frame, dtype=np.uint8))
+        if scale != 1:
+            img = img.resize((max(1, round(img.width * scale)), max(1, round(img.height * scale))))
+        if i < len(captions) and captions[i]:
+            ImageDraw.Draw(img).text((4, 4), captions[i], fill=(255, 255, 255))
+        images.append(img)
+    path = Path(path)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 / fps), loop=0, optimize=True)
+    return path

@@ -1,0 +1,77 @@
+"""The ``medium`` budget of chapter 7: LunarLander where plain SAC has learned, sized by a
+measurement, with the hybrids of Figs 7.7/7.8 and Tables 7.3/7.4 one set of runs."""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+
+import numpy as np
+import pandas as pd
+import pytest
+from stable_baselines3 import SAC
+
+from thesis_lib.batch import runner
+from thesis_lib.experiments import ch7_adaptive_horizon as H
+from thesis_lib.experiments import ch7_comparison as C
+from thesis_lib.paths import REPO_ROOT
+
+
+def _benchmark():
+    spec = importlib.util.spec_from_file_location(
+        "steps_to_competence", REPO_ROOT / "benchmarks" / "steps_to_competence.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_steps_to_competence_needs_tests_in_a_row_at_the_gate():
+    measured = pd.DataFrame({"config": "zoo", "seed": 0, "step": [10, 20, 30, 40, 50],
+                             "success_rate": [0.0, 0.9, 0.5, 0.9, 1.0]})
+    row = H.steps_to_competence(measured).iloc[0]
+    assert row["competent_from_step"] == 40 and row["last_step_tested"] == 50
+    assert H.steps_to_competence(measured, confirm=1).iloc[0]["competent_from_step"] == 20
+    assert np.isnan(H.steps_to_competence(measured, gate=1.0).iloc[0]["competent_from_step"])
+
+
+def test_medium_steps_cover_the_measured_competence_of_its_seeds():
+    """MEDIUM_STEPS is where SAC_MEDIUM's configuration, as measured, has learned: on every
+    measured seed that medium trains (seed 0 at least), within MEDIUM_STEPS."""
+    config = _benchmark().CONFIGS[H.MEDIUM_MEASURED_AS]
+    sb3 = {k: v.default for k, v in inspect.signature(SAC).parameters.items()}
+    # the settings measured (a buffer larger than the run holds every transition either way)
+    assert {k: H.SAC_MEDIUM.get(k, sb3[k]) for k in config} == config
+    steps = H.steps_to_competence(pd.read_csv(H.STEPS_TO_COMPETENCE_FILE))
+    mine = steps[(steps["config"] == H.MEDIUM_MEASURED_AS)
+                 & (steps["seed"] < C.LUNARLANDER["medium"].seeds)]
+    assert 0 in set(mine["seed"]), "measure seed 0 of the medium configuration"
+    assert mine["competent_from_step"].notna().all(), mine  # learned within what was tested
+    assert mine["competent_from_step"].max() <= H.MEDIUM_STEPS
+
+
+def test_medium_is_the_learned_regime_with_the_thesis_networks():
+    medium = C.LUNARLANDER["medium"]
+    assert medium.steps == H.SETTINGS["medium"].steps == H.MEDIUM_STEPS
+    assert medium.sac == medium.sb3["SAC"] == H.SAC_MEDIUM == H.SETTINGS["medium"].sac
+    assert all(medium.sb3[a]["policy_kwargs"]["net_arch"] == [256, 256] for a in medium.sb3)
+    assert medium.seeds >= 2 and set(medium.models) == set(C.MODELS) - set(C.DREAMERS)
+    assert C.LITESOCNAVGYM["medium"] is C.LITESOCNAVGYM["small"]
+
+
+def test_figures_7_7_7_8_and_tables_7_3_7_4_share_their_medium_hybrids(tmp_path):
+    p = runner.plan("medium", tmp_path, only=["figs_7_7_7_8", "tables_7_3_7_4"])
+    figs, tables = ({r.checkpoint for r in p.runs[a]} for a in ("figs_7_7_7_8",
+                                                                 "tables_7_3_7_4"))
+    shared = figs & tables
+    assert len(shared) == 2 * H.SETTINGS["medium"].seeds  # set B and fixed 8, every seed
+    assert all("sac_cglstm_adaptive1-2-4-6-8" in c.name or "fixed8" in c.name for c in shared)
+    seeds = C.LUNARLANDER["medium"].seeds
+    assert len(tables) == 6 * seeds and not any("dreamer" in c.name for c in tables)
+    assert len(p.needed_runs()) == len(figs | tables)
+
+
+@pytest.mark.parametrize("artefact", ["tables_7_5_7_6", "sec_2_5_1"])
+def test_an_artefact_without_a_medium_of_its_own_runs_small_there(tmp_path, artefact):
+    medium = runner.plan("medium", tmp_path, only=[artefact]).runs[artefact]
+    small = runner.plan("small", tmp_path, only=[artefact]).runs[artefact]
+    assert [r.checkpoint for r in medium] == [r.checkpoint for r in small]
