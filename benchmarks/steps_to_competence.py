@@ -15,9 +15,9 @@ Every ``--every`` steps the policy is tested greedily on ``--episodes`` noise-fr
 episode ``i`` reset with seed ``TEST_SEED + i`` (the chapter-7 notebooks' test episodes),
 success as :func:`thesis_lib.agents.evaluation.succeeded` defines it. A configuration stops
 once ``--confirm`` tests in a row reach ``--gate`` (or at ``--max-steps``). Each runs in a
-process of its own with one torch thread. Writes
-``data/measured/steps_to_competence.csv`` (one row per test), keeping the rows of other
-configurations and seeds.
+process of its own with one torch thread. Each test is written to
+``data/measured/steps_to_competence.csv`` as it comes (one row per test), keeping the rows of
+other configurations and seeds, so a killed measurement keeps its tests.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import datetime
 import os
 import platform
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -48,8 +49,25 @@ def machine() -> str:
     return f"{platform.node() or 'vm'} ({os.cpu_count()} cores, {platform.machine()})"
 
 
+def save(rows: list[dict], out: Path) -> None:
+    """Put ``rows`` (one configuration and seed) into ``out``, replacing that pair's old rows
+    and keeping the others'; one writer at a time."""
+    import fcntl
+
+    from thesis_lib.outputs import atomic_write
+
+    new = pd.DataFrame(rows, columns=COLUMNS)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(Path(tempfile.gettempdir()) / f"{out.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        old = pd.read_csv(out) if out.exists() else pd.DataFrame(columns=COLUMNS)
+        redone = (old["config"] == rows[0]["config"]) & (old["seed"] == rows[0]["seed"])
+        table = pd.concat([old[~redone], new]).sort_values(["config", "seed", "step"])
+        atomic_write(out, lambda p: table.to_csv(p, index=False))
+
+
 def measure(config: str, seed: int, max_steps: int, every: int, episodes: int, gate: float,
-            confirm: int) -> list[dict]:
+            confirm: int, out: Path = OUT) -> list[dict]:
     """Train configuration ``config`` and test it every ``every`` steps; one row per test."""
     import torch
     from stable_baselines3 import SAC
@@ -83,6 +101,7 @@ def measure(config: str, seed: int, max_steps: int, every: int, episodes: int, g
                   f"{rows[-1]['mean_return']:.0f} ({clock['train'] / 60:.1f} min training)",
                   file=sys.stderr, flush=True)
             clock["since"] = time.perf_counter()
+            save(rows, out)  # each test as it comes: a killed run keeps what it measured
             recent = [r["success_rate"] >= gate for r in rows[-confirm:]]
             return not (len(recent) == confirm and all(recent))
 
@@ -106,15 +125,9 @@ def main() -> None:
     a = ap.parse_args()
     with ProcessPoolExecutor(a.jobs) as pool:
         futures = [pool.submit(measure, c, s, a.max_steps, a.every, a.episodes, a.gate,
-                               a.confirm) for c in a.configs for s in a.seeds]
-        new = pd.DataFrame([r for f in futures for r in f.result()], columns=COLUMNS)
-    old = pd.read_csv(a.out) if a.out.exists() else pd.DataFrame(columns=COLUMNS)
-    redone = old.set_index(["config", "seed"]).index.isin(
-        new.set_index(["config", "seed"]).index)
-    old = old[~redone]
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    pd.concat([old, new]).sort_values(["config", "seed", "step"]).to_csv(a.out, index=False)
-    print(f"wrote {len(new)} test(s) to {a.out}", file=sys.stderr)
+                               a.confirm, a.out) for c in a.configs for s in a.seeds]
+        tests = sum(len(f.result()) for f in futures)
+    print(f"wrote {tests} test(s) to {a.out}", file=sys.stderr)
 
 
 if __name__ == "__main__":
