@@ -16,6 +16,7 @@ used by the env and, vectorised over episodes, by the dataset builder.
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import gymnasium as gym
@@ -38,14 +39,18 @@ def step_dynamics(y: np.ndarray, vy: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 class FallingBallEnv(gym.Env):
     """The thesis' FallingBallEnv with the Gymnasium API. ``render_mode="rgb_array"``
-    draws the ball (and the floor the agent never sees) into a ``size`` × ``size`` image."""
+    draws the ball (and the floor the agent never sees) into a ``size`` × ``size`` image
+    (``size`` a positive int). Stepping after the episode's truncation, before
+    ``reset()``, is refused (``RuntimeError``)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, render_mode: str | None = None, size: int = 96):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
-        self.render_mode, self.size = render_mode, size
+        if not (isinstance(size, numbers.Integral) and not isinstance(size, bool) and size > 0):
+            raise ValueError(f"size is the image's side in pixels, a positive int, got {size!r}")
+        self.render_mode, self.size = render_mode, int(size)
         self.observation_space = spaces.Box(np.array([0, -1, -1], np.float32),
                                             np.array([1, 1, 1], np.float32), dtype=np.float32)
         self.action_space = spaces.Discrete(1)  # nothing to control
@@ -61,6 +66,9 @@ class FallingBallEnv(gym.Env):
         return self._obs(), {"bounced": False}
 
     def step(self, action):
+        if self._t >= EPISODE_STEPS:
+            raise RuntimeError(f"the episode has ended: call reset() first (it is "
+                               f"truncated after {EPISODE_STEPS} steps)")
         if not self.action_space.contains(action):
             raise ValueError(f"FallingBall has a single no-op action 0, got {action!r}")
         y, vy, bounced = step_dynamics(np.float64(self._y), np.float64(self._vy))

@@ -2,6 +2,7 @@
 registered configurations.
 
 - ``config``  :class:`SocNavConfig`, :data:`LITE` (LiteSocNavGym-v0), :data:`SOCNAV_V1`
+- ``checks``  every field's rule and the checks across fields (all problems at once)
 - ``core``    :class:`SocNavEnv`, the Gymnasium env
 - ``humans``  motion models: linear, social force, ORCA (pyrvo), random mix
 - ``rewards`` the reward functions; ``metrics`` the per-episode metrics

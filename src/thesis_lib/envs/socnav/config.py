@@ -8,14 +8,24 @@ one; :meth:`SocNavConfig.from_yaml` reads the same fields from a file.
 
 from __future__ import annotations
 
+import inspect
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-HUMAN_MODELS = ("linear", "sfm", "orca", "random")
-REWARDS = ("lite", "ch5", "simple", "discomfort")
-ACTIONS = ("continuous", "discrete")
+from thesis_lib.envs.socnav import checks
+from thesis_lib.envs.socnav.checks import (  # noqa: F401  (the rules, read by the tests)
+    ACTIONS,
+    ANY_SIGN,
+    CHOICES,
+    HUMAN_MODELS,
+    INT_MINIMUM,
+    NON_NEGATIVE,
+    POSITIVE,
+    PROBABILITIES,
+    REWARDS,
+)
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,13 @@ class SocNavConfig:
 
     The author's code has at most 3 humans (24-D observations), the default here;
     ``n_humans=(1, 4), max_humans=4`` gives the thesis' 1–4 (§7.4.2).
+
+    Every field is checked on construction (and so by ``dataclasses.replace``), all
+    problems in one ``ValueError``: floats finite and in their range (:data:`POSITIVE`,
+    :data:`NON_NEGATIVE`, :data:`PROBABILITIES`, :data:`ANY_SIGN`), ints (not bools or
+    floats) at least :data:`INT_MINIMUM`, bools real bools, strings one of
+    :data:`CHOICES`, the pairs two ints / two positive sizes (a list is kept as a tuple),
+    then the checks across fields; a misspelt field is named with its closest spellings.
     """
 
     # world
@@ -173,42 +190,22 @@ class SocNavConfig:
     metric_variant: str = "thesis"
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> SocNavConfig:
+        # Before the generated __init__ sees them, so that a misspelt field — passed to
+        # SocNavConfig(...), dataclasses.replace, SocNavEnv(**overrides) or gym.make —
+        # is named with its closest valid spellings instead of a bare TypeError.
+        unknown = set(kwargs) - checks.field_names(cls)
+        if unknown:
+            raise ValueError(checks.unknown_fields_message(cls, unknown))
+        return super().__new__(cls)
+
     def __post_init__(self) -> None:
-        errors = []
-        for name in ("half_size", "dt", "robot_radius", "human_radius", "goal_radius",
-                     "v_max", "w_max", "human_speed"):
-            if not getattr(self, name) > 0:
-                errors.append(f"{name} must be positive, got {getattr(self, name)}")
-        lo, hi = self.n_humans
-        if not 0 <= lo <= hi <= self.max_humans:
-            errors.append(f"n_humans {self.n_humans} must satisfy 0 <= low <= high <= "
-                          f"max_humans ({self.max_humans})")
-        if self.spawn_half >= self.half_size:
-            errors.append("spawn_half must be inside the map (below half_size)")
-        agents = 2 + self.max_humans  # the robot and its goal, the humans
-        free = (2 * self.spawn_half) ** 2 - self.n_tables * math.prod(self.table_size) * 4
-        if agents * (2 * max(self.robot_radius, self.human_radius)) ** 2 * 4 > free:
-            errors.append(f"{self.max_humans} humans do not fit in a "
-                          f"{2 * self.spawn_half:g} m spawn square with the tables")
-        for name, allowed in (("human_model", HUMAN_MODELS), ("reward", REWARDS),
-                              ("action", ACTIONS), ("discrete_set", ("grid", "four")),
-                              ("object_spawn", ("inside", "inset")),
-                              ("table_collision", ("box", "contact")),
-                              ("human_update", ("sequential", "simultaneous")),
-                              ("metric_variant", ("thesis", "author")),
-                              ("human_initial_speed", ("zero", "uniform")),
-                              ("discomfort_measure", ("current", "swept")),
-                              ("speed_mapping", ("forward", "signed")),
-                              ("robot_update", ("move_turn", "turn_move")),
-                              ("observation", ("workbook", "author")),
-                              ("orca_parameters", ("crowdnav", "author"))):
-            if getattr(self, name) not in allowed:
-                errors.append(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        if self.observation == "author" and (not self.robot_view or self.n_objects):
-            errors.append('observation="author" is in the robot frame and has no object '
-                          'slots: needs robot_view=True, n_tables=0 and n_plants=0')
-        if self.max_steps < 1:
-            errors.append("max_steps must be at least 1")
+        # YAML and JSON give lists where the fields are pairs: keep them as tuples
+        for name, kind in checks.field_kinds(type(self)).items():
+            value = getattr(self, name)
+            if kind in (checks.INT_PAIR, checks.SIZE_PAIR) and isinstance(value, list):
+                object.__setattr__(self, name, tuple(value))
+        errors = checks.validate(self)
         if errors:
             raise ValueError("invalid SocNavConfig: " + "; ".join(errors))
 
@@ -244,18 +241,23 @@ class SocNavConfig:
         import yaml
 
         raw = yaml.safe_load(Path(path).read_text()) or {}
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(raw) - known)
+        if not isinstance(raw, dict):
+            raise ValueError(f"{path}: a SocNavConfig file is a mapping of field: value, "
+                             f"got a {type(raw).__name__}")
+        unknown = set(raw) - checks.field_names(cls)
         if unknown:
-            raise ValueError(f"{path}: unknown SocNavConfig fields {unknown}")
-        for key in ("n_humans", "table_size", "plant_size"):
-            if key in raw:
-                raw[key] = tuple(raw[key])
-        return cls(**raw)
+            raise ValueError(f"{path}: {checks.unknown_fields_message(cls, unknown)}")
+        return cls(**raw)  # lists for the pairs become tuples in __post_init__
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+
+# __new__ takes (*args, **kwargs): show the fields' signature (inspect, help, IDEs)
+_init = inspect.signature(SocNavConfig.__init__)
+SocNavConfig.__signature__ = _init.replace(  # type: ignore[attr-defined]
+    parameters=list(_init.parameters.values())[1:])  # without self
+checks.check_rules(SocNavConfig)
 
 #: LiteSocNavGym (chapter 7), as the author's env: 8 × 8 m, dt 0.1 s, a timeout after
 #: step 251, 1–3 humans walking at 0.3 m/s with linear repulsion, one at a time, one

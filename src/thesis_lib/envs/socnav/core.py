@@ -19,7 +19,7 @@ are world headings, and (``world_position``) the robot's own ``[x, y]`` comes fi
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import fields, replace
 from typing import Any
 
 import gymnasium as gym
@@ -27,6 +27,7 @@ import numpy as np
 from gymnasium import spaces
 
 from thesis_lib.envs.socnav import humans as hm
+from thesis_lib.envs.socnav.checks import unknown_fields_message
 from thesis_lib.envs.socnav.config import LITE, SocNavConfig
 from thesis_lib.envs.socnav.metrics import EpisodeMetrics
 from thesis_lib.envs.socnav.rewards import reward
@@ -43,13 +44,20 @@ class SocNavEnv(gym.Env):
 
     Bad actions: a continuous action with NaN or inf is refused (``ValueError``) and one
     outside [-1, 1] is clipped; a discrete action outside the set (0..24 for the grid,
-    0..3 for four) is refused."""
+    0..3 for four), NaN or ±inf included, is refused (``ValueError``); so is an action
+    that is not real numbers (complex, strings). A misspelt override is a ``ValueError``
+    naming the closest fields."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, config: SocNavConfig = LITE, render_mode: str | None = None,
                  **overrides: Any):
+        if not isinstance(config, SocNavConfig):
+            raise ValueError(f"config must be a SocNavConfig, got {type(config).__name__}")
         if overrides:
+            unknown = set(overrides) - {f.name for f in fields(SocNavConfig)}
+            if unknown:  # a ValueError: gym.make would append its kwargs to a TypeError
+                raise ValueError(f"SocNavEnv: {unknown_fields_message(SocNavConfig, unknown)}")
             config = replace(config, **overrides)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
@@ -157,10 +165,17 @@ class SocNavEnv(gym.Env):
 
     def _robot_command(self, action) -> tuple[float, float]:
         c = self.cfg
+        # real numbers only (bool, int, float): a complex action or a string is refused,
+        # not silently cast (numpy drops an imaginary part; float() parses "0.5")
+        try:
+            kind = np.asarray(action).dtype.kind
+        except (TypeError, ValueError, OverflowError):  # ragged, or not numbers
+            kind = "O"
         if c.action == "discrete":
             grid = c.discrete_set == "grid"
             n = len(GRID if grid else DISCRETE)
-            if not (np.ndim(action) == 0 and int(action) == action and 0 <= int(action) < n):
+            if not (kind in "biuf" and np.ndim(action) == 0 and np.isfinite(action)
+                    and int(action) == action and 0 <= int(action) < n):
                 what = "a 5 × 5 grid of speed and turn" if grid else "left, right, forward, stop"
                 raise ValueError(f"discrete SocNav actions are 0..{n - 1} ({what}), "
                                  f"got {action!r}")
@@ -168,6 +183,8 @@ class SocNavEnv(gym.Env):
                 f, w = DISCRETE[int(action)]
                 return f * c.v_max, w * c.w_max
             return self._continuous(*GRID[int(action)])
+        if kind not in "biuf":
+            raise ValueError(f"continuous SocNav actions are 2 real numbers, got {action!r}")
         try:
             a0, a1 = (float(v) for v in np.ravel(action))
         except (TypeError, ValueError):
