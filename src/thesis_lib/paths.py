@@ -34,11 +34,13 @@ def checkpoint_root(budget: str) -> Path:
     return Path(base) if base else FIGURES_DIR / budget / ".checkpoints"
 
 
-def training_store() -> Path:
-    """The store of declared training runs: the runner's (``<out>/.checkpoints/runs``)
-    when it runs the notebook, else ``figures/.checkpoints/runs``."""
-    base = os.environ.get(TRAINING_STORE_ENV)
-    return Path(base) if base else FIGURES_DIR / ".checkpoints" / "runs"
+def training_store(out_root: Path | None = None) -> Path:
+    """The store of declared training runs under an output root, ``<out>/.checkpoints/runs``,
+    shared by its budgets. Without ``out_root``: the runner's store when it runs the
+    notebook, else ``figures/.checkpoints/runs``."""
+    if out_root is None and (base := os.environ.get(TRAINING_STORE_ENV)):
+        return Path(base)
+    return Path(out_root if out_root is not None else FIGURES_DIR) / ".checkpoints" / "runs"
 
 
 def output_dir(artefact: str, budget: str) -> Path:

@@ -28,8 +28,6 @@ from typing import Any
 
 from thesis_lib.cache import jsonable, sources_hash
 
-#: The store's folder under a budget's checkpoint root.
-STORE = "runs"
 _PART = re.compile(r"part_(?:replay_buffer_)?(\d+)_steps")
 
 

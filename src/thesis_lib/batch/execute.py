@@ -35,8 +35,8 @@ from thesis_lib.paths import (
     REPO_ROOT,
     TORCH_THREADS_ENV,
     TRAINING_STORE_ENV,
+    training_store,
 )
-from thesis_lib.training_runs import STORE
 from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
@@ -94,11 +94,6 @@ def _swap_in(stage: Path, final: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.replace(stage, final)
-
-
-def training_store(out_root: Path) -> Path:
-    """The store of declared training runs under an output root, shared by its budgets."""
-    return Path(out_root) / ".checkpoints" / STORE
 
 
 def _child_env(task: Task, stage: Path) -> dict[str, str]:

@@ -32,17 +32,12 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch import report, training
-from thesis_lib.batch.execute import (
-    STAGING,
-    allow_children,
-    execute,
-    terminate_children,
-    training_store,
-)
+from thesis_lib.batch.execute import STAGING, allow_children, execute, terminate_children
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.cache import library_hash
+from thesis_lib.paths import training_store
 from thesis_lib.training_runs import TrainingRun, unique
 from thesis_lib.workbook.params import BUDGETS, ParameterError
 from thesis_lib.workbook.registry import REGISTRY, Registry
@@ -133,14 +128,15 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
     return p
 
 
-def _local(tasks: list[Task], jobs: int) -> Iterator[dict[str, Any]]:
-    # Threads suffice: each task runs its notebook in a process of its own.
-    pool = ThreadPoolExecutor(max_workers=jobs)
-    futures = [pool.submit(execute, t) for t in tasks]
+def _pooled(fn: Any, tasks: list[Any], jobs: int, prefix: str = "") -> Iterator[dict[str, Any]]:
+    """``fn`` of each task over ``jobs`` threads (each task runs a process of its own),
+    results as they finish; a signal, Ctrl-C or a failure stops the rest and starts nothing."""
+    pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix=prefix)
+    futures = [pool.submit(fn, t) for t in tasks]
     try:
         for f in futures_completed(futures):
             yield f.result()
-    except BaseException:  # a signal, Ctrl-C or a failure: stop the rest, start nothing
+    except BaseException:
         for f in futures:
             f.cancel()
         terminate_children()
@@ -170,21 +166,6 @@ def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
                 if on_error is None:
                     raise
                 yield on_error(task_of[f.key], e)
-
-
-def _local_runs(tasks: list[training.RunTask], jobs: int) -> Iterator[dict[str, Any]]:
-    pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="train")
-    futures = [pool.submit(training.train, t) for t in tasks]
-    try:
-        for f in futures_completed(futures):
-            yield f.result()
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        terminate_children()
-        raise
-    finally:
-        pool.shutdown(wait=True)
 
 
 def _status_line(status: str, artefact: str, seconds: float | str) -> str:
@@ -255,7 +236,7 @@ def _train_stage(p: Plan, manifest: Manifest, jobs: int, scheduler: str | None, 
             watch.begin(r.name, r)
         keys = [f"run-{r.checkpoint.stem}" for r in todo]
         results = (_dask(tasks, scheduler, training.train, keys, training.lost) if scheduler
-                   else _local_runs(tasks, jobs))
+                   else _pooled(training.train, tasks, jobs, "train"))
         for rec in results:
             run = by_name[rec["run"]]
             records[run.checkpoint] = rec
@@ -315,7 +296,7 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
         waves = [[t for t in runnable if t.artefact not in readers],  # the results first,
                  [t for t in runnable if t.artefact in readers]]  # then what reads them
         runs = (rec for wave in waves if wave
-                for rec in (_dask(wave, scheduler) if scheduler else _local(wave, jobs)))
+                for rec in (_dask(wave, scheduler) if scheduler else _pooled(execute, wave, jobs)))
         with (tqdm(total=len(runnable), desc=f"notebooks ({p.budget})", unit="nb", file=out,
                    disable=quiet, dynamic_ncols=True) as bar,
               Watch("notebooks", len(runnable), out, quiet=True, heartbeat_s=heartbeat_s,

@@ -1,6 +1,6 @@
 """Watch an agent: one greedy test episode rendered frame by frame, with what the agent saw
 (its horizon and policy entropy, where the env reports them) written on each frame, saved
-as an animated GIF by Pillow (which matplotlib brings).
+as an animated GIF (:func:`thesis_lib.envs.socnav.render.save_gif`).
 
     env = run_.test_env(noise_std=0.085, seed=TEST_SEED, render_mode="rgb_array")
     episode = record_episode(agent, env, seed=TEST_SEED)
@@ -12,15 +12,14 @@ with the same ``seed``: the same reset, the same noise, the same greedy actions.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from thesis_lib.agents.evaluation import succeeded
+from thesis_lib.envs.socnav.render import save_gif  # noqa: F401  (the one GIF writer)
 
 
 @dataclass
@@ -74,25 +73,3 @@ def record_episode(agent: Any, env: gym.Env, seed: int, *, every: int = 2,
         keep(last=done)
     ep.success = bool(done) and succeeded(float(reward), terminated, info)
     return ep
-
-
-def save_gif(frames: Sequence[np.ndarray], path: str | Path, *, captions: Sequence[str] = (),
-             fps: int = 25, scale: float = 0.5) -> Path:
-    """Write ``frames`` (H × W × 3 arrays) as a looping GIF at ``path``, each shrunk by
-    ``scale`` and, where given, with its caption in the top-left corner."""
-    from PIL import Image, ImageDraw
-
-    if not frames:
-        raise ValueError("no frames to save")
-    images = []
-    for i, frame in enumerate(frames):
-        img = Image.fromarray(np.asarray(frame, dtype=np.uint8))
-        if scale != 1:
-            img = img.resize((max(1, round(img.width * scale)), max(1, round(img.height * scale))))
-        if i < len(captions) and captions[i]:
-            ImageDraw.Draw(img).text((4, 4), captions[i], fill=(255, 255, 255))
-        images.append(img)
-    path = Path(path)
-    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
-                   duration=int(1000 / fps), loop=0, optimize=True)
-    return path

@@ -162,8 +162,8 @@ class Run:
         from thesis_lib.workbook import animation  # the agents' stack, only when asked for
 
         return atomic_write(self.out / f"{name}.gif",
-                            lambda p: animation.save_gif(episode.frames, p,
-                                                         captions=episode.captions))
+                            lambda p: animation.save_gif(episode.frames, p, fps=25,
+                                                         captions=episode.captions, scale=0.5))
 
     def check_claims(self, claims: Iterable[claims_mod.Claim]) -> str:
         """Decide the thesis' claims on our results; write ``claims.json``; return Markdown."""

@@ -19,7 +19,7 @@ are world headings, and (``world_position``) the robot's own ``[x, y]`` comes fi
 from __future__ import annotations
 
 import math
-from dataclasses import fields, replace
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -27,7 +27,6 @@ import numpy as np
 from gymnasium import spaces
 
 from thesis_lib.envs.socnav import humans as hm
-from thesis_lib.envs.socnav.checks import unknown_fields_message
 from thesis_lib.envs.socnav.config import LITE, SocNavConfig
 from thesis_lib.envs.socnav.metrics import EpisodeMetrics
 from thesis_lib.envs.socnav.rewards import reward
@@ -54,10 +53,7 @@ class SocNavEnv(gym.Env):
                  **overrides: Any):
         if not isinstance(config, SocNavConfig):
             raise ValueError(f"config must be a SocNavConfig, got {type(config).__name__}")
-        if overrides:
-            unknown = set(overrides) - {f.name for f in fields(SocNavConfig)}
-            if unknown:  # a ValueError: gym.make would append its kwargs to a TypeError
-                raise ValueError(f"SocNavEnv: {unknown_fields_message(SocNavConfig, unknown)}")
+        if overrides:  # a misspelt one is named by SocNavConfig itself
             config = replace(config, **overrides)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")

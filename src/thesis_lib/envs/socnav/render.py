@@ -41,12 +41,23 @@ def draw(env, size: int = 360) -> np.ndarray:
     return img
 
 
-def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: int = 10) -> Path:
-    """Write rendered frames as an animated GIF (Pillow, which matplotlib brings)."""
-    from PIL import Image
+def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: int = 10, *,
+             captions: Sequence[str] = (), scale: float = 1.0) -> Path:
+    """Write rendered frames (H × W × 3) as a looping GIF (Pillow, which matplotlib brings),
+    each shrunk by ``scale`` and, where given, with its caption in the top-left corner."""
+    from PIL import Image, ImageDraw
 
+    if not frames:
+        raise ValueError("no frames to save")
+    images = []
+    for i, frame in enumerate(frames):
+        img = Image.fromarray(np.asarray(frame, dtype=np.uint8))
+        if scale != 1:
+            img = img.resize((max(1, round(img.width * scale)), max(1, round(img.height * scale))))
+        if i < len(captions) and captions[i]:
+            ImageDraw.Draw(img).text((4, 4), captions[i], fill=(255, 255, 255))
+        images.append(img)
     path = Path(path)
-    images = [Image.fromarray(f) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
-                   loop=0)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 / fps), loop=0, optimize=True)
     return path
