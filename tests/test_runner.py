@@ -291,7 +291,7 @@ def test_sigterm_stops_the_notebooks(tmp_path):
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     p = runner.plan("smoke", tmp_path, only=["table_7_1"])
     with pytest.raises(RuntimeError, match="cannot reach the Dask scheduler"):
-        runner.execute_plan(p, scheduler="tcp://127.0.0.1:9", quiet=True)
+        runner.execute_plan(p, scheduler="tcp://127.0.0.1:9", quiet=True, connect_timeout=3)
 
 
 def test_a_stopped_runner_starts_no_child_and_keeps_no_late_result(tmp_path, monkeypatch):

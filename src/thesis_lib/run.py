@@ -15,14 +15,15 @@ Examples::
 from __future__ import annotations
 
 import argparse
-import contextlib
+import math
+import re
 import sys
 from pathlib import Path
 
 import yaml
 
 from thesis_lib.paths import FIGURES_DIR
-from thesis_lib.workbook.params import BUDGETS, ParameterError
+from thesis_lib.workbook.params import BUDGETS, ParameterError, shown
 from thesis_lib.workbook.registry import REGISTRY
 
 
@@ -34,19 +35,53 @@ def _seeds(text: str) -> list[int]:
             f"--seeds takes comma-separated integers such as 0,1,2, not {text!r}") from None
 
 
+class _Loader(yaml.SafeLoader):
+    """YAML as a user writes a value on the command line: ``1e-3`` is a float at any depth
+    (YAML 1.1 wants ``1.0e-3``), and anchors and aliases are refused (``&a`` ... ``*a`` can
+    make a few bytes stand for a value of any size)."""
+
+
+_FLOAT = re.compile(r"^[-+]?(\.[0-9]+|[0-9][0-9_]*(\.[0-9_]*)?)([eE][-+]?[0-9]+)?$"
+                    r"|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$")
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in
+                                   yaml.SafeLoader.yaml_implicit_resolvers.items()}
+for first in "-+.0123456789":
+    _Loader.yaml_implicit_resolvers.setdefault(first, []).append(
+        ("tag:yaml.org,2002:float", _FLOAT))
+
+
+def yaml_value(text: str) -> object:
+    """``text`` read as one YAML value by :class:`_Loader`; ValueError says what is wrong."""
+    try:
+        for event in yaml.parse(text, Loader=_Loader):
+            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+                raise ValueError("YAML anchors and aliases (&name, *name) are not accepted")
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as e:
+        raise ValueError(str(e).splitlines()[0]) from None
+
+
 def _param(text: str) -> tuple[str, object]:
     name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"-p takes NAME=VALUE (VALUE in YAML), not {text!r}")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(
+            f"-p takes NAME=VALUE (VALUE in YAML), not {shown(text)}")
     try:
-        parsed = yaml.safe_load(value)
-    except yaml.YAMLError as e:
-        raise argparse.ArgumentTypeError(f"-p {name}: cannot read {value!r} as YAML: {e}"
-                                         ) from None
-    if isinstance(parsed, str):  # YAML 1.1 reads 1e-3 as a string; a number was meant
-        with contextlib.suppress(ValueError):
-            parsed = float(parsed)
-    return name.strip(), parsed
+        return name.strip(), yaml_value(value)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"-p {name.strip()}: cannot read {shown(value)} as "
+                                         f"a YAML value: {e}") from None
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, not "
+                                         f"{shown(text)}")
+    return value
 
 
 def parser() -> argparse.ArgumentParser:
@@ -61,13 +96,16 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--jobs", type=int, default=0, help="parallel notebooks (default: cores)")
     ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="send the notebooks to this Dask scheduler instead of local processes")
+    ap.add_argument("--connect-timeout", type=_positive_seconds, default=30.0,
+                    metavar="SECONDS", help="seconds to reach --scheduler, and again for its "
+                                            "first worker (default: 30)")
     ap.add_argument("--force", action="store_true", help="rerun even when cached")
     ap.add_argument("--out", default=str(FIGURES_DIR), help="output root (default: figures/)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--plan", action="store_true",
                     help="print the training runs the batch would train, which are done, and "
                          "the CPU-hours left; train nothing")
-    ap.add_argument("--heartbeat", type=float, default=60.0, metavar="SECONDS",
+    ap.add_argument("--heartbeat", type=_positive_seconds, default=60.0, metavar="SECONDS",
                     help="seconds between heartbeat lines while training (default: 60)")
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
     ap.add_argument("--markdown", action="store_true",
@@ -140,16 +178,20 @@ def main(argv: list[str] | None = None) -> int:
     from thesis_lib.batch.runner import plan, run
 
     only = [i for item in (args.only or []) for i in item.replace(",", " ").split()]
+    if args.only is not None and not only:
+        print("error: --only needs at least one artefact id (see --list); leave it out to "
+              "run every notebook", file=sys.stderr)
+        return 2
     try:
         if args.plan:
             return _print_plan(plan(args.budget, Path(args.out), only=only or None,
                                     seeds=args.seeds, device=args.device,
-                                    extra=dict(args.param), force=True), args.jobs,
-                               args.markdown)
+                                    extra=dict(args.param), force=True,
+                                    device_here=not args.scheduler), args.jobs, args.markdown)
         return run(args.budget, args.out, only=only or None, seeds=args.seeds,
                    device=args.device, extra=dict(args.param), force=args.force,
                    jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
-                   heartbeat_s=args.heartbeat)
+                   heartbeat_s=args.heartbeat, connect_timeout=args.connect_timeout)
     except (ParameterError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

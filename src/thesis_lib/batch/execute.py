@@ -9,10 +9,18 @@ console. Only after the notebook has run to its end is the staging folder rename
 ``<budget>/<artefact>/``. A run killed at any moment, or a failed run, therefore never
 replaces good results with partial ones. A failed run's executed notebook and log are kept
 under ``<budget>/failed/``.
+
+A notebook process dies with the process that started it (``PR_SET_PDEATHSIG``; its Jupyter
+kernel follows its parent), and a task that runs under a :class:`~thesis_lib.batch.lease.Lease`
+stops and keeps nothing once the batch that sent it is gone: a runner killed with ``kill -9``,
+or stopped while its notebooks run on Dask workers, leaves no notebook running and no late
+result in its output folder.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import json
 import os
 import shutil
@@ -26,6 +34,8 @@ import uuid
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.batch.lease import Lease
+from thesis_lib.batch.manifest import digest
 from thesis_lib.batch.tasks import Task
 from thesis_lib.cache import TRAINED_ONLY_ENV
 from thesis_lib.outputs import write_json
@@ -41,6 +51,8 @@ from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
 STAGING, FAILED = ".staging", "failed"
 RESULT, LOG = "result.json", "kernel.log"
+#: Seconds between two checks of a task's lease while its child runs.
+LEASE_POLL_S = 2.0
 
 _children: set[subprocess.Popen] = set()
 _children_lock = threading.Lock()
@@ -68,18 +80,39 @@ def allow_children() -> None:
     _stopping.clear()
 
 
-def run_child(cmd: list[str], env: dict[str, str], log: Any, **popen: Any) -> int:
+def die_with_parent() -> None:  # in the child, before exec
+    """Ask the kernel to kill this process when the thread that started it dies."""
+    # not Linux: no PR_SET_PDEATHSIG, and the runner's own cleanup still stops its children
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)
+
+
+def gone(lease: Lease | None) -> bool:
+    """Whether ``lease`` names a batch that has ended (``None``: no batch to outlive)."""
+    return lease is not None and not lease.alive()
+
+
+def run_child(cmd: list[str], env: dict[str, str], log: Any, lease: Lease | None = None,
+              **popen: Any) -> int:
     """Run ``cmd`` from the repository root with its output in ``log``, counted among the
-    children :func:`terminate_children` stops; its exit code. Raises :class:`Stopped`
-    once the runner is stopping."""
+    children :func:`terminate_children` stops, dying with this process; its exit code.
+    Raises :class:`Stopped` once the runner is stopping, or once ``lease`` has ended (the
+    child is stopped then)."""
     with _children_lock:  # a stop cannot fall between the check and the registration
-        if _stopping.is_set():
+        if _stopping.is_set() or gone(lease):
             raise Stopped("the runner is stopping; not started")
         proc = subprocess.Popen(cmd, cwd=REPO_ROOT, env=env, stdout=log, stderr=log,
-                                stdin=subprocess.DEVNULL, **popen)
+                                stdin=subprocess.DEVNULL, preexec_fn=die_with_parent, **popen)
         _children.add(proc)
     try:
-        return proc.wait()
+        while True:
+            try:
+                return proc.wait(timeout=LEASE_POLL_S if lease is not None else None)
+            except subprocess.TimeoutExpired:
+                if gone(lease):
+                    proc.terminate()
+                    proc.wait()
+                    raise Stopped("the batch that sent this task is gone; stopped it") from None
     finally:
         with _children_lock:
             _children.discard(proc)
@@ -108,8 +141,12 @@ def _child_env(task: Task, stage: Path) -> dict[str, str]:
             "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
 
 
-def execute(task: Task) -> dict[str, Any]:
-    """Run ``task``'s notebook in a child process; return its record for the manifest."""
+def execute(task: Task, lease: Lease | None = None) -> dict[str, Any]:
+    """Run ``task``'s notebook in a child process; return its record for the manifest.
+    Under a ``lease`` that has ended, raises :class:`Stopped` having written nothing (or
+    having removed what it wrote)."""
+    if gone(lease):
+        raise Stopped(f"the batch that sent {task.artefact} is gone; not started")
     stage = task.budget_dir / STAGING / f"{task.artefact}-{uuid.uuid4().hex[:8]}"
     stage.mkdir(parents=True)
     write_json(stage / "task.json", task.as_dict())
@@ -118,9 +155,13 @@ def execute(task: Task) -> dict[str, Any]:
         "budget": task.budget, "host": socket.gethostname(), "started": time.time(),
         "status": "failed", "error": None,
     }
-    with open(stage / LOG, "w") as log:
-        rc = run_child([sys.executable, "-m", "thesis_lib.batch.execute",
-                        str(stage / "task.json")], _child_env(task, stage), log)
+    try:
+        with open(stage / LOG, "w") as log:
+            rc = run_child([sys.executable, "-m", "thesis_lib.batch.execute",
+                            str(stage / "task.json")], _child_env(task, stage), log, lease)
+    except Stopped:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = stage / RESULT
@@ -145,8 +186,9 @@ def execute(task: Task) -> dict[str, Any]:
         for f in ("task.json", RESULT):
             (stage / f).unlink(missing_ok=True)
         record["outputs"] = sorted(p.name for p in stage.iterdir())
+        record["digests"] = {name: digest(stage / name) for name in record["outputs"]}
         with _children_lock:  # never after a stop: the manifest would not record it
-            if _stopping.is_set():
+            if _stopping.is_set() or gone(lease):
                 shutil.rmtree(stage, ignore_errors=True)
                 raise Stopped(f"the runner stopped; {task.artefact}'s result is not kept")
             _swap_in(stage, task.final_dir)

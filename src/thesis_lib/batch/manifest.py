@@ -6,10 +6,18 @@ cell and error; and, under ``training``, one record per training run the runner 
 (its worker and host, seconds, the step a resumed run started from, the error of a failed
 one). The runner is its only writer and rewrites it atomically after every
 finished notebook, so a killed batch leaves a manifest that is true of what completed.
+
+A successful record also holds the size and sha256 of every output it swapped in
+(``digests``): a result counts as cached only while each output is still whole, so a
+truncated ``table.csv`` or an emptied ``table.md`` reruns its notebook. A manifest that cannot
+be read at all is moved aside (``manifest.json.unreadable``); a single record that is not
+what the runner writes (not an object, a field missing or of the wrong type) is moved to
+``manifest.damaged.json`` with the reason, and only its artefact (or training run) reruns.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
@@ -21,6 +29,56 @@ from thesis_lib.outputs import write_json
 from thesis_lib.paths import REPO_ROOT
 
 MANIFEST = "manifest.json"
+DAMAGED = "manifest.damaged.json"
+_NUMBER = (int, float)
+#: What each record must hold, and of which type (``None`` allowed where listed).
+_RUN_FIELDS: dict[str, tuple[type, ...]] = {
+    "artefact": (str,), "status": (str,), "cache_key": (str,), "params": (dict,),
+    "seconds": _NUMBER,
+}
+_RUN_OPTIONAL: dict[str, tuple[type, ...]] = {
+    "seeds": (list,), "outputs": (list,), "digests": (dict,), "claims": (dict, type(None)),
+    "error": (dict, type(None)), "executed_notebook": (str,), "log": (str,),
+}
+_TRAINING_FIELDS: dict[str, tuple[type, ...]] = {"run": (str,), "status": (str,),
+                                                 "seconds": _NUMBER}
+_TRAINING_OPTIONAL: dict[str, tuple[type, ...]] = {"error": (dict, type(None)),
+                                                   "cpu_seconds": (*_NUMBER, type(None))}
+
+
+def digest(path: Path) -> dict[str, Any]:
+    """Size and sha256 of an output: a file's bytes, or a folder's files (relative path
+    and bytes, in sorted order)."""
+    path = Path(path)
+    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    h, size = hashlib.sha256(), 0
+    for f in files:
+        data = f.read_bytes()
+        size += len(data)
+        h.update(str(f.relative_to(path)).encode() + b"\0" if f != path else b"")
+        h.update(data)
+    return {"size": size, "sha256": h.hexdigest()}
+
+
+def record_problem(key: str, rec: Any, training: bool = False) -> str | None:
+    """Why ``rec`` (filed under ``key``) is not a record the runner writes, or ``None``."""
+    fields, optional = ((_TRAINING_FIELDS, _TRAINING_OPTIONAL) if training
+                        else (_RUN_FIELDS, _RUN_OPTIONAL))
+    if not isinstance(rec, dict):
+        return f"not an object but {type(rec).__name__}"
+    for name, types in (*fields.items(), *optional.items()):
+        if name not in rec:
+            if name in fields:
+                return f"no field {name!r}"
+            continue
+        value = rec[name]
+        if not isinstance(value, types) or isinstance(value, bool) and bool not in types:
+            return f"field {name!r} is {type(value).__name__}, not {types[0].__name__}"
+    if rec[("run" if training else "artefact")] != key:
+        return f"filed under {key!r} but names {rec['run' if training else 'artefact']!r}"
+    if rec["status"] not in ("ok", "failed"):
+        return f"status {rec['status']!r} is neither 'ok' nor 'failed'"
+    return None
 
 
 def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
@@ -49,8 +107,11 @@ class Manifest:
                 runs = data.get("runs")
                 if not isinstance(runs, dict):
                     raise ValueError("no 'runs' mapping")
-                self.runs = runs
-                self.training = data.get("training") or {}
+                training = data.get("training") or {}
+                if not isinstance(training, dict):
+                    raise ValueError("'training' is not a mapping")
+                self.runs = self._whole(runs, training=False)
+                self.training = self._whole(training, training=True)
             except (ValueError, AttributeError) as e:  # edited by hand or another tool
                 kept = self.path.with_suffix(".json.unreadable")
                 os.replace(self.path, kept)
@@ -58,12 +119,35 @@ class Manifest:
                               "and starting a fresh manifest: every notebook reruns",
                               stacklevel=2)
 
+    def _whole(self, records: dict[str, Any], training: bool) -> dict[str, dict[str, Any]]:
+        """``records`` less the damaged ones, which go to :data:`DAMAGED` with a warning."""
+        bad = {k: why for k, rec in records.items()
+               if (why := record_problem(k, rec, training))}
+        if bad:
+            kept_path = self.path.with_name(DAMAGED)
+            try:
+                kept = json.loads(kept_path.read_text()) if kept_path.exists() else []
+                kept = kept if isinstance(kept, list) else []
+            except ValueError:
+                kept = []
+            kept += [{"section": "training" if training else "runs", "key": k, "problem": why,
+                      "record": records[k]} for k, why in bad.items()]
+            write_json(kept_path, kept)
+            warnings.warn(f"{self.path}: {len(bad)} damaged record(s) moved to {DAMAGED} and "
+                          f"run again: " + "; ".join(f"{k}: {w}" for k, w in bad.items()),
+                          stacklevel=3)
+        return {k: rec for k, rec in records.items() if k not in bad}
+
     def is_cached(self, artefact: str, cache_key: str, final_dir: Path) -> bool:
-        """Same key as the last successful run, and every file that run wrote still there."""
+        """Same key as the last successful run, and every output that run swapped in still
+        there and whole (its size and sha256 as recorded)."""
         r = self.runs.get(artefact)
-        return bool(r and r.get("status") == "ok" and r.get("cache_key") == cache_key
-                    and final_dir.is_dir()
-                    and all((final_dir / f).exists() for f in r.get("outputs", [None])))
+        digests = (r or {}).get("digests")
+        if not (r and r["status"] == "ok" and r["cache_key"] == cache_key and final_dir.is_dir()
+                and isinstance(digests, dict) and digests):
+            return False
+        return all((final_dir / name).exists() and digest(final_dir / name) == want
+                   for name, want in digests.items())
 
     def record(self, rec: dict[str, Any]) -> None:
         self.runs[rec["artefact"]] = rec

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import os
 import shutil
 import signal
@@ -31,7 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.batch import report, training
+from thesis_lib.batch import lease, report, training
+from thesis_lib.batch.cluster import CONNECT_TIMEOUT_S, connect
 from thesis_lib.batch.execute import STAGING, allow_children, execute, terminate_children
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
@@ -39,7 +41,7 @@ from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.cache import library_hash
 from thesis_lib.paths import training_store
 from thesis_lib.training_runs import TrainingRun, unique
-from thesis_lib.workbook.params import BUDGETS, ParameterError
+from thesis_lib.workbook.params import BUDGETS, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 
@@ -66,16 +68,20 @@ class Plan:
 def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
          seeds: list[int] | None = None, device: str | None = None,
          extra: dict[str, Any] | None = None, force: bool = False,
-         registry: Registry = REGISTRY) -> Plan:
+         registry: Registry = REGISTRY, device_here: bool = True) -> Plan:
     """Validate every selected notebook's parameters and split into to-run and cached.
     Without ``only``, ``medium`` selects the artefacts with settings of their own there
     (:attr:`Artefact.own_medium`) and the pages that read results; the others would run
-    their ``small`` settings again (name them in ``only`` to do so)."""
+    their ``small`` settings again (name them in ``only`` to do so). With ``device_here``
+    (not for a Dask cluster, whose workers may have accelerators this machine lacks) a
+    ``device`` torch cannot use here is refused too. Writes nothing."""
     artefacts = registry.select(list(dict.fromkeys(only)) if only else None)
     if budget not in BUDGETS:
         raise ParameterError(f"unknown budget {budget!r}; valid: {', '.join(BUDGETS)}")
     if budget == "medium" and not only:
         artefacts = [a for a in artefacts if a.own_medium or a.reads_results]
+    if device is not None and device_here and (problem := device_problem(device)):
+        raise ParameterError(f"nothing was run: --device: {problem}")
     extra = dict(extra or {})
     core = sorted(set(extra) & {"budget", "seeds", "device"})
     if core:
@@ -128,6 +134,23 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
     return p
 
 
+def check_out(out_root: Path | str) -> Path:
+    """``out_root`` resolved, or :class:`ParameterError` when the batch could not write
+    there: empty, a file, under a file, or not writable. Writes nothing."""
+    text = str(out_root)
+    if not text.strip():
+        raise ParameterError("--out is empty; name an output folder (default: figures/)")
+    path = Path(text).expanduser().resolve()
+    first = next(p for p in (path, *path.parents) if p.exists())
+    if not first.is_dir():
+        what = "is a file" if first == path else f"is under a file ({first})"
+        raise ParameterError(f"--out {text} {what}; name a folder")
+    if not os.access(first, os.W_OK | os.X_OK):
+        raise ParameterError(f"--out {text}: cannot write in {first} (permission denied); "
+                             "name a folder you can write to")
+    return path
+
+
 def _pooled(fn: Any, tasks: list[Any], jobs: int, prefix: str = "") -> Iterator[dict[str, Any]]:
     """``fn`` of each task over ``jobs`` threads (each task runs a process of its own),
     results as they finish; a signal, Ctrl-C or a failure stops the rest and starts nothing."""
@@ -145,20 +168,17 @@ def _pooled(fn: Any, tasks: list[Any], jobs: int, prefix: str = "") -> Iterator[
         pool.shutdown(wait=True)
 
 
-def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
+def _dask(tasks: list[Any], client: Any, held: lease.Lease, fn: Any = execute,
           keys: list[str] | None = None, on_error: Any = None) -> Iterator[dict[str, Any]]:
-    from dask.distributed import Client
+    """``fn`` of each task on the cluster, results as they finish. Stopping (a signal, an
+    error) cancels what has not finished; what is already running stops itself when it sees
+    its lease end (:mod:`thesis_lib.batch.lease`)."""
     from dask.distributed import as_completed as dask_completed
 
-    try:
-        client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError) as e:
-        raise RuntimeError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Is "
-                           "`dask scheduler` running there, and the port open?") from None
     keys = keys or [f"nb-{t.artefact}-{t.cache_key}" for t in tasks]
-    with client:
-        futures = client.map(fn, tasks, pure=False, key=keys)
-        task_of = dict(zip(keys, tasks, strict=True))
+    futures = client.map(fn, tasks, pure=False, key=keys, lease=held)
+    task_of = dict(zip(keys, tasks, strict=True))
+    try:
         for f in dask_completed(futures):
             try:
                 yield f.result()
@@ -166,6 +186,9 @@ def _dask(tasks: list[Any], scheduler: str, fn: Any = execute,
                 if on_error is None:
                     raise
                 yield on_error(task_of[f.key], e)
+    finally:
+        with contextlib.suppress(Exception):
+            client.cancel([f for f in futures if not f.done()])
 
 
 def _status_line(status: str, artefact: str, seconds: float | str) -> str:
@@ -175,21 +198,18 @@ def _status_line(status: str, artefact: str, seconds: float | str) -> str:
 
 
 @contextlib.contextmanager
-def _exclusive(budget_dir: Path):
-    """One batch at a time per output folder; SIGTERM stops the notebooks it started."""
+def _exclusive(budget_dir: Path) -> Iterator[lease.Lease]:
+    """One batch at a time per output folder, and the lease of the tasks it sends;
+    SIGTERM stops the notebooks it started."""
     budget_dir.mkdir(parents=True, exist_ok=True)
-    with open(budget_dir / ".lock", "a+") as lock:
+    with open(budget_dir / lease.LOCK, "a+") as lock:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            lock.seek(0)
             raise RuntimeError(f"another batch is writing {budget_dir} (pid "
-                               f"{lock.read().strip() or '?'}); wait for it or pass another "
+                               f"{lease.holder(budget_dir)}); wait for it or pass another "
                                "--out") from None
-        lock.seek(0)
-        lock.truncate()
-        lock.write(str(os.getpid()))
-        lock.flush()
+        held = lease.hold(lock, budget_dir)
 
         def on_term(signum, frame):
             terminate_children()
@@ -198,23 +218,56 @@ def _exclusive(budget_dir: Path):
         main = threading.current_thread() is threading.main_thread()  # signals: main only
         previous = signal.signal(signal.SIGTERM, on_term) if main else None
         try:
-            yield
+            yield held
         finally:
+            lease.release(lock)
             if main:
                 signal.signal(signal.SIGTERM, previous)
 
 
+@dataclass
+class _Executor:
+    """Where the batch's tasks run: ``jobs`` local processes, or a Dask cluster's workers
+    (``client``), each task under the batch's lease."""
+
+    jobs: int
+    held: lease.Lease
+    scheduler: str | None = None
+    client: Any = None
+
+    def map(self, fn: Any, tasks: list[Any], keys: list[str] | None = None,
+            on_error: Any = None, prefix: str = "") -> Iterator[dict[str, Any]]:
+        if self.client is not None:
+            return _dask(tasks, self.client, self.held, fn, keys, on_error)
+        return _pooled(functools.partial(fn, lease=self.held), tasks, self.jobs, prefix)
+
+    @property
+    def name(self) -> str:
+        return self.scheduler or f"local x{self.jobs}"
+
+
 def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
                  registry: Registry = REGISTRY, quiet: bool = False,
-                 heartbeat_s: float = HEARTBEAT_S) -> dict[str, str]:
-    """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes."""
+                 heartbeat_s: float = HEARTBEAT_S,
+                 connect_timeout: float = CONNECT_TIMEOUT_S) -> dict[str, str]:
+    """Run the plan; return ``{artefact: ok|failed|cached}``. Records and reports as it goes.
+    A ``scheduler`` is reached (and has a worker) before anything is written, or
+    :class:`~thesis_lib.batch.cluster.SchedulerError` within about twice
+    ``connect_timeout`` seconds."""
     budget_dir = p.out_root / p.budget
-    with _exclusive(budget_dir):
-        allow_children()  # a batch before this one, in this process, may have been stopped
-        return _execute_locked(p, budget_dir, jobs, scheduler, registry, quiet, heartbeat_s)
+    client = connect(scheduler, connect_timeout) if scheduler and p.tasks else None
+    try:
+        with _exclusive(budget_dir) as held:
+            allow_children()  # a batch before this one, in this process, may have been stopped
+            ex = _Executor(jobs or os.cpu_count() or 1, held, scheduler, client)
+            return _execute_locked(p, budget_dir, ex, registry, quiet, heartbeat_s)
+    finally:
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close(timeout=10)
 
 
-def _train_stage(p: Plan, manifest: Manifest, jobs: int, scheduler: str | None, quiet: bool,
+def _train_stage(p: Plan, manifest: Manifest, ex: _Executor, quiet: bool,
                  heartbeat_s: float, out: Any) -> dict[Path, dict[str, Any]]:
     """Train every unfinished run the plan's notebooks need; their records, by checkpoint."""
     from tqdm import tqdm
@@ -228,16 +281,14 @@ def _train_stage(p: Plan, manifest: Manifest, jobs: int, scheduler: str | None, 
     tasks = [training.RunTask(r, p.devices.get(owner[r.checkpoint], "auto")) for r in todo]
     by_name = {r.name: r for r in todo}
     records: dict[Path, dict[str, Any]] = {}
-    tqdm.write(f"training {len(todo)} run(s) ({p.budget}) on "
-               f"{scheduler or f'{jobs} local process(es)'}", file=out)
+    where = ex.scheduler or f"{ex.jobs} local process(es)"
+    tqdm.write(f"training {len(todo)} run(s) ({p.budget}) on {where}", file=out)
     with Watch("training", len(todo), out, quiet=quiet, heartbeat_s=heartbeat_s,
                write=lambda line: tqdm.write(line, file=out)) as watch:
         for r in todo:
             watch.begin(r.name, r)
         keys = [f"run-{r.checkpoint.stem}" for r in todo]
-        results = (_dask(tasks, scheduler, training.train, keys, training.lost) if scheduler
-                   else _pooled(training.train, tasks, jobs, "train"))
-        for rec in results:
+        for rec in ex.map(training.train, tasks, keys, training.lost, "train"):
             run = by_name[rec["run"]]
             records[run.checkpoint] = rec
             manifest.record_training(rec)
@@ -264,8 +315,8 @@ def _blocked(task: Task, failed: list[dict[str, Any]]) -> dict[str, Any]:
                 "runs": [f["run"] for f in failed]}}
 
 
-def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
-                    registry: Registry, quiet: bool, heartbeat_s: float) -> dict[str, str]:
+def _execute_locked(p: Plan, budget_dir: Path, ex: _Executor, registry: Registry,
+                    quiet: bool, heartbeat_s: float) -> dict[str, str]:
     from tqdm import tqdm
 
     # Leftovers of a killed batch: never results, always safe to drop.
@@ -278,14 +329,13 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
         tqdm.write(_status_line("cached", t.artefact, manifest.runs[t.artefact]["seconds"]),
                    file=out)
     if p.tasks:
-        jobs = jobs or os.cpu_count() or 1
-        trained = _train_stage(p, manifest, jobs, scheduler, quiet, heartbeat_s, out)
+        trained = _train_stage(p, manifest, ex, quiet, heartbeat_s, out)
         runnable = []
         for t in p.tasks:
             failed = [rec for r in p.runs.get(t.artefact, [])
                       if (rec := trained.get(r.checkpoint)) and rec["status"] != "ok"]
             if failed:
-                rec = {**_blocked(t, failed), **git, "executor": scheduler or f"local x{jobs}"}
+                rec = {**_blocked(t, failed), **git, "executor": ex.name}
                 manifest.record(rec)
                 statuses[t.artefact] = "failed"
                 tqdm.write(_status_line("failed", t.artefact, 0.0) + f"  (training run "
@@ -295,8 +345,7 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
         readers = {a.id for a in registry if a.reads_results}
         waves = [[t for t in runnable if t.artefact not in readers],  # the results first,
                  [t for t in runnable if t.artefact in readers]]  # then what reads them
-        runs = (rec for wave in waves if wave
-                for rec in (_dask(wave, scheduler) if scheduler else _pooled(execute, wave, jobs)))
+        runs = (rec for wave in waves if wave for rec in ex.map(execute, wave))
         with (tqdm(total=len(runnable), desc=f"notebooks ({p.budget})", unit="nb", file=out,
                    disable=quiet, dynamic_ncols=True) as bar,
               Watch("notebooks", len(runnable), out, quiet=True, heartbeat_s=heartbeat_s,
@@ -305,7 +354,7 @@ def _execute_locked(p: Plan, budget_dir: Path, jobs: int, scheduler: str | None,
                 watch.begin(t.artefact)
             for rec in runs:
                 rec.update(git)
-                rec["executor"] = scheduler or f"local x{jobs}"
+                rec["executor"] = ex.name
                 manifest.record(rec)
                 statuses[rec["artefact"]] = rec["status"]
                 watch.end(rec["artefact"], rec["status"] == "ok")
@@ -351,11 +400,14 @@ def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) 
     quiet = kwargs.pop("quiet", False)
     registry = kwargs.pop("registry", REGISTRY)
     heartbeat_s = kwargs.pop("heartbeat_s", HEARTBEAT_S)
+    connect_timeout = kwargs.pop("connect_timeout", CONNECT_TIMEOUT_S)
     t0 = time.time()
-    p = plan(budget, Path(out_root), registry=registry, **kwargs)
+    check_out(out_root)
+    check_out(Path(out_root) / budget)  # an existing budget folder must be writable too
+    p = plan(budget, Path(out_root), registry=registry, device_here=scheduler is None, **kwargs)
     if not p.tasks and not p.cached:
         print(f"no registered notebook supports the {budget!r} budget", file=sys.stderr)
     statuses = execute_plan(p, jobs=jobs, scheduler=scheduler, quiet=quiet, registry=registry,
-                            heartbeat_s=heartbeat_s)
+                            heartbeat_s=heartbeat_s, connect_timeout=connect_timeout)
     print(f"{len(statuses)} notebooks in {time.time() - t0:.1f} s", file=sys.stderr)
     return 1 if "failed" in statuses.values() else 0

@@ -12,13 +12,10 @@ latest part is there for whichever worker takes the task next.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import json
 import os
 import pickle
 import resource
-import signal
 import socket
 import sys
 import threading
@@ -28,7 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.batch.execute import run_child
+from thesis_lib.batch.execute import Stopped, gone, run_child
+from thesis_lib.batch.lease import Lease
 from thesis_lib.outputs import atomic_write, write_json
 from thesis_lib.paths import TORCH_THREADS_ENV
 from thesis_lib.progress import PROGRESS_ENV
@@ -66,14 +64,12 @@ def worker_name() -> str:
         return f"local:{socket.gethostname()}:{os.getpid()}:{threading.current_thread().name}"
 
 
-def _die_with_parent() -> None:  # in the child, before exec
-    # not Linux: no PR_SET_PDEATHSIG, and the runner's own cleanup still stops its children
-    with contextlib.suppress(OSError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)
-
-
-def train(task: RunTask) -> dict[str, Any]:
-    """Train ``task``'s run in a child process; return its record for the manifest."""
+def train(task: RunTask, lease: Lease | None = None) -> dict[str, Any]:
+    """Train ``task``'s run in a child process; return its record for the manifest. Under a
+    ``lease`` that has ended, raises :class:`~thesis_lib.batch.execute.Stopped` (a stopped
+    run keeps its latest part for the next batch)."""
+    if gone(lease):
+        raise Stopped(f"the batch that sent {task.name} is gone; not started")
     run = task.run
     run.stem.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(task.path(TASK), lambda p: p.write_bytes(pickle.dumps(task)))
@@ -88,7 +84,7 @@ def train(task: RunTask) -> dict[str, Any]:
                               "started": time.time(), "status": "failed", "error": None}
     with open(task.path(LOG), "w") as log:
         rc = run_child([sys.executable, "-m", "thesis_lib.batch.training",
-                        str(task.path(TASK))], env, log, preexec_fn=_die_with_parent)
+                        str(task.path(TASK))], env, log, lease)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = task.path(RESULT)

@@ -34,7 +34,7 @@ from thesis_lib.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
-from thesis_lib.workbook.params import CORE_NAMES
+from thesis_lib.workbook.params import CORE_NAMES, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 if TYPE_CHECKING:
@@ -210,6 +210,8 @@ def start(artefact_id: str, namespace: Mapping[str, Any]) -> Run:
         declared = {p.name for p in artefact.params} | set(CORE_NAMES)
         names = {k: v for k, v in names.items() if k in _FIRST_SEEN[artefact_id] | declared}
     params = artefact.validate(names)
+    if problem := device_problem(params["device"]):
+        raise ParameterError(f"invalid parameters for {artefact.id}:\n  - `device`: {problem}")
     _FIRST_SEEN[artefact_id] = frozenset(names)
     p = preset(artefact.id, params["budget"])
     seeds = params["seeds"] if params["seeds"] is not None else list(range(p.seeds))

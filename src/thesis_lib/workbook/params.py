@@ -21,6 +21,12 @@ from typing import Any
 from thesis_lib.settings import BUDGETS
 
 DEVICE_PATTERN = re.compile(r"^(auto|cpu|cuda(:\d+)?|mps)$")
+#: Seeds stay below this: the library derives per-episode and per-epoch seeds as
+#: ``1000 * seed + i`` (and ``seed + step`` on resume), which NumPy's legacy seeding (SB3's
+#: ``set_random_seed``) needs below 2**32.
+SEED_LIMIT = 2**22
+#: A value shown in an error message is cut to this many characters.
+SHOWN_CHARS = 120
 
 
 class ParameterError(ValueError):
@@ -56,7 +62,14 @@ class Param:
                 msg = f"{bad[0]!r} is not a valid choice; valid: {', '.join(self.choices)}"
         if msg is None and self.check is not None:
             msg = self.check(value)
-        return None if msg is None else f"`{self.name}`: {msg} (got {value!r}). {self.help}"
+        return None if msg is None else f"`{self.name}`: {msg} (got {shown(value)}). {self.help}"
+
+
+def shown(value: Any, limit: int = SHOWN_CHARS) -> str:
+    """``repr(value)`` cut to ``limit`` characters: an error message stays short whatever
+    was passed."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text):,} characters)"
 
 
 def _is_int(v: Any) -> bool:
@@ -91,12 +104,15 @@ def _kind_problem(kind: str, v: Any) -> str | None:
         }[kind]
         bad = [x for x in v if not item_ok(x)]
         if bad:
-            return f"list item {bad[0]!r} has the wrong type"
+            return f"list item {shown(bad[0])} has the wrong type"
         if kind == "float_list" and not all(map(_is_finite_number, v)):
             return "every item must be a finite number"
         if kind == "seeds":
             if any(s < 0 for s in v):
                 return "seeds must be non-negative integers"
+            if any(s >= SEED_LIMIT for s in v):
+                return (f"seeds must be below {SEED_LIMIT:,} (the library derives seeds "
+                        "1000 * seed + i from them, which NumPy needs below 2**32)")
             if len(set(v)) != len(v):
                 return "seeds must not repeat"
         return None
@@ -105,6 +121,24 @@ def _kind_problem(kind: str, v: Any) -> str | None:
 
 def _check_device(v: str) -> str | None:
     return None if DEVICE_PATTERN.match(v) else "use 'auto', 'cpu', 'cuda', 'cuda:N' or 'mps'"
+
+
+def device_problem(device: str) -> str | None:
+    """What stops torch from using ``device`` on this machine, or ``None`` (``auto`` and
+    ``cpu`` always work). Imports torch only for an accelerator."""
+    if device in ("auto", "cpu") or not DEVICE_PATTERN.match(device):
+        return None
+    import torch
+
+    if device == "mps":
+        ok = torch.backends.mps.is_available()
+        return None if ok else "device 'mps' but torch sees no Apple GPU here; use 'cpu' or 'auto'"
+    count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    index = int(device.partition(":")[2] or 0)
+    if index < count:
+        return None
+    seen = f"{count} CUDA device(s)" if count else "no CUDA device"
+    return f"device {device!r} but torch sees {seen} here; use 'cpu' or 'auto'"
 
 
 CORE: tuple[Param, ...] = (
