@@ -16,10 +16,10 @@ The key hashes the settings and the library source files the trainer really depe
 which are derived from the imports of the trainer's module (:func:`module_sources`), not
 typed by hand: an edit to a module the trainer imports retrains, an edit elsewhere (another
 chapter, the runner, a notebook) keeps the model. The foundation's bookkeeping modules
-(:data:`BOOKKEEPING`: this cache, settings, paths, outputs, progress, declarations) are
-left out of the hash: they record, locate and validate a run but compute none of it, and the
-values they validate are in the key already. Without that, adding a budget or a cache
-feature would retrain every model of the workbook.
+(:data:`BOOKKEEPING`: this cache and its damage checks, settings, paths, outputs, progress,
+declarations) are left out of the hash: they record, locate and validate a run but compute
+none of it, and the values they validate are in the key already. Without that, adding a
+budget or a cache feature would retrain every model of the workbook.
 
     run = CachedRun.keyed(folder, "fallingball-cglstm-s0", settings, [__name__])
     with run.locked():
@@ -28,6 +28,14 @@ feature would retrain every model of the workbook.
             ... train, resuming from run.parts ...
             atomic_write(run.path(".pt"), ...)
             run.finish(train_seconds=...)
+
+Damaged entries heal (:mod:`thesis_lib.cache_damage`): :meth:`CachedRun.finish` records
+each declared output's size and sha256 in the JSON, :meth:`CachedRun.finished` checks them
+(older entries: zip outputs by their CRC), and :meth:`CachedRun.begin` checks the parts it
+would resume from. A JSON that does not parse, or a file gone, cut short or changed, is set
+aside into ``<stem>.damaged-<UTC time>/`` (``<stem>_parts.damaged-<UTC time>/``), kept for
+inspection, with one :class:`~thesis_lib.cache_damage.DamagedCache` warning naming it, and
+the run is rebuilt.
 """
 
 from __future__ import annotations
@@ -45,6 +53,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.cache_damage import (
+    entry_damage,
+    file_digest,
+    parts_damage,
+    read_meta,
+    set_aside,
+)
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import SRC_DIR
 
@@ -63,8 +78,8 @@ DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
 #: on (what they validate, the settings, is hashed as values). A test checks that they import
 #: no science module, so leaving them out can hide no dependency.
 BOOKKEEPING: frozenset[str] = frozenset({
-    PACKAGE, f"{PACKAGE}.cache", f"{PACKAGE}.outputs", f"{PACKAGE}.paths",
-    f"{PACKAGE}.progress", f"{PACKAGE}.settings", f"{PACKAGE}.training_runs",
+    PACKAGE, f"{PACKAGE}.cache", f"{PACKAGE}.cache_damage", f"{PACKAGE}.outputs",
+    f"{PACKAGE}.paths", f"{PACKAGE}.progress", f"{PACKAGE}.settings", f"{PACKAGE}.training_runs",
 })
 
 
@@ -228,6 +243,7 @@ class CachedRun:
         self.key = run_key(self.settings, self.modules)
         self.meta_path = self.path(".json")
         self.parts = self.stem.with_name(self.stem.name + "_parts")
+        self._outputs: tuple[str, ...] = ()  # declared by begin(), digested by finish()
 
     @classmethod
     def keyed(cls, folder: Path, name: str, settings: Any, modules: Sequence[str]
@@ -247,27 +263,59 @@ class CachedRun:
 
     @property
     def meta(self) -> dict[str, Any]:
-        """What ``<stem>.json`` records (empty when there is none)."""
-        return json.loads(self.meta_path.read_text()) if self.meta_path.exists() else {}
+        """What ``<stem>.json`` records (empty when there is none, or it is damaged)."""
+        return read_meta(self.meta_path)[0]
+
+    def damage(self, *outputs: str) -> str | None:
+        """What is wrong with this run's entry (None: nothing found): a JSON that does not
+        parse, or, once finished with this key, an output that fails its check (see
+        :func:`entry_damage`). Reads only; :meth:`finished` sets a damaged entry aside."""
+        meta, wrong = read_meta(self.meta_path)
+        if wrong is not None or meta.get("key") != self.key or not meta.get("finished"):
+            return wrong
+        return entry_damage(self.stem, meta, outputs)
 
     def finished(self, *outputs: str) -> bool:
-        """Whether a run with this key finished here (and its ``outputs`` suffixes exist)."""
+        """Whether a run with this key finished here, intact, and its ``outputs`` suffixes
+        exist. A damaged entry is set aside (:meth:`set_aside`) and is not finished."""
+        if (why := self.damage(*outputs)) is not None:
+            self.set_aside(why, outputs)
+            return False
         meta = self.meta
         return (meta.get("key") == self.key and bool(meta.get("finished"))
                 and all(self.path(s).exists() for s in outputs))
 
+    def set_aside(self, why: str, outputs: Sequence[str] = ()) -> Path:
+        """Move the JSON, the ``outputs`` suffixes and the outputs it recorded into
+        ``<stem>.damaged-<UTC time>/`` (see :func:`set_aside`); the folder is returned."""
+        recorded = read_meta(self.meta_path)[0].get("digests")
+        suffixes = [*outputs, *(recorded if isinstance(recorded, dict) else ())]
+        return set_aside(self.stem, why, [self.meta_path, *map(self.path, suffixes)])
+
     def begin(self, outputs: Sequence[str] = (), fresh: bool = False) -> bool:
         """Start (or resume) the run: returns True when parts of a run with this key are
-        there to resume from. A run with another key (or any run, with ``fresh``) is
-        cleared first: its ``outputs`` suffixes and its parts."""
+        there to resume from, and intact (damaged parts are set aside: start afresh). A
+        run with another key (or any run, with ``fresh``) is cleared first: its ``outputs``
+        suffixes and its parts. ``outputs`` are what :meth:`finish` records digests of."""
         guarded = os.environ.get(TRAINED_ONLY_ENV)
         if guarded and self.stem.resolve().is_relative_to(Path(guarded).resolve()):
             raise NotTrained(
                 f"{self.stem.name} is not trained: the runner's training stage trains every "
                 f"run a notebook declares before the notebook starts, and this one was not "
                 f"declared (add it to the artefact's training_runs in the experiment module)")
-        if not fresh and self.meta.get("key") == self.key:
-            return self.parts.is_dir() and any(self.parts.iterdir())
+        self._outputs = tuple(outputs)
+        meta, wrong = read_meta(self.meta_path)
+        if wrong is not None:  # a damaged JSON is kept for inspection, not overwritten
+            self.set_aside(wrong, outputs)
+        if not fresh and meta.get("key") == self.key:
+            if meta.get("finished"):  # trained again: no longer finished, nor intact
+                write_json(self.meta_path, self._identity(finished=False))
+            if not (self.parts.is_dir() and any(self.parts.iterdir())):
+                return False
+            if (why := parts_damage(self.parts)) is None:
+                return True
+            set_aside(self.parts, why)
+            return False
         for suffix in outputs:
             self.path(suffix).unlink(missing_ok=True)
         shutil.rmtree(self.parts, ignore_errors=True)
@@ -278,8 +326,11 @@ class CachedRun:
         return {"key": self.key, "settings": self.settings, "finished": finished,
                 "modules": self.modules, "sources": sources_hash(*self.modules)}
 
-    def finish(self, **meta: Any) -> None:
+    def finish(self, *, outputs: Sequence[str] = (), **meta: Any) -> None:
         """Mark the run finished (call it after its outputs are written) and drop its
-        parts. ``meta`` is recorded beside the key and settings."""
-        write_json(self.meta_path, {**self._identity(finished=True), **meta})
+        parts. ``meta`` is recorded beside the key and settings, and the size and sha256 of
+        each output :meth:`begin` declared (and of ``outputs``) that is a file."""
+        suffixes = dict.fromkeys([*self._outputs, *outputs])
+        digests = {s: file_digest(self.path(s)) for s in suffixes if self.path(s).is_file()}
+        write_json(self.meta_path, {**self._identity(finished=True), **meta, "digests": digests})
         shutil.rmtree(self.parts, ignore_errors=True)

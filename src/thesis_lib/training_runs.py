@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.cache import jsonable, sources_hash
+from thesis_lib.cache_damage import entry_damage, read_meta
 
 _PART = re.compile(r"part_(?:replay_buffer_)?(\d+)_steps")
 
@@ -73,9 +74,11 @@ class TrainingRun:
         return self.fn(**dict(self.kwargs), device=device)
 
     def status(self) -> RunStatus:
-        meta_path = self.stem.with_suffix(".json")
-        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-        if meta.get("finished") and current(meta):
+        """Reads only: a damaged entry (an unreadable JSON, an output that fails its check,
+        see :mod:`thesis_lib.cache_damage`) is not ``done``, so the training stage trains it
+        and the trainer sets it aside."""
+        meta, _ = read_meta(self.stem.with_suffix(".json"))
+        if meta.get("finished") and current(meta) and entry_damage(self.stem, meta) is None:
             return RunStatus("done", self.steps, meta)
         lock = self.stem.with_suffix(".lock")
         if lock.exists():
