@@ -15,8 +15,8 @@ import threading
 import time
 from pathlib import Path
 
-import nbformat
 import pytest
+from fake_notebooks import batch_command, sleeper_registry
 
 from thesis_lib import run as cli
 from thesis_lib.batch import lease, runner
@@ -25,7 +25,6 @@ from thesis_lib.batch.execute import STAGING, Stopped, execute, run_child
 from thesis_lib.batch.manifest import DAMAGED, Manifest, digest
 from thesis_lib.paths import REPO_ROOT
 from thesis_lib.workbook.params import SEED_LIMIT, ParameterError, validate
-from thesis_lib.workbook.registry import Artefact, Registry
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -134,31 +133,9 @@ def test_a_task_of_an_ended_batch_writes_nothing(tmp_path):
 
 
 # ----- the runner's processes, killed or stopped ---------------------------------------------
-def _sleeper(tmp_path: Path, seconds: float = 40) -> Registry:
-    nb = nbformat.v4.new_notebook()
-    params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"')
-    params.metadata["tags"] = ["parameters"]
-    nb.cells = [params, nbformat.v4.new_code_cell(
-        "import json, os, pathlib, time\n"
-        "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
-        f"time.sleep({seconds})\n(out / 'table.csv').write_text('x\\n1\\n')\n"
-        "(out / 'run.json').write_text(json.dumps({'artefact': 'sleeper'}))")]
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
-                                 "language": "python"}
-    nbformat.write(nb, tmp_path / "sleeper.ipynb")
-    return Registry((Artefact("sleeper", str(tmp_path / "sleeper.ipynb"), "sleeper", "§0"),))
-
-
 def _batch(tmp_path: Path, out: Path, scheduler: str | None = None) -> subprocess.Popen:
     """A runner process for the sleeper notebook, in a session of its own."""
-    driver = tmp_path / "driver.py"
-    driver.write_text(
-        "import sys\nfrom pathlib import Path\nsys.path.insert(0, sys.argv[1])\n"
-        "from test_runner_faults import _sleeper\nfrom thesis_lib.batch import runner\n"
-        "sys.exit(runner.run('smoke', sys.argv[3], registry=_sleeper(Path(sys.argv[2])), "
-        "jobs=1, quiet=True, scheduler=sys.argv[4] or None))\n")
-    return subprocess.Popen([sys.executable, str(driver), str(Path(__file__).parent),
-                             str(tmp_path), str(out), scheduler or ""], cwd=REPO_ROOT,
+    return subprocess.Popen(batch_command(tmp_path, out, scheduler), cwd=REPO_ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
 
@@ -210,7 +187,7 @@ def test_kill_9_of_the_runner_alone_leaves_no_notebook_running(tmp_path):
     proc.wait()
     _nothing_left(out, wait_s=10, stage_kept=True)
     # ... and the next batch starts at once (the lock went with the runner)
-    assert runner.plan("smoke", out, registry=_sleeper(tmp_path, 0)).tasks
+    assert runner.plan("smoke", out, registry=sleeper_registry(tmp_path, 0)).tasks
 
 
 def test_sigterm_stops_notebooks_running_on_dask(tmp_path):

@@ -2,6 +2,8 @@
 
 - ``tasks``     what to run: one :class:`Task` per artefact, with its cache key
 - ``execute``   run one task with papermill in a private staging folder, then swap it in
+- ``lease``     whether the batch that sent a task is still there (no late results)
+- ``cluster``   a Dask scheduler, reached within bounded time or refused with the reason
 - ``manifest``  the JSON record of every run (parameters, versions, git, time, status)
 - ``report``    ``figures/<budget>/README.md``, built from the manifest and the outputs
 - ``runner``    plan → skip cached → execute in parallel (processes or Dask) → record

@@ -1,0 +1,413 @@
+"""Try the workbook as a hostile user would: every case of issue 20, and how many are
+refused cleanly.
+
+    python benchmarks/hostile_inputs.py              # every case (a few minutes on 2 cores)
+    python benchmarks/hostile_inputs.py -k cli -v    # the cases named *cli*, with details
+
+*Cleanly* means, for bad input: exit code 2 (or the documented exception), a message under
+1,500 characters that names the problem, no traceback, and nothing written; for a fault
+(a killed or stopped runner, a damaged cache or output): no process left behind, no late or
+partial result, and the damage detected, named, set aside and rebuilt. Each case prints one
+line; the last line is the count. Exit code 0 when every case is handled cleanly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import http.server
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT / "src"), str(ROOT / "tests")]
+
+CASES: list[tuple[str, Callable[[Path], str]]] = []
+FAST_NOTEBOOK = "table_7_1"  # seconds to execute at smoke
+
+
+def case(name: str) -> Callable:
+    def register(fn: Callable[[Path], str]) -> Callable[[Path], str]:
+        CASES.append((name, fn))
+        return fn
+    return register
+
+
+class Unclean(AssertionError):
+    """The case was not handled cleanly; the message says how."""
+
+
+def expect(ok: bool, detail: str) -> None:
+    if not ok:
+        raise Unclean(detail)
+
+
+# ----- helpers -----------------------------------------------------------------------------------
+def cli(*args: str, user: str | None = None, cwd: Path = ROOT, timeout: float = 180
+        ) -> subprocess.CompletedProcess:
+    """``python -m thesis_lib.run ARGS`` (as ``user``'s uid when given and we are root)."""
+    cmd = [sys.executable, "-m", "thesis_lib.run", *args]
+    if user == "nobody" and os.geteuid() == 0:
+        cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *cmd]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path[:2])}
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def files(root: Path) -> list[Path]:
+    return sorted(root.rglob("*")) if root.exists() else []
+
+
+def refused(proc: subprocess.CompletedProcess, *names: str, out: Path | None = None) -> str:
+    """Exit 2, a short message naming ``names``, no traceback, nothing under ``out``."""
+    err = proc.stderr.strip()
+    expect(proc.returncode == 2, f"exit {proc.returncode}: {err[-300:]}")
+    expect("Traceback" not in err, f"a traceback: {err[-300:]}")
+    expect(0 < len(err) < 1500, f"a message of {len(err):,} characters")
+    for name in names:
+        expect(name in err, f"the message does not name {name!r}: {err[:300]}")
+    if out is not None:
+        expect(files(out) == [], f"it wrote {[str(p) for p in files(out)][:3]}")
+    return err.splitlines()[-1][:110]
+
+
+def raises(fn: Callable[[], object], exc: type[BaseException], *names: str) -> str:
+    """``fn()`` raises ``exc`` with a message naming ``names``."""
+    try:
+        fn()
+    except exc as e:
+        text = str(e)
+        for name in names:
+            expect(name in text, f"the message does not name {name!r}: {text[:300]}")
+        expect(len(text) < 3000, f"a message of {len(text):,} characters")
+        return text.splitlines()[0][:110]
+    except Exception as e:  # noqa: BLE001 - the wrong kind is the finding
+        raise Unclean(f"{type(e).__name__} instead of {exc.__name__}: {str(e)[:200]}") from None
+    raise Unclean(f"accepted: no {exc.__name__}")
+
+
+@contextlib.contextmanager
+def http_server() -> Iterator[int]:
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
+                                             http.server.BaseHTTPRequestHandler)
+    server.RequestHandlerClass.log_message = lambda *a: None
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        yield server.server_address[1]
+    finally:
+        server.shutdown()
+
+
+def notebook_processes(out: Path) -> list[str]:
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        with contextlib.suppress(OSError):
+            text = cmdline.read_bytes().replace(b"\0", b" ").decode()
+            if str(out) in text and "thesis_lib.batch.execute" in text:
+                found.append(text)
+    return found
+
+
+def stop_mid_notebook(tmp: Path, sig: int, scheduler: str | None = None) -> str:
+    """Start the sleeper notebook's batch, send ``sig`` to the runner's pid alone once the
+    notebook runs; then no notebook process may be left and nothing staged or swapped in."""
+    from fake_notebooks import batch_command
+
+    from thesis_lib.batch.execute import STAGING
+
+    out = tmp / "out"
+    proc = subprocess.Popen(batch_command(tmp, out, scheduler), cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    staging = out / "smoke" / STAGING
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (staging.exists() and any(staging.iterdir())):
+        expect(proc.poll() is None, "the batch ended before its notebook started")
+        time.sleep(0.2)
+    time.sleep(2)
+    os.kill(proc.pid, sig)
+    proc.wait(timeout=60)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and notebook_processes(out):
+        time.sleep(0.5)
+    expect(not notebook_processes(out), "a notebook process outlived its runner")
+    before = files(staging)
+    time.sleep(4)
+    expect(files(staging) == before, "something staged after the runner ended")
+    expect(not (out / "smoke" / "sleeper").exists(), "a late result was swapped in")
+    return f"runner exit {proc.returncode}; no notebook left, nothing swapped in"
+
+
+def good_run(tmp: Path) -> Path:
+    """A finished smoke batch of the fast notebook; its output folder."""
+    proc = cli("--only", FAST_NOTEBOOK, "--out", str(tmp), "--quiet")
+    expect(proc.returncode == 0, f"the good run failed: {proc.stderr[-300:]}")
+    return tmp / "smoke" / FAST_NOTEBOOK
+
+
+# ----- the runner and its scheduler --------------------------------------------------------------
+@case("scheduler/not-a-dask-scheduler")
+def _(tmp: Path) -> str:
+    with http_server() as port:
+        t0 = time.monotonic()
+        r = refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--scheduler",
+                        f"tcp://127.0.0.1:{port}", "--connect-timeout", "5"),
+                    "scheduler", out=tmp / "o")
+        expect(time.monotonic() - t0 < 60, "it took over a minute")
+    return r
+
+
+@case("scheduler/unroutable")
+def _(tmp: Path) -> str:
+    return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--scheduler",
+                       "tcp://10.255.255.1:8786", "--connect-timeout", "5"), "scheduler",
+                   out=tmp / "o")
+
+
+for _address in ("foo", "tcp://", "tcp://host:99999"):
+    @case(f"scheduler/malformed {_address!r}")
+    def _(tmp: Path, address: str = _address) -> str:
+        return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--scheduler",
+                           address), "tcp://HOST:PORT", out=tmp / "o")
+
+
+@case("scheduler/no-workers")
+def _(tmp: Path) -> str:
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as c:
+        return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--scheduler",
+                           c.scheduler_address, "--connect-timeout", "5"), "no workers",
+                       out=tmp / "o")
+
+
+@case("runner/sigterm-with-notebooks-on-dask")
+def _(tmp: Path) -> str:
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as c:
+        return stop_mid_notebook(tmp, signal.SIGTERM, c.scheduler_address)
+
+
+@case("runner/kill-9-of-its-pid-alone")
+def _(tmp: Path) -> str:
+    return stop_mid_notebook(tmp, signal.SIGKILL)
+
+
+for _name, _damage in [("not-an-object", lambda r: [1, 2]),
+                       ("missing-field", lambda r: {k: v for k, v in r.items() if k != "status"}),
+                       ("wrong-type", lambda r: {**r, "seconds": "fast"})]:
+    @case(f"manifest/record-{_name}")
+    def _(tmp: Path, damage: Callable = _damage) -> str:
+        good_run(tmp)
+        path = tmp / "smoke" / "manifest.json"
+        data = json.loads(path.read_text())
+        data["runs"][FAST_NOTEBOOK] = damage(data["runs"][FAST_NOTEBOOK])
+        path.write_text(json.dumps(data))
+        proc = cli("--only", FAST_NOTEBOOK, "--out", str(tmp), "--quiet")
+        expect(proc.returncode == 0, f"the next batch failed: {proc.stderr[-300:]}")
+        expect((tmp / "smoke" / "manifest.damaged.json").exists(), "the record was not kept")
+        rec = json.loads(path.read_text())["runs"][FAST_NOTEBOOK]
+        expect(rec["status"] == "ok", "the artefact did not rerun")
+        return "set aside in manifest.damaged.json; the next batch reran it"
+
+
+for _name, _damage in [("truncated-table.csv",
+                        lambda f: (f / "table.csv").write_bytes((f / "table.csv").read_bytes()[:9])),
+                       ("emptied-table.md", lambda f: (f / "table.md").write_text(""))]:
+    @case(f"outputs/{_name}")
+    def _(tmp: Path, damage: Callable = _damage) -> str:
+        folder = good_run(tmp)
+        good = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+        damage(folder)
+        proc = cli("--only", FAST_NOTEBOOK, "--out", str(tmp), "--quiet")
+        expect(proc.returncode == 0 and "cached" not in proc.stderr.split("notebooks in")[0]
+               .split(FAST_NOTEBOOK)[-1][:20], f"served from cache: {proc.stderr[-300:]}")
+        now = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+        expect(now["table.csv"] == good["table.csv"] and now["table.md"] == good["table.md"],
+               "the rerun did not restore the outputs")
+        return "not served from cache; rerun restored it"
+
+
+# ----- command-line input ------------------------------------------------------------------------
+for _only in ("", ","):
+    @case(f"cli/only {_only!r}")
+    def _(tmp: Path, only: str = _only) -> str:
+        return refused(cli("--only", only, "--out", str(tmp / "o")), "--only", out=tmp / "o")
+
+
+@case("cli/out-empty")
+def _(tmp: Path) -> str:
+    return refused(cli("--only", FAST_NOTEBOOK, "--out", "", cwd=tmp), "--out", out=tmp)
+
+
+@case("cli/out-is-a-file")
+def _(tmp: Path) -> str:
+    (tmp / "f").write_text("x")
+    refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "f")), "is a file")
+    expect((tmp / "f").read_text() == "x" and len(files(tmp)) == 1, "it wrote something")
+    return "refused: is a file"
+
+
+@case("cli/out-under-a-file")
+def _(tmp: Path) -> str:
+    (tmp / "f").write_text("x")
+    refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "f" / "sub")), "under a file")
+    expect(len(files(tmp)) == 1, "it wrote something")
+    return "refused: under a file"
+
+
+@case("cli/out-read-only")
+def _(tmp: Path) -> str:
+    ro = tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    tmp.chmod(0o755)
+    return refused(cli("--only", FAST_NOTEBOOK, "--out", str(ro / "out"), user="nobody"),
+                   "permission denied", out=ro)
+
+
+@case("cli/yaml-alias-bomb")
+def _(tmp: Path) -> str:
+    levels = ["&l0 [x, x, x, x, x, x, x, x, x]"] + [
+        f"&l{i} [" + ", ".join([f"*l{i - 1}"] * 9) + "]" for i in range(1, 9)]
+    return refused(cli("--only", "fig_3_2", "--out", str(tmp / "o"), "-p",
+                       f"learning_rates=[{', '.join(levels)}]"), "aliases", out=tmp / "o")
+
+
+@case("cli/floats-in-a-list")
+def _(tmp: Path) -> str:
+    proc = cli("--only", "fig_3_2", "--out", str(tmp / "o"), "--plan", "-p",
+               "learning_rates=[1e-3, 0.1]")
+    expect(proc.returncode == 0, f"refused: {proc.stderr[-300:]}")
+    return "accepted as [0.001, 0.1]"
+
+
+@case("cli/seed-2**64")
+def _(tmp: Path) -> str:
+    return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--seeds",
+                       str(2**64)), "seeds must be below", out=tmp / "o")
+
+
+@case("cli/device-cuda-without-cuda")
+def _(tmp: Path) -> str:
+    import torch
+
+    if torch.cuda.is_available():
+        return "skipped: this machine has CUDA"
+    return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--device",
+                       "cuda:0"), "no CUDA device", out=tmp / "o")
+
+
+# ----- environments ------------------------------------------------------------------------------
+NAN, INF = math.nan, math.inf
+for _name, _kwargs in [("negative-count", {"n_tables": -1}),
+                       ("negative-humans", {"n_humans": (-2, -1)}),
+                       ("negative-half-size", {"half_size": -4.0, "spawn_half": -3.5}),
+                       ("infinite-dt", {"dt": INF}),
+                       ("infinite-speeds", {"human_speed": INF, "v_max": INF}),
+                       ("nan-reward", {"goal_reward": NAN}),
+                       ("zero-sizes", {"table_size": (0.0, 0.0)}),
+                       ("float-max-steps", {"max_steps": 2.5}),
+                       ("nan-personal-space", {"personal_space": NAN})]:
+    @case(f"env/socnav-{_name}")
+    def _(tmp: Path, kwargs: dict = _kwargs) -> str:
+        from thesis_lib.envs.socnav import LITE
+
+        return raises(lambda: replace(LITE, **kwargs), ValueError, *kwargs)
+
+
+@case("env/socnav-misspelt-keyword")
+def _(tmp: Path) -> str:
+    import gymnasium as gym
+
+    import thesis_lib.envs  # noqa: F401
+
+    return raises(lambda: gym.make("LiteSocNavGym-v0", n_humanz=3), ValueError, "n_humans")
+
+
+@case("env/socnav-complex-action")
+def _(tmp: Path) -> str:
+    import numpy as np
+
+    from thesis_lib.envs.socnav import LITE, SocNavEnv
+
+    env = SocNavEnv(LITE)
+    env.reset(seed=0)
+    return raises(lambda: env.step(np.array([0.1 + 1j, 0.2])), ValueError, "continuous")
+
+
+@case("env/socnav-discrete-inf-action")
+def _(tmp: Path) -> str:
+    from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
+
+    env = SocNavEnv(SOCNAV_V1)
+    env.reset(seed=0)
+    return raises(lambda: env.step(INF), ValueError, "0..3")
+
+
+@case("env/falling-ball-step-after-truncation")
+def _(tmp: Path) -> str:
+    from thesis_lib.envs import FallingBallEnv
+    from thesis_lib.envs.falling_ball import EPISODE_STEPS
+
+    env = FallingBallEnv()
+    env.reset(seed=0)
+    for _ in range(EPISODE_STEPS):
+        env.step(0)
+    return raises(lambda: env.step(0), RuntimeError, "reset()")
+
+
+@case("env/falling-ball-negative-size")
+def _(tmp: Path) -> str:
+    from thesis_lib.envs import FallingBallEnv
+
+    return raises(lambda: FallingBallEnv(render_mode="rgb_array", size=-1), ValueError, "size")
+
+
+# ----- the sweep ---------------------------------------------------------------------------------
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-k", default="", help="only the cases whose name contains this")
+    ap.add_argument("-v", action="store_true", help="print each case's outcome in full")
+    args = ap.parse_args(argv)
+    chosen = [(n, fn) for n, fn in CASES if args.k in n]
+    clean = 0
+    t0 = time.monotonic()
+    for name, fn in chosen:
+        tmp = Path(tempfile.mkdtemp(prefix="hostile-"))
+        start = time.monotonic()
+        try:
+            detail, ok = fn(tmp), True
+        except Exception as e:  # noqa: BLE001 - every way of failing is reported
+            detail, ok = f"{type(e).__name__}: {e}", False
+        finally:
+            with contextlib.suppress(OSError):
+                for p in (tmp, *tmp.rglob("*")):
+                    if p.is_dir():
+                        p.chmod(0o755)
+            shutil.rmtree(tmp, ignore_errors=True)
+        clean += ok
+        shown = detail if args.v else detail.splitlines()[0][:110]
+        print(f"{'clean ' if ok else 'UNCLEAN'} {name:<42} {time.monotonic() - start:5.1f} s  "
+              f"{shown}", flush=True)
+    print(f"{clean} of {len(chosen)} hostile cases refused or healed cleanly "
+          f"({time.monotonic() - t0:.0f} s)")
+    return 0 if clean == len(chosen) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,44 @@
+"""A stand-in notebook for the runner's fault tests and ``benchmarks/hostile_inputs.py``:
+it sleeps for a set time, then writes a table, so a test can stop or kill a batch while the
+notebook runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+
+from thesis_lib.workbook.registry import Artefact, Registry
+
+
+def sleeper_registry(folder: Path, seconds: float = 40) -> Registry:
+    """A registry of one artefact, ``sleeper``, whose notebook (written into ``folder``)
+    sleeps ``seconds`` and then writes ``table.csv`` and ``run.json``."""
+    nb = nbformat.v4.new_notebook()
+    params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"')
+    params.metadata["tags"] = ["parameters"]
+    nb.cells = [params, nbformat.v4.new_code_cell(
+        "import json, os, pathlib, time\n"
+        "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
+        f"time.sleep({seconds})\n(out / 'table.csv').write_text('x\\n1\\n')\n"
+        "(out / 'run.json').write_text(json.dumps({'artefact': 'sleeper'}))")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    path = Path(folder) / "sleeper.ipynb"
+    nbformat.write(nb, path)
+    return Registry((Artefact("sleeper", str(path), "sleeper", "§0"),))
+
+
+def batch_command(folder: Path, out: Path, scheduler: str | None = None) -> list[str]:
+    """A command that runs the sleeper notebook's batch into ``out`` (one local job, or on
+    ``scheduler``)."""
+    import sys
+
+    driver = Path(folder) / "driver.py"
+    driver.write_text(
+        "import sys\nfrom pathlib import Path\nsys.path.insert(0, sys.argv[1])\n"
+        "from fake_notebooks import sleeper_registry\nfrom thesis_lib.batch import runner\n"
+        "sys.exit(runner.run('smoke', sys.argv[3], registry=sleeper_registry(Path(sys.argv[2])),"
+        " jobs=1, quiet=True, scheduler=sys.argv[4] or None))\n")
+    return [sys.executable, str(driver), str(Path(__file__).parent), str(folder), str(out),
+            scheduler or ""]
