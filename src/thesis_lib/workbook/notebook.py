@@ -91,6 +91,8 @@ class Run:
     preset: ExperimentSettings
     out: Path
     started: float = field(default_factory=time.time)
+    #: Why ``seeds`` is what it is, when the notebook said so (:meth:`record_seeds`).
+    seeds_note: str = ""
     _device: str | None = None
     _verdicts: list[claims_mod.Verdict] = field(default_factory=list)
 
@@ -142,6 +144,21 @@ class Run:
 
         return tqdm(iterable, desc=desc, total=total, disable=self.headless, leave=False)
 
+    def record_seeds(self, used: Iterable[int], why: str) -> None:
+        """Declare the seeds this run really draws with, when not all of :attr:`seeds`:
+        ``run.json`` (and the runner's manifest and report) then record ``used`` and
+        ``why``. ``[]`` says that nothing here is drawn from a run seed (nothing random,
+        or randomness with a seed of its own in the settings); ``why`` says which."""
+        used = [int(s) for s in used]
+        unknown = [s for s in used if s not in self.seeds]
+        if unknown:
+            raise ValueError(f"{self.artefact.id}: seeds {unknown} are not this run's seeds "
+                             f"{self.seeds}; record the run seeds it uses, and a seed of its "
+                             "own settings in `why`")
+        if not why.strip():
+            raise ValueError(f"{self.artefact.id}: say why only seeds {used} are used")
+        self.seeds, self.seeds_note = used, why
+
     # ----- outputs -------------------------------------------------------------------------
     def save_table(self, table: pd.DataFrame, name: str = "table", digits: int = 3) -> str:
         """Write ``<name>.csv`` (full precision) and ``<name>.md``; return the Markdown."""
@@ -172,11 +189,13 @@ class Run:
         return claims_mod.to_markdown(self._verdicts)
 
     def finish(self) -> dict[str, Any]:
-        """Record what ran (parameters, seeds, device, versions, time) in ``run.json``."""
+        """Record what ran (parameters, seeds, device, versions, time) in ``run.json``: the
+        seeds it drew with (all of :attr:`seeds` unless :meth:`record_seeds` said fewer)."""
         info = {
             "artefact": self.artefact.id,
             "params": self.params,
             "seeds": self.seeds,
+            **({"seeds_note": self.seeds_note} if self.seeds_note else {}),
             "budget": self.budget,
             "device": self._device or f"{self.params['device']} (no tensors placed)",
             "versions": package_versions(),

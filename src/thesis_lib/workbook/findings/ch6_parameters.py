@@ -3,9 +3,10 @@ the results of its notebook ``ch6_table_6_1_parameters``: how big each benchmark
 and whether its outputs see the future.
 
 The notebook builds the five row-wise MNIST classifiers with
-:func:`thesis_lib.models.table_6_1`, counts their parameters and probes each body with
-:func:`thesis_lib.models.future_leak` (the mean change of every output step when only the
-last input step changes); no experiment module trains anything for it. The checks take
+:func:`thesis_lib.models.table_6_1`, their weights drawn from the run's first seed
+(:mod:`thesis_lib.experiments.ch6_parameters`), counts their parameters and probes each body
+with :func:`thesis_lib.models.future_leak` (the mean change of every output step when only
+the last input step changes); nothing is trained for it. The checks take
 those counts and curves (Table 6.1's model names) and are plain comparisons: they return
 a ``bool``, which the notebook's claim reads as holds or fails.
 """
