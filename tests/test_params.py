@@ -147,7 +147,7 @@ def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
 def test_missing_dataset_names_the_fetch_command(monkeypatch):
     import thesis_lib.workbook.registry as registry
 
-    monkeypatch.setattr(registry, "dataset_ready", lambda name: False)
+    monkeypatch.setattr(registry, "dataset_problem", lambda name: f"{name} is not there")
     with pytest.raises(ParameterError, match=r"python -m thesis_lib.data fetch mnist"):
         REGISTRY.get("table_6_8").validate({"tasks": ["mnist", "adding"]})
     # A task list without the image sets needs no fetched data.

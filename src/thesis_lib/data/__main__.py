@@ -6,10 +6,18 @@ Examples::
     python -m thesis_lib.data fetch mnist
     python -m thesis_lib.data fetch ptb              # only where a network exists
     python -m thesis_lib.data status
+    python -m thesis_lib.data status --full          # hash every file, whatever the memo says
 
 ``fetch`` prints one line per dataset and exits 0 when every dataset it was asked for is
 available (with no names: MNIST and Fashion-MNIST; IMDB and PTB are then only reported,
-since no package registry ships them), else 1.
+since no package registry ships them), else 1. A cached dataset whose files no longer match
+their checksums counts as not available, and ``fetch`` replaces them.
+
+``status`` prints one line per dataset and exits 1 when a cached dataset is damaged (a
+file whose content does not match its pinned checksum: MNIST, Fashion-MNIST), else 0. A
+dataset that is not there is reported with its fix but is no error: MNIST and
+Fashion-MNIST are fetched by ``fetch``, and IMDB and PTB have synthetic stand-ins. IMDB and
+PTB have no pinned checksums, so only their layout is checked (:mod:`thesis_lib.data.verified`).
 """
 
 from __future__ import annotations
@@ -19,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from thesis_lib.data import imdb, mnist, ptb
+from thesis_lib.data import imdb, mnist, ptb, verified
 from thesis_lib.data._common import CACHE_DIR, FetchError, shown
 
 DATASETS = ("mnist", "fashion_mnist", "imdb", "ptb")
@@ -27,8 +35,9 @@ REGISTRY_FETCHABLE = ("mnist", "fashion_mnist")
 
 
 def _present(name: str, root: Path) -> bool:
+    """Cached and usable: MNIST and Fashion-MNIST verified, IMDB and PTB laid out."""
     if name in mnist.NAMES:
-        return mnist.verify(name, root)
+        return verified.check(name, root).ok
     if name == "imdb":
         return imdb.find_aclimdb(root) is not None
     return ptb.find_ptb(root / "ptb") is not None
@@ -47,7 +56,9 @@ def fetch_one(name: str, root: Path) -> tuple[bool, str]:
     start = time.perf_counter()
     try:
         if name in mnist.NAMES:
-            where = mnist.fetch(name, root)
+            where = mnist.fetch(name, root)  # returns only with four verified files there
+            verified.remember(where, {path: mnist.SHA256[name][stem]
+                                      for stem, path in mnist.cached_files(name, root).items()})
         elif name == "imdb":
             where = imdb.fetch(root)
         else:
@@ -76,16 +87,24 @@ def cmd_fetch(names: list[str], root: Path) -> int:
     return 0 if ok else 1
 
 
-def cmd_status(root: Path) -> int:
+def cmd_status(root: Path, full: bool = False) -> int:
+    """Print what is in the cache; 1 when a dataset there is damaged, else 0."""
+    damaged = False
     for name in mnist.NAMES:
-        print(f"{name:<14} {mnist.status_line(name, root)}")
+        state = verified.check(name, root, full=full)
+        damaged |= bool(state.damaged)
+        print(f"{name:<14} {state.status_line()}")
     for name in ("imdb", "ptb"):
         if _present(name, root):
-            print(f"{name:<14} present in {shown(root)}")
+            print(f"{name:<14} present in {shown(root)} (layout checked; no checksum is "
+                  f"pinned for {name})")
         else:
             print(f"{name:<14} absent, notebooks use a synthetic stand-in; to use the real "
                   f"data, {_place_hint(name, root)}")
-    return 0
+    if damaged:
+        print("damaged datasets: notebooks and the runner refuse them until they are "
+              "fetched again", file=sys.stderr)
+    return 1 if damaged else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,14 +116,17 @@ def main(argv: list[str] | None = None) -> int:
     f = sub.add_parser("fetch", help="obtain datasets into the cache")
     f.add_argument("names", nargs="*", metavar="NAME",
                    help=f"any of {', '.join(DATASETS)} (default: {', '.join(REGISTRY_FETCHABLE)})")
-    sub.add_parser("status", help="what is in the cache")
+    s = sub.add_parser("status", help="what is in the cache (exit 1: a dataset is damaged)")
+    s.add_argument("--full", action="store_true",
+                   help="hash every file in full, also those remembered as verified at their "
+                        "current size and mtime (.verified.json)")
     args = ap.parse_args(argv)
     if args.command == "fetch":
         unknown = [n for n in args.names if n not in DATASETS]
         if unknown:
             ap.error(f"unknown dataset {', '.join(unknown)}; valid: {', '.join(DATASETS)}")
         return cmd_fetch(list(dict.fromkeys(args.names)), args.root)
-    return cmd_status(args.root)
+    return cmd_status(args.root, args.full)
 
 
 if __name__ == "__main__":

@@ -66,8 +66,9 @@ class Artefact:
         return declare(params, settings, list(seeds), Path(store))
 
     def validate(self, values: dict) -> dict:
-        """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`)
-        and check that its data files exist."""
+        """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`),
+        check that its data files exist and that the fetched datasets it reads are in the
+        cache with their pinned checksums (:func:`dataset_problem`)."""
         out = validate(values, self.params, where=f"{self.id} ({self.notebook})",
                        allowed_budgets=self.budgets)
         missing = [d for d in self.data if not (REPO_ROOT / d).exists()]
@@ -77,11 +78,13 @@ class Artefact:
                 "Restore them with `git checkout -- data/`."
             )
         wanted = out.get("tasks", out.get("datasets", self.datasets))
-        unfetched = [d for d in self.datasets if d in wanted and not dataset_ready(d)]
-        if unfetched:
+        problems = {d: dataset_problem(d) for d in self.datasets if d in wanted}
+        unready = [d for d, problem in problems.items() if problem]
+        if unready:
             raise ParameterError(
-                f"{self.id} needs datasets that are not in data/cache: {', '.join(unfetched)}. "
-                f"Fetch them with `python -m thesis_lib.data fetch {' '.join(unfetched)}` "
+                f"{self.id} needs datasets that are not ready in data/cache: "
+                f"{', '.join(unready)}.\n" + "".join(f"  {problems[d]}\n" for d in unready)
+                + f"Fetch them with `python -m thesis_lib.data fetch {' '.join(unready)}` "
                 "(or `make data`)."
             )
         return out
@@ -99,11 +102,15 @@ def _resolve(where: str):
     return getattr(found, name)
 
 
-def dataset_ready(name: str) -> bool:
-    """Whether a fetched dataset's files are in the cache (checksums are checked on fetch)."""
-    from thesis_lib.data import mnist
+def dataset_problem(name: str) -> str | None:
+    """Why a fetched dataset (``mnist`` or ``fashion_mnist``) cannot be used: its files are
+    missing from the cache, or one no longer matches its pinned checksum (both messages name
+    the files and the fix); None when it is ready. Cheap when nothing changed: a verified
+    file is hashed again only when its size or mtime moved (:mod:`thesis_lib.data.verified`).
+    """
+    from thesis_lib.data import verified
 
-    return mnist.cached_files(name) is not None
+    return verified.check(name).problem()
 
 
 @dataclass(frozen=True)
