@@ -33,6 +33,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT / "tests")]
 
+#: The environment of every child process: this checkout's library, not an installed one.
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    [str(ROOT / "src"), str(ROOT / "tests"), *filter(None, [os.environ.get("PYTHONPATH")])])}
 CASES: list[tuple[str, Callable[[Path], str]]] = []
 FAST_NOTEBOOK = "table_7_1"  # seconds to execute at smoke
 
@@ -60,8 +63,7 @@ def cli(*args: str, user: str | None = None, cwd: Path = ROOT, timeout: float = 
     cmd = [sys.executable, "-m", "thesis_lib.run", *args]
     if user == "nobody" and os.geteuid() == 0:
         cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *cmd]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path[:2])}
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
+    return subprocess.run(cmd, cwd=cwd, env=ENV, capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -127,7 +129,7 @@ def stop_mid_notebook(tmp: Path, sig: int, scheduler: str | None = None) -> str:
     from thesis_lib.batch.execute import STAGING
 
     out = tmp / "out"
-    proc = subprocess.Popen(batch_command(tmp, out, scheduler), cwd=ROOT,
+    proc = subprocess.Popen(batch_command(tmp, out, scheduler), cwd=ROOT, env=ENV,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     staging = out / "smoke" / STAGING
@@ -186,7 +188,7 @@ for _address in ("foo", "tcp://", "tcp://host:99999"):
 def _(tmp: Path) -> str:
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as c:
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=None) as c:
         return refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "--scheduler",
                            c.scheduler_address, "--connect-timeout", "5"), "no workers",
                        out=tmp / "o")
@@ -224,8 +226,11 @@ for _name, _damage in [("not-an-object", lambda r: [1, 2]),
         return "set aside in manifest.damaged.json; the next batch reran it"
 
 
-for _name, _damage in [("truncated-table.csv",
-                        lambda f: (f / "table.csv").write_bytes((f / "table.csv").read_bytes()[:9])),
+def _cut_table(folder: Path) -> None:
+    (folder / "table.csv").write_bytes((folder / "table.csv").read_bytes()[:9])
+
+
+for _name, _damage in [("truncated-table.csv", _cut_table),
                        ("emptied-table.md", lambda f: (f / "table.md").write_text(""))]:
     @case(f"outputs/{_name}")
     def _(tmp: Path, damage: Callable = _damage) -> str:
@@ -375,6 +380,140 @@ def _(tmp: Path) -> str:
     from thesis_lib.envs import FallingBallEnv
 
     return raises(lambda: FallingBallEnv(render_mode="rgb_array", size=-1), ValueError, "size")
+
+
+# ----- caches and checkpoints --------------------------------------------------------------------
+def healed(rebuild: Callable[[], object], damaged: Path) -> str:
+    """``rebuild()`` warns once naming ``damaged``, sets it aside and rebuilds it."""
+    import warnings
+
+    from thesis_lib.cache_damage import DamagedCache
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rebuild()
+    said = [str(w.message) for w in caught if issubclass(w.category, DamagedCache)]
+    expect(len(said) == 1 and damaged.name in said[0], f"warnings: {said or 'none'}")
+    kept = list(damaged.parent.glob("*.damaged-*"))
+    expect(bool(kept), "nothing was set aside for inspection")
+    expect(damaged.exists(), "it was not rebuilt")
+    return said[0].splitlines()[0][:110]
+
+
+def sb3_run(tmp: Path) -> Callable[[], object]:
+    import gymnasium as gym
+
+    from thesis_lib.agents import sb3_runs
+
+    return lambda: sb3_runs.train("PPO", lambda: gym.make("CartPole-v1"), 128, 0,
+                                  tmp / "ppo.zip", n_steps=64, batch_size=32)
+
+
+@case("cache/truncated-sb3-checkpoint")
+def _(tmp: Path) -> str:
+    train = sb3_run(tmp)
+    train()
+    zipped = (tmp / "ppo.zip").read_bytes()
+    (tmp / "ppo.zip").write_bytes(zipped[: len(zipped) // 2])
+    return healed(train, tmp / "ppo.zip")
+
+
+@case("cache/corrupted-sb3-checkpoint-json")
+def _(tmp: Path) -> str:
+    train = sb3_run(tmp)
+    train()
+    (tmp / "ppo.json").write_text('{"key": ')
+    return healed(train, tmp / "ppo.json")
+
+
+def _flip_middle(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@case("cache/damaged-falling-ball-npz")
+def _(tmp: Path) -> str:
+    from thesis_lib.data import falling_ball as fb
+
+    spec = fb.FallingBallSpec(episodes=30, subset=22, test_episodes=5)
+    path = fb.load(spec, cache_dir=tmp).path
+    _flip_middle(path)
+    return healed(lambda: fb.load(spec, cache_dir=tmp), path)
+
+
+@case("cache/damaged-socnav-rollouts-npz")
+def _(tmp: Path) -> str:
+    from thesis_lib.data import socnav_rollouts as sr
+    from thesis_lib.envs.socnav import SOCNAV_V1
+
+    spec = sr.RolloutSpec(config=replace(SOCNAV_V1, n_humans=(1, 1), max_humans=1, n_tables=0,
+                                         n_plants=0).as_dict(), episodes=2)
+    path = sr.load(spec, cache_dir=tmp).path
+    path.write_bytes(path.read_bytes()[:100])
+    return healed(lambda: sr.load(spec, cache_dir=tmp), path)
+
+
+# ----- datasets ----------------------------------------------------------------------------------
+def rotted_mnist(tmp: Path) -> Path:
+    """A copy of the cached MNIST with 50k bytes of its training images overwritten."""
+    from thesis_lib.data import mnist
+
+    files = mnist.cached_files("mnist")
+    if files is None:
+        raise Unclean("MNIST is not fetched here (python -m thesis_lib.data fetch mnist)")
+    copy = tmp / "mnist"
+    copy.mkdir()
+    for path in files.values():
+        shutil.copy2(path, copy / path.name)
+    images = next(p for p in copy.iterdir() if p.name.startswith("train-images"))
+    with open(images, "r+b") as f:
+        f.seek(100_000)
+        f.write(bytes(50_000))
+    return images
+
+
+@case("data/bit-rotted-mnist-status-exits-1")
+def _(tmp: Path) -> str:
+    images = rotted_mnist(tmp)
+    proc = subprocess.run([sys.executable, "-m", "thesis_lib.data", "--root", str(tmp),
+                           "status"], capture_output=True, text=True, cwd=ROOT, env=ENV)
+    expect(proc.returncode == 1, f"exit {proc.returncode}")
+    line = next((x for x in proc.stdout.splitlines() if x.startswith("mnist")), "")
+    expect("mismatch" in line and images.name in line, f"status said {line!r}")
+    return line[:110]
+
+
+@case("data/bit-rotted-mnist-refused-before-compute")
+def _(tmp: Path) -> str:
+    from thesis_lib.data import mnist
+    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.workbook.registry import REGISTRY
+
+    images = rotted_mnist(tmp)
+    real = mnist.CACHE_DIR
+    mnist.CACHE_DIR = tmp  # the root the runner's pre-flight reads
+    try:
+        return raises(lambda: REGISTRY.get("table_6_8").validate({"tasks": ["mnist"]}),
+                      ParameterError, images.name, "fetch mnist")
+    finally:
+        mnist.CACHE_DIR = real
+
+
+# ----- determinism --------------------------------------------------------------------------------
+@case("determinism/table-6-1-future-leak")
+def _(tmp: Path) -> str:
+    import numpy as np
+
+    from thesis_lib.experiments import ch6_parameters as c
+
+    def leaks(seed: int) -> dict:
+        return c.future_leaks(c.probed_bodies(c.classifiers(seed), seed), seed)
+
+    first, again, other = leaks(0), leaks(0), leaks(1)
+    expect(all(np.array_equal(first[k], again[k]) for k in first), "seed 0 twice differs")
+    expect(any(not np.array_equal(first[k], other[k]) for k in first), "seed 1 is seed 0")
+    return f"{len(first)} curves: seed 0 twice identical, seed 1 different"
 
 
 # ----- the sweep ---------------------------------------------------------------------------------

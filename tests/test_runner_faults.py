@@ -292,6 +292,12 @@ def test_a_yaml_alias_bomb_is_refused_in_a_short_message(tmp_path, capsys):
     assert _files(tmp_path) == []
 
 
+def test_a_parameter_name_must_be_a_name(tmp_path, capsys):
+    for text in ("=1", "x" * 100_000 + "-y=1", "a b=1"):
+        assert "-p takes NAME=VALUE" in _refused(["--out", str(tmp_path), "-p", text], capsys)
+    assert _files(tmp_path) == []
+
+
 def test_floats_are_floats_inside_lists_too():
     assert cli.yaml_value("[1e-3, 0.1, 2E+2, -3e-1]") == [0.001, 0.1, 200.0, -0.3]
     assert cli.yaml_value("1e-3") == 0.001 and cli.yaml_value("{a: [1e-2]}") == {"a": [0.01]}

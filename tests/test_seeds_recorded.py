@@ -141,3 +141,20 @@ def test_table_6_1_records_the_one_seed_it_uses():
     assert _seed_reads(tree) == ["run.seeds[0]"]
     assert _recorded(tree) == ["[seed]"]
     assert _unseeded_draws(tree) == []
+
+
+@pytest.mark.parametrize("artefact", [a.id for a in REGISTRY])
+def test_a_notebook_that_reads_no_run_seed_records_none(artefact):
+    """The class behind fig_6_2: a notebook that never reads ``run.seeds`` (nor passes
+    ``run`` on, which may read them) must say so, or ``run.json`` would claim its seeds."""
+    tree = _code(artefact)
+    if _seed_reads(tree) or _passes_run(tree):
+        return
+    assert _recorded(tree) == ["[]"], f"{artefact} uses no seed but records its seeds"
+
+
+def _passes_run(tree: ast.Module) -> bool:
+    """Whether ``run`` is handed to a function (which may read its seeds)."""
+    return any(isinstance(n, ast.Call) and any(isinstance(a, ast.Name) and a.id == "run"
+                                               for a in (*n.args, *(k.value for k in n.keywords)))
+               for n in ast.walk(tree))

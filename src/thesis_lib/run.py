@@ -63,9 +63,9 @@ def yaml_value(text: str) -> object:
 
 def _param(text: str) -> tuple[str, object]:
     name, sep, value = text.partition("=")
-    if not sep or not name.strip():
+    if not sep or not name.strip().isidentifier():
         raise argparse.ArgumentTypeError(
-            f"-p takes NAME=VALUE (VALUE in YAML), not {shown(text)}")
+            f"-p takes NAME=VALUE, NAME a parameter's name and VALUE in YAML, not {shown(text)}")
     try:
         return name.strip(), yaml_value(value)
     except ValueError as e:

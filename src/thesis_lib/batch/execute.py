@@ -179,8 +179,8 @@ def execute(task: Task, lease: Lease | None = None) -> dict[str, Any]:
                                "evalue": f"the notebook wrote no run.json for {task.artefact} "
                                          "(does it end with run.finish()?)"}
         else:
-            record.update({k: info[k] for k in ("seeds", "device", "versions", "claims")
-                           if k in info})
+            record.update({k: info[k] for k in ("seeds", "seeds_note", "device", "versions",
+                                                "claims") if k in info})
     if record["status"] == "ok":
         (stage / LOG).unlink(missing_ok=True)
         for f in ("task.json", RESULT):
