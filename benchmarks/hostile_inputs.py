@@ -101,9 +101,11 @@ def raises(fn: Callable[[], object], exc: type[BaseException], *names: str) -> s
 
 @contextlib.contextmanager
 def http_server() -> Iterator[int]:
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
-                                             http.server.BaseHTTPRequestHandler)
-    server.RequestHandlerClass.log_message = lambda *a: None
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         yield server.server_address[1]

@@ -48,7 +48,11 @@ def test_a_bare_host_and_port_is_tcp():
 @pytest.fixture
 def http_port():
     """An HTTP server: something that listens but is no Dask scheduler."""
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):  # the Dask handshake it refuses is no news
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     yield server.server_address[1]
     server.shutdown()
