@@ -51,6 +51,23 @@ def test_every_notebook_runs_at_smoke(smoke_run):
         (budget_dir / STAGING).iterdir())
 
 
+def test_executed_notebooks_carry_the_figures_they_save(smoke_run):
+    """As in Jupyter: each saved figure is shown inline, so the executed notebook has it."""
+    out, _ = smoke_run
+    checked = 0
+    for a in REGISTRY:
+        folder = out / "smoke" / a.id
+        saved = sorted(folder.glob("*.png"))
+        if not saved:
+            continue
+        nb = nbformat.read(folder / f"{a.id}.ipynb", as_version=4)
+        images = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+                  if "image/png" in o.get("data", {})]
+        assert len(images) >= len(saved), f"{a.id}: {len(saved)} PNGs, {len(images)} inline"
+        checked += 1
+    assert checked >= 15
+
+
 def _intervals(table: pd.DataFrame) -> list[tuple[str, float, float]]:
     """(quantity, low, high) of every interval in a saved table: the long tables'
     ``metric`` / ``ci95_low`` / ``ci95_high`` and any ``<quantity>_ci95_low`` column."""

@@ -138,7 +138,9 @@ def _child_env(task: Task, stage: Path) -> dict[str, str]:
             CHECKPOINT_DIR_ENV: str(checkpoints), TRAINING_STORE_ENV: str(store),
             TRAINED_ONLY_ENV: str(store),
             BATCH_ENV: "1", "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads,
-            "MPLBACKEND": "Agg", "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
+            # as in Jupyter: figures inline in the executed notebook
+            "MPLBACKEND": "module://matplotlib_inline.backend_inline",
+            "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
 
 
 def execute(task: Task, lease: Lease | None = None) -> dict[str, Any]:

@@ -168,10 +168,14 @@ class Run:
         return md
 
     def save_figure(self, fig: Any, name: str = "figure") -> Path:
-        """Write a matplotlib figure as ``<name>.png``."""
-        return atomic_write(self.out / f"{name}.png",
+        """Write a matplotlib figure as ``<name>.png`` and, in a notebook, show that file
+        inline (so the executed notebook carries the figure whatever matplotlib backend is
+        active; the figure is closed then, so it is not shown twice)."""
+        path = atomic_write(self.out / f"{name}.png",
                             lambda p: fig.savefig(p, format="png", dpi=120, bbox_inches="tight",
                                                   metadata={"Software": None}))
+        _show_inline(path, fig)
+        return path
 
     def save_animation(self, episode: Episode, name: str = "episode") -> Path:
         """Write a recorded episode (:func:`thesis_lib.workbook.animation.record_episode`) as
@@ -213,6 +217,23 @@ def _counts(verdicts: list[claims_mod.Verdict]) -> dict[str, int]:
         key = v.verdict if v.kind == claims_mod.FINDING else f"setup check {v.verdict}"
         out[key] = out.get(key, 0) + 1
     return out
+
+
+def _show_inline(png: Path, fig: Any) -> None:
+    """Display ``png`` in the running notebook, if any, and close ``fig``. Outside a kernel
+    (a script, the tests) nothing is shown and the figure stays open."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is None or not hasattr(shell, "kernel"):
+        return
+    import matplotlib.pyplot as plt
+    from IPython.display import Image, display
+
+    display(Image(data=png.read_bytes(), format="png"))
+    plt.close(fig)
 
 
 def _markdown(table: pd.DataFrame, digits: int) -> str:
