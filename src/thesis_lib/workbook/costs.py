@@ -75,7 +75,6 @@ class Estimate:
                      f"run alone: {longest:,.1f} h)")
         return out
 
-
     def markdown(self) -> str:
         """Per notebook: its runs, their steps and CPU-hours (shared runs count for every
         notebook that needs them, once in the total)."""
