@@ -2,6 +2,7 @@
 #   make tables   regenerate every table and figure (BUDGET=smoke|small|full, SEEDS=0,1,2,
 #                 ONLY="table_7_1 fig_3_2", JOBS=2, FORCE=1)
 #   make test     unit tests + a smoke execution of every registered notebook
+#   make lab      JupyterLab on notebooks/ (LAB_ARGS="--ip 0.0.0.0 --no-browser --port 8888")
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -10,11 +11,12 @@ SEEDS  ?=
 ONLY   ?=
 JOBS   ?=
 FORCE  ?=
+LAB_ARGS ?=
 
 RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--only $(ONLY)) \
             $(if $(JOBS),--jobs $(JOBS)) $(if $(filter 1 yes true,$(FORCE)),--force)
 
-.PHONY: venv data tables test lint clean-outputs list
+.PHONY: venv data tables test lint lab clean-outputs list
 
 # The stamp depends on the pins, so editing environment.txt reinstalls.
 $(BIN)/.installed: environment.txt pyproject.toml
@@ -46,6 +48,10 @@ list: venv
 test: venv data
 	$(BIN)/python -m ruff check src tests benchmarks scripts
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
+
+# JupyterLab refuses to start as root (a container's usual user) without --allow-root.
+lab: venv
+	$(BIN)/jupyter lab --notebook-dir=notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 lint: venv
 	$(BIN)/python -m ruff check src tests benchmarks scripts

@@ -17,9 +17,9 @@ which are derived from the imports of the trainer's module (:func:`module_source
 typed by hand: an edit to a module the trainer imports retrains, an edit elsewhere (another
 chapter, the runner, a notebook) keeps the model. The foundation's bookkeeping modules
 (:data:`BOOKKEEPING`: this cache and its damage checks, settings, paths, outputs, progress,
-declarations) are left out of the hash: they record, locate and validate a run but compute
-none of it, and the values they validate are in the key already. Without that, adding a
-budget or a cache feature would retrain every model of the workbook.
+declarations, file locks) are left out of the hash: they record, locate and validate a run
+but compute none of it, and the values they validate are in the key already. Without that,
+adding a budget or a cache feature would retrain every model of the workbook.
 
     run = CachedRun.keyed(folder, "fallingball-cglstm-s0", settings, [__name__])
     with run.locked():
@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import ast
 import dataclasses
-import fcntl
 import functools
 import hashlib
 import json
@@ -60,8 +59,11 @@ from thesis_lib.cache_damage import (
     read_meta,
     set_aside,
 )
+from thesis_lib.locking import require_fcntl
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import SRC_DIR
+
+fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
 PACKAGE = "thesis_lib"
 #: Set by the batch runner for notebooks that run after its training stage: a folder under
@@ -79,7 +81,8 @@ DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
 #: no science module, so leaving them out can hide no dependency.
 BOOKKEEPING: frozenset[str] = frozenset({
     PACKAGE, f"{PACKAGE}.cache", f"{PACKAGE}.cache_damage", f"{PACKAGE}.outputs",
-    f"{PACKAGE}.paths", f"{PACKAGE}.progress", f"{PACKAGE}.settings", f"{PACKAGE}.training_runs",
+    f"{PACKAGE}.locking", f"{PACKAGE}.paths", f"{PACKAGE}.progress", f"{PACKAGE}.settings",
+    f"{PACKAGE}.training_runs",
 })
 
 

@@ -6,8 +6,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+#: The checkout this package lives in (``<repo>/src/thesis_lib``). In a non-editable install
+#: (site-packages) it is no repository: :func:`not_a_checkout` says so.
 REPO_ROOT = Path(__file__).resolve().parents[2]
-SRC_DIR = REPO_ROOT / "src" / "thesis_lib"
+#: The package's own sources, wherever it is installed (what cache keys hash).
+SRC_DIR = Path(__file__).resolve().parent
 NOTEBOOKS_DIR = REPO_ROOT / "notebooks"
 DATA_DIR = REPO_ROOT / "data"
 THESIS_DATA_DIR = DATA_DIR / "thesis"
@@ -57,3 +60,14 @@ def published_dir(budget: str) -> Path:
     when it runs the notebook, else ``figures/<budget>/``."""
     staged = os.environ.get(OUTPUT_DIR_ENV)
     return Path(staged).resolve().parent.parent if staged else FIGURES_DIR / budget
+
+
+def not_a_checkout() -> str | None:
+    """Why the notebooks, ``data/thesis/`` and ``figures/`` cannot be found (one line naming
+    the fix) when the package is installed outside a checkout (``pip install .``, a wheel);
+    None in a checkout or an editable install. They live in the repository, not the package."""
+    if REPO_ROOT / "src" / "thesis_lib" == SRC_DIR and (REPO_ROOT / "pyproject.toml").is_file():
+        return None
+    return (f"thesis_lib is installed in {SRC_DIR.parent}, not in a checkout of the "
+            "thesis-workbook repository, so it has no notebooks/, data/thesis/ or figures/. "
+            "Fix: clone the repository and run `pip install -e .` (or `make venv`) in it")

@@ -22,9 +22,11 @@ from pathlib import Path
 
 import yaml
 
+from thesis_lib import locking
 from thesis_lib.paths import FIGURES_DIR
-from thesis_lib.workbook.params import BUDGETS, ParameterError, shown
-from thesis_lib.workbook.registry import REGISTRY
+
+# The workbook is imported inside the functions: it locks files, so on a platform without
+# fcntl (Windows) importing it raises, and main() refuses that in one line instead.
 
 
 def _seeds(text: str) -> list[int]:
@@ -62,6 +64,8 @@ def yaml_value(text: str) -> object:
 
 
 def _param(text: str) -> tuple[str, object]:
+    from thesis_lib.workbook.params import shown
+
     name, sep, value = text.partition("=")
     if not sep or not name.strip().isidentifier():
         raise argparse.ArgumentTypeError(
@@ -74,6 +78,8 @@ def _param(text: str) -> tuple[str, object]:
 
 
 def _positive_seconds(text: str) -> float:
+    from thesis_lib.workbook.params import shown
+
     try:
         value = float(text)
     except ValueError:
@@ -85,6 +91,8 @@ def _positive_seconds(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
+    from thesis_lib.workbook.params import BUDGETS
+
     ap = argparse.ArgumentParser(prog="python -m thesis_lib.run", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--budget", default="smoke", choices=BUDGETS)
@@ -155,6 +163,12 @@ def _print_plan(p, jobs: int, markdown: bool = False) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    if problem := locking.problem():
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
+    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.workbook.registry import REGISTRY
+
     args = parser().parse_args(argv)
     if args.list and args.markdown:
         from thesis_lib.workbook.registry import markdown_index

@@ -17,7 +17,6 @@ and a lock.
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import re
@@ -28,6 +27,9 @@ from typing import Any
 
 from thesis_lib.cache import jsonable, sources_hash
 from thesis_lib.cache_damage import entry_damage, read_meta
+from thesis_lib.locking import require_fcntl
+
+fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
 _PART = re.compile(r"part_(?:replay_buffer_)?(\d+)_steps")
 

@@ -13,12 +13,15 @@ notebook still running on a Dask worker, or queued there, is stopped and keeps n
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
+
+from thesis_lib.locking import require_fcntl
+
+fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
 LOCK = ".lock"
 

@@ -17,7 +17,6 @@ code 1.
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import functools
 import os
 import shutil
@@ -39,10 +38,13 @@ from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.cache import library_hash
-from thesis_lib.paths import training_store
+from thesis_lib.locking import require_fcntl
+from thesis_lib.paths import not_a_checkout, training_store
 from thesis_lib.training_runs import TrainingRun, unique
 from thesis_lib.workbook.params import BUDGETS, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Registry
+
+fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
 
 @dataclass
@@ -74,7 +76,10 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
     (:attr:`Artefact.own_medium`) and the pages that read results; the others would run
     their ``small`` settings again (name them in ``only`` to do so). With ``device_here``
     (not for a Dask cluster, whose workers may have accelerators this machine lacks) a
-    ``device`` torch cannot use here is refused too. Writes nothing."""
+    ``device`` torch cannot use here is refused too. Outside a checkout (a non-editable
+    install) there are no notebooks: RuntimeError, naming the fix. Writes nothing."""
+    if problem := not_a_checkout():
+        raise RuntimeError(problem)
     artefacts = registry.select(list(dict.fromkeys(only)) if only else None)
     if budget not in BUDGETS:
         raise ParameterError(f"unknown budget {budget!r}; valid: {', '.join(BUDGETS)}")

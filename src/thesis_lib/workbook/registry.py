@@ -13,7 +13,7 @@ import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT
+from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT, not_a_checkout
 from thesis_lib.training_runs import TrainingRun
 from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 
@@ -72,6 +72,8 @@ class Artefact:
         out = validate(values, self.params, where=f"{self.id} ({self.notebook})",
                        allowed_budgets=self.budgets)
         missing = [d for d in self.data if not (REPO_ROOT / d).exists()]
+        if missing and (problem := not_a_checkout()):
+            raise ParameterError(problem)
         if missing:
             raise ParameterError(
                 f"{self.id} needs data files that are missing: {', '.join(missing)}. "

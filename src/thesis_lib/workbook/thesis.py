@@ -11,13 +11,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import THESIS_DATA_DIR
+from thesis_lib.paths import THESIS_DATA_DIR, not_a_checkout
 
 
 def path(table_id: str) -> Path:
     """The CSV of ``table_id`` (e.g. ``"table_7_3"``), or a clear error naming the fix."""
     p = THESIS_DATA_DIR / f"{table_id}.csv"
     if not p.exists():
+        if problem := not_a_checkout():
+            raise FileNotFoundError(problem)
         known = ", ".join(available()) or "none"
         raise FileNotFoundError(
             f"no transcription of the thesis' {table_id!r} at {p}. Restore it with "
