@@ -80,7 +80,8 @@ def test_record_seeds_refuses_seeds_the_run_does_not_have(tmp_path, monkeypatch)
         run.record_seeds([5], "a seed of its own")
     with pytest.raises(ValueError, match="say why"):
         run.record_seeds([0], " ")
-    info = run.finish()
+    run.finish()
+    info = json.loads((tmp_path / "table_6_1" / "run.json").read_text())
     assert info["seeds"] == [0] and "seeds_note" not in info  # nothing declared: all of them
 
 
@@ -158,3 +159,13 @@ def _passes_run(tree: ast.Module) -> bool:
     return any(isinstance(n, ast.Call) and any(isinstance(a, ast.Name) and a.id == "run"
                                                for a in (*n.args, *(k.value for k in n.keywords)))
                for n in ast.walk(tree))
+
+
+def test_finish_prints_one_line_and_returns_nothing(tmp_path, monkeypatch, capsys):
+    """A notebook ends with ``run.finish()``: its page shows one line, not the record."""
+    run = _start("table_7_1", tmp_path, monkeypatch)
+    capsys.readouterr()  # start's own header
+    assert run.finish() is None
+    line, = capsys.readouterr().out.splitlines()
+    assert line.startswith("table_7_1 finished at budget smoke in ")
+    assert line.endswith("(seeds 0; no claims); recorded in run.json")

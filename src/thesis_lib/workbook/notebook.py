@@ -192,9 +192,11 @@ class Run:
         write_json(self.out / "claims.json", [v.as_dict() for v in self._verdicts])
         return claims_mod.to_markdown(self._verdicts)
 
-    def finish(self) -> dict[str, Any]:
+    def finish(self) -> None:
         """Record what ran (parameters, seeds, device, versions, time) in ``run.json``: the
-        seeds it drew with (all of :attr:`seeds` unless :meth:`record_seeds` said fewer)."""
+        seeds it drew with (all of :attr:`seeds` unless :meth:`record_seeds` said fewer).
+        Prints one summary line and returns None, so a notebook's last cell shows that line,
+        not the whole record (``run.json`` has it)."""
         info = {
             "artefact": self.artefact.id,
             "params": self.params,
@@ -207,7 +209,15 @@ class Run:
             "claims": _counts(self._verdicts),
         }
         write_json(self.out / "run.json", info)
-        return info
+        print(_summary(info))
+
+
+def _summary(info: Mapping[str, Any]) -> str:
+    """``run.json`` in one line: artefact, budget, seeds, time and claim counts."""
+    seeds = ",".join(map(str, info["seeds"])) or "none"
+    claims = ", ".join(f"{n} {k}" for k, n in info["claims"].items()) or "no claims"
+    return (f"{info['artefact']} finished at budget {info['budget']} in {info['seconds']:.1f} s "
+            f"(seeds {seeds}; {claims}); recorded in run.json")
 
 
 def _counts(verdicts: list[claims_mod.Verdict]) -> dict[str, int]:
