@@ -12,6 +12,8 @@ ONLY   ?=
 JOBS   ?=
 FORCE  ?=
 LAB_ARGS ?=
+# Where torch comes from; elsewhere than these machines: https://download.pytorch.org/whl/cpu
+TORCH_INDEX ?=
 
 RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--only $(ONLY)) \
             $(if $(JOBS),--jobs $(JOBS)) $(if $(filter 1 yes true,$(FORCE)),--force)
@@ -22,7 +24,7 @@ RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--on
 $(BIN)/.installed: environment.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	$(BIN)/python -m pip install -q -r environment.txt
 	$(BIN)/python -m pip install -q --no-deps pyrvo==0.4.3
 	$(BIN)/python -m pip install -q --no-deps -e .

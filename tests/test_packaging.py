@@ -141,3 +141,16 @@ def test_make_lab_opens_the_notebooks_allowing_root_only_as_root(tmp_path):
     assert lab[:3] == [str(tmp_path / "venv" / "bin" / "jupyter"), "lab",
                        "--notebook-dir=notebooks"]
     assert ("--allow-root" in lab) == (os.geteuid() == 0) and lab[-1] == "--no-browser"
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+def test_make_venv_takes_torch_from_torch_index_when_given(tmp_path):
+    def torch_line(*args: str) -> str:
+        proc = subprocess.run(["make", "-n", "venv", f"VENV={tmp_path / 'venv'}", *args],
+                              cwd=paths.REPO_ROOT, capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        return next(ln for ln in proc.stdout.splitlines() if "torch==" in ln).strip()
+
+    cpu = "https://download.pytorch.org/whl/cpu"
+    assert torch_line(f"TORCH_INDEX={cpu}").endswith(f"torch==2.13.0 --index-url {cpu}")
+    assert torch_line().endswith("torch==2.13.0")  # these machines: the default index

@@ -7,7 +7,7 @@ Three floors, each importing only from those below it:
   thesis' numbers, tables, claims) and ``experiments`` (one module per thesis study, with
   its settings per budget)
 - science, importable alone: ``models``, ``envs``, ``data``, ``world_models``, ``agents``,
-  ``training``; on the foundation ``settings``, ``cache``, ``outputs``, ``paths``
+  ``training``; on the foundation ``settings``, ``cache``, ``locking``, ``outputs``, ``paths``
 """
 
 __version__ = "0.1.0"
