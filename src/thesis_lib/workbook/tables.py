@@ -6,7 +6,8 @@ The common shape of every reproduced table is long: one row per (entity, metric)
 
 :func:`summarize_seeds` reduces per-seed results to means with t-based 95% intervals
 that keep to the quantity's range; :func:`beside_thesis` joins them with the thesis' values;
-:func:`to_markdown` renders the notebook's view (the CSV keeps full precision). At the smoke
+:func:`to_markdown` renders the notebook's view (the CSV keeps full precision);
+:func:`grid` lays a table out as the thesis prints it (e.g. models × k). At the smoke
 budget every row is marked *not comparable*: those numbers only show that the pipeline runs.
 """
 
@@ -118,6 +119,25 @@ def beside_thesis(ours: pd.DataFrame, thesis: pd.DataFrame, on: Sequence[str], b
         if c not in merged.columns:
             merged[c] = np.nan
     return merged[cols]
+
+
+def grid(table: pd.DataFrame, row: str, columns: Mapping[str, str]) -> pd.DataFrame:
+    """A :func:`beside_thesis` table (long) laid out as the thesis prints it: one row per
+    value of ``row`` (in the table's order) and, for each metric of ``columns`` (metric →
+    the heading the thesis gives it, e.g. ``{"mae_k1": "k = 1"}``), the thesis' value and
+    our mean side by side, as ``"<heading> thesis"`` and ``"<heading> ours"``."""
+    missing = [m for m in columns if m not in set(table["metric"])]
+    if missing:
+        raise KeyError(f"the table has no metric {missing}: it has "
+                       f"{sorted(set(table['metric']))}; name those in `columns`")
+    rows = list(dict.fromkeys(table[row]))
+    by_cell = table.set_index([row, "metric"])
+    out = pd.DataFrame({row: rows})
+    for metric, heading in columns.items():
+        for side in ("thesis", "ours"):
+            out[f"{heading} {side}"] = by_cell[side].unstack("metric")[metric].reindex(
+                rows).to_numpy(dtype=float)
+    return out
 
 
 def _fmt(x: float, digits: int) -> str:
