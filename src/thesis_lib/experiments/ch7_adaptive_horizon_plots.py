@@ -14,12 +14,14 @@ import pandas as pd
 def horizon_shares(steps: pd.DataFrame, horizons: Sequence[int], total_steps: int,
                    phases: int) -> pd.DataFrame:
     """The share of each horizon among the steps of each of ``phases`` equal step ranges
-    of training (rows: phase 1…, columns: ``horizons``). ``steps``: one row per env step,
-    ``step`` and ``horizon``; steps with no prediction yet (horizon 0) are left out."""
+    of training (rows: phase 1 … ``phases``, columns: ``horizons``). ``steps``: one row per
+    env step, ``step`` and ``horizon``; steps with no prediction yet (horizon 0) are left
+    out."""
     st = steps[steps["horizon"] > 0]
     phase = np.minimum((st["step"] - 1) * phases // total_steps, phases - 1) + 1
     share = pd.crosstab(phase.rename("phase"), st["horizon"], normalize="index")
-    return share.reindex(columns=list(horizons), fill_value=0.0)
+    # every phase keeps its place: one with no prediction yet shows an empty bar
+    return share.reindex(index=range(1, phases + 1), columns=list(horizons), fill_value=0.0)
 
 
 def shares_bars(ax: plt.Axes, share: pd.DataFrame, title: str) -> None:
