@@ -180,6 +180,17 @@ def test_metric_bars_one_bar_per_model_and_metric_with_intervals_and_thesis():
     plt.close(fig)
 
 
+def test_metric_bars_tell_not_run_from_no_value():
+    """A model run but without a value for one metric (no success, so no path length) is
+    not marked "not run" there."""
+    table = _beside()
+    table.loc[(table["model"] == "PPO") & (table["metric"] == "avg_return"), "ours"] = np.nan
+    fig = CP.metric_bars(table, "Table 7.3")
+    success, ret = ([t.get_text() for t in ax.texts] for ax in fig.axes)
+    assert success == ["not run"] and sorted(ret) == ["no value", "not run"]
+    plt.close(fig)
+
+
 def test_metric_bars_one_seed_draws_no_interval():
     fig = CP.metric_bars(_beside(seeds=1), "Table 7.3")
     for ax in fig.axes:

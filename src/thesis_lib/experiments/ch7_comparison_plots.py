@@ -63,10 +63,13 @@ def metric_bars(table: pd.DataFrame, title: str) -> plt.Figure:
     ``thesis``, ``ours``, ``ci95_low``, ``ci95_high``) as one panel per metric: a bar per
     model for our mean over seeds, its 95 % interval as an error bar where there is one,
     and the thesis' value as a black diamond. A model with no result of ours is marked
-    "not run". The legend sits above the panels."""
+    "not run", one with results but none for this metric "no value". The legend sits
+    above the panels."""
     metrics = list(dict.fromkeys(table["metric"]))
     models = list(dict.fromkeys(table["model"]))
     y = np.arange(len(models))
+    # a model run but without a value here (e.g. no path length without a success)
+    run = set(table.loc[table["ours"].notna(), "model"])
     height = (0.32 * len(models) + 1.1) * len(metrics) + 0.8  # inches
     fig, axes = plt.subplots(len(metrics), 1, figsize=(7.5, height), squeeze=False)
     for ax, metric in zip(axes[:, 0], metrics, strict=True):
@@ -82,8 +85,8 @@ def metric_bars(table: pd.DataFrame, title: str) -> plt.Figure:
         ax.plot(rows["thesis"].astype(float), y, ls="", marker="D", ms=5, color=THESIS)
         at_left = blended_transform_factory(ax.transAxes, ax.transData)
         for yi in y[np.isnan(ours)]:
-            ax.text(0.01, yi, "not run", transform=at_left, va="center", fontsize=7,
-                    color="0.4")
+            ax.text(0.01, yi, "no value" if models[yi] in run else "not run",
+                    transform=at_left, va="center", fontsize=7, color="0.4")
         ax.axvline(0, color="0.5", lw=0.6)
         ax.set_yticks(y, models, fontsize=7)
         ax.invert_yaxis()  # the table's order, top to bottom
