@@ -2,6 +2,7 @@
 #   make tables   regenerate every table and figure (BUDGET=smoke|small|full, SEEDS=0,1,2,
 #                 ONLY="table_7_1 fig_3_2", JOBS=2, FORCE=1)
 #   make test     unit tests + a smoke execution of every registered notebook
+#   make site     static HTML of a budget's results (BUDGET, OUT): <OUT>/<BUDGET>/site/index.html
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -10,11 +11,15 @@ SEEDS  ?=
 ONLY   ?=
 JOBS   ?=
 FORCE  ?=
+OUT    ?=
+# What the site and its browser test need from Debian (root installs them when missing).
+SITE_DEBS := chromium chromium-driver libjs-mathjax
 
 RUN_ARGS := --budget $(BUDGET) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(ONLY),--only $(ONLY)) \
-            $(if $(JOBS),--jobs $(JOBS)) $(if $(filter 1 yes true,$(FORCE)),--force)
+            $(if $(JOBS),--jobs $(JOBS)) $(if $(filter 1 yes true,$(FORCE)),--force) \
+            $(if $(OUT),--out $(OUT))
 
-.PHONY: venv data tables test lint clean-outputs list
+.PHONY: venv data tables test lint clean-outputs list site site-deps
 
 # The stamp depends on the pins, so editing environment.txt reinstalls.
 $(BIN)/.installed: environment.txt pyproject.toml
@@ -40,10 +45,21 @@ data: venv
 tables: venv data
 	$(BIN)/python -m thesis_lib.run $(RUN_ARGS)
 
+# The site, from what `make tables` left (nothing is re-run).
+site: venv site-deps
+	$(BIN)/python -m thesis_lib.site --budget $(BUDGET) --out $(or $(OUT),figures)
+
+# Headless Chromium, its driver and MathJax 2.7, from Debian, when missing.
+site-deps:
+	@if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null \
+	    || ! test -f /usr/share/javascript/mathjax/MathJax.js; then \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -q --no-install-recommends $(SITE_DEBS); fi
+
 list: venv
 	$(BIN)/python -m thesis_lib.run --list
 
-test: venv data
+test: venv data site-deps
 	$(BIN)/python -m ruff check src tests benchmarks scripts
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 

@@ -160,7 +160,7 @@ def _thumbnail(figure: Path, dst: Path) -> None:
 
 
 def _figures(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.iterdir() if p.suffix in FIGURE_SUFFIXES)
+    return sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES)
 
 
 def _params(params: dict[str, Any]) -> str:
@@ -250,7 +250,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
             continue
         folder = budget_dir / a.id
         thumb = ""
-        figures = _figures(folder) if folder.is_dir() and runs[a.id]["status"] == "ok" else []
+        figures = _figures(folder) if runs[a.id]["status"] == "ok" else []
         if figures:
             _thumbnail(figures[0], site / a.id / "thumb.png")
             thumb = f'<img class="thumb" src="{a.id}/thumb.png" alt="{a.id}">'
@@ -276,15 +276,17 @@ def _copy_mathjax(dst: Path, src: Path = MATHJAX_SRC) -> None:
             shutil.copy2(s, d)
 
 
-def build(budget_dir: Path, registry: Registry = REGISTRY) -> Path:
-    """Write ``<budget_dir>/site/`` from the runner's results there; return its index.
-    The new site replaces the old one whole (it is built beside it, then swapped in)."""
+def build(budget_dir: Path, dest: Path | None = None, registry: Registry = REGISTRY) -> Path:
+    """Write the site of the runner's results in ``budget_dir`` to ``dest`` (default
+    ``<budget_dir>/site/``); return its index. The new site replaces the old one whole (it
+    is built beside it, then swapped in)."""
     budget_dir = Path(budget_dir)
     runs = _runs(budget_dir)
     lib = library_hash()
     states = {a.id: status(a, runs.get(a.id), lib) for a in registry}
-    final = budget_dir / SITE
-    site = budget_dir / f".{SITE}.building-{os.getpid()}"
+    final = Path(dest) if dest is not None else budget_dir / SITE
+    final.parent.mkdir(parents=True, exist_ok=True)
+    site = final.parent / f".{final.name}.building-{os.getpid()}"
     shutil.rmtree(site, ignore_errors=True)
     site.mkdir()
     try:
@@ -307,7 +309,7 @@ def build(budget_dir: Path, registry: Registry = REGISTRY) -> Path:
     except BaseException:
         shutil.rmtree(site, ignore_errors=True)
         raise
-    old = budget_dir / f".{SITE}.old-{os.getpid()}"
+    old = final.parent / f".{final.name}.old-{os.getpid()}"
     if final.exists():
         os.replace(final, old)
     os.replace(site, final)
