@@ -23,7 +23,8 @@ from thesis_lib.paths import NOTEBOOKS_DIR, SRC_DIR
 
 SCIENCE = ("models", "envs", "data", "world_models", "agents", "training")
 FOUNDATION = ("paths", "outputs", "cache", "cache_damage", "progress", "training_runs")
-UPPER = ("thesis_lib.batch", "thesis_lib.workbook", "thesis_lib.experiments", "thesis_lib.run")
+UPPER = ("thesis_lib.batch", "thesis_lib.workbook", "thesis_lib.experiments", "thesis_lib.run",
+         "thesis_lib.site")
 
 
 def _files(*roots: str) -> list[Path]:
@@ -59,7 +60,7 @@ def test_science_names_no_upper_floor(file):
 
 @pytest.mark.parametrize("file", _files("experiments"), ids=lambda p: p.name)
 def test_experiments_never_import_the_runner_or_the_workbook(file):
-    assert _upper(_imported(file), ("thesis_lib.batch", "thesis_lib.run",
+    assert _upper(_imported(file), ("thesis_lib.batch", "thesis_lib.run", "thesis_lib.site",
                                     "thesis_lib.workbook")) == []
 
 
