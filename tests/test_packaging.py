@@ -23,7 +23,7 @@ import pytest
 from thesis_lib import paths
 
 PYPROJECT = tomllib.loads((paths.REPO_ROOT / "pyproject.toml").read_text())
-DEV = {"pytest", "pytest-timeout", "hypothesis", "ruff"}
+DEV = {"pytest", "pytest-timeout", "hypothesis", "ruff", "selenium"}
 #: Pinned but imported by nothing (library, notebooks or tests): not declared.
 UNUSED = {"seaborn", "scikit-learn"}
 
