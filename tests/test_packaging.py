@@ -133,7 +133,8 @@ def test_installed_the_thesis_numbers_say_where_they_are(site):
 @pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
 def test_make_lab_opens_the_notebooks_allowing_root_only_as_root(tmp_path):
     """``make -n`` prints the commands without running any (nor installing the venv)."""
-    proc = subprocess.run(["make", "-n", "lab", f"VENV={tmp_path / 'venv'}",
+    proc = subprocess.run(["make", "--no-print-directory", "-n", "lab",  # also under `make test`
+                           f"VENV={tmp_path / 'venv'}",
                            "LAB_ARGS=--no-browser"], cwd=paths.REPO_ROOT, capture_output=True,
                           text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -146,7 +147,8 @@ def test_make_lab_opens_the_notebooks_allowing_root_only_as_root(tmp_path):
 @pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
 def test_make_venv_takes_torch_from_torch_index_when_given(tmp_path):
     def torch_line(*args: str) -> str:
-        proc = subprocess.run(["make", "-n", "venv", f"VENV={tmp_path / 'venv'}", *args],
+        proc = subprocess.run(["make", "--no-print-directory", "-n", "venv",
+                               f"VENV={tmp_path / 'venv'}", *args],
                               cwd=paths.REPO_ROOT, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
         return next(ln for ln in proc.stdout.splitlines() if "torch==" in ln).strip()
