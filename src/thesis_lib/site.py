@@ -37,7 +37,7 @@ from nbconvert import HTMLExporter
 from nbconvert.preprocessors import Preprocessor, TagRemovePreprocessor
 
 from thesis_lib.batch.manifest import MANIFEST, record_problem
-from thesis_lib.batch.report import _claim_counts
+from thesis_lib.batch.report import claim_counts
 from thesis_lib.batch.tasks import cache_key
 from thesis_lib.cache import library_hash
 from thesis_lib.paths import FIGURES_DIR
@@ -254,7 +254,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
         if figures:
             _thumbnail(figures[0], site / a.id / "thumb.png")
             thumb = f'<img class="thumb" src="{a.id}/thumb.png" alt="{a.id}">'
-        counts = _claim_counts(_verdicts(folder)) if runs[a.id]["status"] == "ok" else "—"
+        counts = claim_counts(_verdicts(folder)) if runs[a.id]["status"] == "ok" else "—"
         shown = f"**{state}**" if state != "ok" else state
         rows.append(f"| {thumb} | [{a.id}]({a.id}.html): {a.title} | {a.section} | {shown} "
                     f"| {counts} |")

@@ -23,7 +23,7 @@ def _claims(folder: Path) -> list[claims_mod.Verdict]:
     return [claims_mod.Verdict(**v) for v in json.loads(f.read_text())] if f.exists() else []
 
 
-def _claim_counts(verdicts: list[claims_mod.Verdict]) -> str:
+def claim_counts(verdicts: list[claims_mod.Verdict]) -> str:
     """"2 holds, 1 inconclusive" for the findings; consistency checks counted apart."""
     if not verdicts:
         return "—"
@@ -58,7 +58,7 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
         link = f"[{Path(nb).name}]({nb})" if nb else "—"
         seeds = ",".join(map(str, r.get("seeds", []))) or "—"
         lines.append(f"| [{a.id}](#{a.id}) | {a.title} | {a.section} | {r['status']} | "
-                     f"{_claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | {link} |")
+                     f"{claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | {link} |")
         body.append(f"\n## {a.id}\n\n**{a.title}** (thesis {a.section}). Status: "
                     f"**{r['status']}**, {r.get('seconds', '?')} s, device "
                     f"{r.get('device', '?')}.\n")
