@@ -113,20 +113,10 @@ def http_server() -> Iterator[int]:
         server.shutdown()
 
 
-def notebook_processes(out: Path) -> list[str]:
-    found = []
-    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
-        with contextlib.suppress(OSError):
-            text = cmdline.read_bytes().replace(b"\0", b" ").decode()
-            if str(out) in text and "thesis_lib.batch.execute" in text:
-                found.append(text)
-    return found
-
-
 def stop_mid_notebook(tmp: Path, sig: int, scheduler: str | None = None) -> str:
     """Start the sleeper notebook's batch, send ``sig`` to the runner's pid alone once the
     notebook runs; then no notebook process may be left and nothing staged or swapped in."""
-    from fake_notebooks import batch_command
+    from fake_notebooks import batch_command, notebook_processes
 
     from thesis_lib.batch.execute import STAGING
 

@@ -42,3 +42,17 @@ def batch_command(folder: Path, out: Path, scheduler: str | None = None) -> list
         " jobs=1, quiet=True, scheduler=sys.argv[4] or None))\n")
     return [sys.executable, str(driver), str(Path(__file__).parent), str(folder), str(out),
             scheduler or ""]
+
+
+def notebook_processes(out: Path) -> list[str]:
+    """Command lines of the processes still running a notebook of output root ``out`` (the
+    papermill child names its task file, which lies under ``out``)."""
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            text = cmdline.read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if str(out) in text and "thesis_lib.batch.execute" in text:
+            found.append(text)
+    return found

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from fake_notebooks import batch_command, sleeper_registry
+from fake_notebooks import batch_command, notebook_processes, sleeper_registry
 
 from thesis_lib import run as cli
 from thesis_lib.batch import lease, runner
@@ -154,27 +154,14 @@ def _wait_for_staging(out: Path, proc: subprocess.Popen) -> None:
     time.sleep(2)  # the notebook's kernel is up
 
 
-def _notebook_processes(out: Path) -> list[str]:
-    """Processes still running something of ``out`` (the papermill child names its task)."""
-    found = []
-    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
-        try:
-            text = cmdline.read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if str(out) in text and "thesis_lib.batch.execute" in text:
-            found.append(text)
-    return found
-
-
 def _nothing_left(out: Path, wait_s: float, stage_kept: bool) -> None:
     """No notebook process of ``out`` is left, and none stages or swaps in anything later.
     A runner killed with -9 cannot clean its staging folder (``stage_kept``): the next batch
     drops it."""
     deadline = time.monotonic() + wait_s
-    while time.monotonic() < deadline and _notebook_processes(out):
+    while time.monotonic() < deadline and notebook_processes(out):
         time.sleep(0.5)
-    assert _notebook_processes(out) == []
+    assert notebook_processes(out) == []
     staging = out / "smoke" / STAGING
     before = _files(staging)
     time.sleep(3)  # a notebook left running would now swap its result in or stage again

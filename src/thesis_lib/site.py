@@ -37,7 +37,7 @@ from nbconvert import HTMLExporter
 from nbconvert.preprocessors import Preprocessor, TagRemovePreprocessor
 
 from thesis_lib.batch.manifest import MANIFEST, record_problem
-from thesis_lib.batch.report import claim_counts
+from thesis_lib.batch.report import claim_counts, read_verdicts
 from thesis_lib.batch.tasks import cache_key
 from thesis_lib.cache import library_hash
 from thesis_lib.paths import FIGURES_DIR
@@ -135,11 +135,6 @@ def status(artefact: Artefact, rec: dict[str, Any] | None, lib: str) -> str:
     return rec["status"]
 
 
-def _verdicts(folder: Path) -> list[claims_mod.Verdict]:
-    f = folder / "claims.json"
-    return [claims_mod.Verdict(**v) for v in json.loads(f.read_text())] if f.is_file() else []
-
-
 def _link(src: Path, dst: Path) -> None:
     """``dst`` is ``src``: a hard link where the file system allows, else a copy."""
     dst.parent.mkdir(parents=True, exist_ok=True)
@@ -205,7 +200,7 @@ def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
     if figures:
         cells.append(md("## Figures\n\n" + "\n\n".join(
             f"![{a.id} {f.stem}]({a.id}/{f.name})" for f in figures)))
-    if verdicts := _verdicts(folder):
+    if verdicts := read_verdicts(folder):
         cells.append(md("## Claims\n\n" + claims_mod.to_markdown(verdicts)))
     return cells
 
@@ -236,7 +231,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
             text.append(_stale_note(registry.get(HEADLINE)))
         if (head / "table.md").is_file():
             text.append((head / "table.md").read_text().strip())
-        if verdicts := _verdicts(head):
+        if verdicts := read_verdicts(head):
             text.append("Checks of the page itself:\n\n" + claims_mod.to_markdown(verdicts))
         text.append(f"Details: [{HEADLINE}]({HEADLINE}.html).")
     else:
@@ -254,7 +249,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
         if figures:
             _thumbnail(figures[0], site / a.id / "thumb.png")
             thumb = f'<img class="thumb" src="{a.id}/thumb.png" alt="{a.id}">'
-        counts = claim_counts(_verdicts(folder)) if runs[a.id]["status"] == "ok" else "—"
+        counts = claim_counts(read_verdicts(folder)) if runs[a.id]["status"] == "ok" else "—"
         shown = f"**{state}**" if state != "ok" else state
         rows.append(f"| {thumb} | [{a.id}]({a.id}.html): {a.title} | {a.section} | {shown} "
                     f"| {counts} |")

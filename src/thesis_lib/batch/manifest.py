@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.cache_damage import file_digest
 from thesis_lib.outputs import write_json
 from thesis_lib.paths import REPO_ROOT
 
@@ -50,12 +51,13 @@ def digest(path: Path) -> dict[str, Any]:
     """Size and sha256 of an output: a file's bytes, or a folder's files (relative path
     and bytes, in sorted order)."""
     path = Path(path)
-    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    if path.is_file():
+        return file_digest(path)
     h, size = hashlib.sha256(), 0
-    for f in files:
+    for f in sorted(p for p in path.rglob("*") if p.is_file()):
         data = f.read_bytes()
         size += len(data)
-        h.update(str(f.relative_to(path)).encode() + b"\0" if f != path else b"")
+        h.update(str(f.relative_to(path)).encode() + b"\0")
         h.update(data)
     return {"size": size, "sha256": h.hexdigest()}
 

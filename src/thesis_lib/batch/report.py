@@ -18,7 +18,8 @@ _SMOKE = ("> ⚠ **smoke budget.** Rows marked ⚠ only show that the notebook r
           "every budget.\n")
 
 
-def _claims(folder: Path) -> list[claims_mod.Verdict]:
+def read_verdicts(folder: Path) -> list[claims_mod.Verdict]:
+    """The claim verdicts an artefact's folder holds (``claims.json``; none without it)."""
     f = folder / "claims.json"
     return [claims_mod.Verdict(**v) for v in json.loads(f.read_text())] if f.exists() else []
 
@@ -53,7 +54,7 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
         if r is None:
             continue
         folder = budget_dir / a.id
-        verdicts = _claims(folder) if r["status"] == "ok" else []
+        verdicts = read_verdicts(folder) if r["status"] == "ok" else []
         nb = r.get("executed_notebook")  # relative to the budget folder
         link = f"[{Path(nb).name}]({nb})" if nb else "—"
         seeds = ",".join(map(str, r.get("seeds", []))) or "—"
