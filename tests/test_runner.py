@@ -68,6 +68,20 @@ def test_executed_notebooks_carry_the_figures_they_save(smoke_run):
     assert checked >= 15
 
 
+def test_the_chapter_5_and_7_notebooks_show_a_trained_agent(smoke_run):
+    """Each watched episode is saved as a GIF and shown inline (as HTML: nbconvert and
+    GitHub render that, not an ``image/gif`` output)."""
+    out, _ = smoke_run
+    watched = {"figs_5_6_5_7": 2, "figs_7_7_7_8": 1, "tables_7_3_7_4": 1, "tables_7_5_7_6": 1}
+    for artefact, n in watched.items():
+        folder = out / "smoke" / artefact
+        gifs = sorted(folder.glob("*.gif"))
+        nb = nbformat.read(folder / f"{artefact}.ipynb", as_version=4)
+        inline = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+                  if "data:image/gif;base64," in o.get("data", {}).get("text/html", "")]
+        assert len(gifs) == len(inline) == n, (artefact, gifs, len(inline))
+
+
 def _intervals(table: pd.DataFrame) -> list[tuple[str, float, float]]:
     """(quantity, low, high) of every interval in a saved table: the long tables'
     ``metric`` / ``ci95_low`` / ``ci95_high`` and any ``<quantity>_ci95_low`` column."""

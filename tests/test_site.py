@@ -12,6 +12,7 @@ from urllib.parse import unquote, urlparse
 import pytest
 
 from thesis_lib import site
+from thesis_lib.batch import report
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -138,6 +139,21 @@ def test_site_marks_stale_results(budget_dir, tmp_path):
     assert "Status: <strong>stale</strong>" in (pages / "fig_3_2.html").read_text()
     assert "Status: <strong>ok</strong>" in (pages / "table_7_1.html").read_text()
     assert (pages / "index.html").read_text().count("<strong>stale</strong>") == 1
+
+
+def test_the_report_marks_stale_results_too(budget_dir, tmp_path):
+    """The runner's Markdown report says stale where the site does, with the note."""
+    copy = tmp_path / "smoke"
+    shutil.copytree(budget_dir, copy)
+    runs = json.loads((copy / "manifest.json").read_text())["runs"]
+    runs["fig_3_2"]["cache_key"] = "0" * 20
+    few = Registry(tuple(REGISTRY.get(a) for a in PAGES))
+    text = report.build(copy, few, runs).read_text()
+    rows = {line.split("|")[1].strip(): line.split("|")[4].strip()
+            for line in text.splitlines() if line.startswith("| [")}
+    assert rows["[fig_3_2](#fig_3_2)"] == "stale"
+    assert rows["[table_7_1](#table_7_1)"] == "ok"
+    assert text.count("⚠ **stale**") == 1 and "make tables ONLY=fig_3_2" in text
 
 
 def test_no_results_is_refused_with_the_fix(tmp_path, capsys):

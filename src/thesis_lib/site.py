@@ -37,8 +37,14 @@ from nbconvert import HTMLExporter
 from nbconvert.preprocessors import Preprocessor, TagRemovePreprocessor
 
 from thesis_lib.batch.manifest import MANIFEST, record_problem
-from thesis_lib.batch.report import claim_counts, read_verdicts
-from thesis_lib.batch.tasks import cache_key
+from thesis_lib.batch.report import (
+    FIGURE_SUFFIXES,
+    STALE,
+    claim_counts,
+    read_verdicts,
+    stale_note,
+    status,
+)
 from thesis_lib.cache import library_hash
 from thesis_lib.paths import FIGURES_DIR
 from thesis_lib.workbook import claims as claims_mod
@@ -47,7 +53,6 @@ from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
 SITE = "site"
 HEADLINE = "headline_claims"
-STALE = "stale"
 #: Where Debian's ``libjs-mathjax`` puts MathJax 2.7.
 MATHJAX_SRC = Path("/usr/share/javascript/mathjax")
 #: What TeX -> CommonHTML needs of it (~1.3 MB of its 54 MB): the loader, the combined
@@ -58,7 +63,6 @@ MATHJAX_PARTS = ("MathJax.js", "config/TeX-AMS_CHTML.js", "config/Safe.js", "ext
                  "fonts/HTML-CSS/TeX/woff", "localization/en")
 MATHJAX_URL = "mathjax/MathJax.js?config=TeX-AMS_CHTML,Safe"
 STYLESHEET = "style.css"
-FIGURE_SUFFIXES = (".png", ".gif")
 THUMB_PX = 200
 
 # JupyterLab's page, with the shared stylesheet linked and nothing loaded from a network
@@ -125,16 +129,6 @@ def _runs(budget_dir: Path) -> dict[str, dict[str, Any]]:
     return {k: r for k, r in runs.items() if record_problem(k, r) is None}
 
 
-def status(artefact: Artefact, rec: dict[str, Any] | None, lib: str) -> str:
-    """``ok``, ``failed``, ``stale`` (ok, but its cache key is not what the current
-    notebook, library, data and environment give for the same parameters) or ``not run``."""
-    if rec is None:
-        return "not run"
-    if rec["status"] == "ok" and cache_key(artefact, rec["params"], lib) != rec["cache_key"]:
-        return STALE
-    return rec["status"]
-
-
 def _link(src: Path, dst: Path) -> None:
     """``dst`` is ``src``: a hard link where the file system allows, else a copy."""
     dst.parent.mkdir(parents=True, exist_ok=True)
@@ -162,12 +156,6 @@ def _params(params: dict[str, Any]) -> str:
     return ", ".join(f"`{k}={v!r}`" for k, v in params.items())
 
 
-def _stale_note(a: Artefact) -> str:
-    return (f"> ⚠ **stale**: this result predates the current code (its notebook, the "
-            f"library, its data or `environment.txt` changed since it ran). "
-            f"`make tables ONLY={a.id}` reruns it.")
-
-
 def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
                     site: Path, budget: str) -> list[Any]:
     """The header of an artefact's page (Markdown cells), linking what it copies to site."""
@@ -184,7 +172,7 @@ def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
             f"{rec.get('device', '?')}, seeds {seeds}. Parameters: {_params(rec['params'])}."
             + (f" Files: {', '.join(files)}." if files else "")]
     if state == STALE:
-        head.append(_stale_note(a))
+        head.append(stale_note(a))
     cells = [md("\n\n".join(head))]
     if rec["status"] != "ok":
         err = rec.get("error") or {}
@@ -228,7 +216,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
     head = budget_dir / HEADLINE
     if states.get(HEADLINE) in ("ok", STALE):
         if states[HEADLINE] == STALE:
-            text.append(_stale_note(registry.get(HEADLINE)))
+            text.append(stale_note(registry.get(HEADLINE)))
         if (head / "table.md").is_file():
             text.append((head / "table.md").read_text().strip())
         if verdicts := read_verdicts(head):

@@ -6,6 +6,8 @@ as an animated GIF (:func:`thesis_lib.envs.socnav.render.save_gif`).
     episode = record_episode(agent, env, seed=TEST_SEED)
     run.save_animation(episode, "adaptive_test_episode")
 
+:func:`write_gif` puts each caption on a dark band above its frame, so it reads on any
+background. ``python -m thesis_lib.animate`` does the same for any finished training run.
 The episode is the one :func:`thesis_lib.agents.evaluation.evaluate` runs as its episode 0
 with the same ``seed``: the same reset, the same noise, the same greedy actions.
 """
@@ -13,13 +15,19 @@ with the same ``seed``: the same reset, the same noise, the same greedy actions.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from thesis_lib.agents.evaluation import succeeded
-from thesis_lib.envs.socnav.render import save_gif  # noqa: F401  (the one GIF writer)
+from thesis_lib.envs.socnav.render import save_gif  # the one GIF writer
+
+#: The width a GIF's frames are shrunk to (never enlarged): enough to read, small to keep.
+GIF_WIDTH = 400
+#: The height of the caption band, in pixels (Pillow's default font is 11 px high).
+BAND = 16
 
 
 @dataclass
@@ -73,3 +81,24 @@ def record_episode(agent: Any, env: gym.Env, seed: int, *, every: int = 2,
         keep(last=done)
     ep.success = bool(done) and succeeded(float(reward), terminated, info)
     return ep
+
+
+def with_band(frame: np.ndarray, caption: str, width: int = GIF_WIDTH) -> np.ndarray:
+    """``frame`` shrunk to at most ``width`` pixels wide, under a dark band that holds
+    ``caption`` in white."""
+    from PIL import Image, ImageDraw
+
+    img = Image.fromarray(np.asarray(frame, dtype=np.uint8))
+    if img.width > width:
+        img = img.resize((width, max(1, round(img.height * width / img.width))))
+    out = Image.new("RGB", (img.width, img.height + BAND), (30, 30, 30))
+    out.paste(img.convert("RGB"), (0, BAND))
+    ImageDraw.Draw(out).text((4, 2), caption, fill=(255, 255, 255))
+    return np.asarray(out)
+
+
+def write_gif(episode: Episode, path: str | Path, fps: int = 25) -> Path:
+    """Write ``episode`` as a looping GIF at ``path``, each frame with its caption on a band."""
+    captions = list(episode.captions) + [""] * (len(episode.frames) - len(episode.captions))
+    return save_gif([with_band(f, c) for f, c in zip(episode.frames, captions, strict=True)],
+                    path, fps=fps)

@@ -38,6 +38,7 @@ from thesis_lib.workbook.params import CORE_NAMES, ParameterError, device_proble
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 if TYPE_CHECKING:
+    from thesis_lib.training_runs import TrainingRun
     from thesis_lib.workbook.animation import Episode
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
@@ -182,9 +183,21 @@ class Run:
         ``<name>.gif``."""
         from thesis_lib.workbook import animation  # the agents' stack, only when asked for
 
-        return atomic_write(self.out / f"{name}.gif",
-                            lambda p: animation.save_gif(episode.frames, p, fps=25,
-                                                         captions=episode.captions, scale=0.5))
+        path = atomic_write(self.out / f"{name}.gif", lambda p: animation.write_gif(episode, p))
+        _show_gif_inline(path)
+        return path
+
+    def watch(self, training_run: TrainingRun, name: str, *, seed: int | None = None,
+              noise: float | None = None, max_steps: int | None = None) -> Episode:
+        """Fly a finished declared run's agent on its notebook's first test episode (or the
+        one reset with ``seed``), under its chapter's test noise unless ``noise`` says other,
+        and save it as ``<name>.gif`` (:mod:`thesis_lib.animate`, which renders any run from
+        the command line). Returns the episode; in a notebook the GIF is shown inline."""
+        from thesis_lib import animate
+
+        episode, _ = animate.fly(training_run, seed=seed, noise=noise, max_steps=max_steps)
+        self.save_animation(episode, name)
+        return episode
 
     def check_claims(self, claims: Iterable[claims_mod.Claim]) -> str:
         """Decide the thesis' claims on our results; write ``claims.json``; return Markdown."""
@@ -244,6 +257,24 @@ def _show_inline(png: Path, fig: Any) -> None:
 
     display(Image(data=png.read_bytes(), format="png"))
     plt.close(fig)
+
+
+def _show_gif_inline(gif: Path) -> None:
+    """Show an animated GIF in the running notebook, if any, as an HTML image with the GIF
+    inlined (nbconvert renders HTML outputs, not ``image/gif`` ones)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is None or not hasattr(shell, "kernel"):
+        return
+    import base64
+
+    from IPython.display import HTML, display
+
+    data = base64.b64encode(gif.read_bytes()).decode("ascii")
+    display(HTML(f'<img src="data:image/gif;base64,{data}" alt="{gif.name}">'))
 
 
 def _markdown(table: pd.DataFrame, digits: int) -> str:
