@@ -7,6 +7,7 @@ from collections.abc import Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from matplotlib.ticker import MaxNLocator
 from torch import nn
 
 from thesis_lib.experiments.ch6_falling_ball import rollout
@@ -81,3 +82,4 @@ def loss_curves(ax: plt.Axes, histories: Mapping[str, Sequence[History]], title:
         ax.plot(range(1, n + 1), val, lw=1.2, ls="--", color=line.get_color(),
                 label=f"{name} val")
     ax.set(title=title, xlabel="epoch", ylabel="MSE", yscale="log")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
