@@ -11,22 +11,28 @@ import nbformat
 from thesis_lib.workbook.registry import Artefact, Registry
 
 
-def sleeper_registry(folder: Path, seconds: float = 40) -> Registry:
-    """A registry of one artefact, ``sleeper``, whose notebook (written into ``folder``)
-    sleeps ``seconds`` and then writes ``table.csv`` and ``run.json``."""
+def sleeper_registry(folder: Path, seconds: float = 40, n: int = 1) -> Registry:
+    """A registry of ``n`` artefacts, ``sleeper`` (then ``sleeper1``, ...), whose notebooks
+    (written into ``folder``) sleep ``seconds`` and then write ``table.csv`` (with the
+    transport their kernel talks over) and ``run.json``."""
     nb = nbformat.v4.new_notebook()
     params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"')
     params.metadata["tags"] = ["parameters"]
     nb.cells = [params, nbformat.v4.new_code_cell(
         "import json, os, pathlib, time\n"
+        "from ipykernel.connect import get_connection_file\n"
         "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
-        f"time.sleep({seconds})\n(out / 'table.csv').write_text('x\\n1\\n')\n"
-        "(out / 'run.json').write_text(json.dumps({'artefact': 'sleeper'}))")]
+        "transport = json.loads(pathlib.Path(get_connection_file()).read_text())['transport']\n"
+        f"time.sleep({seconds})\n"
+        "(out / 'table.csv').write_text(f'transport\\n{transport}\\n')\n"
+        "artefact = out.name.rsplit('-', 1)[0]  # the staging folder: <artefact>-<hex>\n"
+        "(out / 'run.json').write_text(json.dumps({'artefact': artefact}))")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}
     path = Path(folder) / "sleeper.ipynb"
     nbformat.write(nb, path)
-    return Registry((Artefact("sleeper", str(path), "sleeper", "§0"),))
+    ids = ["sleeper", *(f"sleeper{i}" for i in range(1, n))]
+    return Registry(tuple(Artefact(a, str(path), a, "§0") for a in ids))
 
 
 def batch_command(folder: Path, out: Path, scheduler: str | None = None) -> list[str]:

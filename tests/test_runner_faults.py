@@ -322,3 +322,15 @@ def test_a_device_this_machine_lacks_is_refused_unless_a_cluster_runs_it(tmp_pat
     # a cluster's workers may have the GPU this machine lacks: their notebooks check it
     assert runner.plan("smoke", tmp_path, only=["table_7_1"], device="cuda:0",
                        device_here=False).tasks
+
+
+# ----- kernels started side by side ----------------------------------------------------------
+def test_kernels_started_side_by_side_talk_over_unix_sockets(tmp_path):
+    """Over TCP, kernels started at once race for the ports each picked and a loser dies
+    before its first reply ("Address already in use"); over ``ipc`` there are no ports."""
+    reg = sleeper_registry(tmp_path, seconds=0, n=4)
+    assert runner.run("smoke", tmp_path / "out", registry=reg, jobs=4, quiet=True) == 0
+    for a in reg:
+        table = (tmp_path / "out" / "smoke" / a.id / "table.csv").read_text()
+        assert table.splitlines() == ["transport", "ipc"], (a.id, table)
+    assert not list(REPO_ROOT.glob("kernel-ipc*"))  # jupyter_client's default place, shared

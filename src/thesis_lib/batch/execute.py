@@ -15,6 +15,10 @@ kernel follows its parent), and a task that runs under a :class:`~thesis_lib.bat
 stops and keeps nothing once the batch that sent it is gone: a runner killed with ``kill -9``,
 or stopped while its notebooks run on Dask workers, leaves no notebook running and no late
 result in its output folder.
+
+The kernel talks to its notebook process over Unix sockets (ZeroMQ's ``ipc`` transport), not
+TCP: with TCP, kernels started side by side race for the free ports each one picked and a
+loser dies before it answers ("Address already in use").
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import uuid
@@ -227,6 +232,25 @@ def _describe_cell(executed: Path, index: int | None) -> dict[str, Any]:
             "cell_source": source[0][:80] if source else ""}
 
 
+def ipc_kernel_manager(folder: Path) -> type:
+    """jupyter_client's kernel manager with the ``ipc`` transport, its sockets in ``folder``
+    (a path of its own: jupyter_client's default, ``kernel-ipc-N`` in the working directory,
+    would be shared by every kernel started there)."""
+    from jupyter_client.manager import AsyncKernelManager
+    from traitlets import default
+
+    class IPCKernelManager(AsyncKernelManager):
+        @default("transport")
+        def _transport_default(self) -> str:
+            return "ipc"
+
+        @default("ip")
+        def _ip_default(self) -> str:
+            return str(folder / "kernel")
+
+    return IPCKernelManager
+
+
 def _main(task_file: str) -> int:
     """The child process: execute the notebook, write ``result.json`` beside it."""
     import papermill as pm
@@ -236,10 +260,12 @@ def _main(task_file: str) -> int:
     stage = Path(task_file).parent
     executed = stage / f"{task.artefact}.ipynb"
     result: dict[str, Any] = {"status": "failed"}
+    # a short path: a Unix socket's may not exceed about 100 characters
+    sockets = Path(tempfile.mkdtemp(prefix="tw-kernel-"))
     try:
         pm.execute_notebook(task.notebook, str(executed), parameters=task.params,
                             kernel_name="python3", cwd=str(REPO_ROOT), progress_bar=False,
-                            log_output=False)
+                            log_output=False, kernel_manager_class=ipc_kernel_manager(sockets))
     except PapermillExecutionError as e:
         result["error"] = {"cell": e.cell_index, "ename": e.ename, "evalue": e.evalue,
                            **_describe_cell(executed, e.cell_index)}
@@ -247,6 +273,8 @@ def _main(task_file: str) -> int:
         result["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
     else:
         result = {"status": "ok", "error": None}
+    finally:
+        shutil.rmtree(sockets, ignore_errors=True)
     write_json(stage / RESULT, result)
     return 0
 
