@@ -9,7 +9,14 @@ import pytest
 from PIL import Image
 
 from thesis_lib.agents.evaluation import evaluate
-from thesis_lib.workbook.animation import record_episode, save_gif
+from thesis_lib.workbook.animation import (
+    BAND,
+    GIF_WIDTH,
+    Episode,
+    record_episode,
+    save_gif,
+    write_gif,
+)
 
 
 class Still:
@@ -43,3 +50,20 @@ def test_bad_requests_are_refused():
         record_episode(Still(), lander(render_mode="rgb_array"), seed=0, every=0)
     with pytest.raises(ValueError, match="no frames"):
         save_gif([], "never.gif")
+
+
+def test_a_long_episode_is_written_at_evenly_spaced_frames_with_its_last(tmp_path):
+    # frame i is grey level i: the GIF's frames tell which were kept
+    frames = [np.full((400, 600, 3), i, np.uint8) for i in range(201)]
+    ep = Episode(frames=frames, captions=[f"step {i}" for i in range(201)], length=201)
+    with Image.open(write_gif(ep, tmp_path / "long.gif", max_frames=51)) as im:
+        assert im.n_frames == 51 and im.size == (GIF_WIDTH, round(400 * GIF_WIDTH / 600) + BAND)
+        levels = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            levels.append(im.convert("RGB").getpixel((GIF_WIDTH // 2, BAND + 50))[0])
+    assert levels[0] <= 2 and levels[-1] >= 198  # the first and the last frame
+    assert all(abs(b - a - 4) <= 2 for a, b in zip(levels, levels[1:], strict=False))  # 4th
+    short = Episode(frames=frames[:10], captions=[""] * 10, length=10)
+    with Image.open(write_gif(short, tmp_path / "short.gif", max_frames=51)) as im:
+        assert im.n_frames == 10

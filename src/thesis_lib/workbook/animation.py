@@ -25,7 +25,10 @@ from thesis_lib.agents.evaluation import succeeded
 from thesis_lib.envs.socnav.render import save_gif  # the one GIF writer
 
 #: The width a GIF's frames are shrunk to (never enlarged): enough to read, small to keep.
-GIF_WIDTH = 400
+GIF_WIDTH = 320
+#: The most frames a GIF keeps: a longer episode is shown at evenly spaced frames (its last
+#: one included), so a 1,000-step landing weighs what a short one does (a few hundred kB).
+MAX_FRAMES = 120
 #: The height of the caption band, in pixels (Pillow's default font is 11 px high).
 BAND = 16
 
@@ -97,8 +100,11 @@ def with_band(frame: np.ndarray, caption: str, width: int = GIF_WIDTH) -> np.nda
     return np.asarray(out)
 
 
-def write_gif(episode: Episode, path: str | Path, fps: int = 25) -> Path:
-    """Write ``episode`` as a looping GIF at ``path``, each frame with its caption on a band."""
+def write_gif(episode: Episode, path: str | Path, fps: int = 25,
+              max_frames: int = MAX_FRAMES) -> Path:
+    """Write ``episode`` as a looping GIF at ``path``, each frame with its caption on a band;
+    at most ``max_frames`` of its frames, evenly spaced, the first and last among them."""
     captions = list(episode.captions) + [""] * (len(episode.frames) - len(episode.captions))
-    return save_gif([with_band(f, c) for f, c in zip(episode.frames, captions, strict=True)],
-                    path, fps=fps)
+    n = len(episode.frames)
+    keep = sorted(set(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))) if n else []
+    return save_gif([with_band(episode.frames[i], captions[i]) for i in keep], path, fps=fps)
