@@ -13,8 +13,8 @@ from thesis_lib.workbook.registry import Artefact, Registry
 
 def sleeper_registry(folder: Path, seconds: float = 40, n: int = 1) -> Registry:
     """A registry of ``n`` artefacts, ``sleeper`` (then ``sleeper1``, ...), whose notebooks
-    (written into ``folder``) sleep ``seconds`` and then write ``table.csv`` (with the
-    transport their kernel talks over) and ``run.json``."""
+    (written into ``folder``) sleep ``seconds`` and then write ``table.csv`` (the transport
+    and address their kernel talks over) and ``run.json``."""
     nb = nbformat.v4.new_notebook()
     params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"')
     params.metadata["tags"] = ["parameters"]
@@ -22,9 +22,9 @@ def sleeper_registry(folder: Path, seconds: float = 40, n: int = 1) -> Registry:
         "import json, os, pathlib, time\n"
         "from ipykernel.connect import get_connection_file\n"
         "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
-        "transport = json.loads(pathlib.Path(get_connection_file()).read_text())['transport']\n"
+        "info = json.loads(pathlib.Path(get_connection_file()).read_text())\n"
         f"time.sleep({seconds})\n"
-        "(out / 'table.csv').write_text(f'transport\\n{transport}\\n')\n"
+        "(out / 'table.csv').write_text(f\"transport,ip\\n{info['transport']},{info['ip']}\\n\")\n"
         "artefact = out.name.rsplit('-', 1)[0]  # the staging folder: <artefact>-<hex>\n"
         "(out / 'run.json').write_text(json.dumps({'artefact': artefact}))")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",

@@ -12,17 +12,20 @@ from thesis_lib import animate
 from thesis_lib.training_runs import TrainingRun
 from thesis_lib.workbook.animation import BAND
 
-
-def _kind(run: TrainingRun) -> str:
-    return f"{run.fn.__module__}.{run.fn.__qualname__}"
+#: What the smoke budget declares (the Figs 7.5/7.6 behaviour SAC starts at small; its own
+#: test below).
+SMOKE_KINDS = {"thesis_lib.experiments.ch7_comparison.train_baseline",
+               "thesis_lib.agents.adaptive_sac.train_adaptive_sac",
+               "thesis_lib.experiments.ch7_dreamer_cell.train",
+               "thesis_lib.experiments.ch2_sac_frames.train",
+               "thesis_lib.experiments.ch5_world_model_agents.train_declared"}
 
 
 def test_every_kind_of_run_of_a_smoke_batch_renders(smoke_run, tmp_path):
     out, _ = smoke_run
     runs = animate.declared_runs("smoke", out)
-    one_each = {_kind(r): r for r in runs.values()}
-    # the kinds the smoke budget declares: SB3 baselines, hybrids, DreamerV3, ch2 SAC, ch5 DQN
-    assert len(one_each) >= 5, sorted(one_each)
+    one_each = {animate.kind(r): r for r in runs.values()}
+    assert set(one_each) == SMOKE_KINDS
     for kind, run in one_each.items():
         gif, summary = animate.render(run, tmp_path / f"{run.name}.gif", max_steps=12)
         with Image.open(gif) as im:
@@ -32,6 +35,58 @@ def test_every_kind_of_run_of_a_smoke_batch_renders(smoke_run, tmp_path):
         assert first.getpixel((first.width - 1, 1)) == (30, 30, 30), kind
         assert first.height > BAND + 50 and first.width <= 400, kind
         assert summary.startswith(run.name) and "steps, return" in summary, kind
+
+
+@pytest.mark.parametrize("key", ["sac_cglstm_adaptive", "sac"])
+def test_the_flown_episode_is_the_tables_test_episode_zero(smoke_run, key):
+    """The same reset, noise and actions as the Tables 7.3/7.4 test's first episode (for a
+    hybrid, the look-ahead's candidates too)."""
+    from thesis_lib.experiments import ch7_comparison as C
+    from thesis_lib.paths import training_store
+    from thesis_lib.workbook.budgets import preset
+
+    out, _ = smoke_run
+    p, env = preset("tables_7_3_7_4", "smoke"), C.ENVIRONMENTS["lunarlander"]
+    store = training_store(out)
+    trained = C.train_model(key, env, p.steps, 0, store, p)
+    row = trained.evaluate(1, animate.TEST_SEED, env.test_noise).iloc[0]
+    episode, flown = animate.fly(C.declare(key, env, p.steps, 0, store, p))
+    assert (episode.length, episode.total_return) == (row["length"], pytest.approx(row["return"]))
+    assert f"test seed {animate.TEST_SEED}, noise σ {env.test_noise:g}" in flown
+
+
+def test_the_behaviour_sac_of_figs_7_5_7_6_renders(tmp_path):
+    from thesis_lib.experiments.ch7_window_study import train_behaviour
+
+    ckpt = tmp_path / "lunarlander-sac_behaviour-s0-x.zip"
+    kwargs = {"steps": 200, "seed": 0, "checkpoint": ckpt,
+              "sac": {"learning_starts": 100, "batch_size": 32,
+                      "policy_kwargs": {"net_arch": [16, 16]}}}
+    run = TrainingRun("lunarlander-sac_behaviour-s0", ckpt, train_behaviour, kwargs, 200, "sac")
+    with pytest.raises(ValueError, match="is todo"):
+        animate.fly(run)
+    run.train()
+    gif, summary = animate.render(run, tmp_path / "b.gif", max_steps=10)
+    assert gif.is_file() and "noise σ 0:" in summary and "10 steps" in summary
+
+
+def test_runs_of_one_name_are_told_apart_by_their_checkpoint(tmp_path):
+    """At small, Figs 7.7/7.8 and Tables 7.3/7.4 train hybrids of one name for other steps."""
+    runs = animate.declared_runs("small", tmp_path)
+    names = [r.name for r in runs.values()]
+    assert len(runs) == len({r.checkpoint for r in runs.values()})  # every run, once
+    twice = {n for n in names if names.count(n) > 1}
+    assert "lunarlander-sac_cglstm_fixed8-s0" in twice
+    assert all(key == r.stem.name for key, r in runs.items() if r.name in twice)
+
+
+def test_the_default_seeds_are_the_notebooks_test_seeds():
+    from thesis_lib.paths import NOTEBOOKS_DIR
+
+    for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", animate.TEST_SEED),
+                     ("ch7_tables_7_5_7_6_litesocnavgym", animate.TEST_SEED),
+                     ("ch2_sec_2_5_1_sac_frames", animate.SAC_FRAMES_TEST_SEED)):
+        assert f"TEST_SEED = {seed:_}" in (NOTEBOOKS_DIR / f"{nb}.ipynb").read_text(), nb
 
 
 def test_the_cli_renders_a_run_and_defaults_to_its_chapters_test(smoke_run, tmp_path, capsys):
@@ -74,6 +129,11 @@ def test_list_names_every_run_with_its_state(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == len(animate.declared_runs("smoke", tmp_path))
     assert all(line.split()[-1] == "todo" for line in lines)
+
+
+def test_no_run_named_is_refused_with_the_fix(tmp_path, capsys):
+    assert animate.main(["--budget", "smoke", "--out", str(tmp_path)]) == 2
+    assert "name a run to watch (--list" in capsys.readouterr().err
 
 
 def test_a_bad_budget_is_refused(tmp_path, capsys):

@@ -53,17 +53,19 @@ def test_bad_requests_are_refused():
 
 
 def test_a_long_episode_is_written_at_evenly_spaced_frames_with_its_last(tmp_path):
-    # frame i is grey level i: the GIF's frames tell which were kept
-    frames = [np.full((400, 600, 3), i, np.uint8) for i in range(201)]
-    ep = Episode(frames=frames, captions=[f"step {i}" for i in range(201)], length=201)
+    # frame i is grey level i, so the GIF's frames tell which were kept; 202 frames into
+    # 51 is no whole stride (every 4th would end at 200, not at the last, 201)
+    frames = [np.full((400, 600, 3), i, np.uint8) for i in range(202)]
+    ep = Episode(frames=frames, captions=[f"step {i}" for i in range(202)], length=202)
     with Image.open(write_gif(ep, tmp_path / "long.gif", max_frames=51)) as im:
         assert im.n_frames == 51 and im.size == (GIF_WIDTH, round(400 * GIF_WIDTH / 600) + BAND)
         levels = []
         for k in range(im.n_frames):
             im.seek(k)
             levels.append(im.convert("RGB").getpixel((GIF_WIDTH // 2, BAND + 50))[0])
-    assert levels[0] <= 2 and levels[-1] >= 198  # the first and the last frame
-    assert all(abs(b - a - 4) <= 2 for a, b in zip(levels, levels[1:], strict=False))  # 4th
+    want = np.linspace(0, 201, 51).round()
+    assert np.abs(np.array(levels) - want).max() <= 1, levels  # the GIF palette: ±1
+    assert abs(levels[-1] - 201) <= 1
     short = Episode(frames=frames[:10], captions=[""] * 10, length=10)
     with Image.open(write_gif(short, tmp_path / "short.gif", max_frames=51)) as im:
         assert im.n_frames == 10

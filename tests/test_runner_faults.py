@@ -327,10 +327,18 @@ def test_a_device_this_machine_lacks_is_refused_unless_a_cluster_runs_it(tmp_pat
 # ----- kernels started side by side ----------------------------------------------------------
 def test_kernels_started_side_by_side_talk_over_unix_sockets(tmp_path):
     """Over TCP, kernels started at once race for the ports each picked and a loser dies
-    before its first reply ("Address already in use"); over ``ipc`` there are no ports."""
+    before its first reply ("Address already in use"); over ``ipc`` there are no ports.
+    Each kernel's sockets lie in a folder of its own, gone once its notebook has run."""
+    import csv
+
     reg = sleeper_registry(tmp_path, seconds=0, n=4)
     assert runner.run("smoke", tmp_path / "out", registry=reg, jobs=4, quiet=True) == 0
+    folders = set()
     for a in reg:
-        table = (tmp_path / "out" / "smoke" / a.id / "table.csv").read_text()
-        assert table.splitlines() == ["transport", "ipc"], (a.id, table)
-    assert not list(REPO_ROOT.glob("kernel-ipc*"))  # jupyter_client's default place, shared
+        with open(tmp_path / "out" / "smoke" / a.id / "table.csv") as f:
+            (row,) = list(csv.DictReader(f))
+        assert row["transport"] == "ipc", (a.id, row)
+        folder = Path(row["ip"]).parent
+        assert folder.name.startswith("tw-kernel-") and not folder.exists(), row
+        folders.add(folder)
+    assert len(folders) == len(reg)  # no two kernels share a socket's path

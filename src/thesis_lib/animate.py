@@ -30,7 +30,8 @@ from thesis_lib.training_runs import TrainingRun
 if TYPE_CHECKING:
     from thesis_lib.workbook.animation import Episode
 
-#: The seed the chapter-7 notebooks reset their first test episode with (``TEST_SEED``).
+#: The seed the chapter-7 notebooks reset their first test episode with (their
+#: ``TEST_SEED``; a test holds the two to the notebooks).
 TEST_SEED = 10_000
 #: The same for the §2.5.1 notebook (chapter 5's is ``ch5_world_model_agents.TEST_SEED``).
 SAC_FRAMES_TEST_SEED = 100_000
@@ -38,11 +39,14 @@ SAC_FRAMES_TEST_SEED = 100_000
 
 @dataclass(frozen=True)
 class Watchable:
-    """What a finished run needs to be flown: its agent, an env maker taking the noise σ,
-    the noise its chapter tests under and the seed of its notebook's first test episode."""
+    """What a finished run needs to be flown: its agent, an env maker taking the noise σ and
+    the episode's reset seed (a hybrid's look-ahead draws its candidates from a generator
+    seeded by the env's seed, as the tables' test does), the noise its chapter tests under
+    and the seed of its notebook's first test episode (the Figs 7.5/7.6 behaviour SAC has
+    no test of its own: the chapter-7 seed)."""
 
     agent: Any
-    make_env: Callable[[float], gym.Env]
+    make_env: Callable[[float, int], gym.Env]
     test_noise: float = 0.0
     test_seed: int = TEST_SEED
 
@@ -57,11 +61,11 @@ def watchable(run: TrainingRun) -> Watchable:
     """The agent and env of a finished ``run``, for each kind of run the notebooks declare.
     The agent is loaded from its checkpoint (``run.train`` loads a finished run); the env is
     the one it trained in, rendering ``rgb_array``. A kind without a renderer: ValueError."""
-    fn, kw = f"{run.fn.__module__}.{run.fn.__qualname__}", dict(run.kwargs)
+    fn, kw = kind(run), dict(run.kwargs)
     rgb = {"render_mode": "rgb_array"}
     if fn == "thesis_lib.experiments.ch7_comparison.train_baseline":
         environment = kw["environment"]
-        return Watchable(run.train(), lambda s: _noisy(environment.make(**rgb), s),
+        return Watchable(run.train(), lambda s, _: _noisy(environment.make(**rgb), s),
                          environment.test_noise)
     if fn == "thesis_lib.agents.adaptive_sac.train_adaptive_sac":
         import dataclasses
@@ -72,25 +76,24 @@ def watchable(run: TrainingRun) -> Watchable:
         flown = dataclasses.replace(trained, env_kwargs={**trained.env_kwargs, **rgb})
         noise = next((e.test_noise for e in ENVIRONMENTS.values()
                       if e.env_id == kw["env_id"]), 0.0)
-        return Watchable(flown.model, lambda s: flown.test_env(s), noise)
+        return Watchable(flown.model, lambda s, seed: flown.test_env(s, seed=seed), noise)
     if fn == "thesis_lib.experiments.ch7_dreamer_cell.train":
         from thesis_lib.experiments.ch7_comparison import ENVIRONMENTS
         from thesis_lib.experiments.ch7_dreamer_cell import make_env
 
         noise = next((e.test_noise for e in ENVIRONMENTS.values()
                       if e.env_id == kw["env_id"]), 0.0)
-        return Watchable(run.train(),
-                         lambda s: _noisy(make_env(kw["env_id"], {**kw["env_kwargs"], **rgb}), s),
-                         noise)
+        return Watchable(run.train(), lambda s, _: _noisy(
+            make_env(kw["env_id"], {**kw["env_kwargs"], **rgb}), s), noise)
     if fn == "thesis_lib.experiments.ch7_window_study.train_behaviour":
-        return Watchable(run.train(), lambda s: _noisy(
+        return Watchable(run.train(), lambda s, _: _noisy(
             gym.make("LunarLander-v3", continuous=True, **rgb), s))
     if fn == "thesis_lib.experiments.ch2_sac_frames.train":
         from thesis_lib.envs.socnav import SocNavEnv
         from thesis_lib.experiments.ch2_sac_frames import FRAMES
 
         cfg = FRAMES[kw["frame"]]
-        return Watchable(run.train(), lambda s: _noisy(SocNavEnv(cfg, **rgb), s),
+        return Watchable(run.train(), lambda s, _: _noisy(SocNavEnv(cfg, **rgb), s),
                          test_seed=SAC_FRAMES_TEST_SEED)
     if fn == "thesis_lib.experiments.ch5_world_model_agents.train_declared":
         from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
@@ -101,17 +104,26 @@ def watchable(run: TrainingRun) -> Watchable:
         if kw["world_model_settings"] is not None:
             wm = W.world_model({"world_model": kw["world_model_settings"]},
                                checkpoint_dir=W.world_model_dir(kw["store"]))
-        return Watchable(agent, lambda s: _noisy(W.PredictiveObservation(
+        return Watchable(agent, lambda s, _: _noisy(W.PredictiveObservation(
             SocNavEnv(SOCNAV_V1, **rgb), kw["builder"], wm), s), test_seed=W.TEST_SEED)
     raise ValueError(f"{run.name}: no renderer for runs trained by {fn}")
 
 
+def kind(run: TrainingRun) -> str:
+    """What trains ``run``: its function's dotted name."""
+    return f"{run.fn.__module__}.{run.fn.__qualname__}"
+
+
 def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
-    """Every training run the budget's notebooks declare, by name (``--plan``'s runs)."""
+    """Every training run the budget's notebooks declare (``--plan``'s runs), by name; two
+    runs of one name (the same model, seed and environment with other settings, e.g. Figs
+    7.7/7.8's and Tables 7.3/7.4's hybrids at ``small``) by their checkpoint's stem."""
     from thesis_lib.batch.runner import plan
 
     p = plan(budget, out_root)
-    return {r.name: r for r in p.needed_runs(p.tasks + p.cached)}
+    runs = p.needed_runs(p.tasks + p.cached)
+    names = [r.name for r in runs]
+    return {(r.name if names.count(r.name) == 1 else r.stem.name): r for r in runs}
 
 
 def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None,
@@ -129,7 +141,7 @@ def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None
     w = watchable(run)
     sigma = w.test_noise if noise is None else float(noise)
     seed = w.test_seed if seed is None else int(seed)
-    episode = record_episode(w.agent, w.make_env(sigma), seed=seed, every=every,
+    episode = record_episode(w.agent, w.make_env(sigma, seed), seed=seed, every=every,
                              max_steps=max_steps)
     return episode, f"{run.name}, test seed {seed}, noise σ {sigma:g}"
 
@@ -169,12 +181,16 @@ def main(argv: list[str] | None = None) -> int:
     except (ParameterError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if args.list or not args.run:
+    if args.list:
         for name, r in sorted(runs.items()):
-            print(f"{name:<50} {r.status().state}")
-        return 0 if args.list else 2
+            print(f"{name:<62} {r.status().state}")
+        return 0
+    if not args.run:
+        print("error: name a run to watch (--list names the runs of the budget)",
+              file=sys.stderr)
+        return 2
     if args.run not in runs:
-        near = [n for n in runs if args.run in n or n in args.run][:5]
+        near = sorted(n for n in runs if args.run in n or n in args.run)[:5]
         print(f"error: no run {args.run!r} at budget {args.budget!r}"
               + (f"; did you mean {', '.join(near)}?" if near else "")
               + " (--list names them)", file=sys.stderr)

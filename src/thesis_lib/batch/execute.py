@@ -18,7 +18,9 @@ result in its output folder.
 
 The kernel talks to its notebook process over Unix sockets (ZeroMQ's ``ipc`` transport), not
 TCP: with TCP, kernels started side by side race for the free ports each one picked and a
-loser dies before it answers ("Address already in use").
+loser dies before it answers ("Address already in use"). The sockets lie in a short-named
+folder of the task's own, which the parent makes and removes (a child stopped by a signal
+leaves nothing behind).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import threading
 import time
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from thesis_lib.batch.lease import Lease
 from thesis_lib.batch.manifest import digest
@@ -54,7 +56,14 @@ from thesis_lib.paths import (
 )
 from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
+if TYPE_CHECKING:
+    from jupyter_client.manager import AsyncKernelManager
+
 STAGING, FAILED = ".staging", "failed"
+#: Where the parent tells the notebook process to put its kernel's sockets.
+SOCKETS_ENV = "THESIS_KERNEL_SOCKETS"
+#: A Unix socket's path may hold 107 bytes; the kernel's are ``<folder>/kernel-N``.
+SOCKET_FOLDER_MAX = 90
 RESULT, LOG = "result.json", "kernel.log"
 #: Seconds between two checks of a task's lease while its child runs.
 LEASE_POLL_S = 2.0
@@ -162,13 +171,17 @@ def execute(task: Task, lease: Lease | None = None) -> dict[str, Any]:
         "budget": task.budget, "host": socket.gethostname(), "started": time.time(),
         "status": "failed", "error": None,
     }
+    sockets = socket_folder()
     try:
         with open(stage / LOG, "w") as log:
             rc = run_child([sys.executable, "-m", "thesis_lib.batch.execute",
-                            str(stage / "task.json")], _child_env(task, stage), log, lease)
+                            str(stage / "task.json")],
+                           {**_child_env(task, stage), SOCKETS_ENV: str(sockets)}, log, lease)
     except Stopped:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    finally:
+        shutil.rmtree(sockets, ignore_errors=True)
     record["ended"] = time.time()
     record["seconds"] = round(record["ended"] - record["started"], 2)
     result = stage / RESULT
@@ -232,7 +245,20 @@ def _describe_cell(executed: Path, index: int | None) -> dict[str, Any]:
             "cell_source": source[0][:80] if source else ""}
 
 
-def ipc_kernel_manager(folder: Path) -> type:
+def socket_folder() -> Path:
+    """A new folder for one kernel's sockets, under ``/tmp`` where there is one (a short
+    path: ``$TMPDIR`` may be too long for a socket's), else under ``$TMPDIR``; RuntimeError
+    when even that path is too long for a Unix socket."""
+    base = "/tmp" if os.access("/tmp", os.W_OK) else None
+    folder = Path(tempfile.mkdtemp(prefix="tw-kernel-", dir=base))
+    if len(str(folder)) > SOCKET_FOLDER_MAX:
+        folder.rmdir()
+        raise RuntimeError(f"{folder} is too long for a kernel's Unix socket (at most "
+                           f"{SOCKET_FOLDER_MAX} characters): set TMPDIR to a shorter path")
+    return folder
+
+
+def ipc_kernel_manager(folder: Path) -> type[AsyncKernelManager]:
     """jupyter_client's kernel manager with the ``ipc`` transport, its sockets in ``folder``
     (a path of its own: jupyter_client's default, ``kernel-ipc-N`` in the working directory,
     would be shared by every kernel started there)."""
@@ -260,8 +286,8 @@ def _main(task_file: str) -> int:
     stage = Path(task_file).parent
     executed = stage / f"{task.artefact}.ipynb"
     result: dict[str, Any] = {"status": "failed"}
-    # a short path: a Unix socket's may not exceed about 100 characters
-    sockets = Path(tempfile.mkdtemp(prefix="tw-kernel-"))
+    # the parent's folder (it removes it); run alone, one of our own
+    sockets = Path(os.environ.get(SOCKETS_ENV) or socket_folder())
     try:
         pm.execute_notebook(task.notebook, str(executed), parameters=task.params,
                             kernel_name="python3", cwd=str(REPO_ROOT), progress_bar=False,
@@ -274,7 +300,8 @@ def _main(task_file: str) -> int:
     else:
         result = {"status": "ok", "error": None}
     finally:
-        shutil.rmtree(sockets, ignore_errors=True)
+        if SOCKETS_ENV not in os.environ:
+            shutil.rmtree(sockets, ignore_errors=True)
     write_json(stage / RESULT, result)
     return 0
 

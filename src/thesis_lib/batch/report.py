@@ -36,6 +36,8 @@ def status(artefact: Artefact, rec: dict[str, Any] | None, lib: str) -> str:
 
 
 def stale_note(a: Artefact) -> str:
+    """The note a stale artefact's section starts with: what changed, and the command that
+    reruns it."""
     return (f"> ⚠ **stale**: this result predates the current code (its notebook, the "
             f"library, its data or `environment.txt` changed since it ran). "
             f"`make tables ONLY={a.id}` reruns it.")

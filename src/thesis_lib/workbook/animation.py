@@ -2,12 +2,14 @@
 (its horizon and policy entropy, where the env reports them) written on each frame, saved
 as an animated GIF (:func:`thesis_lib.envs.socnav.render.save_gif`).
 
-    env = run_.test_env(noise_std=0.085, seed=TEST_SEED, render_mode="rgb_array")
-    episode = record_episode(agent, env, seed=TEST_SEED)
+    episode, _ = thesis_lib.animate.fly(training_run)  # a declared, finished run
     run.save_animation(episode, "adaptive_test_episode")
+    run.watch(training_run, "adaptive_test_episode")     # the two lines above in one
 
 :func:`write_gif` puts each caption on a dark band above its frame, so it reads on any
-background. ``python -m thesis_lib.animate`` does the same for any finished training run.
+background, and keeps at most :data:`MAX_FRAMES` frames. ``python -m thesis_lib.animate``
+does the same for any finished training run from a shell.
+
 The episode is the one :func:`thesis_lib.agents.evaluation.evaluate` runs as its episode 0
 with the same ``seed``: the same reset, the same noise, the same greedy actions.
 """
