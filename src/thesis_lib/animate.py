@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,6 +58,13 @@ def _noisy(env: gym.Env, noise_std: float) -> gym.Env:
     return ObservationNoise(env, noise_std) if noise_std else env
 
 
+def _test_noise(env_id: str) -> float:
+    """The observation noise chapter 7 tests ``env_id`` under (0 for an env it does not test)."""
+    from thesis_lib.experiments.ch7_comparison import ENVIRONMENTS
+
+    return next((e.test_noise for e in ENVIRONMENTS.values() if e.env_id == env_id), 0.0)
+
+
 def watchable(run: TrainingRun) -> Watchable:
     """The agent and env of a finished ``run``, for each kind of run the notebooks declare.
     The agent is loaded from its checkpoint (``run.train`` loads a finished run); the env is
@@ -70,21 +78,15 @@ def watchable(run: TrainingRun) -> Watchable:
     if fn == "thesis_lib.agents.adaptive_sac.train_adaptive_sac":
         import dataclasses
 
-        from thesis_lib.experiments.ch7_comparison import ENVIRONMENTS
-
         trained = run.train()
         flown = dataclasses.replace(trained, env_kwargs={**trained.env_kwargs, **rgb})
-        noise = next((e.test_noise for e in ENVIRONMENTS.values()
-                      if e.env_id == kw["env_id"]), 0.0)
-        return Watchable(flown.model, lambda s, seed: flown.test_env(s, seed=seed), noise)
+        return Watchable(flown.model, lambda s, seed: flown.test_env(s, seed=seed),
+                         _test_noise(kw["env_id"]))
     if fn == "thesis_lib.experiments.ch7_dreamer_cell.train":
-        from thesis_lib.experiments.ch7_comparison import ENVIRONMENTS
         from thesis_lib.experiments.ch7_dreamer_cell import make_env
 
-        noise = next((e.test_noise for e in ENVIRONMENTS.values()
-                      if e.env_id == kw["env_id"]), 0.0)
         return Watchable(run.train(), lambda s, _: _noisy(
-            make_env(kw["env_id"], {**kw["env_kwargs"], **rgb}), s), noise)
+            make_env(kw["env_id"], {**kw["env_kwargs"], **rgb}), s), _test_noise(kw["env_id"]))
     if fn == "thesis_lib.experiments.ch7_window_study.train_behaviour":
         return Watchable(run.train(), lambda s, _: _noisy(
             gym.make("LunarLander-v3", continuous=True, **rgb), s))
@@ -122,8 +124,8 @@ def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
 
     p = plan(budget, out_root)
     runs = p.needed_runs(p.tasks + p.cached)
-    names = [r.name for r in runs]
-    return {(r.name if names.count(r.name) == 1 else r.stem.name): r for r in runs}
+    names = Counter(r.name for r in runs)
+    return {(r.name if names[r.name] == 1 else r.stem.name): r for r in runs}
 
 
 def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None,

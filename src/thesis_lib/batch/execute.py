@@ -286,8 +286,7 @@ def _main(task_file: str) -> int:
     stage = Path(task_file).parent
     executed = stage / f"{task.artefact}.ipynb"
     result: dict[str, Any] = {"status": "failed"}
-    # the parent's folder (it removes it); run alone, one of our own
-    sockets = Path(os.environ.get(SOCKETS_ENV) or socket_folder())
+    sockets = Path(os.environ[SOCKETS_ENV])  # the parent's folder: it removes it
     try:
         pm.execute_notebook(task.notebook, str(executed), parameters=task.params,
                             kernel_name="python3", cwd=str(REPO_ROOT), progress_bar=False,
@@ -299,9 +298,6 @@ def _main(task_file: str) -> int:
         result["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
     else:
         result = {"status": "ok", "error": None}
-    finally:
-        if SOCKETS_ENV not in os.environ:
-            shutil.rmtree(sockets, ignore_errors=True)
     write_json(stage / RESULT, result)
     return 0
 

@@ -242,15 +242,20 @@ def _counts(verdicts: list[claims_mod.Verdict]) -> dict[str, int]:
     return out
 
 
-def _show_inline(png: Path, fig: Any) -> None:
-    """Display ``png`` in the running notebook, if any, and close ``fig``. Outside a kernel
-    (a script, the tests) nothing is shown and the figure stays open."""
+def _in_kernel() -> bool:
+    """Whether this code runs in a Jupyter kernel (not a script, not the tests)."""
     try:
         from IPython import get_ipython
     except ImportError:
-        return
+        return False
     shell = get_ipython()
-    if shell is None or not hasattr(shell, "kernel"):
+    return shell is not None and hasattr(shell, "kernel")
+
+
+def _show_inline(png: Path, fig: Any) -> None:
+    """Display ``png`` in the running notebook, if any, and close ``fig``. Outside a kernel
+    (a script, the tests) nothing is shown and the figure stays open."""
+    if not _in_kernel():
         return
     import matplotlib.pyplot as plt
     from IPython.display import Image, display
@@ -262,12 +267,7 @@ def _show_inline(png: Path, fig: Any) -> None:
 def _show_gif_inline(gif: Path) -> None:
     """Show an animated GIF in the running notebook, if any, as an HTML image with the GIF
     inlined (nbconvert renders HTML outputs, not ``image/gif`` ones)."""
-    try:
-        from IPython import get_ipython
-    except ImportError:
-        return
-    shell = get_ipython()
-    if shell is None or not hasattr(shell, "kernel"):
+    if not _in_kernel():
         return
     import base64
 
