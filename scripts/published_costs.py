@@ -4,7 +4,10 @@
 
 Prints a Markdown table: the training runs (how many, their CPU-hours: user + system time of
 each run's process, and the sum of their wall times) and the notebooks (how many, the sum of
-their wall times), then the least wall time that work needs on the machine's cores. The
+their wall times), then the least wall time that work needs on the machine's cores: the
+training's CPU-hours plus the notebooks' wall hours, over the cores. A run's wall time also
+counts the time its batch was paused or shared its cores with other work, so the CPU-hours
+are what the training cost. The
 README pastes it between ``<!-- measured:<budget>:start -->`` and ``...:end -->``, and a test
 keeps the two equal. The manifest records the last piece of a run that was resumed over
 several batches, so such a run counts only that piece; the table says how many there were
@@ -37,7 +40,8 @@ def costs(budget_dir: Path, cores: int = 2) -> str:
         "| --- | ---: | ---: | ---: |",
         f"| training runs | {len(runs)} | {cpu_h:.1f} | {train_h:.1f} |",
         f"| notebooks | {len(notebooks)} | — | {nb_h:.1f} |",
-        f"| **on {cores} cores, at least** | | | **{(train_h + nb_h) / cores:.1f}** |",
+        f"| **least wall time on {cores} cores** (CPU-hours and notebooks over the cores) | | | "
+        f"**{(cpu_h + nb_h) / cores:.1f}** |",
         "",
         note,
     ])
