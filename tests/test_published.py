@@ -1,0 +1,118 @@
+"""The published reference runs under ``results/``: complete, whole and made by an ancestor
+of this commit, so a reader knows what the committed numbers come from."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from thesis_lib.batch.manifest import digest, record_problem
+from thesis_lib.paths import REPO_ROOT
+from thesis_lib.workbook.registry import REGISTRY
+
+PUBLISHED = REPO_ROOT / "results"
+#: What the committed runs may weigh, all budgets together (figures at 120 dpi, GIFs at
+#: 320 px wide): enough for every artefact, small enough for a clone.
+MAX_MB = 40
+
+
+def _manifest(budget: str) -> dict:
+    return json.loads((PUBLISHED / budget / "manifest.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def small() -> dict:
+    return _manifest("small")
+
+
+def test_every_small_artefact_is_published_ok(small):
+    runs = small["runs"]
+    wanted = [a.id for a in REGISTRY if "small" in a.budgets]
+    assert sorted(wanted) == sorted(k for k in runs if k in wanted), "artefacts missing"
+    assert {k: r["status"] for k, r in runs.items() if r["status"] != "ok"} == {}
+    assert {k: p for k, r in runs.items() if (p := record_problem(k, r))} == {}
+
+
+def test_its_files_are_whole_and_its_notebooks_have_their_figures(small):
+    for artefact, r in small["runs"].items():
+        folder = PUBLISHED / "small" / artefact
+        bad = [n for n, want in r["digests"].items()
+               if not (folder / n).is_file() or digest(folder / n) != want]
+        assert bad == [], f"{artefact}: {bad} differ from what the runner recorded"
+        saved = [n for n in r["outputs"] if n.endswith(".png")]
+        cells = json.loads((folder / f"{artefact}.ipynb").read_text())["cells"]
+        shown = sum("image/png" in o.get("data", {}) for c in cells for o in c.get("outputs", []))
+        assert shown >= bool(saved), f"{artefact} saves {saved} but its notebook shows none"
+
+
+def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(small):
+    commits = {r["git_commit"] for r in small["runs"].values()}
+    assert all(r["git_dirty"] is False for r in small["runs"].values())
+    for c in commits:
+        ok = subprocess.run(["git", "merge-base", "--is-ancestor", c, "HEAD"], cwd=REPO_ROOT,
+                            capture_output=True).returncode == 0
+        assert ok, f"{c} is not an ancestor of HEAD"
+
+
+def test_the_report_lists_every_artefact(small):
+    text = (PUBLISHED / "small" / "README.md").read_text()
+    assert all(f"| [{a}](#{a}) |" in text for a in small["runs"])
+
+
+def test_the_published_runs_are_lean():
+    files = [p for p in PUBLISHED.rglob("*") if p.is_file() and ".checkpoints" not in p.parts
+             and "site" not in p.parts]
+    assert sum(p.stat().st_size for p in files) < MAX_MB * 2**20
+
+
+def test_make_site_renders_it_with_every_local_link_resolving(small, tmp_path):
+    from html.parser import HTMLParser
+    from urllib.parse import unquote, urlparse
+
+    from thesis_lib import site
+
+    root = tmp_path / site.SITE
+    assert site.build(PUBLISHED / "small", root) == root / "index.html"
+
+    class Links(HTMLParser):
+        def __init__(self) -> None:
+            super().__init__()
+            self.found: list[str] = []
+
+        def handle_starttag(self, tag, attrs):
+            self.found += [v for k, v in attrs if k in ("href", "src") and v]
+
+    pages = sorted(root.glob("*.html"))
+    assert {p.stem for p in pages} >= set(small["runs"]) | {"index"}
+    broken = []
+    for page in pages:
+        parser = Links()
+        parser.feed(page.read_text())
+        for link in parser.found:
+            url = urlparse(link)
+            if url.scheme or link.startswith("#") or not url.path:
+                continue  # a data: image, an anchor, or an address outside
+            if not (page.parent / unquote(url.path)).exists():
+                broken.append(f"{page.name}: {link}")
+    assert broken == []
+
+
+def test_the_readme_states_what_the_published_run_cost(small):
+    """The README's measured totals are what ``scripts/published_costs.py`` reads from the
+    committed manifest."""
+    import importlib.util
+    import re
+
+    spec = importlib.util.spec_from_file_location(
+        "published_costs", REPO_ROOT / "scripts" / "published_costs.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    readme = (REPO_ROOT / "README.md").read_text()
+    block = re.search(r"<!-- measured:small:start.*?-->\n(.*?)\n<!-- measured:small:end -->",
+                      readme, flags=re.S)
+    assert block, "README lacks the published small run's measured totals"
+    assert block.group(1) == module.costs(PUBLISHED / "small"), (
+        "README's measured totals are stale: paste `python scripts/published_costs.py "
+        "results/small`")
