@@ -51,6 +51,12 @@ def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(small):
     commits = {r["git_commit"] for r in small["runs"].values()}
     assert all(r["git_dirty"] is False for r in small["runs"].values())
     for c in commits:
+        known = subprocess.run(["git", "cat-file", "-e", f"{c}^{{commit}}"], cwd=REPO_ROOT,
+                               capture_output=True).returncode == 0
+        shallow = subprocess.run(["git", "rev-parse", "--is-shallow-repository"],
+                                 cwd=REPO_ROOT, capture_output=True, text=True).stdout.strip()
+        if not known and shallow == "true":
+            pytest.skip(f"a shallow clone lacks {c}: `git fetch --unshallow` to check it")
         ok = subprocess.run(["git", "merge-base", "--is-ancestor", c, "HEAD"], cwd=REPO_ROOT,
                             capture_output=True).returncode == 0
         assert ok, f"{c} is not an ancestor of HEAD"
