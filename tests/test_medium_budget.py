@@ -3,26 +3,21 @@ measurement, with the hybrids of Figs 7.7/7.8 and Tables 7.3/7.4 one set of runs
 
 from __future__ import annotations
 
-import importlib.util
 import inspect
 
 import numpy as np
 import pandas as pd
 import pytest
+import repo_scripts
 from stable_baselines3 import SAC
 
 from thesis_lib.batch import runner
 from thesis_lib.experiments import ch7_adaptive_horizon as H
 from thesis_lib.experiments import ch7_comparison as C
-from thesis_lib.paths import REPO_ROOT
 
 
 def _benchmark():
-    spec = importlib.util.spec_from_file_location(
-        "steps_to_competence", REPO_ROOT / "benchmarks" / "steps_to_competence.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return repo_scripts.load("benchmarks/steps_to_competence.py")
 
 
 def test_steps_to_competence_needs_tests_in_a_row_at_the_gate():

@@ -108,13 +108,11 @@ def test_make_site_renders_it_with_every_local_link_resolving(small, tmp_path):
 def test_the_readme_states_what_the_published_run_cost(small):
     """The README's measured totals are what ``scripts/published_costs.py`` reads from the
     committed manifest."""
-    import importlib.util
     import re
 
-    spec = importlib.util.spec_from_file_location(
-        "published_costs", REPO_ROOT / "scripts" / "published_costs.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    import repo_scripts
+
+    module = repo_scripts.load("scripts/published_costs.py")
     readme = (REPO_ROOT / "README.md").read_text()
     block = re.search(r"<!-- measured:small:start.*?-->\n(.*?)\n<!-- measured:small:end -->",
                       readme, flags=re.S)

@@ -3,18 +3,13 @@ its manifest."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
-from thesis_lib.paths import REPO_ROOT
+import repo_scripts
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location(
-        "published_costs", REPO_ROOT / "scripts" / "published_costs.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return repo_scripts.load("scripts/published_costs.py")
 
 
 def _manifest(tmp_path, training: dict, runs: dict):

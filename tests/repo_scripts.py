@@ -1,0 +1,18 @@
+"""Load a script of the repository (``scripts/``, ``benchmarks/``), which is no package, as a
+module, so tests can call its functions."""
+
+from __future__ import annotations
+
+import importlib.util
+from types import ModuleType
+
+from thesis_lib.paths import REPO_ROOT
+
+
+def load(path: str) -> ModuleType:
+    """The module of the script at ``path``, relative to the repository root."""
+    file = REPO_ROOT / path
+    spec = importlib.util.spec_from_file_location(file.stem, file)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
