@@ -1,5 +1,6 @@
-"""The published reference runs under ``results/``: complete, whole and made by an ancestor
-of this commit, so a reader knows what the committed numbers come from."""
+"""The published reference runs under ``results/`` (``small``, and ``medium`` for chapter 7's
+LunarLander runs): complete, whole and made by an ancestor of this commit, so a reader knows
+what the committed numbers come from."""
 
 from __future__ import annotations
 
@@ -16,28 +17,39 @@ PUBLISHED = REPO_ROOT / "results"
 #: What the committed runs may weigh, all budgets together (figures at 120 dpi, GIFs at
 #: 320 px wide): enough for every artefact, small enough for a clone.
 MAX_MB = 40
+#: The budgets published, each a complete batch of what ``python -m thesis_lib.run --budget
+#: <budget>`` runs by default.
+BUDGETS = ("small", "medium")
 
 
-def _manifest(budget: str) -> dict:
-    return json.loads((PUBLISHED / budget / "manifest.json").read_text())
+def _wanted(budget: str) -> list[str]:
+    """What the runner's batch holds: at ``medium`` the artefacts with settings of their own
+    there and the pages that read results (the rest are ``small``'s)."""
+    return [a.id for a in REGISTRY if budget in a.budgets
+            and (budget != "medium" or a.own_medium or a.reads_results)]
 
 
-@pytest.fixture(scope="module")
-def small() -> dict:
-    return _manifest("small")
+@pytest.fixture(scope="module", params=BUDGETS)
+def published(request) -> tuple[str, dict]:
+    budget = request.param
+    f = PUBLISHED / budget / "manifest.json"
+    assert f.is_file(), f"{f} is missing: copy the runner's {budget} out folder there"
+    return budget, json.loads(f.read_text())
 
 
-def test_every_small_artefact_is_published_ok(small):
-    runs = small["runs"]
-    wanted = [a.id for a in REGISTRY if "small" in a.budgets]
+def test_every_artefact_is_published_ok(published):
+    budget, manifest = published
+    runs = manifest["runs"]
+    wanted = _wanted(budget)
     assert sorted(wanted) == sorted(k for k in runs if k in wanted), "artefacts missing"
     assert {k: r["status"] for k, r in runs.items() if r["status"] != "ok"} == {}
     assert {k: p for k, r in runs.items() if (p := record_problem(k, r))} == {}
 
 
-def test_its_files_are_whole_and_its_notebooks_have_their_figures(small):
-    for artefact, r in small["runs"].items():
-        folder = PUBLISHED / "small" / artefact
+def test_its_files_are_whole_and_its_notebooks_have_their_figures(published):
+    budget, manifest = published
+    for artefact, r in manifest["runs"].items():
+        folder = PUBLISHED / budget / artefact
         bad = [n for n, want in r["digests"].items()
                if not (folder / n).is_file() or digest(folder / n) != want]
         assert bad == [], f"{artefact}: {bad} differ from what the runner recorded"
@@ -47,9 +59,10 @@ def test_its_files_are_whole_and_its_notebooks_have_their_figures(small):
         assert shown >= bool(saved), f"{artefact} saves {saved} but its notebook shows none"
 
 
-def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(small):
-    commits = {r["git_commit"] for r in small["runs"].values()}
-    assert all(r["git_dirty"] is False for r in small["runs"].values())
+def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(published):
+    _, manifest = published
+    commits = {r["git_commit"] for r in manifest["runs"].values()}
+    assert all(r["git_dirty"] is False for r in manifest["runs"].values())
     for c in commits:
         known = subprocess.run(["git", "cat-file", "-e", f"{c}^{{commit}}"], cwd=REPO_ROOT,
                                capture_output=True).returncode == 0
@@ -62,9 +75,10 @@ def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(small):
         assert ok, f"{c} is not an ancestor of HEAD"
 
 
-def test_the_report_lists_every_artefact(small):
-    text = (PUBLISHED / "small" / "README.md").read_text()
-    assert all(f"| [{a}](#{a}) |" in text for a in small["runs"])
+def test_the_report_lists_every_artefact(published):
+    budget, manifest = published
+    text = (PUBLISHED / budget / "README.md").read_text()
+    assert all(f"| [{a}](#{a}) |" in text for a in manifest["runs"])
 
 
 def test_the_published_runs_are_lean():
@@ -73,14 +87,15 @@ def test_the_published_runs_are_lean():
     assert sum(p.stat().st_size for p in files) < MAX_MB * 2**20
 
 
-def test_make_site_renders_it_with_every_local_link_resolving(small, tmp_path):
+def test_make_site_renders_it_with_every_local_link_resolving(published, tmp_path):
     from html.parser import HTMLParser
     from urllib.parse import unquote, urlparse
 
     from thesis_lib import site
 
+    budget, manifest = published
     root = tmp_path / site.SITE
-    assert site.build(PUBLISHED / "small", root) == root / "index.html"
+    assert site.build(PUBLISHED / budget, root) == root / "index.html"
 
     class Links(HTMLParser):
         def __init__(self) -> None:
@@ -91,7 +106,7 @@ def test_make_site_renders_it_with_every_local_link_resolving(small, tmp_path):
             self.found += [v for k, v in attrs if k in ("href", "src") and v]
 
     pages = sorted(root.glob("*.html"))
-    assert {p.stem for p in pages} >= set(small["runs"]) | {"index"}
+    assert {p.stem for p in pages} >= set(manifest["runs"]) | {"index"}
     broken = []
     for page in pages:
         parser = Links()
@@ -105,18 +120,19 @@ def test_make_site_renders_it_with_every_local_link_resolving(small, tmp_path):
     assert broken == []
 
 
-def test_the_readme_states_what_the_published_run_cost(small):
+def test_the_readme_states_what_the_published_run_cost(published):
     """The README's measured totals are what ``scripts/published_costs.py`` reads from the
     committed manifest."""
     import re
 
     import repo_scripts
 
+    budget, _ = published
     module = repo_scripts.load("scripts/published_costs.py")
     readme = (REPO_ROOT / "README.md").read_text()
-    block = re.search(r"<!-- measured:small:start.*?-->\n(.*?)\n<!-- measured:small:end -->",
+    block = re.search(rf"<!-- measured:{budget}:start.*?-->\n(.*?)\n<!-- measured:{budget}:end -->",
                       readme, flags=re.S)
-    assert block, "README lacks the published small run's measured totals"
-    assert block.group(1) == module.costs(PUBLISHED / "small"), (
+    assert block, f"README lacks the published {budget} run's measured totals"
+    assert block.group(1) == module.costs(PUBLISHED / budget), (
         "README's measured totals are stale: paste `python scripts/published_costs.py "
-        "results/small`")
+        f"results/{budget}`")
