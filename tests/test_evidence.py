@@ -117,6 +117,8 @@ def test_mean_interval_respects_the_range():
     m, lo, hi = intervals.mean_interval([99.0, 100.0, 100.0], low=0.0, high=100.0)
     assert hi == 100.0 and lo < m
     assert np.isnan(intervals.mean_interval([0.3])[1])  # one seed: no interval
+    with pytest.raises(ValueError, match="leave the range"):  # a wrong range, not clipped
+        intervals.mean_interval([2.8, 2.8, 14.0], low=0.0, high=1.0)
 
 
 def test_wilson_interval_stays_in_zero_one():
@@ -159,6 +161,8 @@ def test_tables_keep_every_interval_inside_its_quantitys_range():
     assert tables.value_range("success") == (0.0, 1.0)
     assert tables.value_range("mae_k1") == (0.0, None)
     assert tables.value_range("avg_return") == (None, None)
+    # Eq. 7.6's score is out of 100, though its name holds "success" (a share of episodes)
+    assert tables.value_range("weighted_success_efficiency") == (0.0, 100.0)
     results = pd.DataFrame({"model": "m", "seed": [0, 1, 2], "val_loss": [0.01, 0.5, 0.02],
                             "success_rate_pct": [99.0, 100.0, 100.0],
                             "avg_return": [-50.0, 10.0, 40.0]})

@@ -105,7 +105,7 @@ def test_no_interval_in_any_table_leaves_its_quantitys_range(smoke_run):
         for metric, lo, hi in _intervals(pd.read_csv(f, comment="#")):
             low, high = tables.value_range(metric)
             checked += 1
-            if (low is not None and lo < low) or (high is not None and hi > high):
+            if (low is not None and lo < low) or (high is not None and hi > high) or lo > hi:
                 outside.append(f"{f.parent.name}/{f.name}: {metric} [{lo}, {hi}]")
     assert checked > 100 and outside == []
 

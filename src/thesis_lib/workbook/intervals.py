@@ -28,9 +28,13 @@ BOOTSTRAP = "stratified bootstrap 95 % interval (episodes resampled within each 
 
 def mean_interval(values: Sequence[float], low: float | None = None,
                   high: float | None = None) -> tuple[float, float, float]:
-    """Mean and the ends of a t-based 95 % interval, clipped to ``[low, high]``."""
+    """Mean and the ends of a t-based 95 % interval, clipped to ``[low, high]``. A value
+    outside that range is a ValueError: the range given is not the quantity's."""
     x = np.asarray(values, dtype=float)
     x = x[~np.isnan(x)]
+    if (low is not None and (x < low).any()) or (high is not None and (x > high).any()):
+        raise ValueError(f"values {x.tolist()} leave the range [{low}, {high}] they were "
+                         "said to lie in: give the quantity's own range")
     if x.size == 0:
         return (np.nan, np.nan, np.nan)
     m = float(x.mean())

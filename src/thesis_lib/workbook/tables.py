@@ -35,11 +35,17 @@ _POSITIVE = {"mae", "mse", "loss", "time", "s", "ms", "h", "hours", "seconds", "
              "distance", "travelled", "lr"}
 
 
+#: Metrics whose name would mislead the rules below.
+_RANGES = {"weighted_success_efficiency": (0.0, 100.0)}  # Eq. 7.6's score, not a share
+
+
 def value_range(metric: str) -> tuple[float | None, float | None]:
-    """The range a metric's values live in, read from its name: a percentage (``_pct``,
-    ``accuracy``) in [0, 100]; a share of episodes (``success``, ``collision``, ``iou``…)
-    in [0, 1]; an error, loss, time, count, rate or ratio in [0, ∞); anything else (a
-    return, a difference) unbounded."""
+    """The range a metric's values live in: a few named in ``_RANGES``; else read from its
+    name: a percentage (``_pct``, ``accuracy``) in [0, 100]; a share of episodes
+    (``success``, ``collision``, ``iou``…) in [0, 1]; an error, loss, time, count, rate or
+    ratio in [0, ∞); anything else (a return, a difference) unbounded."""
+    if metric in _RANGES:
+        return _RANGES[metric]
     words = set(metric.lower().split("_"))
     if words & _PERCENT:
         return (0.0, 100.0)
