@@ -23,10 +23,8 @@ BUDGETS = ("small", "medium")
 
 
 def _wanted(budget: str) -> list[str]:
-    """What the runner's batch holds: at ``medium`` the artefacts with settings of their own
-    there and the pages that read results (the rest are ``small``'s)."""
-    return [a.id for a in REGISTRY if budget in a.budgets
-            and (budget != "medium" or a.own_medium or a.reads_results)]
+    """What the runner's batch at ``budget`` holds."""
+    return [a.id for a in REGISTRY.batch(budget) if budget in a.budgets]
 
 
 @pytest.fixture(scope="module", params=BUDGETS)
@@ -63,11 +61,11 @@ def test_it_was_made_by_an_ancestor_of_head_from_a_clean_tree(published):
     _, manifest = published
     commits = {r["git_commit"] for r in manifest["runs"].values()}
     assert all(r["git_dirty"] is False for r in manifest["runs"].values())
+    shallow = subprocess.run(["git", "rev-parse", "--is-shallow-repository"],
+                             cwd=REPO_ROOT, capture_output=True, text=True).stdout.strip()
     for c in commits:
         known = subprocess.run(["git", "cat-file", "-e", f"{c}^{{commit}}"], cwd=REPO_ROOT,
                                capture_output=True).returncode == 0
-        shallow = subprocess.run(["git", "rev-parse", "--is-shallow-repository"],
-                                 cwd=REPO_ROOT, capture_output=True, text=True).stdout.strip()
         if not known and shallow == "true":
             pytest.skip(f"a shallow clone lacks {c}: `git fetch --unshallow` to check it")
         ok = subprocess.run(["git", "merge-base", "--is-ancestor", c, "HEAD"], cwd=REPO_ROOT,

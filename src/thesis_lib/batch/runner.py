@@ -80,11 +80,9 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
     install) there are no notebooks: RuntimeError, naming the fix. Writes nothing."""
     if problem := not_a_checkout():
         raise RuntimeError(problem)
-    artefacts = registry.select(list(dict.fromkeys(only)) if only else None)
+    artefacts = registry.batch(budget, list(dict.fromkeys(only)) if only else None)
     if budget not in BUDGETS:
         raise ParameterError(f"unknown budget {budget!r}; valid: {', '.join(BUDGETS)}")
-    if budget == "medium" and not only:
-        artefacts = [a for a in artefacts if a.own_medium or a.reads_results]
     if device is not None and device_here and (problem := device_problem(device)):
         raise ParameterError(f"nothing was run: --device: {problem}")
     extra = dict(extra or {})

@@ -147,6 +147,16 @@ class Registry:
         chosen = [self.get(i) for i in only] if only else list(self.artefacts)
         return [a for a in chosen if budget is None or budget in a.budgets]
 
+    def batch(self, budget: str, only: list[str] | None = None) -> list[Artefact]:
+        """What a batch at ``budget`` runs: the artefacts named in ``only``; without it all,
+        except at ``medium``, where only those with settings of their own there
+        (:attr:`Artefact.own_medium`) and the pages that read results run (the others'
+        ``medium`` is their ``small``)."""
+        chosen = self.select(only)
+        if budget == "medium" and not only:
+            chosen = [a for a in chosen if a.own_medium or a.reads_results]
+        return chosen
+
 
 _THESIS = "data/thesis/"
 _TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")
