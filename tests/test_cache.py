@@ -36,7 +36,7 @@ def test_every_library_module_resolves():
 
 def test_listed_data_sources_exist():
     for module, files in DATA_SOURCES.items():
-        assert cache._module_file(module) is not None, module
+        assert cache.module_file(module) is not None, module
         for rel in files:
             assert (SRC_DIR / rel).is_file(), f"{module} lists {rel}, which does not exist"
 
@@ -53,10 +53,14 @@ def fake_library(tmp_path, monkeypatch):
     (root / "trainer.py").write_text("from thesis_lib.sub import dep\n"
                                      "def f():\n    from thesis_lib.sub.dep import X\n")
     monkeypatch.setattr(cache, "SRC_DIR", root)
-    for f in (module_sources, cache.sources_hash):
-        f.cache_clear()
+    _clear()
     yield root
-    for f in (module_sources, cache.sources_hash):
+    _clear()
+
+
+def _clear() -> None:
+    """Forget what this process hashed (the fake library's files change under it)."""
+    for f in (module_sources, cache.sources_hash, cache._by_content):
         f.cache_clear()
 
 
@@ -87,7 +91,7 @@ def test_an_edited_bookkeeping_module_keeps_the_key(fake_library):
 def test_bookkeeping_modules_import_only_bookkeeping():
     """Left out of the hash, they must not hide a science module behind them."""
     for name in cache.BOOKKEEPING:
-        file = cache._module_file(name)
+        file = cache.module_file(name)
         assert file is not None, name
         assert cache._imports(name, file) <= cache.BOOKKEEPING, name
 
@@ -97,6 +101,66 @@ def test_a_renamed_dependency_is_an_error_not_a_silent_drop(fake_library):
     module_sources.cache_clear()
     with pytest.raises(ModuleNotFoundError, match="thesis_lib.sub.dep"):
         module_sources("thesis_lib.trainer")
+
+
+def _key(settings=None) -> str:
+    _clear()
+    return run_key(settings or {"lr": 1e-3}, ["thesis_lib.trainer"])
+
+
+def test_a_moved_or_renamed_module_keeps_the_key(fake_library):
+    key = _key()
+    (fake_library / "sub" / "dep.py").rename(fake_library / "moved_dep.py")
+    (fake_library / "trainer.py").write_text(
+        "from thesis_lib import moved_dep as dep\n"
+        "def f():\n    from thesis_lib.moved_dep import X\n")
+    assert _key() == key
+
+
+def test_a_function_moved_between_modules_keeps_the_key(fake_library):
+    (fake_library / "trainer.py").write_text(
+        "import numpy as np\nfrom thesis_lib.sub import dep\n"
+        "def f():\n    return np.sum([dep.X])\n"
+        "def g(x):\n    return 2 * x\n")
+    key = _key()
+    (fake_library / "trainer.py").write_text(
+        "import numpy as np\nfrom thesis_lib.sub import dep\nfrom thesis_lib.sub.dep import g\n"
+        "def f():\n    return np.sum([dep.X])\n")
+    (fake_library / "sub" / "dep.py").write_text(
+        "import numpy as np\nX = 1\ndef g(x):\n    return 2 * x\n")
+    assert _key() == key
+
+
+def test_docs_and_layout_keep_the_key_the_math_does_not(fake_library):
+    (fake_library / "sub" / "dep.py").write_text("def g(x):\n    return 2 * x\n")
+    key = _key()
+    (fake_library / "sub" / "dep.py").write_text(
+        '"""A module."""\n# a comment\ndef g(x):\n    """Twice x."""\n\n'
+        "    return 2 * x  # doubled\n")
+    assert _key() == key
+    (fake_library / "sub" / "dep.py").write_text("def g(x):\n    return 3 * x\n")
+    assert _key() != key
+    (fake_library / "sub" / "dep.py").write_text("import math\ndef g(x):\n    return 2 * x\n")
+    assert _key() != key  # a new outside import may change what runs
+
+
+def test_a_finished_run_stays_current_after_its_module_moves(fake_library, tmp_path):
+    from thesis_lib.training_runs import current
+
+    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.trainer"])
+    with run.locked():
+        run.begin()
+        run.finish()
+    assert current(run.meta)
+    (fake_library / "trainer.py").rename(fake_library / "sub" / "trainer.py")
+    _clear()
+    assert current(run.meta)  # found again by its content, under its new name
+    moved = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.sub.trainer"])
+    assert moved.key == run.key and moved.finished()
+    assert moved.meta["modules"] == ["thesis_lib.sub.trainer"]  # relabelled once found
+    (fake_library / "sub" / "dep.py").write_text("X = 2\n")
+    _clear()
+    assert not current(moved.meta)  # an edit of what it computes retrains
 
 
 def _rel_fake(root, paths) -> set[str]:

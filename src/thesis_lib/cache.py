@@ -12,10 +12,14 @@ beside which live
 - the trainer's own outputs (``<stem>.pt``, ``<stem>.zip``, ...), written atomically
   *before* the JSON says ``finished``.
 
-The key hashes the settings and the library source files the trainer really depends on,
-which are derived from the imports of the trainer's module (:func:`module_sources`), not
-typed by hand: an edit to a module the trainer imports retrains, an edit elsewhere (another
-chapter, the runner, a notebook) keeps the model. The foundation's bookkeeping modules
+The key hashes the settings and the *content* of the library code the trainer really
+depends on, which is derived from the imports of the trainer's module
+(:func:`module_sources`), not typed by hand: an edit to what a module the trainer imports
+computes retrains, an edit elsewhere (another chapter, the runner, a notebook) keeps the
+model. Content, not files (:func:`code_digests`): each top-level statement's syntax tree,
+without docstrings, comments or the imports of library modules, and without the file it
+sits in, so moving or renaming a module, or a function from one module to another, keeps
+every key. The foundation's bookkeeping modules
 (:data:`BOOKKEEPING`: this cache and its damage checks, settings, paths, outputs, progress,
 declarations, file locks) are left out of the hash: they record, locate and validate a run
 but compute none of it, and the values they validate are in the key already. Without that,
@@ -96,22 +100,8 @@ def hash_files(h: Any, paths: Iterable[Path], root: Path) -> None:
         h.update(b"\0")
 
 
-def library_hash(*parts: str) -> str:
-    """A digest of the library's source: every ``.py`` and C++ kernel under
-    ``src/thesis_lib``, or only under ``parts`` (files or folders relative to it). The
-    batch runner keys notebooks on the whole library."""
-    h = hashlib.sha256()
-    roots = [SRC_DIR / p for p in parts] or [SRC_DIR]
-    files = [p for root in roots for p in
-             ([root] if root.is_file() else
-              [f for pattern in ("*.py", "*.cpp") for f in root.rglob(pattern)])
-             if "__pycache__" not in p.parts]
-    hash_files(h, files, SRC_DIR)
-    return h.hexdigest()
-
-
 # ----- which files a module depends on --------------------------------------------------------
-def _module_file(name: str) -> Path | None:
+def module_file(name: str) -> Path | None:
     """The source file of library module ``name`` (a package's ``__init__.py``), or None
     when ``name`` is no module (e.g. a class imported with ``from pkg import Class``)."""
     parts = name.split(".")[1:]
@@ -126,15 +116,23 @@ def _module_file(name: str) -> Path | None:
 
 def _imports(name: str, file: Path) -> set[str]:
     """The library modules that ``file`` (module ``name``) imports, anywhere in it."""
-    is_pkg = file.name == "__init__.py"
+    return imported_modules(ast.parse(file.read_text(), str(file)), name,
+                            is_package=file.name == "__init__.py")
+
+
+def imported_modules(tree: ast.AST, name: str = "__main__", is_package: bool = False
+                     ) -> set[str]:
+    """The library modules that the code ``tree`` (of module ``name``) imports, anywhere in
+    it: ``import thesis_lib.x``, ``from thesis_lib.x import y`` (and ``thesis_lib.x.y`` when
+    ``y`` is a module), relative imports resolved against ``name``."""
     out: set[str] = set()
-    for node in ast.walk(ast.parse(file.read_text(), str(file))):
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names if a.name.split(".")[0] == PACKAGE)
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:  # relative: resolve against this module's package
-                pkg = name.split(".") if is_pkg else name.split(".")[:-1]
+                pkg = name.split(".") if is_package else name.split(".")[:-1]
                 pkg = pkg[: len(pkg) - node.level + 1]
                 base = ".".join([*pkg, *([base] if base else [])])
             if base.split(".")[0] != PACKAGE:
@@ -142,7 +140,7 @@ def _imports(name: str, file: Path) -> set[str]:
             out.add(base)
             # `from thesis_lib.x import y`: y may be a submodule
             out.update(f"{base}.{a.name}" for a in node.names
-                       if _module_file(f"{base}.{a.name}") is not None)
+                       if module_file(f"{base}.{a.name}") is not None)
     return out
 
 
@@ -159,7 +157,7 @@ def module_sources(*modules: str) -> tuple[Path, ...]:
         name = todo.pop()
         if name in seen:
             continue
-        file = _module_file(name)
+        file = module_file(name)
         if file is None:
             raise ModuleNotFoundError(f"{name!r} is not a module of {PACKAGE} "
                                       f"(no file under {SRC_DIR})")
@@ -173,14 +171,128 @@ def module_sources(*modules: str) -> tuple[Path, ...]:
     return tuple(sorted(files))
 
 
+def _is_library_import(node: ast.stmt) -> bool:
+    if isinstance(node, ast.Import):
+        return all(a.name.split(".")[0] == PACKAGE for a in node.names)
+    if isinstance(node, ast.ImportFrom):
+        return bool(node.level) or (node.module or "").split(".")[0] == PACKAGE
+    return False
+
+
+def _is_type_checking_block(node: ast.stmt) -> bool:
+    test = node.test if isinstance(node, ast.If) else None
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _docstring(node: ast.AST) -> bool:
+    return (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+            and isinstance(node.value.value, str))
+
+
+def _normalised(tree: ast.Module, docstrings: bool) -> ast.Module:
+    """``tree`` without the library's imports inside functions and classes (where code
+    lives) and, unless ``docstrings``, without docstrings; a body left empty holds a pass."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module):
+            continue
+        for attr in ("body", "orelse", "finalbody"):
+            body = getattr(node, attr, None)
+            if not isinstance(body, list) or not body or not isinstance(body[0], ast.AST):
+                continue
+            kept = [n for n in body if not _is_library_import(n)]
+            if (not docstrings and kept and attr == "body" and _docstring(kept[0])
+                    and isinstance(node, (ast.ClassDef, ast.FunctionDef,
+                                          ast.AsyncFunctionDef))):
+                kept = kept[1:]
+            if len(kept) != len(body):
+                setattr(node, attr, kept or [ast.Pass()])
+    if not docstrings and tree.body and _docstring(tree.body[0]):
+        tree.body = tree.body[1:]
+    return tree
+
+
+def code_digests(file: Path, docstrings: bool = False) -> tuple[tuple[str, ...], frozenset[str]]:
+    """What a library file computes, apart from where it sits: the sha256 of each top-level
+    statement's syntax tree (``ast.dump``: no comments, no layout, no line numbers; without
+    docstrings unless ``docstrings``), and apart from them the file's imports of modules
+    outside the library (a set: the same ``import numpy as np`` in two files is one).
+    Imports of library modules, ``__all__`` and ``if TYPE_CHECKING:`` blocks are left out:
+    they say where code lives, not what it computes, and the code they name is hashed where
+    it is defined. A C++ kernel (not Python) is its bytes."""
+    if file.suffix != ".py":
+        return (hashlib.sha256(file.read_bytes()).hexdigest(),), frozenset()
+    return source_digests(file.read_text(), docstrings, str(file))
+
+
+@functools.lru_cache(maxsize=4096)
+def source_digests(source: str, docstrings: bool = False, where: str = "<source>"
+                   ) -> tuple[tuple[str, ...], frozenset[str]]:
+    """:func:`code_digests` of Python ``source`` (cached by its text)."""
+    tree = _normalised(ast.parse(source, where), docstrings)
+    statements, external = [], set()
+    for node in tree.body:
+        if _is_library_import(node) or _is_type_checking_block(node):
+            continue
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            external.add(ast.dump(node))
+        elif not (isinstance(node, ast.Assign) and [ast.dump(t) for t in node.targets]
+                  == [ast.dump(ast.Name("__all__", ast.Store()))]):
+            statements.append(hashlib.sha256(ast.dump(node).encode()).hexdigest())
+    return tuple(statements), frozenset(external)
+
+
+def content_hash(files: Iterable[Path], docstrings: bool = False) -> str:
+    """A digest of what ``files`` compute (:func:`code_digests`), independent of their paths
+    and of how their statements are spread over them: the multiset of statement digests and
+    the set of external imports, each sorted. A missing file hashes as missing."""
+    statements: list[str] = []
+    external: set[str] = set()
+    for f in files:
+        if not f.exists():
+            statements.append(f"<missing {f.name}>")
+            continue
+        s, e = code_digests(f, docstrings)
+        statements += s
+        external |= e
+    blob = json.dumps([sorted(statements), sorted(external)])
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def code_sources(*modules: str) -> tuple[Path, ...]:
+    """:func:`module_sources` less the :data:`BOOKKEEPING` modules' files: the code whose
+    content a key covers."""
+    skip = {module_file(name) for name in BOOKKEEPING}
+    return tuple(p for p in module_sources(*modules) if p not in skip)
+
+
 @functools.cache
 def sources_hash(*modules: str) -> str:
-    """A digest of :func:`module_sources` less the :data:`BOOKKEEPING` modules' files, once
-    per process: an edit mid-run must not change a running job's keys."""
-    skip = {_module_file(name) for name in BOOKKEEPING}
-    h = hashlib.sha256()
-    hash_files(h, [p for p in module_sources(*modules) if p not in skip], SRC_DIR)
-    return h.hexdigest()
+    """The :func:`content_hash` of :func:`code_sources`, once per process: an edit mid-run
+    must not change a running job's keys."""
+    return content_hash(code_sources(*modules))
+
+
+def module_hashes(*modules: str) -> dict[str, str]:
+    """Each module's own content (:func:`content_hash` of its file alone)."""
+    return {m: content_hash([f]) for m in modules if (f := module_file(m)) is not None}
+
+
+@functools.cache
+def _by_content() -> dict[str, str]:
+    """Every library module's name by its content, once per process."""
+    names = [".".join([PACKAGE, *f.relative_to(SRC_DIR).with_suffix("").parts])
+             .removesuffix(".__init__") for f in SRC_DIR.rglob("*.py")
+             if "__pycache__" not in f.parts]
+    return {h: m for m, h in module_hashes(*names).items()}
+
+
+def relocated(module: str, content: str | None) -> str | None:
+    """Where library ``module`` is now: itself when it exists, else the module whose content
+    is ``content`` (a moved or renamed file), else None."""
+    if module_file(module) is not None:
+        return module
+    return _by_content().get(content) if content else None
 
 
 def class_modules(*objects: Any) -> tuple[str, ...]:
@@ -285,8 +397,11 @@ class CachedRun:
             self.set_aside(why, outputs)
             return False
         meta = self.meta
-        return (meta.get("key") == self.key and bool(meta.get("finished"))
+        done = (meta.get("key") == self.key and bool(meta.get("finished"))
                 and all(self.path(s).exists() for s in outputs))
+        if done and meta.get("modules") != self.modules:  # its code moved: say where now
+            write_json(self.meta_path, {**meta, **self._modules_record()})
+        return done
 
     def set_aside(self, why: str, outputs: Sequence[str] = ()) -> Path:
         """Move the JSON, the ``outputs`` suffixes and the outputs it recorded into
@@ -327,7 +442,13 @@ class CachedRun:
 
     def _identity(self, finished: bool) -> dict[str, Any]:
         return {"key": self.key, "settings": self.settings, "finished": finished,
-                "modules": self.modules, "sources": sources_hash(*self.modules)}
+                **self._modules_record()}
+
+    def _modules_record(self) -> dict[str, Any]:
+        """Which modules the key covers, and each one's content (:func:`module_hashes`), so
+        that a reader finds them again after a move."""
+        return {"modules": self.modules, "sources": sources_hash(*self.modules),
+                "module_hashes": module_hashes(*self.modules)}
 
     def finish(self, *, outputs: Sequence[str] = (), **meta: Any) -> None:
         """Mark the run finished (call it after its outputs are written) and drop its

@@ -45,7 +45,6 @@ from thesis_lib.batch.report import (
     stale_note,
     status,
 )
-from thesis_lib.cache import library_hash
 from thesis_lib.paths import FIGURES_DIR
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook.params import BUDGETS
@@ -265,8 +264,7 @@ def build(budget_dir: Path, dest: Path | None = None, registry: Registry = REGIS
     is built beside it, then swapped in)."""
     budget_dir = Path(budget_dir)
     runs = _runs(budget_dir)
-    lib = library_hash()
-    states = {a.id: status(a, runs.get(a.id), lib) for a in registry}
+    states = {a.id: status(a, runs.get(a.id)) for a in registry}
     final = Path(dest) if dest is not None else budget_dir / SITE
     final.parent.mkdir(parents=True, exist_ok=True)
     site = final.parent / f".{final.name}.building-{os.getpid()}"

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache import jsonable, sources_hash
+from thesis_lib.cache import jsonable, relocated, sources_hash
 from thesis_lib.cache_damage import entry_damage, read_meta
 from thesis_lib.locking import require_fcntl
 
@@ -95,13 +95,18 @@ class TrainingRun:
 
 
 def current(meta: Mapping[str, Any]) -> bool:
-    """Whether a run's recorded sources are today's (an edit to them retrains it)."""
+    """Whether a run's recorded sources are today's (an edit to what they compute retrains
+    it; a move does not: a module found under another name by its content counts)."""
     modules = meta.get("modules")
     if not modules:
         return False
+    recorded = meta.get("module_hashes") or {}
+    now = [relocated(m, recorded.get(m)) for m in modules]
+    if None in now:  # a module it depended on is gone
+        return False
     try:
-        return sources_hash(*modules) == meta.get("sources")
-    except ModuleNotFoundError:  # a module it depended on is gone
+        return sources_hash(*now) == meta.get("sources")
+    except ModuleNotFoundError:
         return False
 
 

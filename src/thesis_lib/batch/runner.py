@@ -37,7 +37,6 @@ from thesis_lib.batch.execute import STAGING, allow_children, execute, terminate
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
-from thesis_lib.cache import library_hash
 from thesis_lib.locking import require_fcntl
 from thesis_lib.paths import not_a_checkout, training_store
 from thesis_lib.training_runs import TrainingRun, unique
@@ -97,7 +96,6 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
             f"no selected notebook takes parameter(s) {', '.join(unknown)}; their own "
             f"parameters are: {', '.join(sorted(known)) or 'none'}"
         )
-    lib = library_hash()
     p = Plan(budget, Path(out_root).resolve())
     problems = []
     for a in artefacts:
@@ -120,7 +118,7 @@ def plan(budget: str, out_root: Path, *, only: list[str] | None = None,
         except (ParameterError, FileNotFoundError) as e:
             problems.append(str(e))
             continue
-        p.tasks.append(make_task(a, params, p.out_root, lib))
+        p.tasks.append(make_task(a, params, p.out_root))
         try:
             p.runs[a.id] = a.training_runs(params, p.store)
         except (ValueError, TypeError) as e:
