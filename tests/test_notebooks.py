@@ -58,13 +58,12 @@ def test_skeleton_no_outputs_no_classes(a):
     assert "run.finish()" in nb.cells[-1].source
 
 
-def test_readme_index_is_the_registry():
-    from thesis_lib.paths import REPO_ROOT
+def test_the_artefacts_page_is_the_registry():
+    from doc_blocks import block
+
     from thesis_lib.workbook.registry import markdown_index
 
-    readme = (REPO_ROOT / "README.md").read_text()
-    block = re.search(r"<!-- registry:start.*?-->\n(.*?)\n<!-- registry:end -->", readme,
-                       flags=re.S)
-    assert block, "README lacks the registry block"
-    assert block.group(1) == markdown_index(), (
-        "README's artefact table is stale: paste `python -m thesis_lib.run --list --markdown`")
+    shown = block("docs/artefacts.md", "registry")
+    assert shown is not None, "docs/artefacts.md lacks the registry block"
+    assert shown == markdown_index(), (
+        "docs/artefacts.md's table is stale: paste `python -m thesis_lib.run --list --markdown`")

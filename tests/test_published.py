@@ -118,19 +118,31 @@ def test_make_site_renders_it_with_every_local_link_resolving(published, tmp_pat
     assert broken == []
 
 
-def test_the_readme_states_what_the_published_run_cost(published):
-    """The README's measured totals are what ``scripts/published_costs.py`` reads from the
-    committed manifest."""
-    import re
-
+def test_the_costs_page_states_what_the_published_run_cost(published):
+    """The costs page's measured totals are what ``scripts/published_costs.py`` reads from
+    the committed manifest."""
     import repo_scripts
+    from doc_blocks import block
 
     budget, _ = published
     module = repo_scripts.load("scripts/published_costs.py")
-    readme = (REPO_ROOT / "README.md").read_text()
-    block = re.search(rf"<!-- measured:{budget}:start.*?-->\n(.*?)\n<!-- measured:{budget}:end -->",
-                      readme, flags=re.S)
-    assert block, f"README lacks the published {budget} run's measured totals"
-    assert block.group(1) == module.costs(PUBLISHED / budget), (
-        "README's measured totals are stale: paste `python scripts/published_costs.py "
+    shown = block("docs/costs.md", f"measured:{budget}")
+    assert shown is not None, f"docs/costs.md lacks the published {budget} run's measured totals"
+    assert shown == module.costs(PUBLISHED / budget), (
+        "docs/costs.md's measured totals are stale: paste `python scripts/published_costs.py "
         f"results/{budget}`")
+
+
+@pytest.mark.parametrize(("page", "name"), [("README.md", "headline"),
+                                            ("docs/findings.md", "decided")])
+def test_what_the_published_runs_found_is_what_they_hold(page, name):
+    """The README's headline verdicts and the findings page's decided claims are what
+    ``scripts/published_findings.py`` reads from the committed results."""
+    import repo_scripts
+    from doc_blocks import block
+
+    module = repo_scripts.load("scripts/published_findings.py")
+    shown = block(page, f"findings:{name}")
+    assert shown is not None, f"{page} lacks the findings:{name} block"
+    assert shown == getattr(module, name)(PUBLISHED), (
+        f"{page}'s findings are stale: paste `python scripts/published_findings.py {name}`")

@@ -204,19 +204,16 @@ def test_a_killed_worker_leaves_a_part_that_another_worker_resumes(tmp_path, clu
 
 
 @pytest.mark.parametrize("budget", ["small", "medium", "full"])
-def test_readme_states_what_a_budget_costs(tmp_path, budget):
-    """The README's estimates are what ``--plan`` prints on an empty store."""
-    import re
+def test_the_costs_page_states_what_a_budget_costs(tmp_path, budget):
+    """The costs page's estimates are what ``--plan`` prints on an empty store."""
+    from doc_blocks import block
 
-    from thesis_lib.paths import REPO_ROOT
     from thesis_lib.workbook.costs import estimate
 
-    readme = (REPO_ROOT / "README.md").read_text()
-    block = re.search(rf"<!-- plan:{budget}:start.*?-->\n(.*?)\n<!-- plan:{budget}:end -->",
-                      readme, flags=re.S)
-    assert block, f"README lacks the {budget} budget's estimate"
+    shown = block("docs/costs.md", f"plan:{budget}")
+    assert shown is not None, f"docs/costs.md lacks the {budget} budget's estimate"
     p = runner.plan(budget, tmp_path)
     assert len(p.needed_runs()) > {"medium": 10}.get(budget, 50)  # every run of the batch
-    assert block.group(1) == estimate(p.runs, budget).markdown(), (
-        f"README's {budget} estimate is stale: paste `python -m thesis_lib.run --plan "
+    assert shown == estimate(p.runs, budget).markdown(), (
+        f"docs/costs.md's {budget} estimate is stale: paste `python -m thesis_lib.run --plan "
         f"--markdown --budget {budget} --out /tmp/empty`")

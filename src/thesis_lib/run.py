@@ -117,7 +117,7 @@ def parser() -> argparse.ArgumentParser:
                     help="seconds between heartbeat lines while training (default: 60)")
     ap.add_argument("--list", action="store_true", help="list the registered artefacts")
     ap.add_argument("--markdown", action="store_true",
-                    help="with --list or --plan: the Markdown table the README shows")
+                    help="with --list or --plan: the Markdown table docs/ shows")
     ap.add_argument("--describe", metavar="ID",
                     help="print an artefact's parameters and its settings at --budget")
     return ap

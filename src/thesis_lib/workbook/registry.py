@@ -438,12 +438,13 @@ def _budgets_shown(a: Artefact) -> str:
                      for b in a.budgets)
 
 
-def markdown_index(registry: Registry = REGISTRY) -> str:
-    """The registry as the Markdown table the README shows (kept equal by a test)."""
+def markdown_index(registry: Registry = REGISTRY, root: str = "../") -> str:
+    """The registry as the Markdown table ``docs/artefacts.md`` shows (kept equal by a test);
+    its links start from ``root``, the repository root seen from that page."""
     rows = ["| artefact | thesis | what it shows | budgets | notebook | experiment |",
             "| --- | --- | --- | --- | --- | --- |"]
     rows += [f"| `{a.id}` | {a.section} | {a.title} | {_budgets_shown(a)} | "
-             f"[{a.notebook}](notebooks/{a.notebook}) | "
-             + (f"[`{a.experiment}`](src/thesis_lib/experiments/{a.experiment}.py)"
+             f"[{a.notebook}]({root}notebooks/{a.notebook}) | "
+             + (f"[`{a.experiment}`]({root}src/thesis_lib/experiments/{a.experiment}.py)"
                 if a.experiment else "(tabulation)") + " |" for a in registry]
     return "\n".join(rows)
