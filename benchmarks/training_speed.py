@@ -67,7 +67,7 @@ def _sb3(algo: str, steps: int, seed: int, net: list[int], ours: bool) -> dict[s
     from thesis_lib.experiments import ch7_comparison as c
 
     env_def = c.ENVIRONMENTS["lunarlander"]
-    kwargs = dict(c.LUNARLANDER["small"].sb3[algo])
+    kwargs = c.baseline_kwargs(algo.lower(), c.LUNARLANDER["small"])
     kwargs["policy_kwargs"] = {"net_arch": net}
     if std := kwargs.pop("action_noise_std", None):
         n = env_def.make().action_space.shape[0]

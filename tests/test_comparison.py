@@ -118,8 +118,9 @@ def test_full_budget_is_the_thesis_setting():
     for table in (C.LUNARLANDER, C.LITESOCNAVGYM):
         full = table["full"]
         assert full.seeds == 5
-        assert full.sb3["SAC"]["batch_size"] == full.sac["batch_size"] == 64
-        assert all(full.sb3[a]["policy_kwargs"]["net_arch"] == [256, 256] for a in full.sb3)
+        assert full.sac.batch_size == 64
+        assert all(C.baseline_kwargs(a, full)["policy_kwargs"]["net_arch"] == [256, 256]
+                   for a in C.SB3_BASELINES)
         assert full.dreamer.batch_size == 64 and full.dreamer.deter == 256
         assert full.predictor["hidden"] == 256 and full.trainer["batch_size"] == 64
     assert (C.LUNARLANDER["full"].steps, C.LITESOCNAVGYM["full"].steps) == (500_000, 5_000_000)

@@ -35,7 +35,7 @@ def test_medium_steps_cover_the_measured_competence_of_its_seeds():
     config = _benchmark().CONFIGS[H.MEDIUM_MEASURED_AS]
     sb3 = {k: v.default for k, v in inspect.signature(SAC).parameters.items()}
     # the settings measured (a buffer larger than the run holds every transition either way)
-    assert {k: H.SAC_MEDIUM.get(k, sb3[k]) for k in config} == config
+    assert {k: H.SAC_MEDIUM.sb3_kwargs().get(k, sb3[k]) for k in config} == config
     steps = H.steps_to_competence(pd.read_csv(H.STEPS_TO_COMPETENCE_FILE))
     mine = steps[(steps["config"] == H.MEDIUM_MEASURED_AS)
                  & (steps["seed"] < C.LUNARLANDER["medium"].seeds)]
@@ -47,8 +47,9 @@ def test_medium_steps_cover_the_measured_competence_of_its_seeds():
 def test_medium_is_the_learned_regime_with_the_thesis_networks():
     medium = C.LUNARLANDER["medium"]
     assert medium.steps == H.SETTINGS["medium"].steps == H.MEDIUM_STEPS
-    assert medium.sac == medium.sb3["SAC"] == H.SAC_MEDIUM == H.SETTINGS["medium"].sac
-    assert all(medium.sb3[a]["policy_kwargs"]["net_arch"] == [256, 256] for a in medium.sb3)
+    assert medium.sac == H.SAC_MEDIUM == H.SETTINGS["medium"].sac
+    assert all(C.baseline_kwargs(a, medium)["policy_kwargs"]["net_arch"] == [256, 256]
+               for a in C.SB3_BASELINES)
     assert medium.seeds >= 2 and set(medium.models) == set(C.MODELS) - set(C.DREAMERS)
     assert C.LITESOCNAVGYM["medium"] is C.LITESOCNAVGYM["small"]
 

@@ -21,10 +21,48 @@ from thesis_lib.paths import DATA_DIR
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
+
+@dataclass(frozen=True, kw_only=True)
+class SB3Params(Settings):
+    """Keyword arguments of one SB3 algorithm, one typed field each. A field left at
+    ``None`` is not passed (SB3's own default holds); :meth:`sb3_kwargs` is the one place
+    the fields become SB3's keyword arguments."""
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """SB3's keyword arguments, in field order: every field that is not ``None``, and
+        ``net_arch`` as ``policy_kwargs={"net_arch": [...]}``."""
+        out: dict[str, Any] = {}
+        for name in self.keys():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if name == "net_arch":
+                out["policy_kwargs"] = {"net_arch": list(value)}
+            else:
+                out[name] = value
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class SACParams(SB3Params):
+    """SB3 SAC's hyper-parameters that chapter 7 sets (the others: SB3's defaults)."""
+
+    learning_rate: float | None = None
+    """Adam's learning rate of the actor and the critics (None: SB3's)"""
+    batch_size: int | None = None
+    """transitions per gradient step (None: SB3's)"""
+    tau: float | None = None
+    """soft-update coefficient of the target critics (None: SB3's)"""
+    learning_starts: int | None = None
+    """env steps of random actions before the first update (None: SB3's)"""
+    net_arch: tuple[int, ...] | None = None
+    """hidden layers of the actor and the critics, SB3's ``policy_kwargs["net_arch"]``
+    (None: SB3's)"""
+
+
 #: SAC's hyper-parameters for LunarLanderContinuous from the rl-baselines3-zoo; the budgets
 #: change ``learning_starts``, the batch and the network around them.
-SAC_ZOO: Mapping[str, Any] = {"learning_rate": 7.3e-4, "batch_size": 256, "tau": 0.01,
-                              "learning_starts": 1_000}
+SAC_ZOO = SACParams(learning_rate=7.3e-4, batch_size=256, tau=0.01, learning_starts=1_000)
 #: Plain SAC's landings every 10k steps, by ``benchmarks/steps_to_competence.py``.
 STEPS_TO_COMPETENCE_FILE = DATA_DIR / "measured" / "steps_to_competence.csv"
 #: ``medium``: the env steps after which plain SAC with :data:`SAC_MEDIUM` lands in at least
@@ -35,10 +73,45 @@ MEDIUM_STEPS = 150_000
 #: learning starts (10k). Chosen over rl-zoo's batch 256 by the measurement of
 #: :data:`STEPS_TO_COMPETENCE_FILE` (the Tables 7.3/7.4 notebook plots both); a batch of 64
 #: also costs less per step, and it is the thesis' own setting.
-SAC_MEDIUM: Mapping[str, Any] = {**SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
-                                 "policy_kwargs": {"net_arch": [256, 256]}}
+SAC_MEDIUM = SAC_ZOO.replace(batch_size=64, learning_starts=10_000, net_arch=(256, 256))
 #: The configuration of ``benchmarks/steps_to_competence.py`` that :data:`SAC_MEDIUM` is.
 MEDIUM_MEASURED_AS = "thesis"
+
+
+@dataclass(frozen=True, kw_only=True)
+class PredictorParams(Settings):
+    """The keyword arguments of ``SequencePredictor`` that chapter 7 sets (its signature
+    holds the defaults of the others: cell, target, ...)."""
+
+    window: int
+    """entries (state, action, done) the predictor reads at most"""
+    hidden: int
+    """hidden units of its CGLSTM"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainerParams(Settings):
+    """The keyword arguments of ``PredictorTrainer`` that chapter 7 sets: the predictor's
+    online training during SAC's."""
+
+    train_every: int
+    """env steps between predictor training rounds"""
+    gradient_steps: int
+    """Adam steps per round"""
+    batch_size: int
+    """windows per Adam step"""
+    learning_starts: int
+    """env steps before the predictor's first training round"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class WrapperParams(Settings):
+    """The keyword arguments of ``PredictiveHorizonWrapper`` that chapter 7 sets (its
+    signature holds the defaults of the others: candidates, noise, ...)."""
+
+    min_train_steps: int
+    """predictor gradient steps before its predictions are used (before: ``s_t``
+    repeated in their place)"""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,32 +119,32 @@ class LookAhead(Settings):
     """The CGLSTM look-ahead of a SAC + CGLSTM agent: keyword arguments of its three
     parts, whose own signatures hold the defaults of everything not named here."""
 
-    predictor: Mapping[str, Any]
-    """keyword arguments of ``SequencePredictor`` (window, hidden, cell, target)"""
-    trainer: Mapping[str, Any]
+    predictor: PredictorParams
+    """keyword arguments of ``SequencePredictor`` (window, hidden)"""
+    trainer: TrainerParams
     """keyword arguments of ``PredictorTrainer`` (its online training during SAC's)"""
-    wrapper: Mapping[str, Any]
-    """keyword arguments of ``PredictiveHorizonWrapper`` (candidates, noise, start)"""
+    wrapper: WrapperParams
+    """keyword arguments of ``PredictiveHorizonWrapper`` (when the look-ahead starts)"""
 
 
 #: One look-ahead per budget, for Figs 7.7/7.8 and the chapter-7 comparison alike.
 LOOKAHEAD = per_budget(
-    smoke=LookAhead(predictor={"window": 8, "hidden": 8},
-                    trainer={"train_every": 20, "gradient_steps": 2, "batch_size": 16,
-                             "learning_starts": 100},
-                    wrapper={"min_train_steps": 2}),
-    small=LookAhead(predictor={"window": 32, "hidden": 32},
-                    trainer={"train_every": 10, "gradient_steps": 5, "batch_size": 64,
-                             "learning_starts": 500},
-                    wrapper={"min_train_steps": 20}),
+    smoke=LookAhead(predictor=PredictorParams(window=8, hidden=8),
+                    trainer=TrainerParams(train_every=20, gradient_steps=2, batch_size=16,
+                                          learning_starts=100),
+                    wrapper=WrapperParams(min_train_steps=2)),
+    small=LookAhead(predictor=PredictorParams(window=32, hidden=32),
+                    trainer=TrainerParams(train_every=10, gradient_steps=5, batch_size=64,
+                                          learning_starts=500),
+                    wrapper=WrapperParams(min_train_steps=20)),
     # medium: small's look-ahead. The thesis' hidden-256 CGLSTM (full) costs several times
     # SAC's own step on a CPU (the full rates of data/measured/steps_per_second.csv); the
     # rules compared share one predictor, so its size is not what the claims are about.
     # §7.4.3: hidden 256 and batch 64 for every model
-    full=LookAhead(predictor={"window": 32, "hidden": 256},
-                   trainer={"train_every": 10, "gradient_steps": 10, "batch_size": 64,
-                            "learning_starts": 10_000},
-                   wrapper={"min_train_steps": 100}),
+    full=LookAhead(predictor=PredictorParams(window=32, hidden=256),
+                   trainer=TrainerParams(train_every=10, gradient_steps=10, batch_size=64,
+                                         learning_starts=10_000),
+                   wrapper=WrapperParams(min_train_steps=100)),
 )
 
 
@@ -85,26 +158,24 @@ class AdaptiveHorizonSettings(ExperimentSettings, LookAhead):
     """the horizon of the fixed baseline"""
     smooth: int
     """episodes in the rolling mean of the curves"""
-    sac: Mapping[str, Any]
-    """keyword arguments of SB3's SAC"""
+    sac: SACParams
+    """SB3 SAC's hyper-parameters"""
 
 
 SETTINGS = per_budget(
     smoke=AdaptiveHorizonSettings(
         seeds=1, steps=300, smooth=2, **LOOKAHEAD["smoke"],
-        sac={**SAC_ZOO, "learning_starts": 100, "batch_size": 32,
-             "policy_kwargs": {"net_arch": [32, 32]}}),
+        sac=SAC_ZOO.replace(learning_starts=100, batch_size=32, net_arch=(32, 32))),
     small=AdaptiveHorizonSettings(
         seeds=1, steps=5_000, smooth=5, **LOOKAHEAD["small"],
-        sac={**SAC_ZOO, "learning_starts": 500, "policy_kwargs": {"net_arch": [64, 64]}}),
+        sac=SAC_ZOO.replace(learning_starts=500, net_arch=(64, 64))),
     # medium: the learned regime, sized by plain SAC's steps to competence; its set B and
     # fixed-8 runs are the Tables 7.3/7.4 hybrids of the same seed (one run, trained once)
     medium=AdaptiveHorizonSettings(
         seeds=2, steps=MEDIUM_STEPS, smooth=10, **LOOKAHEAD["medium"], sac=SAC_MEDIUM),
     full=AdaptiveHorizonSettings(
         seeds=1, steps=500_000, smooth=20, **LOOKAHEAD["full"],
-        sac={**SAC_ZOO, "batch_size": 64, "learning_starts": 10_000,
-             "policy_kwargs": {"net_arch": [256, 256]}}),
+        sac=SAC_ZOO.replace(batch_size=64, learning_starts=10_000, net_arch=(256, 256))),
 )
 
 
@@ -134,26 +205,27 @@ def rule_tag(rule: Callable[[float], int]) -> str:
 
 
 def hybrid_checkpoint(store: str | Path, rule: Callable[[float], int], steps: int, seed: int,
-                      look: Mapping[str, Any], sac: Mapping[str, Any], *,
+                      look: Mapping[str, Any], sac: SACParams, *,
                       env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> Path:
     """Where a SAC + CGLSTM run lives in the store: named by environment, rule and seed and
     keyed by everything it trains with, so Figs 7.7/7.8 and Tables 7.3-7.6 share a run
     whenever their settings match."""
     settings = {"rule": repr(rule), "steps": steps, "seed": seed, "env_id": env_id,
-                "env_kwargs": dict(env_kwargs), "sac": dict(sac),
+                "env_kwargs": dict(env_kwargs), "sac": sac.sb3_kwargs(),
                 **{k: dict(look[k]) for k in ("predictor", "trainer", "wrapper")}}
     name = f"{env_id.split('-')[0].lower()}-sac_cglstm_{rule_tag(rule)}-s{seed}"
     return checkpoint_in(store, name, settings, ".zip")
 
 
 def hybrid_run(store: str | Path, rule: Callable[[float], int], steps: int, seed: int,
-               look: Mapping[str, Any], sac: Mapping[str, Any], *, env_id: str = ENV_ID,
+               look: Mapping[str, Any], sac: SACParams, *, env_id: str = ENV_ID,
                env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> TrainingRun:
-    """The declared training run of one SAC + CGLSTM variant."""
+    """The declared training run of one SAC + CGLSTM variant (``look``: a
+    :class:`LookAhead`, or settings that hold one)."""
     ckpt = hybrid_checkpoint(store, rule, steps, seed, look, sac, env_id=env_id,
                              env_kwargs=env_kwargs)
     kwargs = {"rule": rule, "steps": steps, "seed": seed, "checkpoint": ckpt, "env_id": env_id,
-              "env_kwargs": dict(env_kwargs), "sac": dict(sac),
+              "env_kwargs": dict(env_kwargs), "sac": sac.sb3_kwargs(),
               **{k: dict(look[k]) for k in ("predictor", "trainer", "wrapper")}}
     family = f"sac_cglstm_{'fixed' if isinstance(rule, FixedHorizon) else 'adaptive'}"
     return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train_adaptive_sac, kwargs, steps,

@@ -12,7 +12,8 @@ The models (:data:`MODELS`, keys → the thesis' row names):
 
 - ``sac``, ``ppo``, ``td3``, ``ddpg``: SB3's algorithms through
   :func:`thesis_lib.agents.sb3_runs.train` (checkpointed, resumable), with
-  ``settings["sb3"][ALGO]`` as their keyword arguments (``action_noise_std``: SB3's
+  :func:`baseline_kwargs` as their keyword arguments (``settings.sac`` for SAC,
+  ``settings.sb3.ppo`` / ``.td3`` / ``.ddpg`` for the others; ``action_noise_std``: SB3's
   ``NormalActionNoise`` of that σ, for TD3 and DDPG);
 - ``dreamer_gru`` / ``dreamer_cglstm``: :class:`thesis_lib.agents.dreamer.DreamerV3` with
   the GRU or the CGLSTM as its RSSM cell, through
@@ -47,12 +48,15 @@ from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
 from thesis_lib.experiments.ch7_adaptive_horizon import (
     LOOKAHEAD,
     MEDIUM_STEPS,
+    SAC_MEDIUM,
     SAC_ZOO,
     LookAhead,
+    SACParams,
+    SB3Params,
     hybrid_run,
 )
 from thesis_lib.experiments.ch7_dreamer_cell import DREAMER, dreamer_run
-from thesis_lib.settings import BUDGETS, REQUIRED_BUDGETS, ExperimentSettings, per_budget
+from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 
@@ -130,6 +134,58 @@ class TrainedModel:
 
 
 @dataclass(frozen=True, kw_only=True)
+class PPOParams(SB3Params):
+    """SB3 PPO's hyper-parameters in the comparison (the others: SB3's defaults)."""
+
+    n_steps: int = 1_024
+    """env steps per rollout, between updates"""
+    batch_size: int
+    """transitions per gradient step"""
+    n_epochs: int = 4
+    """passes over each rollout"""
+    gamma: float = 0.999
+    """discount factor"""
+    gae_lambda: float = 0.98
+    """λ of the generalised advantage estimate"""
+    ent_coef: float = 0.01
+    """weight of the entropy bonus in the loss"""
+    net_arch: tuple[int, ...]
+    """hidden layers of the policy and the value networks, SB3's
+    ``policy_kwargs["net_arch"]``"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TD3Params(SB3Params):
+    """SB3 TD3's or DDPG's hyper-parameters in the comparison (the others: SB3's
+    defaults)."""
+
+    batch_size: int
+    """transitions per gradient step"""
+    learning_starts: int
+    """env steps of random actions before the first update"""
+    net_arch: tuple[int, ...]
+    """hidden layers of the actor and the critics, SB3's ``policy_kwargs["net_arch"]``"""
+    learning_rate: float = 1e-3
+    """Adam's learning rate of the actor and the critics"""
+    action_noise_std: float = 0.1
+    """σ of the Gaussian exploration noise on the actions (SB3's ``NormalActionNoise``;
+    SB3 leaves it at none)"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SB3Baselines(Settings):
+    """The hyper-parameters of the SB3 baselines but SAC (whose are the settings' ``sac``,
+    which the hybrids' SAC shares)."""
+
+    ppo: PPOParams
+    """PPO's"""
+    td3: TD3Params
+    """TD3's"""
+    ddpg: TD3Params
+    """DDPG's (TD3's, as the same fields)"""
+
+
+@dataclass(frozen=True, kw_only=True)
 class ComparisonSettings(ExperimentSettings, LookAhead):
     """Tables 7.3-7.6 and Figs 7.11/7.12: every model for the same steps and seeds in one
     environment (the look-ahead fields are the hybrids'). At ``full`` the thesis' §7.4.3:
@@ -143,11 +199,10 @@ class ComparisonSettings(ExperimentSettings, LookAhead):
     """greedy test episodes per model and seed"""
     smooth: int
     """episodes in the rolling mean of the training curves"""
-    sb3: Mapping[str, Mapping[str, Any]]
-    """SB3 keyword arguments per baseline algorithm (``action_noise_std``: Gaussian
-    exploration noise for TD3 and DDPG, which SB3 leaves at none)"""
-    sac: Mapping[str, Any]
-    """keyword arguments of SB3's SAC in the hybrids (the same as the SAC baseline's)"""
+    sb3: SB3Baselines
+    """the hyper-parameters of the SB3 baselines but SAC"""
+    sac: SACParams
+    """SB3 SAC's hyper-parameters: the SAC baseline's, and the hybrids' SAC's alike"""
     dreamer: DreamerConfig
     """the sizes and rates of both DreamerV3 variants"""
     models: tuple[str, ...] = tuple(MODELS)
@@ -155,39 +210,53 @@ class ComparisonSettings(ExperimentSettings, LookAhead):
     rows with the thesis' numbers and ``--plan``'s estimate of what they would cost)"""
 
 
-def _comparison(budget: str, steps: int) -> ComparisonSettings:
-    net = {"smoke": [32, 32], "small": [64, 64], "medium": [256, 256], "full": [256, 256]}[budget]
-    start = {"smoke": 100, "small": 1_000, "medium": 10_000, "full": 10_000}[budget]
-    # §7.4.3: batch 64 at full, and at medium (see ch7_adaptive_horizon.SAC_MEDIUM)
-    batch = {"smoke": 32, "small": 256, "medium": 64, "full": 64}[budget]
-    off = {"batch_size": batch, "learning_starts": start, "policy_kwargs": {"net_arch": net}}
-    sac = {**SAC_ZOO, **off}
-    ppo = {"n_steps": {"smoke": 128}.get(budget, 1_024), "batch_size": min(batch, 64),
-           "n_epochs": {"smoke": 2}.get(budget, 4),
-           "gamma": 0.999, "gae_lambda": 0.98, "ent_coef": 0.01,
-           "policy_kwargs": {"net_arch": net}}
-    return ComparisonSettings(
-        seeds={"smoke": 1, "small": 3, "medium": 2, "full": 5}[budget],  # §7.4.3: five seeds
-        steps=steps,
-        test_episodes={"smoke": 2, "small": 10, "medium": 50, "full": 500}[budget],
-        smooth={"smoke": 2, "small": 5, "medium": 10, "full": 20}[budget],
-        sb3={"SAC": sac, "PPO": ppo,
-             "TD3": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1},
-             "DDPG": {**off, "learning_rate": 1e-3, "action_noise_std": 0.1}},
-        sac=sac, dreamer=DREAMER[budget], **LOOKAHEAD[budget],
-        # medium: DreamerV3 takes hours per run here (--plan), so it is left to be asked for
-        models=tuple(k for k in MODELS if budget != "medium" or k not in DREAMERS))
-
-
-#: Tables 7.3 / 7.4 and Fig 7.12 (LunarLander). ``medium``: where plain SAC has learned
-#: (:data:`~thesis_lib.experiments.ch7_adaptive_horizon.MEDIUM_STEPS`).
-LUNARLANDER = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
-                                               "medium": MEDIUM_STEPS, "full": 500_000}[b])
-                            for b in BUDGETS})
-#: Tables 7.5 / 7.6 and Fig 7.11 (LiteSocNavGym); ``medium`` is ``small``.
-LITESOCNAVGYM = per_budget(**{b: _comparison(b, {"smoke": 300, "small": 15_000,
-                                                 "full": 5_000_000}[b])
-                              for b in REQUIRED_BUDGETS})
+#: Tables 7.3 / 7.4 and Fig 7.12 (LunarLander). Off-policy learning starts, batch and
+#: networks grow with the budget; PPO's batch is at most 64. ``full``: §7.4.3's batch 64
+#: and hidden 256 for every model, five seeds.
+LUNARLANDER = per_budget(
+    smoke=ComparisonSettings(
+        seeds=1, steps=300, test_episodes=2, smooth=2, **LOOKAHEAD["smoke"],
+        sac=SAC_ZOO.replace(batch_size=32, learning_starts=100, net_arch=(32, 32)),
+        sb3=SB3Baselines(
+            ppo=PPOParams(n_steps=128, batch_size=32, n_epochs=2, net_arch=(32, 32)),
+            td3=TD3Params(batch_size=32, learning_starts=100, net_arch=(32, 32)),
+            ddpg=TD3Params(batch_size=32, learning_starts=100, net_arch=(32, 32))),
+        dreamer=DREAMER["smoke"]),
+    small=ComparisonSettings(
+        seeds=3, steps=15_000, test_episodes=10, smooth=5, **LOOKAHEAD["small"],
+        sac=SAC_ZOO.replace(net_arch=(64, 64)),
+        sb3=SB3Baselines(
+            ppo=PPOParams(batch_size=64, net_arch=(64, 64)),
+            td3=TD3Params(batch_size=256, learning_starts=1_000, net_arch=(64, 64)),
+            ddpg=TD3Params(batch_size=256, learning_starts=1_000, net_arch=(64, 64))),
+        dreamer=DREAMER["small"]),
+    # medium: where plain SAC has learned (MEDIUM_STEPS), with §7.4.3's batch 64 and networks
+    # (SAC_MEDIUM). DreamerV3 takes hours per run here (--plan), so it is left to be asked for.
+    medium=ComparisonSettings(
+        seeds=2, steps=MEDIUM_STEPS, test_episodes=50, smooth=10, **LOOKAHEAD["medium"],
+        sac=SAC_MEDIUM,
+        sb3=SB3Baselines(
+            ppo=PPOParams(batch_size=64, net_arch=(256, 256)),
+            td3=TD3Params(batch_size=64, learning_starts=10_000, net_arch=(256, 256)),
+            ddpg=TD3Params(batch_size=64, learning_starts=10_000, net_arch=(256, 256))),
+        dreamer=DREAMER["medium"],
+        models=tuple(k for k in MODELS if k not in DREAMERS)),
+    full=ComparisonSettings(
+        seeds=5, steps=500_000, test_episodes=500, smooth=20, **LOOKAHEAD["full"],
+        sac=SAC_ZOO.replace(batch_size=64, learning_starts=10_000, net_arch=(256, 256)),
+        sb3=SB3Baselines(
+            ppo=PPOParams(batch_size=64, net_arch=(256, 256)),
+            td3=TD3Params(batch_size=64, learning_starts=10_000, net_arch=(256, 256)),
+            ddpg=TD3Params(batch_size=64, learning_starts=10_000, net_arch=(256, 256))),
+        dreamer=DREAMER["full"]),
+)
+#: Tables 7.5 / 7.6 and Fig 7.11 (LiteSocNavGym): LunarLander's settings, but 5M steps at
+#: ``full`` (§7.4.3); ``medium`` is ``small``.
+LITESOCNAVGYM = per_budget(
+    smoke=LUNARLANDER["smoke"],
+    small=LUNARLANDER["small"],
+    full=LUNARLANDER["full"].replace(steps=5_000_000),
+)
 
 
 def check_models(keys: Iterable[str]) -> list[str]:
@@ -207,8 +276,12 @@ def horizon_rule(key: str, settings: Mapping[str, Any]) -> FixedHorizon | Adapti
     return FixedHorizon(int(settings["fixed_horizon"]))
 
 
-def _sb3_kwargs(key: str, settings: Mapping[str, Any]) -> dict[str, Any]:
-    return dict(settings["sb3"][key.upper()])
+def baseline_kwargs(key: str, settings: Mapping[str, Any]) -> dict[str, Any]:
+    """SB3's keyword arguments of the baseline ``key`` (``"sac"``, ``"ppo"``, ``"td3"`` or
+    ``"ddpg"``) in comparison ``settings``; ``action_noise_std`` is still a number (see
+    :func:`train_baseline`)."""
+    params = settings["sac"] if key == "sac" else settings["sb3"][key]
+    return params.sb3_kwargs()
 
 
 def declare(key: str, environment: Environment, steps: int, seed: int, store: str | Path,
@@ -224,7 +297,7 @@ def declare(key: str, environment: Environment, steps: int, seed: int, store: st
         return hybrid_run(store, horizon_rule(key, settings), steps, seed, settings,
                           settings["sac"], env_id=environment.env_id,
                           env_kwargs=environment.env_kwargs)
-    kwargs = _sb3_kwargs(key, settings)
+    kwargs = baseline_kwargs(key, settings)
     name = f"{environment.env_id.split('-')[0].lower()}-{key}-s{seed}"
     ckpt = checkpoint_in(store, name, {"env": environment, "steps": steps, "seed": seed,
                                        "sb3": kwargs}, ".zip")

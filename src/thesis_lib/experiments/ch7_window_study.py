@@ -40,7 +40,7 @@ import torch
 
 from thesis_lib.agents.predictor import SequenceBuffer, SequencePredictor
 from thesis_lib.agents.sb3_runs import train as sb3_train
-from thesis_lib.experiments.ch7_adaptive_horizon import SAC_ZOO
+from thesis_lib.experiments.ch7_adaptive_horizon import SAC_ZOO, SACParams
 from thesis_lib.settings import ExperimentSettings, Settings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
@@ -168,8 +168,8 @@ class WindowStudySettings(ExperimentSettings, WindowTraining):
     """the policy that collects the transitions: 'random' or 'sac' (SB3 SAC trained first)"""
     sac_steps: int
     """env steps of the behaviour SAC's training (0 with the random policy)"""
-    sac: Mapping[str, Any]
-    """keyword arguments of the behaviour SAC"""
+    sac: SACParams = SACParams()
+    """SB3 SAC's hyper-parameters of the behaviour SAC (its ``sb3_kwargs()``)"""
     train_episodes: int
     """episodes whose transitions train the predictors"""
     val_episodes: int
@@ -177,13 +177,13 @@ class WindowStudySettings(ExperimentSettings, WindowTraining):
 
 
 SETTINGS = per_budget(
-    smoke=WindowStudySettings(seeds=1, behaviour="random", sac_steps=0, sac={},
+    smoke=WindowStudySettings(seeds=1, behaviour="random", sac_steps=0,
                               train_episodes=20, val_episodes=5, updates=150, batch_size=32,
                               eval_every=25, val_windows=256),
     small=WindowStudySettings(seeds=2, behaviour="sac", sac_steps=5_000, sac=SAC_ZOO,
                               train_episodes=40, val_episodes=10, updates=1_500, patience=10),
     full=WindowStudySettings(seeds=3, behaviour="sac", sac_steps=200_000,
-                             sac={**SAC_ZOO, "learning_starts": 10_000}, train_episodes=400,
+                             sac=SAC_ZOO.replace(learning_starts=10_000), train_episodes=400,
                              val_episodes=100, updates=20_000, eval_every=100,
                              val_windows=2_048, patience=20),
 )
@@ -206,7 +206,7 @@ def declare_behaviour(preset: WindowStudySettings, store: str | Path) -> Trainin
     if preset.behaviour != "sac":
         return None
     name = "lunarlander-sac_behaviour-s0"
-    sac = dict(preset.sac)
+    sac = preset.sac.sb3_kwargs()
     ckpt = checkpoint_in(store, name, {"steps": preset.sac_steps, "seed": 0, "sac": sac}, ".zip")
     return TrainingRun(name, ckpt, train_behaviour, {"steps": preset.sac_steps, "seed": 0,
                                                      "checkpoint": ckpt, "sac": sac},
