@@ -95,33 +95,31 @@ def scaled_data(episodes: int, test_episodes: int) -> FallingBallSpec:
                            subset=round(episodes * thesis.subset / thesis.episodes))
 
 
-_DATA = {"smoke": scaled_data(20, test_episodes=20),
-         "small": scaled_data(200, test_episodes=200),
-         "full": FallingBallSpec()}  # §6.3
-_TRAIN = {"smoke": FitSettings(epochs=2),
-          "small": FitSettings(epochs=20, patience=5),
-          "full": FitSettings(epochs=100, patience=10)}
-_SEEDS = {"smoke": 1, "small": 3, "full": 3}  # §6.3: three seeds, mean reported
-_BENCH = {"smoke": 0.1, "small": 0.5, "full": 0.5}
-
-
-def _study(seeds: dict[str, int]) -> dict[str, FallingBallSettings]:
-    return per_budget(**{b: FallingBallSettings(seeds=seeds[b], data=_DATA[b], train=_TRAIN[b],
-                                                bench_seconds=_BENCH[b]) for b in _SEEDS})
-
-
-#: Tables 6.4/6.5 and Fig 6.9: every model on every set, over seeds.
-SEEDED = _study(_SEEDS)
-#: Fig 6.2, Table 6.3 and Figs 6.3-6.8: one seed shows the data, the timing, the pictures.
-ONE_SEED = _study(dict.fromkeys(_SEEDS, 1))
-#: Table 6.6: the long run without early stopping, on the full dataset (50,000 episodes at
-#: the thesis' scale; the smaller budgets reuse the shared dataset).
-LONG_RUN = per_budget(**{
-    b: FallingBallRun(seeds=1,
-                      data=_DATA[b].replace(episodes=50_000) if b == "full" else _DATA[b],
-                      train=_TRAIN[b].replace(patience=None,
-                                              epochs={"smoke": 3, "small": 30, "full": 300}[b]))
-    for b in _SEEDS})
+#: Tables 6.4/6.5 and Fig 6.9: every model on every set, over seeds (§6.3: three seeds, mean
+#: reported). Below ``full`` the datasets keep §6.3's ratio of subset to full episodes.
+SEEDED = per_budget(
+    smoke=FallingBallSettings(seeds=1, data=scaled_data(20, test_episodes=20),
+                              train=FitSettings(epochs=2), bench_seconds=0.1),
+    small=FallingBallSettings(seeds=3, data=scaled_data(200, test_episodes=200),
+                              train=FitSettings(epochs=20, patience=5), bench_seconds=0.5),
+    full=FallingBallSettings(seeds=3, data=FallingBallSpec(),  # §6.3
+                             train=FitSettings(epochs=100, patience=10), bench_seconds=0.5),
+)
+#: Fig 6.2, Table 6.3 and Figs 6.3-6.8: one seed shows the data, the timing, the pictures;
+#: otherwise :data:`SEEDED`'s dataset and training (its models, read back).
+ONE_SEED = per_budget(
+    smoke=SEEDED["smoke"].replace(seeds=1),
+    small=SEEDED["small"].replace(seeds=1),
+    full=SEEDED["full"].replace(seeds=1),
+)
+#: Table 6.6: the long run without early stopping (``patience`` None), on the full dataset
+#: (50,000 episodes at the thesis' scale; the smaller budgets reuse :data:`SEEDED`'s).
+LONG_RUN = per_budget(
+    smoke=FallingBallRun(seeds=1, data=SEEDED["smoke"].data, train=FitSettings(epochs=3)),
+    small=FallingBallRun(seeds=1, data=SEEDED["small"].data, train=FitSettings(epochs=30)),
+    full=FallingBallRun(seeds=1, data=FallingBallSpec(episodes=50_000),
+                        train=FitSettings(epochs=300)),
+)
 
 
 @dataclass

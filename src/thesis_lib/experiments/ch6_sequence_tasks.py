@@ -97,44 +97,6 @@ IMDB_LAYERS = 2
 #: ``full`` a run is shorter than that, so its rate stays constant.
 ADDING_LR_HALVING_STEPS = 20_000
 
-TASK_SETTINGS: Mapping[str, Mapping[str, TaskSettings]] = {
-    # Every task in seconds, to show the pipeline runs. Not comparable.
-    "smoke": {
-        "mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
-        "fashion_mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
-        "imdb": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, max_len=32,
-                             vocab=300, layers=IMDB_LAYERS),
-        "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20,
-                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
-        "ptb": TaskSettings(n_train=64, n_val=16, n_test=16, epochs=1, bptt=16, vocab=200),
-    },
-    # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
-    "small": {
-        "mnist": TaskSettings(epochs=4),
-        "fashion_mnist": TaskSettings(epochs=4),
-        "imdb": TaskSettings(n_train=5000, n_val=1000, n_test=2000, epochs=3, max_len=100,
-                             vocab=2000, layers=IMDB_LAYERS),
-        "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50,
-                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
-        "ptb": TaskSettings(n_train=3000, n_val=300, n_test=300, epochs=3, bptt=35,
-                            vocab=2000),
-    },
-    # The thesis: Table 6.2's epochs, §6.4's split sizes (None = the whole split).
-    "full": {
-        "mnist": TaskSettings(epochs=THESIS_EPOCHS["mnist"]),
-        "fashion_mnist": TaskSettings(epochs=THESIS_EPOCHS["fashion_mnist"]),
-        "imdb": TaskSettings(n_train=25_000, n_val=10_000, n_test=15_000,
-                             epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000,
-                             layers=IMDB_LAYERS),
-        "adding": TaskSettings(n_train=100_000, n_val=50_000, n_test=50_000,
-                               epochs=THESIS_EPOCHS["adding"], T=1000, fresh_batches=True,
-                               lr_halving_steps=ADDING_LR_HALVING_STEPS),
-        "ptb": TaskSettings(epochs=THESIS_EPOCHS["ptb"], bptt=35, vocab=10_000),
-    },
-}
-#: Seeds per budget (Table 6.8: "five runs").
-_SEEDS = {"smoke": 1, "small": 3, "full": 5}
-
 
 @dataclass(frozen=True)
 class CodeDifference:
@@ -213,14 +175,59 @@ class EqualCapacitySettings(BenchmarkSettings):
     """seconds per timing measurement of a training step"""
 
 
-TABLE_6_8 = per_budget(**{b: BenchmarkSettings(seeds=_SEEDS[b], tasks=TASK_SETTINGS[b])
-                          for b in _SEEDS})
-TABLE_6_7 = per_budget(**{
-    b: EqualCapacitySettings(
-        seeds=3 if b == "full" else _SEEDS[b],  # §6.3: the mean of three seeds
-        tasks={t: TASK_SETTINGS[b][t] for t in ("mnist", "fashion_mnist")},
-        bench_seconds=0.2 if b == "smoke" else 1.0)
-    for b in _SEEDS})
+#: Table 6.8: every model on every task, five runs at ``full`` (Table 6.8's note).
+TABLE_6_8 = per_budget(
+    # Every task in seconds, to show the pipeline runs. Not comparable.
+    smoke=BenchmarkSettings(seeds=1, tasks={
+        "mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
+        "fashion_mnist": TaskSettings(n_train=640, n_val=256, n_test=256, epochs=1),
+        "imdb": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, max_len=32,
+                             vocab=300, layers=IMDB_LAYERS),
+        "adding": TaskSettings(n_train=256, n_val=128, n_test=128, epochs=1, T=20,
+                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
+        "ptb": TaskSettings(n_train=64, n_val=16, n_test=16, epochs=1, bptt=16, vocab=200),
+    }),
+    # A laptop (2 CPU cores) in tens of minutes: the real MNIST sets, shorter training.
+    small=BenchmarkSettings(seeds=3, tasks={
+        "mnist": TaskSettings(epochs=4),
+        "fashion_mnist": TaskSettings(epochs=4),
+        "imdb": TaskSettings(n_train=5000, n_val=1000, n_test=2000, epochs=3, max_len=100,
+                             vocab=2000, layers=IMDB_LAYERS),
+        "adding": TaskSettings(n_train=10_000, n_val=2000, n_test=2000, epochs=6, T=50,
+                               fresh_batches=True, lr_halving_steps=ADDING_LR_HALVING_STEPS),
+        "ptb": TaskSettings(n_train=3000, n_val=300, n_test=300, epochs=3, bptt=35,
+                            vocab=2000),
+    }),
+    # The thesis: Table 6.2's epochs, §6.4's split sizes (None = the whole split).
+    full=BenchmarkSettings(seeds=5, tasks={
+        "mnist": TaskSettings(epochs=THESIS_EPOCHS["mnist"]),
+        "fashion_mnist": TaskSettings(epochs=THESIS_EPOCHS["fashion_mnist"]),
+        "imdb": TaskSettings(n_train=25_000, n_val=10_000, n_test=15_000,
+                             epochs=THESIS_EPOCHS["imdb"], max_len=200, vocab=20_000,
+                             layers=IMDB_LAYERS),
+        "adding": TaskSettings(n_train=100_000, n_val=50_000, n_test=50_000,
+                               epochs=THESIS_EPOCHS["adding"], T=1000, fresh_batches=True,
+                               lr_halving_steps=ADDING_LR_HALVING_STEPS),
+        "ptb": TaskSettings(epochs=THESIS_EPOCHS["ptb"], bptt=35, vocab=10_000),
+    }),
+)
+
+
+def _mnist_tasks(table_6_8: BenchmarkSettings) -> dict[str, TaskSettings]:
+    """The two MNIST tasks of a Table 6.8 row, as it sets them."""
+    return {t: table_6_8.tasks[t] for t in ("mnist", "fashion_mnist")}
+
+
+#: Table 6.7: CGLSTM against an LSTM of about its parameter count, on the MNIST tasks as
+#: Table 6.8 sets them.
+TABLE_6_7 = per_budget(
+    smoke=EqualCapacitySettings(seeds=1, tasks=_mnist_tasks(TABLE_6_8["smoke"]),
+                                bench_seconds=0.2),
+    small=EqualCapacitySettings(seeds=3, tasks=_mnist_tasks(TABLE_6_8["small"]),
+                                bench_seconds=1.0),
+    full=EqualCapacitySettings(seeds=3,  # §6.3: the mean of three seeds
+                               tasks=_mnist_tasks(TABLE_6_8["full"]), bench_seconds=1.0),
+)
 
 
 @dataclass
