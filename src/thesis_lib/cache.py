@@ -80,9 +80,16 @@ DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
 #: on (what they validate, the settings, is hashed as values). A test checks that they import
 #: no science module, so leaving them out can hide no dependency.
 BOOKKEEPING: frozenset[str] = frozenset({
-    PACKAGE, f"{PACKAGE}.cache", f"{PACKAGE}.cache_damage", f"{PACKAGE}.outputs",
-    f"{PACKAGE}.locking", f"{PACKAGE}.paths", f"{PACKAGE}.progress", f"{PACKAGE}.settings",
-    f"{PACKAGE}.training_runs",
+    PACKAGE,
+    "thesis_lib.foundation",
+    "thesis_lib.cache",
+    "thesis_lib.cache_damage",
+    "thesis_lib.outputs",
+    "thesis_lib.locking",
+    "thesis_lib.paths",
+    "thesis_lib.progress",
+    "thesis_lib.settings",
+    "thesis_lib.training_runs",
 })
 
 
