@@ -34,7 +34,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 
 OUT = REPO_ROOT / "data" / "measured" / "steps_to_competence.csv"
 COLUMNS = ["config", "seed", "step", "success_rate", "mean_return", "train_seconds",

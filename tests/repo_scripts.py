@@ -6,7 +6,7 @@ from __future__ import annotations
 import importlib.util
 from types import ModuleType
 
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 
 
 def load(path: str) -> ModuleType:

@@ -42,7 +42,7 @@ def test_the_flown_episode_is_the_tables_test_episode_zero(smoke_run, key):
     """The same reset, noise and actions as the Tables 7.3/7.4 test's first episode (for a
     hybrid, the look-ahead's candidates too)."""
     from thesis_lib.experiments import ch7_comparison as C
-    from thesis_lib.paths import training_store
+    from thesis_lib.foundation.paths import training_store
     from thesis_lib.workbook.budgets import preset
 
     out, _ = smoke_run
@@ -81,7 +81,7 @@ def test_runs_of_one_name_are_told_apart_by_their_checkpoint(tmp_path):
 
 
 def test_the_default_seeds_are_the_notebooks_test_seeds():
-    from thesis_lib.paths import NOTEBOOKS_DIR
+    from thesis_lib.foundation.paths import NOTEBOOKS_DIR
 
     for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", animate.TEST_SEED),
                      ("ch7_tables_7_5_7_6_litesocnavgym", animate.TEST_SEED),

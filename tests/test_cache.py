@@ -10,7 +10,7 @@ import pytest
 import thesis_lib
 from thesis_lib import cache
 from thesis_lib.cache import DATA_SOURCES, CachedRun, class_modules, module_sources, run_key
-from thesis_lib.paths import SRC_DIR
+from thesis_lib.foundation.paths import SRC_DIR
 
 
 def _rel(paths) -> set[str]:

@@ -7,8 +7,8 @@ import json
 import pandas as pd
 import pytest
 
-from thesis_lib import paths
 from thesis_lib.batch import runner
+from thesis_lib.foundation import paths
 from thesis_lib.workbook import headline, thesis
 from thesis_lib.workbook.headline import Headline
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from thesis_lib.paths import NOTEBOOKS_DIR, SRC_DIR
+from thesis_lib.foundation.paths import NOTEBOOKS_DIR, SRC_DIR
 
 SCIENCE = ("models", "envs", "data", "world_models", "agents", "training")
 FOUNDATION = ("paths", "outputs", "cache", "cache_damage", "locking", "progress",

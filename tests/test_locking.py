@@ -15,7 +15,8 @@ import textwrap
 
 import pytest
 
-from thesis_lib import locking, paths
+from thesis_lib import locking
+from thesis_lib.foundation import paths
 from thesis_lib.locking import UnsupportedPlatform
 
 WINDOWS = """

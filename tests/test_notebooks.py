@@ -8,7 +8,7 @@ import re
 import nbformat
 import pytest
 
-from thesis_lib.paths import NOTEBOOKS_DIR
+from thesis_lib.foundation.paths import NOTEBOOKS_DIR
 from thesis_lib.workbook.params import CORE
 from thesis_lib.workbook.registry import REGISTRY
 
@@ -59,7 +59,7 @@ def test_skeleton_no_outputs_no_classes(a):
 
 
 def test_readme_index_is_the_registry():
-    from thesis_lib.paths import REPO_ROOT
+    from thesis_lib.foundation.paths import REPO_ROOT
     from thesis_lib.workbook.registry import markdown_index
 
     readme = (REPO_ROOT / "README.md").read_text()

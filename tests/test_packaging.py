@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from thesis_lib import paths
+from thesis_lib.foundation import paths
 
 PYPROJECT = tomllib.loads((paths.REPO_ROOT / "pyproject.toml").read_text())
 DEV = {"pytest", "pytest-timeout", "hypothesis", "ruff", "selenium"}

@@ -138,7 +138,7 @@ def test_rerunning_start_in_a_live_kernel(tmp_path, monkeypatch):
 
 
 def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
-    from thesis_lib.paths import FIGURES_DIR, output_dir
+    from thesis_lib.foundation.paths import FIGURES_DIR, output_dir
 
     monkeypatch.delenv("THESIS_OUTPUT_DIR", raising=False)
     assert output_dir("table_7_1", "smoke") == FIGURES_DIR / "smoke" / "interactive" / "table_7_1"

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 from thesis_lib.batch.manifest import digest, record_problem
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 from thesis_lib.workbook.registry import REGISTRY
 
 PUBLISHED = REPO_ROOT / "results"

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import pytest
 
-from thesis_lib.paths import SRC_DIR
+from thesis_lib.foundation.paths import SRC_DIR
 from thesis_lib.settings import BUDGETS, ExperimentSettings, Settings, medium_is_small, per_budget
 from thesis_lib.training import FitSettings
 from thesis_lib.workbook.budgets import preset, settings_table

@@ -48,7 +48,7 @@ def _counter_notebook(path: Path, artefact: str) -> None:
     params.metadata["tags"] = ["parameters"]
     nb.cells = [params, nbformat.v4.new_code_cell(
         "import json, os, pathlib\nimport fake_training\n"
-        "from thesis_lib.paths import training_store\n"
+        "from thesis_lib.foundation.paths import training_store\n"
         "store = training_store()\n"
         "p = {'steps': steps, 'fail': fail, 'step_seconds': step_seconds}\n"
         "rows = [fake_training.declare(s, p, store).train() for s in (seeds or [0, 1])]\n"
@@ -208,7 +208,7 @@ def test_readme_states_what_a_budget_costs(tmp_path, budget):
     """The README's estimates are what ``--plan`` prints on an empty store."""
     import re
 
-    from thesis_lib.paths import REPO_ROOT
+    from thesis_lib.foundation.paths import REPO_ROOT
     from thesis_lib.workbook.costs import estimate
 
     readme = (REPO_ROOT / "README.md").read_text()

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
-from thesis_lib.paths import FIGURES_DIR
+from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.training_runs import TrainingRun
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ from pathlib import Path
 import yaml
 
 from thesis_lib import locking
-from thesis_lib.paths import FIGURES_DIR
+from thesis_lib.foundation.paths import FIGURES_DIR
 
 # The workbook is imported inside the functions: it locks files, so on a platform without
 # fcntl (Windows) importing it raises, and main() refuses that in one line instead.

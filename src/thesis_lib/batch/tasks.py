@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.cache import hash_files
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 from thesis_lib.workbook.registry import Artefact
 
 

@@ -9,7 +9,7 @@ import shutil
 import urllib.request
 from pathlib import Path
 
-from thesis_lib.paths import DATA_DIR, REPO_ROOT
+from thesis_lib.foundation.paths import DATA_DIR, REPO_ROOT
 
 #: Downloads and fetched datasets live here (git-ignored).
 CACHE_DIR = DATA_DIR / "cache"

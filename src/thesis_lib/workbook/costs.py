@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import DATA_DIR
+from thesis_lib.foundation.paths import DATA_DIR
 from thesis_lib.training_runs import RunStatus, TrainingRun, unique
 
 #: Steps per second measured per budget and family by ``benchmarks/steps_per_second.py``.

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import published_dir
+from thesis_lib.foundation.paths import published_dir
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.claims import NOT_COMPARABLE
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
@@ -91,7 +91,8 @@ def return_gain_follows_table(table_7_3: pd.DataFrame, said_pct: float,
 
 def folder(budget: str) -> Path:
     """Where this budget's results are read from: the batch's output folder when the runner
-    executes the page, else ``figures/<budget>/`` (:func:`thesis_lib.paths.published_dir`)."""
+    executes the page, else ``figures/<budget>/``
+    (:func:`thesis_lib.foundation.paths.published_dir`)."""
     return published_dir(budget)
 
 

@@ -28,8 +28,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from thesis_lib.foundation.paths import (
+    TORCH_THREADS_ENV,
+    checkpoint_root,
+    output_dir,
+    training_store,
+)
 from thesis_lib.outputs import atomic_write, write_json, write_text
-from thesis_lib.paths import TORCH_THREADS_ENV, checkpoint_root, output_dir, training_store
 from thesis_lib.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
@@ -125,7 +130,7 @@ class Run:
     @property
     def training_store(self) -> Path:
         """The store of declared training runs (:mod:`thesis_lib.training_runs`), shared by
-        every notebook and budget (:func:`thesis_lib.paths.training_store`): the batch
+        every notebook and budget (:func:`thesis_lib.foundation.paths.training_store`): the batch
         runner trains them there first."""
         return training_store()
 

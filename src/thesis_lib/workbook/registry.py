@@ -13,7 +13,7 @@ import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from thesis_lib.paths import NOTEBOOKS_DIR, REPO_ROOT, not_a_checkout
+from thesis_lib.foundation.paths import NOTEBOOKS_DIR, REPO_ROOT, not_a_checkout
 from thesis_lib.training_runs import TrainingRun
 from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import THESIS_DATA_DIR, not_a_checkout
+from thesis_lib.foundation.paths import THESIS_DATA_DIR, not_a_checkout
 
 
 def path(table_id: str) -> Path:

@@ -8,9 +8,9 @@ from pathlib import Path
 
 #: The checkout this package lives in (``<repo>/src/thesis_lib``). In a non-editable install
 #: (site-packages) it is no repository: :func:`not_a_checkout` says so.
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[3]
 #: The package's own sources, wherever it is installed (what cache keys hash).
-SRC_DIR = Path(__file__).resolve().parent
+SRC_DIR = Path(__file__).resolve().parents[1]
 NOTEBOOKS_DIR = REPO_ROOT / "notebooks"
 DATA_DIR = REPO_ROOT / "data"
 THESIS_DATA_DIR = DATA_DIR / "thesis"
