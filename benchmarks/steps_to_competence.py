@@ -54,7 +54,7 @@ def save(rows: list[dict], out: Path) -> None:
     and keeping the others'; one writer at a time."""
     import fcntl
 
-    from thesis_lib.outputs import atomic_write
+    from thesis_lib.foundation.outputs import atomic_write
 
     new = pd.DataFrame(rows, columns=COLUMNS)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.cache import CachedRun
-from thesis_lib.outputs import write_json
+from thesis_lib.foundation.outputs import write_json
 from thesis_lib.progress import Progress
 from thesis_lib.settings import ExperimentSettings, same_for_all
 from thesis_lib.training_runs import TrainingRun, checkpoint_in

@@ -151,7 +151,7 @@ def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None
 def render(run: TrainingRun, to: Path, **how: Any) -> tuple[Path, str]:
     """:func:`fly` ``run`` (``how``: its keyword arguments) and write the episode as a GIF at
     ``to``; returns the path and a summary of the episode."""
-    from thesis_lib.outputs import atomic_write
+    from thesis_lib.foundation.outputs import atomic_write
     from thesis_lib.workbook.animation import write_gif
 
     episode, flown = fly(run, **how)

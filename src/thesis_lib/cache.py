@@ -59,9 +59,9 @@ from thesis_lib.cache_damage import (
     read_meta,
     set_aside,
 )
+from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import SRC_DIR
 from thesis_lib.locking import require_fcntl
-from thesis_lib.outputs import write_json
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
@@ -84,7 +84,7 @@ BOOKKEEPING: frozenset[str] = frozenset({
     "thesis_lib.foundation",
     "thesis_lib.cache",
     "thesis_lib.cache_damage",
-    "thesis_lib.outputs",
+    "thesis_lib.foundation.outputs",
     "thesis_lib.locking",
     "thesis_lib.foundation.paths",
     "thesis_lib.progress",

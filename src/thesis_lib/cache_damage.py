@@ -39,7 +39,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 
 if TYPE_CHECKING:
     from thesis_lib.cache import CachedRun

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.outputs import write_json
+from thesis_lib.foundation.outputs import write_json
 
 #: The file the runner reads a training process's progress from.
 PROGRESS_ENV = "THESIS_PROGRESS_FILE"

@@ -23,7 +23,7 @@ from torch.optim import Optimizer
 from torch.optim.lr_scheduler import LRScheduler
 
 from thesis_lib.cache import CachedRun
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.settings import Settings
 
 LossFn = Callable[[Tensor, Tensor], Tensor]

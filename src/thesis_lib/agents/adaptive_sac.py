@@ -67,7 +67,7 @@ from thesis_lib.agents.training_logs import (
     stop_monitor,
 )
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"
 ENV_KWARGS: Mapping[str, Any] = {"continuous": True}

@@ -53,7 +53,7 @@ from thesis_lib.agents.training_logs import (
     stop_monitor,
 )
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
                                               "DDPG": DDPG, "DQN": DQN,

@@ -28,7 +28,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 from thesis_lib.cache import CachedRun
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.progress import Progress
 
 #: The Monitor CSV beside a run's stem (Monitor appends ``.monitor.csv`` to the stem).

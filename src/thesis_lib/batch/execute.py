@@ -45,6 +45,7 @@ from thesis_lib.batch.lease import Lease
 from thesis_lib.batch.manifest import digest
 from thesis_lib.batch.tasks import Task
 from thesis_lib.cache import TRAINED_ONLY_ENV
+from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import (
     CHECKPOINT_DIR_ENV,
     OUTPUT_DIR_ENV,
@@ -53,7 +54,6 @@ from thesis_lib.foundation.paths import (
     TRAINING_STORE_ENV,
     training_store,
 )
-from thesis_lib.outputs import write_json
 from thesis_lib.workbook.notebook import BATCH_ENV, package_versions
 
 if TYPE_CHECKING:

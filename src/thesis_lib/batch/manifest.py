@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.cache_damage import file_digest
+from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import REPO_ROOT
-from thesis_lib.outputs import write_json
 
 MANIFEST = "manifest.json"
 DAMAGED = "manifest.damaged.json"

@@ -27,8 +27,8 @@ from typing import Any
 
 from thesis_lib.batch.execute import Stopped, gone, run_child
 from thesis_lib.batch.lease import Lease
+from thesis_lib.foundation.outputs import atomic_write, write_json
 from thesis_lib.foundation.paths import TORCH_THREADS_ENV
-from thesis_lib.outputs import atomic_write, write_json
 from thesis_lib.progress import PROGRESS_ENV
 from thesis_lib.training_runs import TrainingRun
 

@@ -25,7 +25,7 @@ import numpy as np
 from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.socnav import SocNavConfig, SocNavEnv
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 
 
 @dataclass(frozen=True)

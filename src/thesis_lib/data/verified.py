@@ -41,7 +41,7 @@ from typing import Any, NamedTuple
 
 from thesis_lib.data import idx, mnist
 from thesis_lib.data._common import shown
-from thesis_lib.outputs import write_json
+from thesis_lib.foundation.outputs import write_json
 
 #: The memo's file name, inside the dataset's folder.
 MEMO_NAME = ".verified.json"

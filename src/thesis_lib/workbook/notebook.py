@@ -28,13 +28,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from thesis_lib.foundation.outputs import atomic_write, write_json, write_text
 from thesis_lib.foundation.paths import (
     TORCH_THREADS_ENV,
     checkpoint_root,
     output_dir,
     training_store,
 )
-from thesis_lib.outputs import atomic_write, write_json, write_text
 from thesis_lib.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables

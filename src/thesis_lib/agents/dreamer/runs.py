@@ -46,7 +46,7 @@ from thesis_lib.agents.training_logs import (
     stop_monitor,
 )
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.progress import Progress
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
