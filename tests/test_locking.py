@@ -15,9 +15,8 @@ import textwrap
 
 import pytest
 
-from thesis_lib import locking
-from thesis_lib.foundation import paths
-from thesis_lib.locking import UnsupportedPlatform
+from thesis_lib.foundation import locking, paths
+from thesis_lib.foundation.locking import UnsupportedPlatform
 
 WINDOWS = """
 import sys
@@ -57,7 +56,7 @@ def test_on_windows_the_refusal_names_windows_and_wsl(monkeypatch):
                                     "thesis_lib.workbook", "thesis_lib.batch.runner"])
 def test_importing_what_locks_names_the_platform_and_the_fix(module):
     proc = _windows(f"""
-        from thesis_lib.locking import UnsupportedPlatform
+        from thesis_lib.foundation.locking import UnsupportedPlatform
         try:
             import {module}
         except UnsupportedPlatform as e:

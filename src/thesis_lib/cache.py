@@ -59,9 +59,9 @@ from thesis_lib.cache_damage import (
     read_meta,
     set_aside,
 )
+from thesis_lib.foundation.locking import require_fcntl
 from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import SRC_DIR
-from thesis_lib.locking import require_fcntl
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
@@ -85,7 +85,7 @@ BOOKKEEPING: frozenset[str] = frozenset({
     "thesis_lib.cache",
     "thesis_lib.cache_damage",
     "thesis_lib.foundation.outputs",
-    "thesis_lib.locking",
+    "thesis_lib.foundation.locking",
     "thesis_lib.foundation.paths",
     "thesis_lib.progress",
     "thesis_lib.settings",

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import yaml
 
-from thesis_lib import locking
+from thesis_lib.foundation import locking
 from thesis_lib.foundation.paths import FIGURES_DIR
 
 # The workbook is imported inside the functions: it locks files, so on a platform without

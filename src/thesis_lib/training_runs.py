@@ -27,7 +27,7 @@ from typing import Any
 
 from thesis_lib.cache import jsonable, sources_hash
 from thesis_lib.cache_damage import entry_damage, read_meta
-from thesis_lib.locking import require_fcntl
+from thesis_lib.foundation.locking import require_fcntl
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 

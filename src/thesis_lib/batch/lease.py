@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-from thesis_lib.locking import require_fcntl
+from thesis_lib.foundation.locking import require_fcntl
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
