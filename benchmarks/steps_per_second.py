@@ -34,8 +34,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib import progress
 from thesis_lib.batch.training import RunTask
+from thesis_lib.foundation import progress
 from thesis_lib.foundation.paths import REPO_ROOT, TORCH_THREADS_ENV
 from thesis_lib.run import _param
 from thesis_lib.training_runs import TrainingRun, unique

@@ -1,7 +1,7 @@
 """A stand-in training run for the runner's tests: a counter that steps at a set pace, saves
 resumable parts, reports progress and fails on request. It keeps a real trainer's contract
-(:class:`~thesis_lib.cache.CachedRun`, parts, :class:`~thesis_lib.progress.Progress`) in a
-few lines, so the tests control how long a run takes. Its result depends only on the steps
+(:class:`~thesis_lib.cache.CachedRun`, parts, :class:`~thesis_lib.foundation.progress.Progress`) in
+a few lines, so the tests control how long a run takes. Its result depends only on the steps
 and the seed, whether or not the run was resumed."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.foundation.outputs import write_json
-from thesis_lib.progress import Progress
+from thesis_lib.foundation.progress import Progress
 from thesis_lib.settings import ExperimentSettings, same_for_all
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 

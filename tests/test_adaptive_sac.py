@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from thesis_lib import progress
 from thesis_lib.agents import adaptive_sac
 from thesis_lib.agents.adaptive_sac import train_adaptive_sac, training_curve
 from thesis_lib.agents.horizon import SET_A, AdaptiveHorizon
+from thesis_lib.foundation import progress
 
 TINY = dict(predictor={"window": 8, "hidden": 8},
             trainer={"train_every": 20, "gradient_steps": 2, "batch_size": 16,

@@ -10,10 +10,10 @@ import pandas as pd
 import pytest
 from stable_baselines3 import SAC
 
-from thesis_lib import progress
 from thesis_lib.agents import sb3_runs
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
 from thesis_lib.envs.socnav.recorder import record_test_episodes
+from thesis_lib.foundation import progress
 
 CFG = replace(SOCNAV_V1, action="continuous", reward="simple", robot_view=False,
               n_humans=(2, 2), max_humans=2, observation="workbook",  # a world frame

@@ -17,8 +17,8 @@ import fake_training
 import nbformat
 import pytest
 
-from thesis_lib import progress
 from thesis_lib.batch import runner
+from thesis_lib.foundation import progress
 from thesis_lib.workbook.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 

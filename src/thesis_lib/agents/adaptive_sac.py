@@ -15,7 +15,7 @@ A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 measured times), ``<name>_episodes.csv``, ``<name>_steps.csv``, ``<name>.monitor.csv``
 (SB3's Monitor CSV, one row per training episode; :func:`training_curve` reads it) and
 ``<name>_tb/`` (SB3's TensorBoard log ``SAC_1``, with the predictor's ``predictor/loss``).
-While training, the step count goes to :class:`thesis_lib.progress.Progress` (the batch
+While training, the step count goes to :class:`thesis_lib.foundation.progress.Progress` (the batch
 runner's progress file). A finished run with the same key is loaded instead of retrained.
 
 Every ``save_every`` steps a resumable part goes to ``<name>_parts/``: SAC and its replay

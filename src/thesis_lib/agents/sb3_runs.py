@@ -11,7 +11,7 @@ scratch), ``<name>.monitor.csv`` (SB3's Monitor CSV, one row per training episod
 ``outcome``; :func:`training_curve` reads it), ``<name>_tb/`` (SB3's TensorBoard log,
 ``<algo>_1``) and, while training, ``<name>_parts/`` (the latest intermediate model, for
 off-policy algorithms its replay buffer, and a copy of the Monitor CSV). While training,
-the step count goes to :class:`thesis_lib.progress.Progress` (the batch runner's progress
+the step count goes to :class:`thesis_lib.foundation.progress.Progress` (the batch runner's progress
 file). A run killed mid-way resumes from the latest part: the Monitor CSV is cut back to
 the part's copy and appended to, the TensorBoard log carries on in the same folder; it
 reaches the same step count, but not bit for bit the same model as an uninterrupted run

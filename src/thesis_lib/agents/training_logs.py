@@ -8,7 +8,7 @@
   that name none). :func:`read_monitor` reads it as ``step, return, length, outcome``.
 - ``<stem>_tb/``: a TensorBoard log (SB3's, or the trainer's own ``SummaryWriter``).
 - live progress: :class:`ProgressCallback` (or the trainer itself) feeds
-  :class:`thesis_lib.progress.Progress`, a no-op unless the runner set
+  :class:`thesis_lib.foundation.progress.Progress`, a no-op unless the runner set
   ``THESIS_PROGRESS_FILE``.
 
 A resumable part keeps a copy of the Monitor CSV (:func:`monitor_part`, :func:`keep_monitor`);
@@ -29,7 +29,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.foundation.outputs import atomic_write
-from thesis_lib.progress import Progress
+from thesis_lib.foundation.progress import Progress
 
 #: The Monitor CSV beside a run's stem (Monitor appends ``.monitor.csv`` to the stem).
 MONITOR = ".monitor.csv"

@@ -29,7 +29,7 @@ from thesis_lib.batch.execute import Stopped, gone, run_child
 from thesis_lib.batch.lease import Lease
 from thesis_lib.foundation.outputs import atomic_write, write_json
 from thesis_lib.foundation.paths import TORCH_THREADS_ENV
-from thesis_lib.progress import PROGRESS_ENV
+from thesis_lib.foundation.progress import PROGRESS_ENV
 from thesis_lib.training_runs import TrainingRun
 
 #: What the child leaves beside the run: its task, its result and (while running) its log.

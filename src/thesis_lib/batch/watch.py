@@ -1,6 +1,7 @@
 """What a long batch shows while it works: a bar per training run and a heartbeat line.
 
-:class:`Watch` polls the progress files of the runs in flight (:mod:`thesis_lib.progress`)
+:class:`Watch` polls the progress files of the runs in flight
+(:mod:`thesis_lib.foundation.progress`)
 from a thread of its own. On a terminal it draws one bar per running run (steps done of the
 total, steps per second, time left); everywhere, also in a log file or with ``--quiet``, it
 writes a heartbeat line at least every ``heartbeat_s`` seconds, so hours of training are
@@ -14,7 +15,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any, TextIO
 
-from thesis_lib import progress
+from thesis_lib.foundation import progress
 from thesis_lib.training_runs import TrainingRun
 
 #: Seconds between heartbeat lines (the runner's ``--heartbeat``).

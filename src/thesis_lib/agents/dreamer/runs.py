@@ -13,7 +13,7 @@ TensorBoard log: the agent's losses and gradient norms ``train/*`` every ``log_e
 updates, ``episode/return`` and ``episode/length`` per episode, against the env step) and,
 while training, ``<name>_parts/`` (the latest intermediate agent, its replay buffer and a
 copy of the Monitor CSV, every ``save_every`` steps). While training, the step count goes
-to :class:`thesis_lib.progress.Progress` (the batch runner's progress file). A killed run
+to :class:`thesis_lib.foundation.progress.Progress` (the batch runner's progress file). A killed run
 resumes from the latest part: same step count, not bit for bit the same agent (a new
 episode starts and the generators are reseeded from the seed and the step); the Monitor
 CSV is cut back to the part's copy and the TensorBoard log purged of the steps after the
@@ -47,7 +47,7 @@ from thesis_lib.agents.training_logs import (
 )
 from thesis_lib.cache import CachedRun, class_modules
 from thesis_lib.foundation.outputs import atomic_write
-from thesis_lib.progress import Progress
+from thesis_lib.foundation.progress import Progress
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
 
