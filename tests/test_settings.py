@@ -1,4 +1,4 @@
-"""Typed settings (thesis_lib.settings) and every experiment's values per budget."""
+"""Typed settings (thesis_lib.foundation.settings) and every experiment's values per budget."""
 
 from __future__ import annotations
 
@@ -11,7 +11,13 @@ from collections.abc import Mapping
 import pytest
 
 from thesis_lib.foundation.paths import SRC_DIR
-from thesis_lib.settings import BUDGETS, ExperimentSettings, Settings, medium_is_small, per_budget
+from thesis_lib.foundation.settings import (
+    BUDGETS,
+    ExperimentSettings,
+    Settings,
+    medium_is_small,
+    per_budget,
+)
 from thesis_lib.training import FitSettings
 from thesis_lib.workbook.budgets import preset, settings_table
 from thesis_lib.workbook.registry import REGISTRY

@@ -9,8 +9,8 @@ import torch
 import torch.nn.functional as F
 
 from thesis_lib.experiments import ch6_sequence_tasks as sequence_tasks
+from thesis_lib.foundation.settings import BUDGETS
 from thesis_lib.models import MODEL_NAMES, LanguageModel, count_parameters, sequence_model
-from thesis_lib.settings import BUDGETS
 from thesis_lib.training import batches, evaluate, fit
 from thesis_lib.workbook.budgets import preset
 

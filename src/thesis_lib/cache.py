@@ -88,7 +88,7 @@ BOOKKEEPING: frozenset[str] = frozenset({
     "thesis_lib.foundation.locking",
     "thesis_lib.foundation.paths",
     "thesis_lib.foundation.progress",
-    "thesis_lib.settings",
+    "thesis_lib.foundation.settings",
     "thesis_lib.training_runs",
 })
 

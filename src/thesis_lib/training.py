@@ -24,7 +24,7 @@ from torch.optim.lr_scheduler import LRScheduler
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.foundation.outputs import atomic_write
-from thesis_lib.settings import Settings
+from thesis_lib.foundation.settings import Settings
 
 LossFn = Callable[[Tensor, Tensor], Tensor]
 Batches = Callable[[], Iterator[tuple[Tensor, Tensor]]]

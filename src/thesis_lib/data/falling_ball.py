@@ -37,7 +37,7 @@ from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.falling_ball import EPISODE_STEPS, VY0, Y0_RANGE, X, step_dynamics
 from thesis_lib.foundation.outputs import atomic_write
-from thesis_lib.settings import Settings
+from thesis_lib.foundation.settings import Settings
 
 DATASETS = ("balanced", "unbalanced", "full")
 BALANCE_RULES = ("bounce", "velocity_sign")

@@ -26,7 +26,7 @@ import torch
 
 from thesis_lib.data.socnav_rollouts import Rollouts, RolloutSpec, load
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig
-from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.world_models.train import LSTMSettings, Trained, VAESettings, train_world_model
 
 TIMESTEPS = (0.25, 0.5, 1.0, 2.0)

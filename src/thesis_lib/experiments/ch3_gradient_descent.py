@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from thesis_lib.settings import ExperimentSettings, per_budget
+from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 
 W_STAR = 2.0
 TOL = 0.05  # |w - w*| below which the minimum counts as reached

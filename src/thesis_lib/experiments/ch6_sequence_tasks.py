@@ -33,6 +33,7 @@ from torch import Tensor, nn
 from torch.optim.lr_scheduler import StepLR
 
 from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.models import (
     DISPLAY,
     LanguageModel,
@@ -41,7 +42,6 @@ from thesis_lib.models import (
     count_parameters,
     sequence_model,
 )
-from thesis_lib.settings import ExperimentSettings, per_budget
 from thesis_lib.training import AdamTraining, EpochBatches, Schedule, batches, evaluate, fit
 
 TASKS = ("mnist", "fashion_mnist", "imdb", "ptb", "adding")

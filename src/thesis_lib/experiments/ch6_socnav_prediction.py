@@ -36,6 +36,7 @@ from torch import Tensor, nn
 from thesis_lib.cache import CachedRun
 from thesis_lib.data.socnav_rollouts import Rollouts
 from thesis_lib.envs.socnav import SocNavConfig
+from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.models import (
     CGLSTM,
     GRU,
@@ -47,7 +48,6 @@ from thesis_lib.models import (
     check_init,
     count_parameters,
 )
-from thesis_lib.settings import ExperimentSettings, per_budget
 from thesis_lib.training import FitSettings, History, fit_regression, train_once
 
 KS = (1, 3, 5, 10)

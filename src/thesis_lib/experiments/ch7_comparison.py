@@ -52,7 +52,7 @@ from thesis_lib.experiments.ch7_adaptive_horizon import (
     hybrid_run,
 )
 from thesis_lib.experiments.ch7_dreamer_cell import DREAMER, dreamer_run
-from thesis_lib.settings import BUDGETS, REQUIRED_BUDGETS, ExperimentSettings, per_budget
+from thesis_lib.foundation.settings import BUDGETS, REQUIRED_BUDGETS, ExperimentSettings, per_budget
 from thesis_lib.training_runs import TrainingRun, checkpoint_in
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Mapping
 
-from thesis_lib.settings import ExperimentSettings, per_budget, same_for_all
+from thesis_lib.foundation.settings import ExperimentSettings, per_budget, same_for_all
 
 #: Artefacts that only tabulate the library or the thesis: no compute, one "seed".
 TABULATION = same_for_all(ExperimentSettings(seeds=1))

@@ -35,7 +35,7 @@ from thesis_lib.foundation.paths import (
     output_dir,
     training_store,
 )
-from thesis_lib.settings import ExperimentSettings
+from thesis_lib.foundation.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset

@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from thesis_lib.settings import BUDGETS
+from thesis_lib.foundation.settings import BUDGETS
 
 DEVICE_PATTERN = re.compile(r"^(auto|cpu|cuda(:\d+)?|mps)$")
 #: Seeds stay below this: the library derives per-episode and per-epoch seeds as

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from thesis_lib.settings import Settings
+from thesis_lib.foundation.settings import Settings
 
 
 @dataclass(frozen=True, kw_only=True)
