@@ -379,7 +379,7 @@ def healed(rebuild: Callable[[], object], damaged: Path) -> str:
     """``rebuild()`` warns once naming ``damaged``, sets it aside and rebuilds it."""
     import warnings
 
-    from thesis_lib.cache_damage import DamagedCache
+    from thesis_lib.foundation.cache_damage import DamagedCache
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -1,4 +1,5 @@
-"""Damaged cache entries heal (thesis_lib.cache_damage): found, named, set aside, rebuilt.
+"""Damaged cache entries heal (thesis_lib.foundation.cache_damage): found, named, set aside,
+rebuilt.
 
 Every test damages files it made under ``tmp_path``, never the shared ``data/cache``.
 """
@@ -20,9 +21,9 @@ import pytest
 
 import thesis_lib.data.falling_ball as fb
 from thesis_lib.cache import CachedRun
-from thesis_lib.cache_damage import DamagedCache, file_damage
 from thesis_lib.data import socnav_rollouts as sr
 from thesis_lib.envs.socnav import SOCNAV_V1
+from thesis_lib.foundation.cache_damage import DamagedCache, file_damage
 
 OUTPUTS = (".zip", ".monitor.csv")
 

@@ -29,13 +29,13 @@ adding a budget or a cache feature would retrain every model of the workbook.
             atomic_write(run.path(".pt"), ...)
             run.finish(train_seconds=...)
 
-Damaged entries heal (:mod:`thesis_lib.cache_damage`): :meth:`CachedRun.finish` records
+Damaged entries heal (:mod:`thesis_lib.foundation.cache_damage`): :meth:`CachedRun.finish` records
 each declared output's size and sha256 in the JSON, :meth:`CachedRun.finished` checks them
 (older entries: zip outputs by their CRC), and :meth:`CachedRun.begin` checks the parts it
 would resume from. A JSON that does not parse, or a file gone, cut short or changed, is set
 aside into ``<stem>.damaged-<UTC time>/`` (``<stem>_parts.damaged-<UTC time>/``), kept for
-inspection, with one :class:`~thesis_lib.cache_damage.DamagedCache` warning naming it, and
-the run is rebuilt.
+inspection, with one :class:`~thesis_lib.foundation.cache_damage.DamagedCache` warning naming it,
+and the run is rebuilt.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache_damage import (
+from thesis_lib.foundation.cache_damage import (
     entry_damage,
     file_digest,
     parts_damage,
@@ -83,7 +83,7 @@ BOOKKEEPING: frozenset[str] = frozenset({
     PACKAGE,
     "thesis_lib.foundation",
     "thesis_lib.cache",
-    "thesis_lib.cache_damage",
+    "thesis_lib.foundation.cache_damage",
     "thesis_lib.foundation.outputs",
     "thesis_lib.foundation.locking",
     "thesis_lib.foundation.paths",

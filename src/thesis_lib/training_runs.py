@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.cache import jsonable, sources_hash
-from thesis_lib.cache_damage import entry_damage, read_meta
+from thesis_lib.foundation.cache_damage import entry_damage, read_meta
 from thesis_lib.foundation.locking import require_fcntl
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
@@ -77,8 +77,8 @@ class TrainingRun:
 
     def status(self) -> RunStatus:
         """Reads only: a damaged entry (an unreadable JSON, an output that fails its check,
-        see :mod:`thesis_lib.cache_damage`) is not ``done``, so the training stage trains it
-        and the trainer sets it aside."""
+        see :mod:`thesis_lib.foundation.cache_damage`) is not ``done``, so the training stage trains
+        it and the trainer sets it aside."""
         meta, _ = read_meta(self.stem.with_suffix(".json"))
         if meta.get("finished") and current(meta) and entry_damage(self.stem, meta) is None:
             return RunStatus("done", self.steps, meta)

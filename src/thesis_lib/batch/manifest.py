@@ -25,7 +25,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache_damage import file_digest
+from thesis_lib.foundation.cache_damage import file_digest
 from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import REPO_ROOT
 
