@@ -1,6 +1,7 @@
 """A stand-in training run for the runner's tests: a counter that steps at a set pace, saves
 resumable parts, reports progress and fails on request. It keeps a real trainer's contract
-(:class:`~thesis_lib.cache.CachedRun`, parts, :class:`~thesis_lib.foundation.progress.Progress`) in
+(:class:`~thesis_lib.foundation.cache.CachedRun`, parts,
+:class:`~thesis_lib.foundation.progress.Progress`) in
 a few lines, so the tests control how long a run takes. Its result depends only on the steps
 and the seed, whether or not the run was resumed."""
 
@@ -12,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.progress import Progress
 from thesis_lib.foundation.settings import ExperimentSettings, same_for_all
@@ -25,7 +26,7 @@ def train_counter(steps: int, seed: int, checkpoint: Path, step_seconds: float =
                   save_every: int = 10, fail: bool = False, device: str = "cpu"
                   ) -> dict[str, Any]:
     run = CachedRun(Path(checkpoint).with_suffix(""),
-                    {"steps": steps, "seed": seed, "fail": fail}, ["thesis_lib.cache"])
+                    {"steps": steps, "seed": seed, "fail": fail}, ["thesis_lib.foundation.cache"])
     with run.locked():
         if run.finished(".out"):
             return json.loads(run.path(".out").read_text())

@@ -1,4 +1,5 @@
-"""The one cache (thesis_lib.cache): keys from settings and derived sources, CachedRun."""
+"""The one cache (thesis_lib.foundation.cache): keys from settings and derived sources,
+CachedRun."""
 
 from __future__ import annotations
 
@@ -8,8 +9,14 @@ import gymnasium as gym
 import pytest
 
 import thesis_lib
-from thesis_lib import cache
-from thesis_lib.cache import DATA_SOURCES, CachedRun, class_modules, module_sources, run_key
+from thesis_lib.foundation import cache
+from thesis_lib.foundation.cache import (
+    DATA_SOURCES,
+    CachedRun,
+    class_modules,
+    module_sources,
+    run_key,
+)
 from thesis_lib.foundation.paths import SRC_DIR
 
 
@@ -117,7 +124,7 @@ def test_class_modules_follow_the_wrapper_chain():
 
 
 def test_cached_run_finishes_clears_and_resumes(tmp_path):
-    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.foundation.cache"])
     assert not run.finished() and run.begin((".pt",)) is False
     run.parts.mkdir()
     (run.parts / "epoch.ckpt").write_text("half")
@@ -127,7 +134,7 @@ def test_cached_run_finishes_clears_and_resumes(tmp_path):
     assert run.finished(".pt") and not run.parts.exists()
     assert run.meta["train_seconds"] == 1.5 and run.meta["settings"] == {"lr": 1e-3}
 
-    other = CachedRun(tmp_path / "m", {"lr": 1e-2}, ["thesis_lib.cache"])
+    other = CachedRun(tmp_path / "m", {"lr": 1e-2}, ["thesis_lib.foundation.cache"])
     assert not other.finished(".pt")
     other.begin((".pt",))  # another key at the same stem: the old outputs go
     assert not other.path(".pt").exists() and other.meta["finished"] is False
@@ -135,8 +142,8 @@ def test_cached_run_finishes_clears_and_resumes(tmp_path):
 
 
 def test_keyed_runs_with_other_settings_live_side_by_side(tmp_path):
-    a = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 1}, ["thesis_lib.cache"])
-    b = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 2}, ["thesis_lib.cache"])
+    a = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 1}, ["thesis_lib.foundation.cache"])
+    b = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 2}, ["thesis_lib.foundation.cache"])
     assert a.stem != b.stem and a.key in a.stem.name and a.stem.name.startswith("gru-s0-")
     for r in (a, b):
         with r.locked():

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import thesis_lib.data.falling_ball as fb
-from thesis_lib.cache import CachedRun
 from thesis_lib.data import socnav_rollouts as sr
 from thesis_lib.envs.socnav import SOCNAV_V1
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.cache_damage import DamagedCache, file_damage
 
 OUTPUTS = (".zip", ".monitor.csv")
@@ -49,7 +49,7 @@ def _flip(path: Path) -> None:
 
 def _trained(tmp_path: Path, settings: dict | None = None) -> CachedRun:
     """A finished fake run: a zip and a Monitor-like CSV, as an SB3 run leaves them."""
-    run = CachedRun(tmp_path / "sac", settings or {"lr": 1e-3}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "sac", settings or {"lr": 1e-3}, ["thesis_lib.foundation.cache"])
     with run.locked():
         assert not run.finished(*OUTPUTS)
         run.begin(OUTPUTS)
@@ -132,7 +132,7 @@ def test_begin_keeps_a_damaged_json_instead_of_overwriting_it(tmp_path):
 
 
 def test_finish_records_the_outputs_it_is_told_of(tmp_path):
-    run = CachedRun(tmp_path / "row", {"task": "adding"}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "row", {"task": "adding"}, ["thesis_lib.foundation.cache"])
     run.begin()  # declares no outputs
     _zip(run.path(".zip"))
     run.finish(outputs=(".zip",), row={"mse": 0.1})
@@ -145,7 +145,7 @@ def test_finish_records_the_outputs_it_is_told_of(tmp_path):
 def test_a_finished_run_begun_again_is_no_longer_finished(tmp_path):
     """An output it did not record went missing: it trains again, and until it finishes its
     JSON must not claim the old digests."""
-    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.foundation.cache"])
     run.begin()
     run.path(".pt").write_text("weights")
     run.finish()
@@ -157,7 +157,7 @@ def test_a_finished_run_begun_again_is_no_longer_finished(tmp_path):
 
 def test_another_key_is_no_damage(tmp_path):
     _trained(tmp_path)
-    other = CachedRun(tmp_path / "sac", {"lr": 1e-2}, ["thesis_lib.cache"])
+    other = CachedRun(tmp_path / "sac", {"lr": 1e-2}, ["thesis_lib.foundation.cache"])
     with _no_warnings():
         assert not other.finished(*OUTPUTS)
     assert not list(tmp_path.glob("*.damaged-*"))
@@ -184,7 +184,7 @@ def test_an_intact_older_entry_stays_finished(tmp_path):
 
 def test_an_older_torch_checkpoint_is_checked_as_a_zip(tmp_path):
     torch = pytest.importorskip("torch")
-    run = CachedRun(tmp_path / "gru", {"epochs": 1}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "gru", {"epochs": 1}, ["thesis_lib.foundation.cache"])
     run.begin((".pt",))
     torch.save({"w": torch.zeros(2_000)}, run.path(".pt"))
     run.finish()
@@ -208,7 +208,7 @@ def _parts(run: CachedRun) -> None:
                                          ("part_100_steps.zip", _flip),
                                          ("part_replay_buffer_100_steps.pkl", _cut)])
 def test_damaged_parts_are_set_aside_and_the_run_starts_afresh(tmp_path, part, damage):
-    run = CachedRun(tmp_path / "sac", {"lr": 1e-3}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "sac", {"lr": 1e-3}, ["thesis_lib.foundation.cache"])
     run.begin(OUTPUTS)
     _parts(run)
     (run.parts / ".part_200_steps.zip.x.tmp").write_bytes(b"PK\x03\x04 killed mid-write")

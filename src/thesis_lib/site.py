@@ -45,7 +45,7 @@ from thesis_lib.batch.report import (
     stale_note,
     status,
 )
-from thesis_lib.cache import library_hash
+from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook.params import BUDGETS

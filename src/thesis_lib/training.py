@@ -22,7 +22,7 @@ from torch import Tensor, nn
 from torch.optim import Optimizer
 from torch.optim.lr_scheduler import LRScheduler
 
-from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.foundation.settings import Settings
 
@@ -100,7 +100,7 @@ def seeded_batches(x: Tensor, y: Tensor, batch_size: int, seed: int) -> EpochBat
 
 def keep_trained(run: CachedRun, model: nn.Module, history: History, **meta: Any) -> None:
     """Store a finished model as ``<stem>.pt`` (weights and history) and mark its
-    :class:`~thesis_lib.cache.CachedRun` finished, with the training time, the epochs run
+    :class:`~thesis_lib.foundation.cache.CachedRun` finished, with the training time, the epochs run
     and ``meta``; its resume checkpoint goes with its parts."""
     state = {"model": model.state_dict(), "history": history}
     atomic_write(run.path(".pt"), lambda p: torch.save(state, p))

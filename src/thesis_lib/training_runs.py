@@ -6,7 +6,7 @@ independent tasks; then the notebooks call the same trainers, which find the run
 and load them. Each run lives in the budget's *store* (``<checkpoints>/runs``) at a path
 that its name and settings decide (:func:`checkpoint_in`), so two notebooks that need the
 same run name the same path and it trains once; the trainer's
-:class:`~thesis_lib.cache.CachedRun` beside that path holds its key, its resumable parts
+:class:`~thesis_lib.foundation.cache.CachedRun` beside that path holds its key, its resumable parts
 and a lock.
 
     run = TrainingRun("lunarlander-sac-s0", checkpoint, train_model,
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache import jsonable, sources_hash
+from thesis_lib.foundation.cache import jsonable, sources_hash
 from thesis_lib.foundation.cache_damage import entry_damage, read_meta
 from thesis_lib.foundation.locking import require_fcntl
 

@@ -9,7 +9,7 @@ One run = the wrapper (holding a fresh :class:`SequencePredictor`), SAC built on
 attached to it, and two callbacks: :class:`PredictorTrainer` (online predictor training)
 and :class:`RunRecorder` (per-step horizon/entropy and wall time, per-episode return).
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
 (its key: the settings and the sources of this module and of the env's classes; then the
 measured times), ``<name>_episodes.csv``, ``<name>_steps.csv``, ``<name>.monitor.csv``
@@ -66,7 +66,7 @@ from thesis_lib.agents.training_logs import (
     read_monitor,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
+from thesis_lib.foundation.cache import CachedRun, class_modules
 from thesis_lib.foundation.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"

@@ -4,7 +4,7 @@
                   checkpoint=run.checkpoints / "sac_seed0.zip", learning_starts=100)
     table = evaluate(model, SocNavEnv(cfg), episodes=50, seed=10_000, frame="robot")
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.json`` (its key: the settings the model was trained with and
 the sources of this module and of the env's classes; any difference retrains from
 scratch), ``<name>.monitor.csv`` (SB3's Monitor CSV, one row per training episode with its
@@ -52,7 +52,7 @@ from thesis_lib.agents.training_logs import (
     read_monitor,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
+from thesis_lib.foundation.cache import CachedRun, class_modules
 from thesis_lib.foundation.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,

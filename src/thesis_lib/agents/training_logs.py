@@ -27,7 +27,7 @@ import pandas as pd
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
-from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.foundation.progress import Progress
 

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any
 from thesis_lib.batch.lease import Lease
 from thesis_lib.batch.manifest import digest
 from thesis_lib.batch.tasks import Task
-from thesis_lib.cache import TRAINED_ONLY_ENV
+from thesis_lib.foundation.cache import TRAINED_ONLY_ENV
 from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.paths import (
     CHECKPOINT_DIR_ENV,

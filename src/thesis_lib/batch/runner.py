@@ -37,7 +37,7 @@ from thesis_lib.batch.execute import STAGING, allow_children, execute, terminate
 from thesis_lib.batch.manifest import Manifest, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
-from thesis_lib.cache import library_hash
+from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.locking import require_fcntl
 from thesis_lib.foundation.paths import not_a_checkout, training_store
 from thesis_lib.training_runs import TrainingRun, unique

@@ -22,7 +22,7 @@ next (see :mod:`thesis_lib.experiments.ch6_falling_ball`). Evaluation uses separ
 ``test_episodes``.
 
 Built once into ``data/cache/falling_ball/<key>.npz`` (a compressed NumPy archive) and
-reused (a :class:`~thesis_lib.cache.CachedRun`); the key hashes the spec and the sources
+reused (a :class:`~thesis_lib.foundation.cache.CachedRun`); the key hashes the spec and the sources
 this module imports (the simulation included), so changing either rebuilds.
 """
 
@@ -33,9 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.falling_ball import EPISODE_STEPS, VY0, Y0_RANGE, X, step_dynamics
+from thesis_lib.foundation.cache import CachedRun, run_key
 from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.foundation.settings import Settings
 

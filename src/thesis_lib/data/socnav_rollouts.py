@@ -9,7 +9,7 @@ predictors (§6.4.8).
 
 Episodes are stored flat (``obs[i]`` is the observation before ``actions[i]``, and
 ``next_obs[i]`` the one after), with ``episode[i]`` saying which episode a step belongs
-to. The cache is a :class:`~thesis_lib.cache.CachedRun`: its key hashes the spec and the
+to. The cache is a :class:`~thesis_lib.foundation.cache.CachedRun`: its key hashes the spec and the
 sources this module imports (the env's included), so a changed config, seed or engine
 rebuilds.
 """
@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from thesis_lib.cache import CachedRun, run_key
 from thesis_lib.data._common import CACHE_DIR
 from thesis_lib.envs.socnav import SocNavConfig, SocNavEnv
+from thesis_lib.foundation.cache import CachedRun, run_key
 from thesis_lib.foundation.outputs import atomic_write
 
 

@@ -26,7 +26,7 @@ from): for them only the layout is checked (:func:`thesis_lib.data.imdb.find_acl
 :func:`thesis_lib.data.ptb.find_ptb`), and a damaged file there goes unseen.
 
 This module sits beside the loaders, not inside them, on purpose: every trained model's
-cache key hashes the data modules it imports (:mod:`thesis_lib.cache`), so an edit to
+cache key hashes the data modules it imports (:mod:`thesis_lib.foundation.cache`), so an edit to
 ``mnist.py`` would retrain them; a module they do not import changes no key.
 """
 

@@ -28,8 +28,8 @@ import pandas as pd
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import CachedRun
 from thesis_lib.data.falling_ball import FallingBallData, FallingBallSpec
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.models import CGLSTM, PerStep, check_init, count_parameters, table_6_3
 from thesis_lib.training import FitSettings, History, fit_regression, train_once

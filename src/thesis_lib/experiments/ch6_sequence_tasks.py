@@ -32,7 +32,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torch.optim.lr_scheduler import StepLR
 
-from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.models import (
     DISPLAY,

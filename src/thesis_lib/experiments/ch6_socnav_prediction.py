@@ -33,9 +33,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import CachedRun
 from thesis_lib.data.socnav_rollouts import Rollouts
 from thesis_lib.envs.socnav import SocNavConfig
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.models import (
     CGLSTM,

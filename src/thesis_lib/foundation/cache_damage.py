@@ -1,10 +1,10 @@
 """Damaged cache entries: found, named, set aside (kept) and rebuilt.
 
-A :class:`~thesis_lib.cache.CachedRun` entry is *damaged* when its ``<stem>.json`` does not
-parse (or holds no object), or, once finished, an output is gone, cut short or changed:
+A :class:`~thesis_lib.foundation.cache.CachedRun` entry is *damaged* when its ``<stem>.json`` does
+not parse (or holds no object), or, once finished, an output is gone, cut short or changed:
 
 - outputs recorded with a digest (``"digests": {".zip": {"size": .., "sha256": ..}}``,
-  written by :meth:`~thesis_lib.cache.CachedRun.finish`) must have that size and sha256;
+  written by :meth:`~thesis_lib.foundation.cache.CachedRun.finish`) must have that size and sha256;
 - entries written before digests were recorded are checked as far as their files allow
   (:func:`file_damage`): a zip archive (SB3's ``.zip``, torch's ``.pt``, NumPy's ``.npz``)
   must open and pass its CRC check; other files are trusted, as before;
@@ -21,7 +21,7 @@ file, what was wrong and where it went; the caller then rebuilds, as for a missi
 ``done``, so the runner's training stage trains it. Each check reads its files whole (a
 sha256 or a CRC pass: well under a second for the workbook's models). Not caught: a JSON
 edited into other valid JSON (another key retrains, as other settings do), and an older
-entry's damaged CSV. This is a bookkeeping module (:data:`thesis_lib.cache.BOOKKEEPING`):
+entry's damaged CSV. This is a bookkeeping module (:data:`thesis_lib.foundation.cache.BOOKKEEPING`):
 no run's key depends on it.
 """
 
@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 from thesis_lib.foundation.outputs import atomic_write
 
 if TYPE_CHECKING:
-    from thesis_lib.cache import CachedRun
+    from thesis_lib.foundation.cache import CachedRun
 
 ZIP_MAGIC = b"PK\x03\x04"
 #: Suffixes whose files are always zip archives (SB3's models, NumPy's archives): one that

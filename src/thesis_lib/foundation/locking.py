@@ -1,6 +1,6 @@
 """POSIX file locks, or a clear refusal where there are none.
 
-The cache (:mod:`thesis_lib.cache`), the declared training runs, the batch runner and its
+The cache (:mod:`thesis_lib.foundation.cache`), the declared training runs, the batch runner and its
 lease all coordinate through ``fcntl.flock``: two notebooks train a shared model once, one
 batch writes an output folder at a time, no task outlives its batch. Windows has no
 ``fcntl``, and a lock that silently does nothing there would let two processes write the

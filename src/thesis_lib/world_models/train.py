@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.cache import CachedRun
+from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.training import FitSettings, History, batches, fit, seeded_batches, train_once
 from thesis_lib.world_models.rnn import LSTMWorldModel
 from thesis_lib.world_models.vae import VAE, vae_loss

@@ -4,7 +4,7 @@
                           checkpoint=run.checkpoints / "dreamer_cglstm_seed0.pt",
                           cell="cglstm", config=DreamerConfig())
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.pt`` live ``<name>.json`` (its key: the settings and the sources of this module
 and of the env's classes; any difference retrains from scratch; ``train_seconds`` once
 finished), ``<name>.monitor.csv`` (SB3's Monitor CSV around the env, one row per training
@@ -45,7 +45,7 @@ from thesis_lib.agents.training_logs import (
     monitored,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
+from thesis_lib.foundation.cache import CachedRun, class_modules
 from thesis_lib.foundation.outputs import atomic_write
 from thesis_lib.foundation.progress import Progress
 

@@ -82,7 +82,7 @@ DATA_SOURCES: Mapping[str, tuple[str, ...]] = {
 BOOKKEEPING: frozenset[str] = frozenset({
     PACKAGE,
     "thesis_lib.foundation",
-    "thesis_lib.cache",
+    "thesis_lib.foundation.cache",
     "thesis_lib.foundation.cache_damage",
     "thesis_lib.foundation.outputs",
     "thesis_lib.foundation.locking",
