@@ -17,7 +17,7 @@ from thesis_lib.foundation.cache import CachedRun
 from thesis_lib.foundation.outputs import write_json
 from thesis_lib.foundation.progress import Progress
 from thesis_lib.foundation.settings import ExperimentSettings, same_for_all
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 SETTINGS = same_for_all(ExperimentSettings(seeds=2))
 

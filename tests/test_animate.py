@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from thesis_lib import animate
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.foundation.training_runs import TrainingRun
 from thesis_lib.workbook.animation import BAND
 
 #: What the smoke budget declares (the Figs 7.5/7.6 behaviour SAC starts at small; its own

@@ -52,7 +52,8 @@ def test_on_windows_the_refusal_names_windows_and_wsl(monkeypatch):
     assert "Windows (win32) has none" in str(err.value) and "wsl --install" in str(err.value)
 
 
-@pytest.mark.parametrize("module", ["thesis_lib.foundation.cache", "thesis_lib.training_runs",
+@pytest.mark.parametrize("module", ["thesis_lib.foundation.cache",
+                                    "thesis_lib.foundation.training_runs",
                                     "thesis_lib.workbook", "thesis_lib.batch.runner"])
 def test_importing_what_locks_names_the_platform_and_the_fix(module):
     proc = _windows(f"""

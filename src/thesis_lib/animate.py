@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 
 from thesis_lib.foundation.paths import FIGURES_DIR
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.foundation.training_runs import TrainingRun
 
 if TYPE_CHECKING:
     from thesis_lib.workbook.animation import Episode

@@ -4,8 +4,8 @@ All parameters of all selected notebooks are validated before anything starts; o
 value stops the batch with exit code 2 and touches nothing. Then two stages:
 
 1. *training*: every training run the notebooks to execute declare
-   (:mod:`thesis_lib.training_runs`), once each, unless finished, as independent tasks over
-   the local cores (``--jobs``) or a Dask cluster (``--scheduler``); a bar per run and a
+   (:mod:`thesis_lib.foundation.training_runs`), once each, unless finished, as independent tasks
+   over the local cores (``--jobs``) or a Dask cluster (``--scheduler``); a bar per run and a
    heartbeat line show how far they are;
 2. *notebooks*: the notebooks, which load the trained runs. A notebook whose run failed is
    failed with that run named, without executing; the others run.
@@ -40,7 +40,7 @@ from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.locking import require_fcntl
 from thesis_lib.foundation.paths import not_a_checkout, training_store
-from thesis_lib.training_runs import TrainingRun, unique
+from thesis_lib.foundation.training_runs import TrainingRun, unique
 from thesis_lib.workbook.params import BUDGETS, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Registry
 

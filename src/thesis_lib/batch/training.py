@@ -30,7 +30,7 @@ from thesis_lib.batch.lease import Lease
 from thesis_lib.foundation.outputs import atomic_write, write_json
 from thesis_lib.foundation.paths import TORCH_THREADS_ENV
 from thesis_lib.foundation.progress import PROGRESS_ENV
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.foundation.training_runs import TrainingRun
 
 #: What the child leaves beside the run: its task, its result and (while running) its log.
 TASK, RESULT, LOG = "_task.pkl", "_result.json", "_train.log"

@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping
 from typing import Any, TextIO
 
 from thesis_lib.foundation import progress
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.foundation.training_runs import TrainingRun
 
 #: Seconds between heartbeat lines (the runner's ``--heartbeat``).
 HEARTBEAT_S = 60.0

@@ -17,7 +17,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from thesis_lib.agents import sb3_runs
 from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 _WORLD = replace(SOCNAV_V1, n_humans=(2, 2), max_humans=2, action="continuous",
                  reward="simple", observation="workbook")  # a world-frame layout exists

@@ -31,7 +31,7 @@ from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig, SocNavEnv
 from thesis_lib.envs.socnav.controllers import ORCARobot, SFMRobot
 from thesis_lib.envs.socnav.recorder import EpisodeRecorder, record_test_episodes
 from thesis_lib.foundation.settings import ExperimentSettings, Settings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 from thesis_lib.world_models.latent import WorldModel, fit
 from thesis_lib.world_models.train import LSTMSettings, VAESettings
 

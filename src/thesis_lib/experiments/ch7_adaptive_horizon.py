@@ -19,7 +19,7 @@ from thesis_lib.agents.adaptive_sac import ENV_ID, ENV_KWARGS, train_adaptive_sa
 from thesis_lib.agents.horizon import SET_A, SET_B, AdaptiveHorizon, FixedHorizon
 from thesis_lib.foundation.paths import DATA_DIR
 from thesis_lib.foundation.settings import ExperimentSettings, Settings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 #: SAC's hyper-parameters for LunarLanderContinuous from the rl-baselines3-zoo; the budgets
 #: change ``learning_starts``, the batch and the network around them.

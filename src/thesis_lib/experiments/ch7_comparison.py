@@ -53,7 +53,7 @@ from thesis_lib.experiments.ch7_adaptive_horizon import (
 )
 from thesis_lib.experiments.ch7_dreamer_cell import DREAMER, dreamer_run
 from thesis_lib.foundation.settings import BUDGETS, REQUIRED_BUDGETS, ExperimentSettings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import gymnasium as gym
 from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.dreamer.runs import train_dreamer
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 #: DreamerV3's sizes per budget: smoke takes seconds, small is the config's defaults (CPU
 #: sized), full is the thesis' chapter-7 setting (§7.4.3: batch 64 and hidden 256 for all

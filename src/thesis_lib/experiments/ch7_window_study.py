@@ -42,7 +42,7 @@ from thesis_lib.agents.predictor import SequenceBuffer, SequencePredictor
 from thesis_lib.agents.sb3_runs import train as sb3_train
 from thesis_lib.experiments.ch7_adaptive_horizon import SAC_ZOO
 from thesis_lib.foundation.settings import ExperimentSettings, Settings, per_budget
-from thesis_lib.training_runs import TrainingRun, checkpoint_in
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 Policy = Callable[[np.ndarray], np.ndarray]
 HISTORY_COLUMNS = ("window", "update", "train_loss", "val_loss", "seconds")

@@ -89,7 +89,7 @@ BOOKKEEPING: frozenset[str] = frozenset({
     "thesis_lib.foundation.paths",
     "thesis_lib.foundation.progress",
     "thesis_lib.foundation.settings",
-    "thesis_lib.training_runs",
+    "thesis_lib.foundation.training_runs",
 })
 
 

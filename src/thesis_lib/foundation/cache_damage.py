@@ -17,7 +17,7 @@ A damaged entry is never deleted: :func:`set_aside` moves its files into
 ``<stem>.damaged-<UTC time>/`` beside it (a parts folder becomes
 ``<stem>_parts.damaged-<UTC time>/``) and warns once (:class:`DamagedCache`), naming the
 file, what was wrong and where it went; the caller then rebuilds, as for a missing entry.
-:meth:`~thesis_lib.training_runs.TrainingRun.status` only reads: a damaged run is not
+:meth:`~thesis_lib.foundation.training_runs.TrainingRun.status` only reads: a damaged run is not
 ``done``, so the runner's training stage trains it. Each check reads its files whole (a
 sha256 or a CRC pass: well under a second for the workbook's models). Not caught: a JSON
 edited into other valid JSON (another key retrains, as other settings do), and an older

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from thesis_lib.foundation.paths import DATA_DIR
-from thesis_lib.training_runs import RunStatus, TrainingRun, unique
+from thesis_lib.foundation.training_runs import RunStatus, TrainingRun, unique
 
 #: Steps per second measured per budget and family by ``benchmarks/steps_per_second.py``.
 RATES_FILE = DATA_DIR / "measured" / "steps_per_second.csv"

@@ -43,7 +43,7 @@ from thesis_lib.workbook.params import CORE_NAMES, ParameterError, device_proble
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 if TYPE_CHECKING:
-    from thesis_lib.training_runs import TrainingRun
+    from thesis_lib.foundation.training_runs import TrainingRun
     from thesis_lib.workbook.animation import Episode
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
@@ -129,8 +129,8 @@ class Run:
 
     @property
     def training_store(self) -> Path:
-        """The store of declared training runs (:mod:`thesis_lib.training_runs`), shared by
-        every notebook and budget (:func:`thesis_lib.foundation.paths.training_store`): the batch
+        """The store of declared training runs (:mod:`thesis_lib.foundation.training_runs`), shared
+        by every notebook and budget (:func:`thesis_lib.foundation.paths.training_store`): the batch
         runner trains them there first."""
         return training_store()
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from thesis_lib.foundation.paths import NOTEBOOKS_DIR, REPO_ROOT, not_a_checkout
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.foundation.training_runs import TrainingRun
 from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 
 
@@ -38,7 +38,8 @@ class Artefact:
     #: runs it after them, in the same batch, and never takes it from the cache.
     reads_results: bool = False
     #: Its declared training runs: ``module:NAME`` under ``thesis_lib``, a function
-    #: ``(params, preset, seeds, store) -> list[TrainingRun]`` (:mod:`thesis_lib.training_runs`).
+    #: ``(params, preset, seeds, store) -> list[TrainingRun]``
+    #: (:mod:`thesis_lib.foundation.training_runs`).
     #: The runner trains them before the notebook runs.
     runs: str = ""
     #: Whether it has settings of its own at ``medium``. Otherwise ``medium`` runs its
