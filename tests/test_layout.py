@@ -1,8 +1,7 @@
 """The house: which floor may import which.
 
 - science (``models``, ``envs``, ``data``, ``world_models``, ``agents``, ``training``) and the
-  foundation (``paths``, ``outputs``, ``cache``, ``cache_damage``, ``locking``, ``progress``,
-  ``training_runs``) import neither the workbook, nor the batch runner, nor the experiments;
+  ``foundation`` import neither the workbook, nor the batch runner, nor the experiments;
 - ``experiments`` import science, never the workbook or the batch runner (their trainers'
   cache keys cover only what they import, so the registry or the runner can change freely);
 - a notebook imports ``thesis_lib.workbook``, the experiments and the science they name.
@@ -22,8 +21,7 @@ import pytest
 from thesis_lib.foundation.paths import NOTEBOOKS_DIR, SRC_DIR
 
 SCIENCE = ("models", "envs", "data", "world_models", "agents", "training")
-FOUNDATION = ("paths", "outputs", "cache", "cache_damage", "locking", "progress",
-              "training_runs")
+FOUNDATION = ("foundation",)
 UPPER = ("thesis_lib.batch", "thesis_lib.workbook", "thesis_lib.experiments", "thesis_lib.run",
          "thesis_lib.site")
 
