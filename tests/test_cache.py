@@ -27,7 +27,8 @@ def _rel(paths) -> set[str]:
 def test_sources_are_derived_from_the_imports():
     files = _rel(module_sources("thesis_lib.experiments.ch6_falling_ball"))
     for needed in ("experiments/ch6_falling_ball.py", "experiments/__init__.py", "__init__.py",
-                   "training.py", "foundation/cache.py", "models/cglstm.py", "models/cosine_gate.py",
+                   "training.py", "foundation/cache.py", "models/cglstm.py",
+                   "models/cosine_gate.py",
                    "models/csrc/cosine_gate.cpp", "data/falling_ball.py",
                    "envs/falling_ball.py"):
         assert needed in files, needed
