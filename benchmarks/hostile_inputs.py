@@ -479,7 +479,7 @@ def _(tmp: Path) -> str:
 @case("data/bit-rotted-mnist-refused-before-compute")
 def _(tmp: Path) -> str:
     from thesis_lib.data import mnist
-    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.foundation.params import ParameterError
     from thesis_lib.workbook.registry import REGISTRY
 
     images = rotted_mnist(tmp)

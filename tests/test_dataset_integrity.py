@@ -19,7 +19,7 @@ from thesis_lib import run as run_cli
 from thesis_lib.batch import runner
 from thesis_lib.data import idx, mnist, verified
 from thesis_lib.data.__main__ import main as data_main
-from thesis_lib.workbook.params import ParameterError
+from thesis_lib.foundation.params import ParameterError
 from thesis_lib.workbook.registry import REGISTRY
 
 IMAGES = "train-images-idx3-ubyte"

@@ -8,8 +8,8 @@ import re
 import nbformat
 import pytest
 
+from thesis_lib.foundation.params import CORE
 from thesis_lib.foundation.paths import NOTEBOOKS_DIR
-from thesis_lib.workbook.params import CORE
 from thesis_lib.workbook.registry import REGISTRY
 
 SKELETON = ("## The question", "## The thesis' claim", "## Setup", "## Run",

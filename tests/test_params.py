@@ -8,8 +8,8 @@ import pytest
 
 from thesis_lib import workbook
 from thesis_lib.batch import runner
+from thesis_lib.foundation.params import CORE, Param, ParameterError, validate
 from thesis_lib.run import main
-from thesis_lib.workbook.params import CORE, Param, ParameterError, validate
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 

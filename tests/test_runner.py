@@ -21,9 +21,9 @@ import pytest
 
 from thesis_lib.batch import runner
 from thesis_lib.batch.execute import FAILED, STAGING
+from thesis_lib.foundation.params import Param
 from thesis_lib.foundation.paths import REPO_ROOT
 from thesis_lib.workbook import tables
-from thesis_lib.workbook.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
 # 1200 s: the first test pays for the smoke execution of every notebook (about 7 min on

@@ -23,8 +23,8 @@ from thesis_lib.batch import lease, runner
 from thesis_lib.batch.cluster import SchedulerError, check_address, connect
 from thesis_lib.batch.execute import STAGING, Stopped, execute, run_child
 from thesis_lib.batch.manifest import DAMAGED, Manifest, digest
+from thesis_lib.foundation.params import SEED_LIMIT, ParameterError, validate
 from thesis_lib.foundation.paths import REPO_ROOT
-from thesis_lib.workbook.params import SEED_LIMIT, ParameterError, validate
 
 pytestmark = pytest.mark.timeout(300)
 

@@ -150,8 +150,8 @@ def test_typed_fields_have_real_types():
 
 @pytest.mark.parametrize("artefact", [a.id for a in REGISTRY])
 def test_describe_lists_every_parameter_and_setting(artefact, capsys):
+    from thesis_lib.foundation.params import CORE
     from thesis_lib.run import main
-    from thesis_lib.workbook.params import CORE
 
     for budget in BUDGETS:
         assert main(["--describe", artefact, "--budget", budget]) == 0

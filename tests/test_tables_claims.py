@@ -9,9 +9,9 @@ from scipy import stats
 
 from thesis_lib.agents import metrics
 from thesis_lib.experiments import ch3_gradient_descent as gd
+from thesis_lib.foundation.params import ParameterError
 from thesis_lib.workbook import claims, tables
 from thesis_lib.workbook.budgets import default_seeds, preset
-from thesis_lib.workbook.params import ParameterError
 
 
 def test_mean_ci95_matches_scipy():

@@ -19,7 +19,7 @@ import pytest
 
 from thesis_lib.batch import runner
 from thesis_lib.foundation import progress
-from thesis_lib.workbook.params import Param
+from thesis_lib.foundation.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
 pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]

@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=2, help="keep every n-th frame")
     ap.add_argument("--max-steps", type=int, help="stop the episode after this many steps")
     args = ap.parse_args(argv)
-    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.foundation.params import ParameterError
 
     try:
         runs = declared_runs(args.budget, Path(args.out))

@@ -64,7 +64,7 @@ def yaml_value(text: str) -> object:
 
 
 def _param(text: str) -> tuple[str, object]:
-    from thesis_lib.workbook.params import shown
+    from thesis_lib.foundation.params import shown
 
     name, sep, value = text.partition("=")
     if not sep or not name.strip().isidentifier():
@@ -78,7 +78,7 @@ def _param(text: str) -> tuple[str, object]:
 
 
 def _positive_seconds(text: str) -> float:
-    from thesis_lib.workbook.params import shown
+    from thesis_lib.foundation.params import shown
 
     try:
         value = float(text)
@@ -91,7 +91,7 @@ def _positive_seconds(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
-    from thesis_lib.workbook.params import BUDGETS
+    from thesis_lib.foundation.params import BUDGETS
 
     ap = argparse.ArgumentParser(prog="python -m thesis_lib.run", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -126,8 +126,8 @@ def parser() -> argparse.ArgumentParser:
 def describe(artefact_id: str, budget: str) -> str:
     """An artefact's notebook parameters (type, default, allowed values) and its settings at
     ``budget`` (each field's type, value and doc), as plain text."""
+    from thesis_lib.foundation.params import CORE
     from thesis_lib.workbook.budgets import preset
-    from thesis_lib.workbook.params import CORE
     from thesis_lib.workbook.registry import REGISTRY
 
     a = REGISTRY.get(artefact_id)
@@ -166,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     if problem := locking.problem():
         print(f"error: {problem}", file=sys.stderr)
         return 2
-    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.foundation.params import ParameterError
     from thesis_lib.workbook.registry import REGISTRY
 
     args = parser().parse_args(argv)

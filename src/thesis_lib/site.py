@@ -46,9 +46,9 @@ from thesis_lib.batch.report import (
     status,
 )
 from thesis_lib.foundation.cache import library_hash
+from thesis_lib.foundation.params import BUDGETS
 from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.workbook import claims as claims_mod
-from thesis_lib.workbook.params import BUDGETS
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
 SITE = "site"

@@ -39,9 +39,9 @@ from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.locking import require_fcntl
+from thesis_lib.foundation.params import BUDGETS, ParameterError, device_problem
 from thesis_lib.foundation.paths import not_a_checkout, training_store
 from thesis_lib.foundation.training_runs import TrainingRun, unique
-from thesis_lib.workbook.params import BUDGETS, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix

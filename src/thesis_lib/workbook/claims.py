@@ -31,8 +31,8 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 
+from thesis_lib.foundation.params import BUDGETS
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE, Outcome
-from thesis_lib.workbook.params import BUDGETS
 
 NOT_COMPARABLE = "not comparable"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_COMPARABLE)

@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.foundation.outputs import atomic_write, write_json, write_text
+from thesis_lib.foundation.params import CORE_NAMES, ParameterError, device_problem
 from thesis_lib.foundation.paths import (
     TORCH_THREADS_ENV,
     checkpoint_root,
@@ -39,7 +40,6 @@ from thesis_lib.foundation.settings import ExperimentSettings
 from thesis_lib.workbook import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
-from thesis_lib.workbook.params import CORE_NAMES, ParameterError, device_problem
 from thesis_lib.workbook.registry import REGISTRY, Artefact
 
 if TYPE_CHECKING:

@@ -13,9 +13,9 @@ import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from thesis_lib.foundation.params import BUDGETS, Param, ParameterError, validate
 from thesis_lib.foundation.paths import NOTEBOOKS_DIR, REPO_ROOT, not_a_checkout
 from thesis_lib.foundation.training_runs import TrainingRun
-from thesis_lib.workbook.params import BUDGETS, Param, ParameterError, validate
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,8 @@ class Artefact:
         return declare(params, settings, list(seeds), Path(store))
 
     def validate(self, values: dict) -> dict:
-        """Validate parameters for this artefact (see :func:`thesis_lib.workbook.params.validate`),
+        """Validate parameters for this artefact (see
+        :func:`thesis_lib.foundation.params.validate`),
         check that its data files exist and that the fetched datasets it reads are in the
         cache with their pinned checksums (:func:`dataset_problem`)."""
         out = validate(values, self.params, where=f"{self.id} ({self.notebook})",
