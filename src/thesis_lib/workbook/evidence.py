@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from thesis_lib.workbook.intervals import proportion_interval
+from thesis_lib.statistics.intervals import proportion_interval
 
 HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
 ALPHA = 0.05

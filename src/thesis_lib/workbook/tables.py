@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from thesis_lib.workbook import intervals
+from thesis_lib.statistics import intervals
 
 SMOKE_NOTE = "smoke budget: not comparable"
 
@@ -61,7 +61,7 @@ def summarize_seeds(
 ) -> pd.DataFrame:
     """Per-seed rows → one row per (``by``…, metric) with the mean, a t-based 95 % interval
     over seeds kept inside the metric's range (:func:`value_range`; see
-    :mod:`thesis_lib.workbook.intervals`) and the seed count. One seed gives no interval."""
+    :mod:`thesis_lib.statistics.intervals`) and the seed count. One seed gives no interval."""
     missing = [c for c in (*by, *metrics, seed_col) if c not in results.columns]
     if missing:
         raise KeyError(f"results lack columns {missing}; they have {list(results.columns)}")

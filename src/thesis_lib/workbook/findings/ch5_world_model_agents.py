@@ -23,7 +23,8 @@ import pandas as pd
 
 from thesis_lib.envs.socnav.metrics import dominated_by
 from thesis_lib.experiments.ch5_world_model_agents import CONTROLLERS
-from thesis_lib.workbook import evidence, intervals
+from thesis_lib.statistics import intervals
+from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import FAILS, INCONCLUSIVE, Outcome
 
 #: The agent §5.3.1 and §5.3.2 put first.

@@ -18,7 +18,8 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch6_falling_ball import DISPLAY, balance_reduction
-from thesis_lib.workbook import evidence, intervals
+from thesis_lib.statistics import intervals
+from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import Outcome
 
 __all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balancing_lowers_error",

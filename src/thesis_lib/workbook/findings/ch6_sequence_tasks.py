@@ -22,7 +22,8 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.experiments.ch6_sequence_tasks import HIGHER_IS_BETTER, METRIC, TASK_DISPLAY
-from thesis_lib.workbook import evidence, intervals
+from thesis_lib.statistics import intervals
+from thesis_lib.workbook import evidence
 
 #: "Practically the same accuracy" (§6.4.4, MNIST): the ratio of mean accuracies within ±0.5 %.
 ACCURACY_MARGIN = 0.005

@@ -20,7 +20,8 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch6_socnav_prediction import DISPLAY
-from thesis_lib.workbook import evidence, intervals
+from thesis_lib.statistics import intervals
+from thesis_lib.workbook import evidence
 
 #: Table 6.9's four models, as the results name them.
 FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))

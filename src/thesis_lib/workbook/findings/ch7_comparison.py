@@ -28,13 +28,13 @@ from thesis_lib.experiments.ch7_comparison import (
     MODELS,
     by_model,
 )
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
-from thesis_lib.workbook.intervals import (
+from thesis_lib.statistics.intervals import (
     mean_interval,
     proportion_difference_interval,
     proportion_interval,
 )
+from thesis_lib.workbook import evidence
+from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
 
 ADAPTIVE = MODELS["sac_cglstm_adaptive"]
 FIXED = MODELS["sac_cglstm_fixed"]

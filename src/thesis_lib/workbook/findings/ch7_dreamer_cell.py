@@ -13,7 +13,8 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
-from thesis_lib.workbook import evidence, intervals
+from thesis_lib.statistics import intervals
+from thesis_lib.workbook import evidence
 from thesis_lib.workbook.evidence import Outcome
 
 #: Our reading of "about 5 % more reward" (abstract): within ±5 points of it.
