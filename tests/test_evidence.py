@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import claims, evidence
+from thesis_lib.statistics import evidence, intervals
+from thesis_lib.workbook import claims
 from thesis_lib.workbook.claims import Claim, Gate
 
 SEPARATED_HIGH, SEPARATED_LOW = [0.90, 0.91, 0.92, 0.93], [0.50, 0.51, 0.52, 0.53]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from thesis_lib.workbook import evidence
+from thesis_lib.statistics import evidence
 from thesis_lib.workbook.findings import ch2_sac_frames as frames
 
 

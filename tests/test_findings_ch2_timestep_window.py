@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from thesis_lib.experiments.ch2_timestep_window import TIMESTEPS, WINDOWS
-from thesis_lib.workbook import evidence
+from thesis_lib.statistics import evidence
 from thesis_lib.workbook.findings import ch2_timestep_window as grid
 
 

@@ -8,7 +8,7 @@ import pandas as pd
 from constructed import spread, tidy
 
 from thesis_lib.envs.socnav.metrics import NINE_METRICS
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch5_world_model_agents as C5
 
 AGENTS = ("Dueling DQN", "WM Dueling DQN", "2StepAhead", "MASPM", "2StepAhead-MASPM")

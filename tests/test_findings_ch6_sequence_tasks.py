@@ -9,7 +9,7 @@ import pytest
 from constructed import THREE, seed_rows
 from constructed import spread_sd as spread
 
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch6_sequence_tasks as sequence_claims
 
 

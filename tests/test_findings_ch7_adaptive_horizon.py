@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_adaptive_horizon as K
 
 FIXED = "fixed 8"

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_comparison as K
 
 SAC, PPO = "SAC", "PPO"

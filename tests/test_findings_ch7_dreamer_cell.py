@@ -7,7 +7,7 @@ import pandas as pd
 from constructed import spread, tidy
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_dreamer_cell as DC
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 from constructed import spread, tidy
 
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.findings import ch7_window_study as WS
 
 

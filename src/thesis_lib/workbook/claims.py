@@ -17,7 +17,7 @@ Every claim states its kind (``kind=`` is required):
   (a count, a mapping, a transcribed table). It is reported apart and never counted as the
   thesis holding up.
 
-A check returns a bool (holds / fails) or an :class:`~thesis_lib.workbook.evidence.Outcome`,
+A check returns a bool (holds / fails) or an :class:`~thesis_lib.statistics.evidence.Outcome`,
 which may also be *inconclusive* (the seeds do not separate what the claim compares).
 :func:`evaluate` turns claims into verdicts. The verdict is *not comparable* when our
 results cannot speak to the claim: below ``min_budget`` (the data are too small by design),
@@ -32,7 +32,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 
 from thesis_lib.foundation.params import BUDGETS
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE, Outcome
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE, Outcome
 
 NOT_COMPARABLE = "not comparable"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_COMPARABLE)

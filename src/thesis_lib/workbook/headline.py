@@ -5,7 +5,7 @@ output folder (the ``headline_claims`` notebook runs after the artefacts it read
 A :class:`Headline` names its row of ``data/thesis/prose_headline_claims.csv`` and the
 claims that test it: ``(artefact, words)`` pairs, each matching the one verdict of that
 artefact whose claim text contains ``words``. Its verdict combines theirs as
-:func:`~thesis_lib.workbook.evidence.all_of` does (a failed part fails it, all holding
+:func:`~thesis_lib.statistics.evidence.all_of` does (a failed part fails it, all holding
 holds it), with *not comparable* when a part is, and *not run* when an artefact has no
 results in the folder. A claim no artefact tests says why. At ``medium``, an artefact whose
 ``medium`` is its ``small`` (:attr:`~thesis_lib.workbook.registry.Artefact.own_medium`) is
@@ -22,9 +22,9 @@ from pathlib import Path
 import pandas as pd
 
 from thesis_lib.foundation.paths import published_dir
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.claims import NOT_COMPARABLE
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.registry import REGISTRY
 
 NOT_RUN, UNTESTED = "not run", "not tested"

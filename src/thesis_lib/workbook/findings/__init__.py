@@ -4,7 +4,7 @@ after the study: ``ch2_joystick_reward``, ``ch6_parameters``, ``ch7_weighted_sco
 function per claim of its notebooks.
 
 Each function takes the results a notebook computes and returns an
-:class:`~thesis_lib.workbook.evidence.Outcome` (holds, fails or inconclusive); its unit
+:class:`~thesis_lib.statistics.evidence.Outcome` (holds, fails or inconclusive); its unit
 tests make it hold and fail on constructed results. The notebooks call them from their
 :class:`~thesis_lib.workbook.claims.Claim` objects, which add the gate, the budget and the
 kind. The checks live on the workbook floor, above the experiments, so editing one never

@@ -11,9 +11,8 @@ from collections.abc import Iterable
 
 import pandas as pd
 
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
+from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics.evidence import Outcome
 
 FRAME_NAMES = ("world", "robot")
 """the two frames of the observation, in the notebook's order"""

@@ -2,7 +2,7 @@
 timestep × window grid, :mod:`thesis_lib.experiments.ch2_timestep_window`), as checks on
 the grid's scores: one row per timestep, window and seed
 (:func:`~thesis_lib.experiments.ch2_timestep_window.grid`). Each judges the test MSE over
-seeds (one-sided Welch at 5 %, :mod:`thesis_lib.workbook.evidence`).
+seeds (one-sided Welch at 5 %, :mod:`thesis_lib.statistics.evidence`).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import pandas as pd
 
 from thesis_lib.experiments.ch2_timestep_window import TIMESTEPS
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
+from thesis_lib.statistics import evidence
+from thesis_lib.statistics.evidence import Outcome
 
 
 def smallest_timestep_best(scores: pd.DataFrame, timesteps: Sequence[float] = TIMESTEPS

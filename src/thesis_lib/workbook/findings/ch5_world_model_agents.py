@@ -5,7 +5,7 @@ training curves (``ch5_fig_5_5_training_curves``, §5.3.1), Figs 5.6 / 5.7's tes
 (``ch5_sec_5_3_trunk_comparison``).
 
 Each takes the table its notebook already has and returns an
-:class:`~thesis_lib.workbook.evidence.Outcome` (or a bool for an exact comparison):
+:class:`~thesis_lib.statistics.evidence.Outcome` (or a bool for an exact comparison):
 
 - ``per_seed`` of Fig 5.5: one row per agent and seed with ``final`` (the mean return of
   the last tenth of the training episodes), ``solved_at`` (NaN when never solved) and
@@ -23,9 +23,8 @@ import pandas as pd
 
 from thesis_lib.envs.socnav.metrics import dominated_by
 from thesis_lib.experiments.ch5_world_model_agents import CONTROLLERS
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import FAILS, INCONCLUSIVE, Outcome
+from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics.evidence import FAILS, INCONCLUSIVE, Outcome
 
 #: The agent §5.3.1 and §5.3.2 put first.
 BEST_AGENT = "2StepAhead-MASPM"
@@ -46,14 +45,14 @@ def final_rewards(per_seed: pd.DataFrame) -> dict[str, np.ndarray]:
 
 def highest_final_reward(per_seed: pd.DataFrame, claimed: str = BEST_AGENT) -> Outcome:
     """§5.3.1, Fig 5.5: ``claimed`` reaches the highest final training reward, judged by
-    :func:`~thesis_lib.workbook.evidence.best` over seeds (one-sided Welch at 5 % against
+    :func:`~thesis_lib.statistics.evidence.best` over seeds (one-sided Welch at 5 % against
     every other agent, Holm-corrected)."""
     return evidence.best(final_rewards(per_seed), claimed)
 
 
 def world_models_beat_plain(per_seed: pd.DataFrame, plain: str = PLAIN_AGENT) -> Outcome:
     """§5.3.1: every world-model agent ends with a higher final reward than ``plain``, each
-    separated from it over seeds (:func:`~thesis_lib.workbook.evidence.better`, Welch at
+    separated from it over seeds (:func:`~thesis_lib.statistics.evidence.better`, Welch at
     5 %); fails if one is separated below it."""
     finals = final_rewards(per_seed)
     return evidence.all_of([evidence.better(v, finals[plain], names=(a, plain))
@@ -64,7 +63,7 @@ def solves_in_about(per_seed: pd.DataFrame, agent: str = "2StepAhead",
                     episodes: float = SOLVED_IN, band: float = SOLVED_BAND) -> Outcome:
     """§5.3.1: ``agent`` solves the task in about ``episodes`` training episodes. When every
     seed solved it, the 95 % interval of the episode count over seeds lies within
-    ``±band`` of ``episodes`` (:func:`~thesis_lib.workbook.evidence.about`). When a
+    ``±band`` of ``episodes`` (:func:`~thesis_lib.statistics.evidence.about`). When a
     seed never solved it, the claim fails if every run lasted past the band's upper end,
     and is inconclusive if some run ended before it."""
     rows = per_seed[per_seed["agent"] == agent]
@@ -88,7 +87,7 @@ def per_seed_test_metric(episodes: pd.DataFrame, metric: str) -> dict[str, np.nd
 
 def highest_test_reward(episodes: pd.DataFrame, claimed: str = BEST_AGENT) -> Outcome:
     """§5.3.2: ``claimed`` has the highest average cumulative reward on the test episodes
-    of every learned agent (:func:`~thesis_lib.workbook.evidence.best` over seeds: Welch at
+    of every learned agent (:func:`~thesis_lib.statistics.evidence.best` over seeds: Welch at
     5 %, Holm-corrected)."""
     return evidence.best(per_seed_test_metric(episodes, "cumulative_reward"), claimed)
 
@@ -128,7 +127,7 @@ def best_learned_agent(episodes: pd.DataFrame) -> str:
 def beats_scripted_robots(episodes: pd.DataFrame) -> Outcome:
     """(ours, §5.3.2) The best learned agent (:func:`best_learned_agent`) succeeds more
     often than each scripted robot, judged on pooled episodes
-    (:func:`~thesis_lib.workbook.evidence.higher_share`: Wilson 95 % intervals apart); fails
+    (:func:`~thesis_lib.statistics.evidence.higher_share`: Wilson 95 % intervals apart); fails
     if a robot's interval lies above the agent's."""
     top = best_learned_agent(episodes)
     mine = successes(episodes[episodes["agent"] == top])
@@ -143,7 +142,7 @@ def _by_trunk(per_seed: pd.DataFrame) -> dict[str, pd.DataFrame]:
 
 def wider_trunk_higher_reward(per_seed: pd.DataFrame) -> Outcome:
     """§5.3: the 512-128 trunk reaches a higher final reward than 128-128, separated over
-    seeds (:func:`~thesis_lib.workbook.evidence.better`, one-sided Welch at 5 %)."""
+    seeds (:func:`~thesis_lib.statistics.evidence.better`, one-sided Welch at 5 %)."""
     trunk = _by_trunk(per_seed)
     return evidence.better(trunk["512-128"]["final"], trunk["128-128"]["final"],
                            names=("512-128", "128-128"))
@@ -154,7 +153,7 @@ def wider_trunk_extra_time(per_seed: pd.DataFrame, claimed_extra_pct: float,
     """§5.3: the 512-128 trunk costs about ``claimed_extra_pct`` % more time. The ratio of
     the two trunks' ms per step, seed by seed, has a 95 % interval over seeds that lies
     within ``±band`` of ``1 + claimed_extra_pct / 100``
-    (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one seed)."""
+    (:func:`~thesis_lib.statistics.evidence.about`; inconclusive with one seed)."""
     trunk = _by_trunk(per_seed)
     ratio = intervals.mean_interval(trunk["512-128"]["ms_per_step"]
                                     / trunk["128-128"]["ms_per_step"], low=0.0)

@@ -6,7 +6,7 @@ Tables 6.4–6.5 (``ch6_tables_6_4_6_5_k_step_errors``), all §6.4.1, and Table 
 (``ch6_table_6_6_long_run``, §6.4.2).
 
 Each function takes the results a notebook already has (the tidy DataFrames its Run cell
-builds) and decides one finding with a function of :mod:`thesis_lib.workbook.evidence`,
+builds) and decides one finding with a function of :mod:`thesis_lib.statistics.evidence`,
 so a notebook's verdict cell reads ``lambda: claims.cglstm_lowest_validation_loss(results)``
 and the unit tests can make every finding hold, fail and, where the evidence allows it, be
 inconclusive on constructed results. The model names are the notebooks' display names
@@ -18,9 +18,8 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch6_falling_ball import DISPLAY, balance_reduction
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
+from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics.evidence import Outcome
 
 __all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balancing_lowers_error",
            "bounces_under_represented", "cglstm_lowest_error_at_every_k",
@@ -60,7 +59,7 @@ def balancing_lowers_error(results: pd.DataFrame, claimed: float, *, metric: str
 
     The reduction is :func:`~thesis_lib.experiments.ch6_falling_ball.balance_reduction`
     per seed (the mean over models), its 95 % interval over seeds (clipped at 100 %); it is
-    "about" the claim (:func:`~thesis_lib.workbook.evidence.about`) when the interval lies
+    "about" the claim (:func:`~thesis_lib.statistics.evidence.about`) when the interval lies
     within ``±band`` points of ``claimed`` (10 by default), fails when it lies
     entirely outside that band, and is inconclusive otherwise or with one seed. ``results``:
     rows with ``dataset``, ``model``, ``seed`` and ``test_<metric>_k1``; without both the
@@ -77,7 +76,7 @@ def balancing_lowers_error(results: pd.DataFrame, claimed: float, *, metric: str
 def cglstm_lowest_validation_loss(results: pd.DataFrame) -> Outcome:
     """§6.4.1 (Fig 6.9): on the balanced set, CGLSTM ends with the lowest (best-epoch)
     validation loss, separated from every other model over seeds (one-sided Welch at 5 %,
-    Holm-corrected; :func:`~thesis_lib.workbook.evidence.best`). ``results``: rows with
+    Holm-corrected; :func:`~thesis_lib.statistics.evidence.best`). ``results``: rows with
     ``dataset``, ``model`` and ``final_val_loss``, one per model, set and seed."""
     balanced = results[results["dataset"] == "balanced"]
     per_model = {m: g["final_val_loss"].to_numpy() for m, g in balanced.groupby("model")}
@@ -90,7 +89,7 @@ def cglstm_predictions_match_best(panels: pd.DataFrame) -> Outcome:
     """§6.4.1 (Fig 6.8): CGLSTM's predictions match best on every training set: the highest
     share of 10-step predictions within the tolerance, separated from every rival over
     seeds (Holm-corrected) on each set
-    (:func:`~thesis_lib.workbook.evidence.best_at_every`). ``panels``: one row per panel,
+    (:func:`~thesis_lib.statistics.evidence.best_at_every`). ``panels``: one row per panel,
     with ``model``, ``dataset``, ``seed`` and ``within_tolerance``. One seed cannot
     separate anything (inconclusive)."""
     if CGLSTM not in set(panels["model"]) or panels["model"].nunique() < 2:
@@ -103,7 +102,7 @@ def prediction_time_ranking(results: pd.DataFrame, *,
                             tolerance: float = TIMING_TOLERANCE) -> Outcome:
     """§6.4.1 (Table 6.3): GRU and LSTM predict faster than CGLSTM, which is faster than the
     Transformer, each step at least ``tolerance`` (10 %) apart, since single timings cannot
-    be separated otherwise (:func:`~thesis_lib.workbook.evidence.ordered`). ``results``:
+    be separated otherwise (:func:`~thesis_lib.statistics.evidence.ordered`). ``results``:
     one row per model with ``model`` and ``prediction_time_s``; inconclusive unless all
     four models were timed."""
     t = dict(zip(results["model"], results["prediction_time_s"], strict=True))
@@ -127,7 +126,7 @@ def _lowest_final_loss(results: pd.DataFrame, claimed: str, among: tuple[str, ..
 def transformer_lowest_final_loss(results: pd.DataFrame) -> Outcome:
     """§6.4.2 (Table 6.6): the Transformer reaches the lowest final training loss of all
     models, separated from each over seeds (one-sided Welch at 5 %, Holm-corrected;
-    :func:`~thesis_lib.workbook.evidence.best`; the thesis ran one seed, and one seed is
+    :func:`~thesis_lib.statistics.evidence.best`; the thesis ran one seed, and one seed is
     inconclusive). ``results``: rows with ``model``, ``seed`` and ``final_training_loss``."""
     return _lowest_final_loss(results, TRANSFORMER, None)
 
@@ -144,7 +143,7 @@ def cglstm_time_between_gru_and_transformer(results: pd.DataFrame, *,
     """§6.4.2 (Table 6.6): CGLSTM takes longer to train than the GRU but less than the
     Transformer: each model's mean wall-clock over seeds as a multiple of the GRU's, each
     step at least ``tolerance`` (10 %) apart, since single wall-clock times cannot be
-    separated otherwise (:func:`~thesis_lib.workbook.evidence.ordered`). ``results``: rows
+    separated otherwise (:func:`~thesis_lib.statistics.evidence.ordered`). ``results``: rows
     with ``model``, ``seed`` and ``wall_clock_s``; inconclusive unless GRU, CGLSTM and the
     Transformer all ran."""
     seconds = results.groupby("model")["wall_clock_s"].mean()
@@ -159,7 +158,7 @@ def cglstm_lowest_error_at_every_k(results: pd.DataFrame, metric: str = "mae") -
     """§6.4.1 (Tables 6.4 and 6.5): CGLSTM has the lowest ``metric`` ("mae": Table 6.4,
     "mse": Table 6.5) of the four models at every k, separated from each over seeds
     (one-sided Welch at 5 %, Holm-corrected, at every k;
-    :func:`~thesis_lib.workbook.evidence.best_at_every`): it fails when beaten at one k.
+    :func:`~thesis_lib.statistics.evidence.best_at_every`): it fails when beaten at one k.
     The autoregressive reading on all test windows decides; the causal-cell row and the
     bounce-ahead subset do not count. ``results``: rows with ``model``, ``seed``, ``mode``,
     ``subset``, ``k`` and ``metric``."""

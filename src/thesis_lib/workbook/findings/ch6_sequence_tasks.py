@@ -7,9 +7,9 @@ IMDB within a point).
 
 Every function takes the rows the notebook already has (a DataFrame with one row per task,
 model and seed: ``task`` as the thesis' tables name it, ``model``, ``seed`` and the metric
-columns) and returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds*, *fails*,
+columns) and returns an :class:`~thesis_lib.statistics.evidence.Outcome`: *holds*, *fails*,
 or *inconclusive* when the seeds do not separate what the claim compares. The statistics
-are :mod:`thesis_lib.workbook.evidence`'s. This module is on the workbook floor, apart from
+are :mod:`thesis_lib.statistics.evidence`'s. This module is on the workbook floor, apart from
 the trainer's, so an edit here keeps every cached run (a trainer's key covers the modules
 it imports).
 """
@@ -22,8 +22,7 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.experiments.ch6_sequence_tasks import HIGHER_IS_BETTER, METRIC, TASK_DISPLAY
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
+from thesis_lib.statistics import evidence, intervals
 
 #: "Practically the same accuracy" (§6.4.4, MNIST): the ratio of mean accuracies within ±0.5 %.
 ACCURACY_MARGIN = 0.005
@@ -72,7 +71,7 @@ def practically_equal_accuracy(results: pd.DataFrame, task: str = "mnist",
                                margin: float = ACCURACY_MARGIN) -> evidence.Outcome:
     """§6.4.4, Table 6.7: on ``task`` (MNIST) the CGLSTM and the capacity-matched LSTM are
     practically equal in accuracy: the ratio of their mean accuracies within ``1 ± margin``
-    (±0.5 %; TOST at 5 %, :func:`~thesis_lib.workbook.evidence.equivalent`)."""
+    (±0.5 %; TOST at 5 %, :func:`~thesis_lib.statistics.evidence.equivalent`)."""
     return evidence.equivalent(*matched_accuracy(results, task), margin=margin,
                                names=("CGLSTM", "LSTM"))
 
@@ -82,7 +81,7 @@ def practically_the_same_training_time(results: pd.DataFrame, tasks: Sequence[st
     """§6.4.4: the CGLSTM trains in practically the capacity-matched LSTM's time. The ratios
     CGLSTM / LSTM of the training seconds, one per task of ``tasks`` and seed (paired by
     seed), lie within ``1 ± margin`` (±10 %; TOST on their logarithms,
-    :func:`~thesis_lib.workbook.evidence.equivalent_ratios`)."""
+    :func:`~thesis_lib.statistics.evidence.equivalent_ratios`)."""
     ratios = [r for t in tasks
               for r in per_seed(results, t, "CGLSTM", "train_time_s")
               / per_seed(results, t, "LSTM", "train_time_s")]

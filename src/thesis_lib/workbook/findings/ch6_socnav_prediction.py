@@ -8,7 +8,7 @@ The results are tidy rows, one per model, seed (and horizon ``k``): ``errors`` (
 (``prediction_time_s``), each ``model`` named as ``ch6_socnav_prediction.DISPLAY`` names
 it. The claims compare the thesis' four models (:data:`FOUR`); our extra rows (the causal
 cell, the no-change forecast) are left out.
-Every function returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds*,
+Every function returns an :class:`~thesis_lib.statistics.evidence.Outcome`: *holds*,
 *fails*, or *inconclusive* when the seeds do not separate what the claim compares or a
 model the claim names was not run. This module is on the workbook floor, apart from the
 trainer's, so an edit here keeps every cached predictor (a trainer's key covers the modules
@@ -20,8 +20,7 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch6_socnav_prediction import DISPLAY
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
+from thesis_lib.statistics import evidence, intervals
 
 #: Table 6.9's four models, as the results name them.
 FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import pandas as pd
 
+from thesis_lib.statistics import evidence
+from thesis_lib.statistics.evidence import Outcome
 from thesis_lib.statistics.intervals import mean_interval
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
 
 
 def _column(per_seed: pd.DataFrame, variant: str, column: str) -> pd.Series:

@@ -3,7 +3,7 @@
 Each function takes what the comparison notebooks compute — ``per_seed`` rows of
 :func:`~thesis_lib.experiments.ch7_comparison.per_seed_table`, the test ``episodes`` of
 :meth:`~thesis_lib.experiments.ch7_comparison.TrainedModel.evaluate`, or the final training
-returns per model — and returns an :class:`~thesis_lib.workbook.evidence.Outcome`: holds,
+returns per model — and returns an :class:`~thesis_lib.statistics.evidence.Outcome`: holds,
 fails or inconclusive. A model that was not run makes its claim inconclusive, with the
 missing names in the detail; the notebook also marks such a claim not comparable.
 
@@ -28,13 +28,13 @@ from thesis_lib.experiments.ch7_comparison import (
     MODELS,
     by_model,
 )
+from thesis_lib.statistics import evidence
+from thesis_lib.statistics.evidence import INCONCLUSIVE, Outcome
 from thesis_lib.statistics.intervals import (
     mean_interval,
     proportion_difference_interval,
     proportion_interval,
 )
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
 
 ADAPTIVE = MODELS["sac_cglstm_adaptive"]
 FIXED = MODELS["sac_cglstm_fixed"]

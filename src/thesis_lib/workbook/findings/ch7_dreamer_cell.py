@@ -5,7 +5,7 @@ as checks on our results.
 Each takes ``per_seed``, the notebook's table of one row per cell and training seed
 (``model`` named as in :data:`thesis_lib.experiments.ch7_dreamer_cell.CELLS`, ``seed``,
 ``test_return``, ``open_loop_mse_mean``), and returns an
-:class:`~thesis_lib.workbook.evidence.Outcome`.
+:class:`~thesis_lib.statistics.evidence.Outcome`.
 """
 
 from __future__ import annotations
@@ -13,9 +13,8 @@ from __future__ import annotations
 import pandas as pd
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
-from thesis_lib.statistics import intervals
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
+from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics.evidence import Outcome
 
 #: Our reading of "about 5 % more reward" (abstract): within ±5 points of it.
 GAIN_BAND = 5.0
@@ -28,7 +27,7 @@ def _by_cell(per_seed: pd.DataFrame) -> dict[str, pd.DataFrame]:
 def predicts_better_open_loop(per_seed: pd.DataFrame) -> Outcome:
     """§7.3.4: with the CGLSTM cell the world model predicts better open loop: a lower mean
     MSE over the imagined steps than the GRU's, separated over seeds
-    (:func:`~thesis_lib.workbook.evidence.better`, one-sided Welch at 5 %)."""
+    (:func:`~thesis_lib.statistics.evidence.better`, one-sided Welch at 5 %)."""
     by_cell = _by_cell(per_seed)
     return evidence.better(by_cell[CELLS["cglstm"]]["open_loop_mse_mean"],
                            by_cell[CELLS["gru"]]["open_loop_mse_mean"], lower=True,
@@ -40,7 +39,7 @@ def reward_gain_about(per_seed: pd.DataFrame, claimed_gain_pct: float,
     """Abstract, §7.3.4: DreamerV3 + CGLSTM collects about ``claimed_gain_pct`` % more test
     reward than DreamerV3 (GRU). The gain is taken seed by seed (the same training seed for
     both cells); its 95 % interval over seeds must lie within ``±band``
-    points of the claim (:func:`~thesis_lib.workbook.evidence.about`; inconclusive with one
+    points of the claim (:func:`~thesis_lib.statistics.evidence.about`; inconclusive with one
     seed)."""
     by_cell = _by_cell(per_seed)
     gains = 100 * (by_cell[CELLS["cglstm"]]["test_return"]

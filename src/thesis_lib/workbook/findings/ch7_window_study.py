@@ -4,9 +4,9 @@ function per claim.
 
 Each takes ``per_seed``, the notebook's table of
 :func:`~thesis_lib.experiments.ch7_window_study.summary` rows with a ``seed`` column (one
-row per window and seed), and returns an :class:`~thesis_lib.workbook.evidence.Outcome`.
+row per window and seed), and returns an :class:`~thesis_lib.statistics.evidence.Outcome`.
 The windows are compared over seeds: each seed's value is one sample
-(:func:`~thesis_lib.workbook.evidence.per_seed_groups`).
+(:func:`~thesis_lib.statistics.evidence.per_seed_groups`).
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from thesis_lib.workbook import evidence
-from thesis_lib.workbook.evidence import Outcome
+from thesis_lib.statistics import evidence
+from thesis_lib.statistics.evidence import Outcome
 
 
 def windows_over_seeds(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
     """``{window: column per seed}``, each window named as text (``"64"``):
-    :func:`~thesis_lib.workbook.evidence.best` joins the names of the windows that beat or
+    :func:`~thesis_lib.statistics.evidence.best` joins the names of the windows that beat or
     match the claimed one into its words, which integer names cannot be (the verdict would
     raise instead of failing); the words read the same."""
     groups = evidence.per_seed_groups(per_seed, "window", column)
@@ -29,14 +29,14 @@ def windows_over_seeds(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndar
 
 def lower_loss(per_seed: pd.DataFrame, a: int, b: int, column: str) -> Outcome:
     """Window ``a`` has a lower ``column`` than window ``b``, separated over seeds
-    (:func:`~thesis_lib.workbook.evidence.better`, one-sided Welch at 5 %)."""
+    (:func:`~thesis_lib.statistics.evidence.better`, one-sided Welch at 5 %)."""
     g = windows_over_seeds(per_seed, column)
     return evidence.better(g[str(a)], g[str(b)], lower=True, names=(f"window {a}", f"window {b}"))
 
 
 def lowest_training_loss(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
     """§7.4.1, Fig 7.5: ``window`` ends with the lowest final training loss, separated from
-    every other window over seeds (:func:`~thesis_lib.workbook.evidence.best`: Welch at 5 %,
+    every other window over seeds (:func:`~thesis_lib.statistics.evidence.best`: Welch at 5 %,
     Holm-corrected)."""
     return evidence.best(windows_over_seeds(per_seed, "final_train_loss"), str(window),
                          lower=True)
@@ -65,5 +65,5 @@ def window_16_second_on_validation(per_seed: pd.DataFrame) -> Outcome:
 
 def costliest_update(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
     """§7.4.1: ``window`` costs the most milliseconds per update, separated from every other
-    window over seeds (:func:`~thesis_lib.workbook.evidence.best`: Welch at 5 %, Holm)."""
+    window over seeds (:func:`~thesis_lib.statistics.evidence.best`: Welch at 5 %, Holm)."""
     return evidence.best(windows_over_seeds(per_seed, "ms_per_update"), str(window))
