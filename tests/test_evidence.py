@@ -6,9 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from thesis_lib.statistics import evidence, intervals
-from thesis_lib.workbook import claims
-from thesis_lib.workbook.claims import Claim, Gate
+from thesis_lib.statistics import claims, evidence, intervals
+from thesis_lib.statistics.claims import Claim, Gate
 
 SEPARATED_HIGH, SEPARATED_LOW = [0.90, 0.91, 0.92, 0.93], [0.50, 0.51, 0.52, 0.53]
 NOISY_A, NOISY_B = [0.5, 0.9, 0.1, 0.7], [0.6, 0.2, 0.8, 0.4]

@@ -10,7 +10,8 @@ from scipy import stats
 from thesis_lib.agents import metrics
 from thesis_lib.experiments import ch3_gradient_descent as gd
 from thesis_lib.foundation.params import ParameterError
-from thesis_lib.workbook import claims, tables
+from thesis_lib.statistics import claims
+from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import default_seeds, preset
 
 

@@ -48,7 +48,7 @@ from thesis_lib.batch.report import (
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.params import BUDGETS
 from thesis_lib.foundation.paths import FIGURES_DIR
-from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
 
 SITE = "site"

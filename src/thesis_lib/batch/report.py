@@ -12,7 +12,7 @@ from typing import Any
 from thesis_lib.batch.tasks import cache_key
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.outputs import write_text
-from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook.registry import Artefact, Registry
 
 STALE = "stale"

@@ -21,7 +21,7 @@ Every notebook's second code cell is::
 - ``animation`` watch an agent: one rendered test episode, saved as a GIF
 """
 
-from thesis_lib.workbook.claims import Claim, Gate
+from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.workbook.notebook import Run, start
 from thesis_lib.workbook.source import show_source
 

@@ -22,9 +22,9 @@ from pathlib import Path
 import pandas as pd
 
 from thesis_lib.foundation.paths import published_dir
+from thesis_lib.statistics.claims import NOT_COMPARABLE
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook import thesis
-from thesis_lib.workbook.claims import NOT_COMPARABLE
 from thesis_lib.workbook.registry import REGISTRY
 
 NOT_RUN, UNTESTED = "not run", "not tested"

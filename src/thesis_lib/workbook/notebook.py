@@ -37,7 +37,7 @@ from thesis_lib.foundation.paths import (
     training_store,
 )
 from thesis_lib.foundation.settings import ExperimentSettings
-from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
 from thesis_lib.workbook.registry import REGISTRY, Artefact

@@ -6,7 +6,7 @@ function per claim of its notebooks.
 Each function takes the results a notebook computes and returns an
 :class:`~thesis_lib.statistics.evidence.Outcome` (holds, fails or inconclusive); its unit
 tests make it hold and fail on constructed results. The notebooks call them from their
-:class:`~thesis_lib.workbook.claims.Claim` objects, which add the gate, the budget and the
+:class:`~thesis_lib.statistics.claims.Claim` objects, which add the gate, the budget and the
 kind. The checks live on the workbook floor, above the experiments, so editing one never
 changes a trainer's cache key.
 """
