@@ -1,5 +1,5 @@
-"""What a notebook calls: its validated run, its settings, the thesis' numbers beside ours,
-and the thesis' claims as checks.
+"""What a notebook calls at run time: its validated run, its settings, the thesis' numbers
+beside ours.
 
 Every notebook's second code cell is::
 
@@ -7,18 +7,16 @@ Every notebook's second code cell is::
     run = workbook.start("table_7_1", globals())
 
 - ``notebook``  :func:`start` and :class:`Run`: validated parameters, seeds, atomic outputs
-- ``params``    the parameters every notebook takes, and their validation
 - ``budgets``   the settings of every experiment at each budget
 - ``registry``  every thesis artefact (table or figure) and the notebook that makes it
 - ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
 - ``tables``    our results beside the thesis' numbers
-- ``claims``    the thesis' claims as checks on our results: findings and consistency
-                checks, competence gates, four verdicts
-- ``evidence``  whether the seeds separate what a claim compares (Welch, Holm, TOST)
-- ``intervals`` intervals that keep to their quantity's range; IQM and its bootstrap
 - ``source``    :func:`show_source`: the library's own code, rendered beside the equations
 - ``costs``     what declared training runs cost: ``--plan``'s CPU-hours, from measured rates
 - ``animation`` watch an agent: one rendered test episode, saved as a GIF
+
+:class:`Claim` and :class:`Gate` (:mod:`thesis_lib.statistics.claims`) are importable from
+here too.
 """
 
 from thesis_lib.statistics.claims import Claim, Gate
