@@ -1,12 +1,12 @@
-"""§2.5.1's findings (:mod:`thesis_lib.workbook.findings.ch2_sac_frames`): each check holds,
+"""§2.5.1's findings (:mod:`thesis_lib.experiments.ch2_sac_frames.findings`): each check holds,
 fails and, where Welch or Wilson allow, is inconclusive on small constructed test episodes."""
 
 from __future__ import annotations
 
 import pandas as pd
 
+from thesis_lib.experiments.ch2_sac_frames import findings as frames
 from thesis_lib.statistics import evidence
-from thesis_lib.workbook.findings import ch2_sac_frames as frames
 
 
 def _episodes(per_frame: dict[str, dict[int, list[str]]]) -> pd.DataFrame:
