@@ -1,4 +1,4 @@
-"""§2.6's findings (:mod:`thesis_lib.workbook.findings.ch2_timestep_window`): each check
+"""§2.6's findings (:mod:`thesis_lib.experiments.ch2_timestep_window.findings`): each check
 holds, fails and, where Welch allows, is inconclusive on small constructed grid scores."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from thesis_lib.experiments.ch2_timestep_window import TIMESTEPS, WINDOWS
+from thesis_lib.experiments.ch2_timestep_window import findings as grid
 from thesis_lib.statistics import evidence
-from thesis_lib.workbook.findings import ch2_timestep_window as grid
 
 
 def _scores(loss, seeds=(0, 1, 2), noise: float = 0.01) -> pd.DataFrame:
