@@ -1,4 +1,4 @@
-"""Chapter 5's findings (:mod:`thesis_lib.workbook.findings.ch5_world_model_agents`: Fig 5.5,
+"""Chapter 5's findings (:mod:`thesis_lib.experiments.ch5_world_model_agents.findings`: Fig 5.5,
 Figs 5.6 / 5.7 and §5.3's trunks): each check holds, fails and, where its evidence function
 allows, is inconclusive on small constructed results."""
 
@@ -8,8 +8,8 @@ import pandas as pd
 from constructed import spread, tidy
 
 from thesis_lib.envs.socnav.metrics import NINE_METRICS
+from thesis_lib.experiments.ch5_world_model_agents import findings as C5
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch5_world_model_agents as C5
 
 AGENTS = ("Dueling DQN", "WM Dueling DQN", "2StepAhead", "MASPM", "2StepAhead-MASPM")
 
