@@ -26,8 +26,8 @@ def _rel(paths) -> set[str]:
 
 def test_sources_are_derived_from_the_imports():
     files = _rel(module_sources("thesis_lib.experiments.ch6_falling_ball"))
-    for needed in ("experiments/ch6_falling_ball.py", "experiments/__init__.py", "__init__.py",
-                   "training.py", "foundation/cache.py", "models/cglstm.py",
+    for needed in ("experiments/ch6_falling_ball/__init__.py", "experiments/__init__.py",
+                   "__init__.py", "training.py", "foundation/cache.py", "models/cglstm.py",
                    "models/cosine_gate.py",
                    "models/csrc/cosine_gate.cpp", "data/falling_ball.py",
                    "envs/falling_ball.py"):
