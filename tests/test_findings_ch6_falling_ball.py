@@ -6,8 +6,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from thesis_lib.experiments.ch6_falling_ball import findings as claims
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch6_falling_ball as claims
 
 LSTM, GRU, TRANSFORMER, CGLSTM = "Vanilla LSTM", "GRU", "Transformer Model", "CGLSTM"
 CELL = "CGLSTM (causal cell)"
