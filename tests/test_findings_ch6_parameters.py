@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from thesis_lib.experiments.ch6_parameters import findings as parameters
 from thesis_lib.statistics.claims import Claim, evaluate
 from thesis_lib.statistics.evidence import FAILS, HOLDS
-from thesis_lib.workbook.findings import ch6_parameters as parameters
 
 
 def verdict(result) -> str:
