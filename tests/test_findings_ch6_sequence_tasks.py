@@ -9,8 +9,8 @@ import pytest
 from constructed import THREE, seed_rows
 from constructed import spread_sd as spread
 
+from thesis_lib.experiments.ch6_sequence_tasks import findings as sequence_claims
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch6_sequence_tasks as sequence_claims
 
 
 # ----- Table 6.7 -------------------------------------------------------------------------
