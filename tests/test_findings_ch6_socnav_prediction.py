@@ -8,8 +8,8 @@ import pandas as pd
 from constructed import THREE, seed_rows
 from constructed import spread_sd as spread
 
+from thesis_lib.experiments.ch6_socnav_prediction import findings as socnav_claims
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch6_socnav_prediction as socnav_claims
 
 # ----- Table 6.9 and Fig 6.14 ----------------------------------------------------------
 KS = (1, 3, 5, 10)
