@@ -6,8 +6,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from thesis_lib.experiments.ch7_adaptive_horizon import findings as K
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch7_adaptive_horizon as K
 
 FIXED = "fixed 8"
 
