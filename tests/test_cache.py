@@ -33,7 +33,7 @@ def test_sources_are_derived_from_the_imports():
                    "envs/falling_ball.py"):
         assert needed in files, needed
     assert not {f for f in files if f.startswith(("workbook/", "batch/"))}
-    assert "experiments/ch7_comparison.py" not in files  # another study keeps its models
+    assert "experiments/ch7_comparison/__init__.py" not in files  # another study keeps its models
 
 
 def test_every_library_module_resolves():
