@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from thesis_lib.experiments.ch7_comparison import findings as K
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch7_comparison as K
 
 SAC, PPO = "SAC", "PPO"
 
