@@ -1,4 +1,4 @@
-"""§7.3.4's findings (:mod:`thesis_lib.workbook.findings.ch7_dreamer_cell`: DreamerV3's RSSM
+"""§7.3.4's findings (:mod:`thesis_lib.experiments.ch7_dreamer_cell.findings`: DreamerV3's RSSM
 cell): each check holds, fails and is inconclusive on small constructed results."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import pandas as pd
 from constructed import spread, tidy
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
+from thesis_lib.experiments.ch7_dreamer_cell import findings as DC
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch7_dreamer_cell as DC
 
 
 def cells(test_return: dict, mse: dict | None = None) -> pd.DataFrame:
