@@ -1,4 +1,4 @@
-"""§7.4.1's window findings (:mod:`thesis_lib.workbook.findings.ch7_window_study`: Figs 7.5 /
+"""§7.4.1's window findings (:mod:`thesis_lib.experiments.ch7_window_study.findings`: Figs 7.5 /
 7.6): each check holds, fails and is inconclusive on small constructed results."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import pandas as pd
 from constructed import spread, tidy
 
+from thesis_lib.experiments.ch7_window_study import findings as WS
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
-from thesis_lib.workbook.findings import ch7_window_study as WS
 
 
 def windows(train: dict, val: dict | None = None, ms: dict | None = None) -> pd.DataFrame:
