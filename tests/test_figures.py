@@ -16,10 +16,10 @@ from matplotlib.patches import Rectangle  # noqa: E402
 
 from thesis_lib.envs.socnav import LITE, SocNavEnv  # noqa: E402
 from thesis_lib.envs.socnav.metrics import NINE_METRICS  # noqa: E402
-from thesis_lib.experiments import ch2_socnav_plots as S  # noqa: E402
 from thesis_lib.experiments.ch5_world_model_agents import plots as F  # noqa: E402
 from thesis_lib.experiments.ch7_adaptive_horizon import plots as HP  # noqa: E402
 from thesis_lib.experiments.ch7_comparison import plots as CP  # noqa: E402
+from thesis_lib.experiments.tabulations import plots as S  # noqa: E402
 from thesis_lib.workbook import tables  # noqa: E402
 
 MODELS = ["SAC", "PPO", "SAC + CGLSTM (Adaptive Prediction Horizon)"]
