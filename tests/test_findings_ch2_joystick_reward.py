@@ -1,11 +1,12 @@
-"""Fig 2.3's findings (§2.5, :mod:`thesis_lib.workbook.findings.ch2_joystick_reward`): each
+"""Fig 2.3's findings (§2.5,
+:mod:`thesis_lib.experiments.tabulations.findings_ch2_joystick_reward`): each
 check holds and fails on small constructed joystick traces."""
 
 from __future__ import annotations
 
 import pandas as pd
 
-from thesis_lib.workbook.findings import ch2_joystick_reward as joystick
+from thesis_lib.experiments.tabulations import findings_ch2_joystick_reward as joystick
 
 
 def _trace(rewards_by_seed: dict[int, list[float]], reward_fn: str = "discomfort"
