@@ -1,12 +1,12 @@
-"""Eq. 7.6's findings (:mod:`thesis_lib.workbook.findings.ch7_weighted_score`: §7.5, §7.6.2):
-each check holds and fails on small constructed score tables."""
+"""Eq. 7.6's findings (:mod:`thesis_lib.experiments.tabulations.findings_ch7_weighted_score`: §7.5,
+§7.6.2): each check holds and fails on small constructed score tables."""
 
 from __future__ import annotations
 
 import pandas as pd
 import pytest
 
-from thesis_lib.workbook.findings import ch7_weighted_score as S
+from thesis_lib.experiments.tabulations import findings_ch7_weighted_score as S
 
 
 def scores(rows: list[tuple[str, str, float, float]]) -> pd.DataFrame:
