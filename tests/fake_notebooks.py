@@ -8,7 +8,8 @@ from pathlib import Path
 
 import nbformat
 
-from thesis_lib.workbook.registry import Artefact, Registry
+from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.workbook.registry import Registry
 
 
 def sleeper_registry(folder: Path, seconds: float = 40, n: int = 1) -> Registry:

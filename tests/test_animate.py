@@ -9,6 +9,8 @@ import pytest
 from PIL import Image
 
 from thesis_lib import animate
+from thesis_lib.experiments.ch2_sac_frames.watch import TEST_SEED as SAC_FRAMES_TEST_SEED
+from thesis_lib.experiments.watching import TEST_SEED
 from thesis_lib.foundation.training_runs import TrainingRun
 from thesis_lib.workbook.animation import BAND
 
@@ -49,10 +51,10 @@ def test_the_flown_episode_is_the_tables_test_episode_zero(smoke_run, key):
     p, env = preset("tables_7_3_7_4", "smoke"), C.ENVIRONMENTS["lunarlander"]
     store = training_store(out)
     trained = C.train_model(key, env, p.steps, 0, store, p)
-    row = trained.evaluate(1, animate.TEST_SEED, env.test_noise).iloc[0]
+    row = trained.evaluate(1, TEST_SEED, env.test_noise).iloc[0]
     episode, flown = animate.fly(C.declare(key, env, p.steps, 0, store, p))
     assert (episode.length, episode.total_return) == (row["length"], pytest.approx(row["return"]))
-    assert f"test seed {animate.TEST_SEED}, noise σ {env.test_noise:g}" in flown
+    assert f"test seed {TEST_SEED}, noise σ {env.test_noise:g}" in flown
 
 
 def test_the_behaviour_sac_of_figs_7_5_7_6_renders(tmp_path):
@@ -83,9 +85,9 @@ def test_runs_of_one_name_are_told_apart_by_their_checkpoint(tmp_path):
 def test_the_default_seeds_are_the_notebooks_test_seeds():
     from thesis_lib.foundation.paths import NOTEBOOKS_DIR
 
-    for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", animate.TEST_SEED),
-                     ("ch7_tables_7_5_7_6_litesocnavgym", animate.TEST_SEED),
-                     ("ch2_sec_2_5_1_sac_frames", animate.SAC_FRAMES_TEST_SEED)):
+    for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", TEST_SEED),
+                     ("ch7_tables_7_5_7_6_litesocnavgym", TEST_SEED),
+                     ("ch2_sec_2_5_1_sac_frames", SAC_FRAMES_TEST_SEED)):
         assert f"TEST_SEED = {seed:_}" in (NOTEBOOKS_DIR / f"{nb}.ipynb").read_text(), nb
 
 

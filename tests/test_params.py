@@ -8,9 +8,10 @@ import pytest
 
 from thesis_lib import workbook
 from thesis_lib.batch import runner
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.params import CORE, Param, ParameterError, validate
 from thesis_lib.run import main
-from thesis_lib.workbook.registry import REGISTRY, Artefact
+from thesis_lib.workbook.registry import REGISTRY
 
 
 def test_defaults_are_valid():
@@ -145,9 +146,9 @@ def test_interactive_runs_do_not_write_where_the_runner_does(monkeypatch):
 
 
 def test_missing_dataset_names_the_fetch_command(monkeypatch):
-    import thesis_lib.workbook.registry as registry
+    import thesis_lib.experiments.artefact as artefact
 
-    monkeypatch.setattr(registry, "dataset_problem", lambda name: f"{name} is not there")
+    monkeypatch.setattr(artefact, "dataset_problem", lambda name: f"{name} is not there")
     with pytest.raises(ParameterError, match=r"python -m thesis_lib.data fetch mnist"):
         REGISTRY.get("table_6_8").validate({"tasks": ["mnist", "adding"]})
     # A task list without the image sets needs no fetched data.

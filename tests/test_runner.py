@@ -21,10 +21,11 @@ import pytest
 
 from thesis_lib.batch import runner
 from thesis_lib.batch.execute import FAILED, STAGING
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.params import Param
 from thesis_lib.foundation.paths import REPO_ROOT
 from thesis_lib.workbook import tables
-from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 # 1200 s: the first test pays for the smoke execution of every notebook (about 7 min on
 # CI's 2 cores, more on a busy machine)

@@ -7,10 +7,10 @@ import dataclasses
 import importlib
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 
 import pytest
 
-from thesis_lib.foundation.paths import SRC_DIR
 from thesis_lib.foundation.settings import (
     BUDGETS,
     ExperimentSettings,
@@ -60,7 +60,10 @@ def test_every_field_has_a_doc_line(cls):
 
 
 def _experiment_modules() -> list[str]:
-    return sorted({a.settings.partition(":")[0] for a in REGISTRY})
+    """What holds the settings tables: every study, the tabulations and the shared
+    declarations (``TABULATION``)."""
+    return sorted({f"experiments.{a.experiment}" for a in REGISTRY if a.experiment}
+                  | {"experiments.tabulations", "experiments.artefact"})
 
 
 @pytest.mark.parametrize("module", _experiment_modules())
@@ -68,7 +71,7 @@ def test_no_budget_value_restates_a_default(module):
     """A default lives in its class alone: a settings constructor in a budget table never
     passes a field the value that field already defaults to."""
     mod = importlib.import_module(f"thesis_lib.{module}")
-    tree = ast.parse((SRC_DIR / (module.replace(".", "/") + ".py")).read_text())
+    tree = ast.parse(Path(mod.__file__).read_text())
     restated = []
     for node in ast.walk(tree):
         if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):

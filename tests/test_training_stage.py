@@ -18,9 +18,10 @@ import nbformat
 import pytest
 
 from thesis_lib.batch import runner
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation import progress
 from thesis_lib.foundation.params import Param
-from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
 TESTS = Path(__file__).parent
@@ -61,12 +62,12 @@ def _counter_notebook(path: Path, artefact: str) -> None:
     nbformat.write(nb, path)
 
 
-def _counter(tmp_path: Path, artefact: str = "counter", runs: str = "fake_training:counter_runs"
+def _counter(tmp_path: Path, artefact: str = "counter", runs=fake_training.counter_runs
              ) -> Artefact:
     nb = tmp_path / f"{artefact}.ipynb"
     _counter_notebook(nb, artefact)
     return Artefact(artefact, str(nb), artefact, "§0", params=PARAMS,
-                    settings="fake_training:SETTINGS", runs=runs)
+                    settings=fake_training.SETTINGS, runs=runs)
 
 
 def _manifest(out: Path) -> dict:
@@ -120,7 +121,7 @@ def test_a_failed_run_fails_only_the_notebooks_that_need_it(tmp_path):
 
 
 def test_a_run_the_notebook_did_not_declare_fails_it_by_name(tmp_path):
-    reg = Registry((_counter(tmp_path, runs=""),))  # trains in the store, declares nothing
+    reg = Registry((_counter(tmp_path, runs=None),))  # trains in the store, declares nothing
     out = tmp_path / "out"
     assert runner.execute_plan(runner.plan("smoke", out, registry=reg), quiet=True,
                                registry=reg) == {"counter": "failed"}

@@ -18,97 +18,27 @@ from __future__ import annotations
 import argparse
 import sys
 from collections import Counter
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
-
-import gymnasium as gym
 
 from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.foundation.training_runs import TrainingRun
 
 if TYPE_CHECKING:
+    from thesis_lib.experiments.watching import Watchable
     from thesis_lib.workbook.animation import Episode
-
-#: The seed the chapter-7 notebooks reset their first test episode with (their
-#: ``TEST_SEED``; a test holds the two to the notebooks).
-TEST_SEED = 10_000
-#: The same for the §2.5.1 notebook (chapter 5's is ``ch5_world_model_agents.TEST_SEED``).
-SAC_FRAMES_TEST_SEED = 100_000
-
-
-@dataclass(frozen=True)
-class Watchable:
-    """What a finished run needs to be flown: its agent, an env maker taking the noise σ and
-    the episode's reset seed (a hybrid's look-ahead draws its candidates from a generator
-    seeded by the env's seed, as the tables' test does), the noise its chapter tests under
-    and the seed of its notebook's first test episode (the Figs 7.5/7.6 behaviour SAC has
-    no test of its own: the chapter-7 seed)."""
-
-    agent: Any
-    make_env: Callable[[float, int], gym.Env]
-    test_noise: float = 0.0
-    test_seed: int = TEST_SEED
-
-
-def _noisy(env: gym.Env, noise_std: float) -> gym.Env:
-    from thesis_lib.agents.evaluation import ObservationNoise
-
-    return ObservationNoise(env, noise_std) if noise_std else env
-
-
-def _test_noise(env_id: str) -> float:
-    """The observation noise chapter 7 tests ``env_id`` under (0 for an env it does not test)."""
-    from thesis_lib.experiments.ch7_comparison import ENVIRONMENTS
-
-    return next((e.test_noise for e in ENVIRONMENTS.values() if e.env_id == env_id), 0.0)
 
 
 def watchable(run: TrainingRun) -> Watchable:
-    """The agent and env of a finished ``run``, for each kind of run the notebooks declare.
-    The agent is loaded from its checkpoint (``run.train`` loads a finished run); the env is
-    the one it trained in, rendering ``rgb_array``. A kind without a renderer: ValueError."""
-    fn, kw = kind(run), dict(run.kwargs)
-    rgb = {"render_mode": "rgb_array"}
-    if fn == "thesis_lib.experiments.ch7_comparison.train_baseline":
-        environment = kw["environment"]
-        return Watchable(run.train(), lambda s, _: _noisy(environment.make(**rgb), s),
-                         environment.test_noise)
-    if fn == "thesis_lib.agents.adaptive_sac.train_adaptive_sac":
-        import dataclasses
+    """The agent and env of a finished ``run``, as the study behind its trainer says to fly it
+    (the study's ``artefacts.WATCHERS``, collected by the registry). The agent is loaded
+    from its checkpoint (``run.train`` loads a finished run); the env is the one it trained
+    in, rendering ``rgb_array``. A kind without a renderer: ValueError."""
+    from thesis_lib.workbook.registry import WATCHERS
 
-        trained = run.train()
-        flown = dataclasses.replace(trained, env_kwargs={**trained.env_kwargs, **rgb})
-        return Watchable(flown.model, lambda s, seed: flown.test_env(s, seed=seed),
-                         _test_noise(kw["env_id"]))
-    if fn == "thesis_lib.experiments.ch7_dreamer_cell.train":
-        from thesis_lib.experiments.ch7_dreamer_cell import make_env
-
-        return Watchable(run.train(), lambda s, _: _noisy(
-            make_env(kw["env_id"], {**kw["env_kwargs"], **rgb}), s), _test_noise(kw["env_id"]))
-    if fn == "thesis_lib.experiments.ch7_window_study.train_behaviour":
-        return Watchable(run.train(), lambda s, _: _noisy(
-            gym.make("LunarLander-v3", continuous=True, **rgb), s))
-    if fn == "thesis_lib.experiments.ch2_sac_frames.train":
-        from thesis_lib.envs.socnav import SocNavEnv
-        from thesis_lib.experiments.ch2_sac_frames import FRAMES
-
-        cfg = FRAMES[kw["frame"]]
-        return Watchable(run.train(), lambda s, _: _noisy(SocNavEnv(cfg, **rgb), s),
-                         test_seed=SAC_FRAMES_TEST_SEED)
-    if fn == "thesis_lib.experiments.ch5_world_model_agents.train_declared":
-        from thesis_lib.envs.socnav import SOCNAV_V1, SocNavEnv
-        from thesis_lib.experiments import ch5_world_model_agents as W
-
-        agent = run.train()
-        wm = None
-        if kw["world_model_settings"] is not None:
-            wm = W.world_model({"world_model": kw["world_model_settings"]},
-                               checkpoint_dir=W.world_model_dir(kw["store"]))
-        return Watchable(agent, lambda s, _: _noisy(W.PredictiveObservation(
-            SocNavEnv(SOCNAV_V1, **rgb), kw["builder"], wm), s), test_seed=W.TEST_SEED)
-    raise ValueError(f"{run.name}: no renderer for runs trained by {fn}")
+    if (watch := WATCHERS.get(run.fn)) is None:
+        raise ValueError(f"{run.name}: no renderer for runs trained by {kind(run)}")
+    return watch(run)
 
 
 def kind(run: TrainingRun) -> str:

@@ -123,6 +123,20 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def settings_name(a) -> str:
+    """Where artefact ``a``'s settings table is defined: ``module.NAME`` in its study (or
+    among the tabulations' and the shared declarations)."""
+    import importlib
+
+    for module in (f"thesis_lib.experiments.{a.experiment or 'tabulations'}",
+                   "thesis_lib.experiments.artefact"):
+        found = importlib.import_module(module)
+        name = next((k for k, v in vars(found).items() if v is a.settings), None)
+        if name is not None:
+            return f"{module}.{name}"
+    return "(a table of no module)"
+
+
 def describe(artefact_id: str, budget: str) -> str:
     """An artefact's notebook parameters (type, default, allowed values) and its settings at
     ``budget`` (each field's type, value and doc), as plain text."""
@@ -132,7 +146,7 @@ def describe(artefact_id: str, budget: str) -> str:
 
     a = REGISTRY.get(artefact_id)
     lines = [f"{a.id}: {a.title} (thesis {a.section})", f"notebook: notebooks/{a.notebook}",
-             f"settings: thesis_lib.{a.settings}",
+             f"settings: {settings_name(a)}",
              f"budgets: {', '.join(a.budgets)}", "", "parameters (-p NAME=VALUE):"]
     for p in (*CORE, *a.params):
         allowed = f"; one of {', '.join(p.choices)}" if p.choices else ""

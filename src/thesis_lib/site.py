@@ -45,11 +45,12 @@ from thesis_lib.batch.report import (
     stale_note,
     status,
 )
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.params import BUDGETS
 from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.statistics import claims as claims_mod
-from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 SITE = "site"
 HEADLINE = "headline_claims"

@@ -10,10 +10,11 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.batch.tasks import cache_key
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.cache import library_hash
 from thesis_lib.foundation.outputs import write_text
 from thesis_lib.statistics import claims as claims_mod
-from thesis_lib.workbook.registry import Artefact, Registry
+from thesis_lib.workbook.registry import Registry
 
 STALE = "stale"
 #: The files of an artefact shown as figures (a GIF is an episode of a trained agent).

@@ -13,9 +13,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.cache import hash_files
 from thesis_lib.foundation.paths import REPO_ROOT
-from thesis_lib.workbook.registry import Artefact
 
 
 @dataclass(frozen=True)

@@ -6,36 +6,25 @@
 - ``full``: the thesis' own settings (episodes, steps, seeds) where they can be run; GPU
   sized.
 
-Each experiment module (``thesis_lib.experiments.chN_*``) states its settings as a frozen
-dataclass with a doc line per field and its values per budget in one table; the registry
-names, for each artefact, where that table is (:attr:`Artefact.settings`). A notebook reads
-its settings as ``run.preset`` (``run.preset.steps``), the Table 6.2 notebook tabulates the
+Each study (``thesis_lib.experiments.chN_*``) states its settings as a frozen dataclass with
+a doc line per field and its values per budget in one table; each artefact's registry entry
+holds that table (:attr:`~thesis_lib.experiments.artefact.Artefact.settings`). A notebook
+reads its settings as ``run.preset`` (``run.preset.steps``), the Table 6.2 notebook tabulates the
 ``full`` ones, and ``python -m thesis_lib.run --describe ARTEFACT`` prints them.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping
 
-from thesis_lib.foundation.settings import ExperimentSettings, per_budget, same_for_all
-
-#: Artefacts that only tabulate the library or the thesis: no compute, one "seed".
-TABULATION = same_for_all(ExperimentSettings(seeds=1))
-#: Figure 2.3: scripted drives to the goal, one per seed (a few seconds each).
-SCRIPTED_DRIVES = per_budget(smoke=ExperimentSettings(seeds=2),
-                             small=ExperimentSettings(seeds=5),
-                             full=ExperimentSettings(seeds=10))
+from thesis_lib.foundation.settings import ExperimentSettings
 
 
 def settings_table(artefact_id: str) -> Mapping[str, ExperimentSettings]:
-    """The per-budget settings of an artefact (``module:NAME`` in its registry entry)."""
+    """The per-budget settings of an artefact (its registry entry's table)."""
     from thesis_lib.workbook.registry import REGISTRY
 
-    where = REGISTRY.get(artefact_id).settings
-    module, _, name = where.partition(":")
-    table = getattr(importlib.import_module(f"thesis_lib.{module}"), name)
-    return table
+    return REGISTRY.get(artefact_id).settings
 
 
 def preset(artefact_id: str, budget: str) -> ExperimentSettings:

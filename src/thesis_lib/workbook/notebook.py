@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.outputs import atomic_write, write_json, write_text
 from thesis_lib.foundation.params import CORE_NAMES, ParameterError, device_problem
 from thesis_lib.foundation.paths import (
@@ -40,7 +41,7 @@ from thesis_lib.foundation.settings import ExperimentSettings
 from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
-from thesis_lib.workbook.registry import REGISTRY, Artefact
+from thesis_lib.workbook.registry import REGISTRY
 
 if TYPE_CHECKING:
     from thesis_lib.foundation.training_runs import TrainingRun
