@@ -34,12 +34,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from thesis_lib.batch.costs import RATE_COLUMNS, RATES_FILE
 from thesis_lib.batch.training import RunTask
 from thesis_lib.foundation import progress
 from thesis_lib.foundation.paths import REPO_ROOT, TORCH_THREADS_ENV
 from thesis_lib.foundation.training_runs import TrainingRun, unique
 from thesis_lib.run import _param
-from thesis_lib.workbook.costs import RATE_COLUMNS, RATES_FILE
 from thesis_lib.workbook.registry import REGISTRY
 
 TAIL = 0.4  # the share of the time, at the end, that the rate is measured over

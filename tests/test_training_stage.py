@@ -134,7 +134,7 @@ def test_plan_estimates_the_hours_left_from_measured_rates(tmp_path):
     out = tmp_path / "out"
     extra = {"steps": 40, "step_seconds": 0.01}
     assert runner.run("smoke", out, registry=reg, extra=extra, seeds=[0], quiet=True) == 0
-    from thesis_lib.workbook.costs import estimate
+    from thesis_lib.batch.costs import estimate
 
     p = runner.plan("smoke", out, registry=reg, extra=extra, seeds=[0, 1], force=True)
     est = estimate(p.runs, "smoke", rates_file=tmp_path / "none.csv")
@@ -209,8 +209,8 @@ def test_readme_states_what_a_budget_costs(tmp_path, budget):
     """The README's estimates are what ``--plan`` prints on an empty store."""
     import re
 
+    from thesis_lib.batch.costs import estimate
     from thesis_lib.foundation.paths import REPO_ROOT
-    from thesis_lib.workbook.costs import estimate
 
     readme = (REPO_ROOT / "README.md").read_text()
     block = re.search(rf"<!-- plan:{budget}:start.*?-->\n(.*?)\n<!-- plan:{budget}:end -->",

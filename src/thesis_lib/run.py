@@ -165,7 +165,7 @@ def _print_plan(p, jobs: int, markdown: bool = False) -> int:
     """``--plan``: every declared run of the selected notebooks and the CPU-hours left."""
     import os
 
-    from thesis_lib.workbook.costs import estimate
+    from thesis_lib.batch.costs import estimate
 
     est = estimate(p.runs, p.budget)
     if markdown:
