@@ -37,12 +37,19 @@ import zipfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from thesis_lib.foundation.outputs import atomic_write
 
-if TYPE_CHECKING:
-    from thesis_lib.foundation.cache import CachedRun
+
+class Entry(Protocol):
+    """What :func:`read_npz` needs of a cache entry: a
+    :class:`~thesis_lib.foundation.cache.CachedRun` (named here by its methods alone, so this
+    module does not import the cache that imports it)."""
+
+    def path(self, suffix: str) -> Path: ...
+
+    def set_aside(self, why: str, outputs: Sequence[str] = ()) -> Path: ...
 
 ZIP_MAGIC = b"PK\x03\x04"
 #: Suffixes whose files are always zip archives (SB3's models, NumPy's archives): one that
@@ -172,10 +179,10 @@ def set_aside(path: Path, why: str, files: Iterable[Path] | None = None) -> Path
     return dest
 
 
-def read_npz(run: CachedRun, suffix: str, names: Sequence[str]) -> dict[str, Any] | None:
+def read_npz(run: Entry, suffix: str, names: Sequence[str]) -> dict[str, Any] | None:
     """The arrays ``names`` of the run's NumPy archive ``<stem><suffix>``, read whole (so
     each member's CRC is checked), or None when it cannot be read or lacks one of them:
-    then the run is set aside (:meth:`CachedRun.set_aside`) and the caller rebuilds it."""
+    then the run is set aside (``run.set_aside``) and the caller rebuilds it."""
     import numpy as np
 
     path = run.path(suffix)
