@@ -12,6 +12,7 @@ from thesis_lib import animate
 from thesis_lib.experiments.ch2_sac_frames.watch import TEST_SEED as SAC_FRAMES_TEST_SEED
 from thesis_lib.experiments.watching import TEST_SEED
 from thesis_lib.foundation.training_runs import TrainingRun
+from thesis_lib.workbook import animation
 from thesis_lib.workbook.animation import BAND
 
 #: What the smoke budget declares (the Figs 7.5/7.6 behaviour SAC starts at small; its own
@@ -26,10 +27,10 @@ SMOKE_KINDS = {"thesis_lib.experiments.ch7_comparison.train_baseline",
 def test_every_kind_of_run_of_a_smoke_batch_renders(smoke_run, tmp_path):
     out, _ = smoke_run
     runs = animate.declared_runs("smoke", out)
-    one_each = {animate.kind(r): r for r in runs.values()}
+    one_each = {animation.kind(r): r for r in runs.values()}
     assert set(one_each) == SMOKE_KINDS
     for kind, run in one_each.items():
-        gif, summary = animate.render(run, tmp_path / f"{run.name}.gif", max_steps=12)
+        gif, summary = animation.render(run, tmp_path / f"{run.name}.gif", max_steps=12)
         with Image.open(gif) as im:
             assert im.n_frames >= 2, kind
             first = im.convert("RGB")
@@ -52,7 +53,7 @@ def test_the_flown_episode_is_the_tables_test_episode_zero(smoke_run, key):
     store = training_store(out)
     trained = C.train_model(key, env, p.steps, 0, store, p)
     row = trained.evaluate(1, TEST_SEED, env.test_noise).iloc[0]
-    episode, flown = animate.fly(C.declare(key, env, p.steps, 0, store, p))
+    episode, flown = animation.fly(C.declare(key, env, p.steps, 0, store, p))
     assert (episode.length, episode.total_return) == (row["length"], pytest.approx(row["return"]))
     assert f"test seed {TEST_SEED}, noise σ {env.test_noise:g}" in flown
 
@@ -66,9 +67,9 @@ def test_the_behaviour_sac_of_figs_7_5_7_6_renders(tmp_path):
                       "policy_kwargs": {"net_arch": [16, 16]}}}
     run = TrainingRun("lunarlander-sac_behaviour-s0", ckpt, train_behaviour, kwargs, 200, "sac")
     with pytest.raises(ValueError, match="is todo"):
-        animate.fly(run)
+        animation.fly(run)
     run.train()
-    gif, summary = animate.render(run, tmp_path / "b.gif", max_steps=10)
+    gif, summary = animation.render(run, tmp_path / "b.gif", max_steps=10)
     assert gif.is_file() and "noise σ 0:" in summary and "10 steps" in summary
 
 
@@ -146,4 +147,4 @@ def test_a_bad_budget_is_refused(tmp_path, capsys):
 def test_a_run_without_a_renderer_is_named():
     run = TrainingRun("mystery", Path("mystery.zip"), len, {}, 1, "none")
     with pytest.raises(ValueError, match="mystery: no renderer for runs trained by builtins.len"):
-        animate.watchable(run)
+        animation.watchable(run)

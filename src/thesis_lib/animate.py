@@ -1,5 +1,6 @@
 """Watch any trained run: one greedy test episode of a finished training run in the store,
-written as an animated GIF (:mod:`thesis_lib.workbook.animation`).
+written as an animated GIF (the command line over :mod:`thesis_lib.workbook.animation`, which
+flies a run; this module finds the runs a budget declares, through the batch runner's plan).
 
     python -m thesis_lib.animate --budget small --list            # the runs you can watch
     python -m thesis_lib.animate lunarlander-sac_cglstm_adaptive1-2-4-6-8-s0 --budget small
@@ -19,31 +20,10 @@ import argparse
 import sys
 from collections import Counter
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 from thesis_lib.foundation.paths import FIGURES_DIR
 from thesis_lib.foundation.training_runs import TrainingRun
-
-if TYPE_CHECKING:
-    from thesis_lib.experiments.watching import Watchable
-    from thesis_lib.workbook.animation import Episode
-
-
-def watchable(run: TrainingRun) -> Watchable:
-    """The agent and env of a finished ``run``, as the study behind its trainer says to fly it
-    (the study's ``artefacts.WATCHERS``, collected by the registry). The agent is loaded
-    from its checkpoint (``run.train`` loads a finished run); the env is the one it trained
-    in, rendering ``rgb_array``. A kind without a renderer: ValueError."""
-    from thesis_lib.workbook.registry import WATCHERS
-
-    if (watch := WATCHERS.get(run.fn)) is None:
-        raise ValueError(f"{run.name}: no renderer for runs trained by {kind(run)}")
-    return watch(run)
-
-
-def kind(run: TrainingRun) -> str:
-    """What trains ``run``: its function's dotted name."""
-    return f"{run.fn.__module__}.{run.fn.__qualname__}"
+from thesis_lib.workbook.animation import render
 
 
 def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
@@ -56,38 +36,6 @@ def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
     runs = p.needed_runs(p.tasks + p.cached)
     names = Counter(r.name for r in runs)
     return {(r.name if names[r.name] == 1 else r.stem.name): r for r in runs}
-
-
-def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None,
-        every: int = 2, max_steps: int | None = None) -> tuple[Episode, str]:
-    """Fly ``run``'s agent greedily on one rendered test episode: reset with ``seed``
-    (default: its notebook's first test episode's), under observation noise ``noise``
-    (default: its chapter's test noise). Returns the episode and a line naming what was
-    flown. A run not finished with today's sources: ValueError, and nothing is trained."""
-    from thesis_lib.workbook.animation import record_episode
-
-    status = run.status()
-    if status.state != "done":
-        raise ValueError(f"{run.name} is {status.state}, not finished with today's code: "
-                         "train it first (python -m thesis_lib.run for its notebook)")
-    w = watchable(run)
-    sigma = w.test_noise if noise is None else float(noise)
-    seed = w.test_seed if seed is None else int(seed)
-    episode = record_episode(w.agent, w.make_env(sigma, seed), seed=seed, every=every,
-                             max_steps=max_steps)
-    return episode, f"{run.name}, test seed {seed}, noise σ {sigma:g}"
-
-
-def render(run: TrainingRun, to: Path, **how: Any) -> tuple[Path, str]:
-    """:func:`fly` ``run`` (``how``: its keyword arguments) and write the episode as a GIF at
-    ``to``; returns the path and a summary of the episode."""
-    from thesis_lib.foundation.outputs import atomic_write
-    from thesis_lib.workbook.animation import write_gif
-
-    episode, flown = fly(run, **how)
-    to.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(to, lambda p: write_gif(episode, p))
-    return to, f"{flown}: {episode.summary()}"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,5 +6,6 @@
 - ``cluster``   a Dask scheduler, reached within bounded time or refused with the reason
 - ``manifest``  the JSON record of every run (parameters, versions, git, time, status)
 - ``report``    ``figures/<budget>/README.md``, built from the manifest and the outputs
+- ``costs``     what declared training runs cost: ``--plan``'s CPU-hours, from measured rates
 - ``runner``    plan → skip cached → execute in parallel (processes or Dask) → record
 """

@@ -6,7 +6,7 @@ batch runner and the notebook itself therefore check every value against a decla
 :class:`Param` before any compute, and report all problems at once with the fix.
 
 Every notebook shares the :data:`CORE` parameters (``budget``, ``seeds``, ``device``) and
-declares its own extra ones in :mod:`thesis_lib.workbook.registry`.
+declares its own extra ones in its artefact's entry (a study's ``artefacts`` module).
 """
 
 from __future__ import annotations

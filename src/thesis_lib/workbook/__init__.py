@@ -12,8 +12,13 @@ Every notebook's second code cell is::
 - ``thesis``    the thesis' published numbers (``data/thesis/*.csv``)
 - ``tables``    our results beside the thesis' numbers
 - ``source``    :func:`show_source`: the library's own code, rendered beside the equations
-- ``costs``     what declared training runs cost: ``--plan``'s CPU-hours, from measured rates
-- ``animation`` watch an agent: one rendered test episode, saved as a GIF
+- ``animation`` watch an agent: a finished run flown on one rendered test episode, as a GIF
+- ``headline``, ``full_settings``  the headline-claims page and the full budget beside the
+                thesis' stated settings (what those two notebooks read)
+
+The statistics a verdict rests on are in :mod:`thesis_lib.statistics`, each study's code,
+plots and findings in its package under :mod:`thesis_lib.experiments`, the batch runner in
+:mod:`thesis_lib.batch`. Nothing here imports the runner or the command line.
 
 :class:`Claim` and :class:`Gate` (:mod:`thesis_lib.statistics.claims`) are importable from
 here too.

@@ -2,13 +2,14 @@
 (its horizon and policy entropy, where the env reports them) written on each frame, saved
 as an animated GIF (:func:`thesis_lib.envs.socnav.render.save_gif`).
 
-    episode, _ = thesis_lib.animate.fly(training_run)  # a declared, finished run
+    episode, _ = fly(training_run)  # a declared, finished run
     run.save_animation(episode, "adaptive_test_episode")
     run.watch(training_run, "adaptive_test_episode")     # the two lines above in one
 
 :func:`write_gif` puts each caption on a dark band above its frame, so it reads on any
-background, and keeps at most :data:`MAX_FRAMES` frames. ``python -m thesis_lib.animate``
-does the same for any finished training run from a shell.
+background, and keeps at most :data:`MAX_FRAMES` frames. :func:`fly` flies a finished
+declared run as the study behind its trainer says (:func:`watchable`) and never trains;
+``python -m thesis_lib.animate`` does the same for any finished training run from a shell.
 
 The episode is the one :func:`thesis_lib.agents.evaluation.evaluate` runs as its episode 0
 with the same ``seed``: the same reset, the same noise, the same greedy actions.
@@ -25,6 +26,8 @@ import numpy as np
 
 from thesis_lib.agents.evaluation import succeeded
 from thesis_lib.envs.socnav.render import save_gif  # the one GIF writer
+from thesis_lib.experiments.watching import Watchable
+from thesis_lib.foundation.training_runs import TrainingRun
 
 #: The width a GIF's frames are shrunk to (never enlarged): enough to read, small to keep.
 GIF_WIDTH = 320
@@ -110,3 +113,49 @@ def write_gif(episode: Episode, path: str | Path, fps: int = 25,
     n = len(episode.frames)
     keep = sorted(set(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))) if n else []
     return save_gif([with_band(episode.frames[i], captions[i]) for i in keep], path, fps=fps)
+
+
+def watchable(run: TrainingRun) -> Watchable:
+    """The agent and env of a finished ``run``, as the study behind its trainer says to fly it
+    (the study's ``artefacts.WATCHERS``, collected by the registry). The agent is loaded
+    from its checkpoint (``run.train`` loads a finished run); the env is the one it trained
+    in, rendering ``rgb_array``. A kind without a renderer: ValueError."""
+    from thesis_lib.workbook.registry import WATCHERS
+
+    if (watch := WATCHERS.get(run.fn)) is None:
+        raise ValueError(f"{run.name}: no renderer for runs trained by {kind(run)}")
+    return watch(run)
+
+
+def kind(run: TrainingRun) -> str:
+    """What trains ``run``: its function's dotted name."""
+    return f"{run.fn.__module__}.{run.fn.__qualname__}"
+
+
+def fly(run: TrainingRun, *, seed: int | None = None, noise: float | None = None,
+        every: int = 2, max_steps: int | None = None) -> tuple[Episode, str]:
+    """Fly ``run``'s agent greedily on one rendered test episode: reset with ``seed``
+    (default: its notebook's first test episode's), under observation noise ``noise``
+    (default: its chapter's test noise). Returns the episode and a line naming what was
+    flown. A run not finished with today's sources: ValueError, and nothing is trained."""
+    status = run.status()
+    if status.state != "done":
+        raise ValueError(f"{run.name} is {status.state}, not finished with today's code: "
+                         "train it first (python -m thesis_lib.run for its notebook)")
+    w = watchable(run)
+    sigma = w.test_noise if noise is None else float(noise)
+    seed = w.test_seed if seed is None else int(seed)
+    episode = record_episode(w.agent, w.make_env(sigma, seed), seed=seed, every=every,
+                             max_steps=max_steps)
+    return episode, f"{run.name}, test seed {seed}, noise σ {sigma:g}"
+
+
+def render(run: TrainingRun, to: Path, **how: Any) -> tuple[Path, str]:
+    """:func:`fly` ``run`` (``how``: its keyword arguments) and write the episode as a GIF at
+    ``to``; returns the path and a summary of the episode."""
+    from thesis_lib.foundation.outputs import atomic_write
+
+    episode, flown = fly(run, **how)
+    to.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(to, lambda p: write_gif(episode, p))
+    return to, f"{flown}: {episode.summary()}"

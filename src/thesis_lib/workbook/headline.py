@@ -8,8 +8,8 @@ artefact whose claim text contains ``words``. Its verdict combines theirs as
 :func:`~thesis_lib.statistics.evidence.all_of` does (a failed part fails it, all holding
 holds it), with *not comparable* when a part is, and *not run* when an artefact has no
 results in the folder. A claim no artefact tests says why. At ``medium``, an artefact whose
-``medium`` is its ``small`` (:attr:`~thesis_lib.workbook.registry.Artefact.own_medium`) is
-read from the ``small`` folder beside it when the ``medium`` one lacks it: the same
+``medium`` is its ``small`` (:attr:`~thesis_lib.experiments.artefact.Artefact.own_medium`)
+is read from the ``small`` folder beside it when the ``medium`` one lacks it: the same
 settings, the same results.
 """
 

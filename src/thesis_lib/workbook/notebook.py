@@ -197,11 +197,12 @@ class Run:
               noise: float | None = None, max_steps: int | None = None) -> Episode:
         """Fly a finished declared run's agent on its notebook's first test episode (or the
         one reset with ``seed``), under its chapter's test noise unless ``noise`` says other,
-        and save it as ``<name>.gif`` (:mod:`thesis_lib.animate`, which renders any run from
-        the command line). Returns the episode; in a notebook the GIF is shown inline."""
-        from thesis_lib import animate
+        and save it as ``<name>.gif`` (:func:`thesis_lib.workbook.animation.fly`;
+        ``python -m thesis_lib.animate`` renders any run from the command line). Returns the
+        episode; in a notebook the GIF is shown inline."""
+        from thesis_lib.workbook import animation  # the agents' stack, only when asked for
 
-        episode, _ = animate.fly(training_run, seed=seed, noise=noise, max_steps=max_steps)
+        episode, _ = animation.fly(training_run, seed=seed, noise=noise, max_steps=max_steps)
         self.save_animation(episode, name)
         return episode
 
