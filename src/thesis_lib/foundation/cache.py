@@ -312,7 +312,7 @@ class CachedRun:
             raise NotTrained(
                 f"{self.stem.name} is not trained: the runner's training stage trains every "
                 f"run a notebook declares before the notebook starts, and this one was not "
-                f"declared (add it to the artefact's training_runs in the experiment module)")
+                f"declared (add it to the runs its study declares for the artefact)")
         self._outputs = tuple(outputs)
         meta, wrong = read_meta(self.meta_path)
         if wrong is not None:  # a damaged JSON is kept for inspection, not overwritten

@@ -43,7 +43,7 @@ def training_curves(ax: plt.Axes, bands: Mapping[str, pd.DataFrame], smooth: int
 def success_by_entropy(ax: plt.Axes, by_entropy: pd.DataFrame, ylabel: str,
                        title: str) -> None:
     """Success (%) per entropy quarter of the test scenarios, one line per model with its
-    Wilson 95 % interval (``by_entropy``: ``findings.ch7_comparison.success_by_entropy``);
+    Wilson 95 % interval (``by_entropy``: ``ch7_comparison.findings.success_by_entropy``);
     the legend below the axes."""
     groups = by_entropy.groupby("model", sort=False)
     for i, (model, rows) in enumerate(groups):
