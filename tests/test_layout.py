@@ -42,8 +42,8 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("command line", ("run", "site", "animate")),
 )
 #: What a study's trainers never import: the study modules that only notebooks, the
-#: registry and the animation read.
-NOT_TRAINING = ("plots", "findings", "artefacts", "watch")
+#: registry and the animation read, and the declarations they are written in.
+NOT_TRAINING = ("plots", "findings", "artefacts", "watch", "artefact", "watching")
 UPPER = ("thesis_lib.batch", "thesis_lib.workbook", "thesis_lib.experiments", "thesis_lib.run",
          "thesis_lib.site", "thesis_lib.animate")
 
