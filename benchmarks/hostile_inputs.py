@@ -379,7 +379,7 @@ def healed(rebuild: Callable[[], object], damaged: Path) -> str:
     """``rebuild()`` warns once naming ``damaged``, sets it aside and rebuilds it."""
     import warnings
 
-    from thesis_lib.cache_damage import DamagedCache
+    from thesis_lib.foundation.cache_damage import DamagedCache
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -479,7 +479,7 @@ def _(tmp: Path) -> str:
 @case("data/bit-rotted-mnist-refused-before-compute")
 def _(tmp: Path) -> str:
     from thesis_lib.data import mnist
-    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.foundation.params import ParameterError
     from thesis_lib.workbook.registry import REGISTRY
 
     images = rotted_mnist(tmp)

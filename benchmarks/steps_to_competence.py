@@ -34,7 +34,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 
 OUT = REPO_ROOT / "data" / "measured" / "steps_to_competence.csv"
 COLUMNS = ["config", "seed", "step", "success_rate", "mean_return", "train_seconds",
@@ -54,7 +54,7 @@ def save(rows: list[dict], out: Path) -> None:
     and keeping the others'; one writer at a time."""
     import fcntl
 
-    from thesis_lib.outputs import atomic_write
+    from thesis_lib.foundation.outputs import atomic_write
 
     new = pd.DataFrame(rows, columns=COLUMNS)
     out.parent.mkdir(parents=True, exist_ok=True)

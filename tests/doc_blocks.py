@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import re
 
-from thesis_lib.paths import REPO_ROOT
+from thesis_lib.foundation.paths import REPO_ROOT
 
 
 def block(page: str, name: str) -> str | None:

@@ -9,7 +9,10 @@ import pytest
 from PIL import Image
 
 from thesis_lib import animate
-from thesis_lib.training_runs import TrainingRun
+from thesis_lib.experiments.ch2_sac_frames.watch import TEST_SEED as SAC_FRAMES_TEST_SEED
+from thesis_lib.experiments.watching import TEST_SEED
+from thesis_lib.foundation.training_runs import TrainingRun
+from thesis_lib.workbook import animation
 from thesis_lib.workbook.animation import BAND
 
 #: What the smoke budget declares (the Figs 7.5/7.6 behaviour SAC starts at small; its own
@@ -24,10 +27,10 @@ SMOKE_KINDS = {"thesis_lib.experiments.ch7_comparison.train_baseline",
 def test_every_kind_of_run_of_a_smoke_batch_renders(smoke_run, tmp_path):
     out, _ = smoke_run
     runs = animate.declared_runs("smoke", out)
-    one_each = {animate.kind(r): r for r in runs.values()}
+    one_each = {animation.kind(r): r for r in runs.values()}
     assert set(one_each) == SMOKE_KINDS
     for kind, run in one_each.items():
-        gif, summary = animate.render(run, tmp_path / f"{run.name}.gif", max_steps=12)
+        gif, summary = animation.render(run, tmp_path / f"{run.name}.gif", max_steps=12)
         with Image.open(gif) as im:
             assert im.n_frames >= 2, kind
             first = im.convert("RGB")
@@ -42,17 +45,17 @@ def test_the_flown_episode_is_the_tables_test_episode_zero(smoke_run, key):
     """The same reset, noise and actions as the Tables 7.3/7.4 test's first episode (for a
     hybrid, the look-ahead's candidates too)."""
     from thesis_lib.experiments import ch7_comparison as C
-    from thesis_lib.paths import training_store
+    from thesis_lib.foundation.paths import training_store
     from thesis_lib.workbook.budgets import preset
 
     out, _ = smoke_run
     p, env = preset("tables_7_3_7_4", "smoke"), C.ENVIRONMENTS["lunarlander"]
     store = training_store(out)
     trained = C.train_model(key, env, p.steps, 0, store, p)
-    row = trained.evaluate(1, animate.TEST_SEED, env.test_noise).iloc[0]
-    episode, flown = animate.fly(C.declare(key, env, p.steps, 0, store, p))
+    row = trained.evaluate(1, TEST_SEED, env.test_noise).iloc[0]
+    episode, flown = animation.fly(C.declare(key, env, p.steps, 0, store, p))
     assert (episode.length, episode.total_return) == (row["length"], pytest.approx(row["return"]))
-    assert f"test seed {animate.TEST_SEED}, noise σ {env.test_noise:g}" in flown
+    assert f"test seed {TEST_SEED}, noise σ {env.test_noise:g}" in flown
 
 
 def test_the_behaviour_sac_of_figs_7_5_7_6_renders(tmp_path):
@@ -64,9 +67,9 @@ def test_the_behaviour_sac_of_figs_7_5_7_6_renders(tmp_path):
                       "policy_kwargs": {"net_arch": [16, 16]}}}
     run = TrainingRun("lunarlander-sac_behaviour-s0", ckpt, train_behaviour, kwargs, 200, "sac")
     with pytest.raises(ValueError, match="is todo"):
-        animate.fly(run)
+        animation.fly(run)
     run.train()
-    gif, summary = animate.render(run, tmp_path / "b.gif", max_steps=10)
+    gif, summary = animation.render(run, tmp_path / "b.gif", max_steps=10)
     assert gif.is_file() and "noise σ 0:" in summary and "10 steps" in summary
 
 
@@ -81,11 +84,11 @@ def test_runs_of_one_name_are_told_apart_by_their_checkpoint(tmp_path):
 
 
 def test_the_default_seeds_are_the_notebooks_test_seeds():
-    from thesis_lib.paths import NOTEBOOKS_DIR
+    from thesis_lib.foundation.paths import NOTEBOOKS_DIR
 
-    for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", animate.TEST_SEED),
-                     ("ch7_tables_7_5_7_6_litesocnavgym", animate.TEST_SEED),
-                     ("ch2_sec_2_5_1_sac_frames", animate.SAC_FRAMES_TEST_SEED)):
+    for nb, seed in (("ch7_tables_7_3_7_4_lunarlander", TEST_SEED),
+                     ("ch7_tables_7_5_7_6_litesocnavgym", TEST_SEED),
+                     ("ch2_sec_2_5_1_sac_frames", SAC_FRAMES_TEST_SEED)):
         assert f"TEST_SEED = {seed:_}" in (NOTEBOOKS_DIR / f"{nb}.ipynb").read_text(), nb
 
 
@@ -144,4 +147,4 @@ def test_a_bad_budget_is_refused(tmp_path, capsys):
 def test_a_run_without_a_renderer_is_named():
     run = TrainingRun("mystery", Path("mystery.zip"), len, {}, 1, "none")
     with pytest.raises(ValueError, match="mystery: no renderer for runs trained by builtins.len"):
-        animate.watchable(run)
+        animation.watchable(run)

@@ -1,4 +1,5 @@
-"""The one cache (thesis_lib.cache): keys from settings and derived sources, CachedRun."""
+"""The one cache (thesis_lib.foundation.cache): keys from settings and derived sources,
+CachedRun."""
 
 from __future__ import annotations
 
@@ -8,9 +9,15 @@ import gymnasium as gym
 import pytest
 
 import thesis_lib
-from thesis_lib import cache
-from thesis_lib.cache import DATA_SOURCES, CachedRun, class_modules, module_sources, run_key
-from thesis_lib.paths import SRC_DIR
+from thesis_lib.foundation import cache
+from thesis_lib.foundation.cache import (
+    DATA_SOURCES,
+    CachedRun,
+    class_modules,
+    module_sources,
+    run_key,
+)
+from thesis_lib.foundation.paths import SRC_DIR
 
 
 def _rel(paths) -> set[str]:
@@ -19,13 +26,14 @@ def _rel(paths) -> set[str]:
 
 def test_sources_are_derived_from_the_imports():
     files = _rel(module_sources("thesis_lib.experiments.ch6_falling_ball"))
-    for needed in ("experiments/ch6_falling_ball.py", "experiments/__init__.py", "__init__.py",
-                   "training.py", "cache.py", "models/cglstm.py", "models/cosine_gate.py",
+    for needed in ("experiments/ch6_falling_ball/__init__.py", "experiments/__init__.py",
+                   "__init__.py", "training.py", "foundation/cache.py", "models/cglstm.py",
+                   "models/cosine_gate.py",
                    "models/csrc/cosine_gate.cpp", "data/falling_ball.py",
                    "envs/falling_ball.py"):
         assert needed in files, needed
     assert not {f for f in files if f.startswith(("workbook/", "batch/"))}
-    assert "experiments/ch7_comparison.py" not in files  # another study keeps its models
+    assert "experiments/ch7_comparison/__init__.py" not in files  # another study keeps its models
 
 
 def test_every_library_module_resolves():
@@ -145,7 +153,7 @@ def test_docs_and_layout_keep_the_key_the_math_does_not(fake_library):
 
 
 def test_a_finished_run_stays_current_after_its_module_moves(fake_library, tmp_path):
-    from thesis_lib.training_runs import current
+    from thesis_lib.foundation.training_runs import current
 
     run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.trainer"])
     with run.locked():
@@ -181,7 +189,7 @@ def test_class_modules_follow_the_wrapper_chain():
 
 
 def test_cached_run_finishes_clears_and_resumes(tmp_path):
-    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.cache"])
+    run = CachedRun(tmp_path / "m", {"lr": 1e-3}, ["thesis_lib.foundation.cache"])
     assert not run.finished() and run.begin((".pt",)) is False
     run.parts.mkdir()
     (run.parts / "epoch.ckpt").write_text("half")
@@ -191,7 +199,7 @@ def test_cached_run_finishes_clears_and_resumes(tmp_path):
     assert run.finished(".pt") and not run.parts.exists()
     assert run.meta["train_seconds"] == 1.5 and run.meta["settings"] == {"lr": 1e-3}
 
-    other = CachedRun(tmp_path / "m", {"lr": 1e-2}, ["thesis_lib.cache"])
+    other = CachedRun(tmp_path / "m", {"lr": 1e-2}, ["thesis_lib.foundation.cache"])
     assert not other.finished(".pt")
     other.begin((".pt",))  # another key at the same stem: the old outputs go
     assert not other.path(".pt").exists() and other.meta["finished"] is False
@@ -199,8 +207,8 @@ def test_cached_run_finishes_clears_and_resumes(tmp_path):
 
 
 def test_keyed_runs_with_other_settings_live_side_by_side(tmp_path):
-    a = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 1}, ["thesis_lib.cache"])
-    b = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 2}, ["thesis_lib.cache"])
+    a = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 1}, ["thesis_lib.foundation.cache"])
+    b = CachedRun.keyed(tmp_path, "gru-s0", {"epochs": 2}, ["thesis_lib.foundation.cache"])
     assert a.stem != b.stem and a.key in a.stem.name and a.stem.name.startswith("gru-s0-")
     for r in (a, b):
         with r.locked():

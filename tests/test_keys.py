@@ -1,5 +1,5 @@
 """Keys on the real library: a pure move keeps every key, an edit of a trainer's math
-changes its key (thesis_lib.cache, batch.tasks)."""
+changes its key, an edit of the runner keeps every notebook's (foundation.cache, batch.tasks)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import shutil
 
 import pytest
 
-from thesis_lib import cache
 from thesis_lib.batch import tasks
-from thesis_lib.paths import NOTEBOOKS_DIR, SRC_DIR
+from thesis_lib.foundation import cache
+from thesis_lib.foundation.paths import NOTEBOOKS_DIR, SRC_DIR
 
 MOVED, TO = "thesis_lib.models.cglstm", "thesis_lib.models.cosine_gated_lstm"
 
@@ -77,3 +77,12 @@ def test_an_edit_of_a_trainers_math_changes_its_key(tree):
     changed = {k for k in before if before[k] != after[k]}
     assert MOVED in changed and "thesis_lib.envs.falling_ball" not in changed
     assert "ch6_table_6_1_parameters.ipynb" in changed  # it imports the models
+def test_an_edit_of_the_runner_keeps_every_notebook_key(tree):
+    notebooks = tree.parent / "notebooks"
+    before = _keys(tree, notebooks)
+    for f in ("batch/runner.py", "site.py"):
+        (tree / f).write_text((tree / f).read_text() + "\n\ndef _new() -> int:\n    return 1\n")
+    after = _keys(tree, notebooks)
+    assert [k for k in before if k.endswith(".ipynb") and before[k] != after[k]] == []
+
+

@@ -15,8 +15,8 @@ import textwrap
 
 import pytest
 
-from thesis_lib import locking, paths
-from thesis_lib.locking import UnsupportedPlatform
+from thesis_lib.foundation import locking, paths
+from thesis_lib.foundation.locking import UnsupportedPlatform
 
 WINDOWS = """
 import sys
@@ -52,11 +52,12 @@ def test_on_windows_the_refusal_names_windows_and_wsl(monkeypatch):
     assert "Windows (win32) has none" in str(err.value) and "wsl --install" in str(err.value)
 
 
-@pytest.mark.parametrize("module", ["thesis_lib.cache", "thesis_lib.training_runs",
+@pytest.mark.parametrize("module", ["thesis_lib.foundation.cache",
+                                    "thesis_lib.foundation.training_runs",
                                     "thesis_lib.workbook", "thesis_lib.batch.runner"])
 def test_importing_what_locks_names_the_platform_and_the_fix(module):
     proc = _windows(f"""
-        from thesis_lib.locking import UnsupportedPlatform
+        from thesis_lib.foundation.locking import UnsupportedPlatform
         try:
             import {module}
         except UnsupportedPlatform as e:

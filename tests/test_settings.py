@@ -1,4 +1,4 @@
-"""Typed settings (thesis_lib.settings) and every experiment's values per budget."""
+"""Typed settings (thesis_lib.foundation.settings) and every experiment's values per budget."""
 
 from __future__ import annotations
 
@@ -7,11 +7,17 @@ import dataclasses
 import importlib
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 
 import pytest
 
-from thesis_lib.paths import SRC_DIR
-from thesis_lib.settings import BUDGETS, ExperimentSettings, Settings, medium_is_small, per_budget
+from thesis_lib.foundation.settings import (
+    BUDGETS,
+    ExperimentSettings,
+    Settings,
+    medium_is_small,
+    per_budget,
+)
 from thesis_lib.training import FitSettings
 from thesis_lib.workbook.budgets import preset, settings_table
 from thesis_lib.workbook.registry import REGISTRY
@@ -54,7 +60,10 @@ def test_every_field_has_a_doc_line(cls):
 
 
 def _experiment_modules() -> list[str]:
-    return sorted({a.settings.partition(":")[0] for a in REGISTRY})
+    """What holds the settings tables: every study, the tabulations and the shared
+    declarations (``TABULATION``)."""
+    return sorted({f"experiments.{a.experiment}" for a in REGISTRY if a.experiment}
+                  | {"experiments.tabulations", "experiments.artefact"})
 
 
 @pytest.mark.parametrize("module", _experiment_modules())
@@ -62,7 +71,7 @@ def test_no_budget_value_restates_a_default(module):
     """A default lives in its class alone: a settings constructor in a budget table never
     passes a field the value that field already defaults to."""
     mod = importlib.import_module(f"thesis_lib.{module}")
-    tree = ast.parse((SRC_DIR / (module.replace(".", "/") + ".py")).read_text())
+    tree = ast.parse(Path(mod.__file__).read_text())
     restated = []
     for node in ast.walk(tree):
         if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):
@@ -144,8 +153,8 @@ def test_typed_fields_have_real_types():
 
 @pytest.mark.parametrize("artefact", [a.id for a in REGISTRY])
 def test_describe_lists_every_parameter_and_setting(artefact, capsys):
+    from thesis_lib.foundation.params import CORE
     from thesis_lib.run import main
-    from thesis_lib.workbook.params import CORE
 
     for budget in BUDGETS:
         assert main(["--describe", artefact, "--budget", budget]) == 0

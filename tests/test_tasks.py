@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from thesis_lib import cache
 from thesis_lib.batch import tasks
+from thesis_lib.foundation import cache
 
 
 @pytest.fixture

@@ -17,10 +17,11 @@ import fake_training
 import nbformat
 import pytest
 
-from thesis_lib import progress
 from thesis_lib.batch import runner
-from thesis_lib.workbook.params import Param
-from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
+from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.foundation import progress
+from thesis_lib.foundation.params import Param
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
 TESTS = Path(__file__).parent
@@ -48,7 +49,7 @@ def _counter_notebook(path: Path, artefact: str) -> None:
     params.metadata["tags"] = ["parameters"]
     nb.cells = [params, nbformat.v4.new_code_cell(
         "import json, os, pathlib\nimport fake_training\n"
-        "from thesis_lib.paths import training_store\n"
+        "from thesis_lib.foundation.paths import training_store\n"
         "store = training_store()\n"
         "p = {'steps': steps, 'fail': fail, 'step_seconds': step_seconds}\n"
         "rows = [fake_training.declare(s, p, store).train() for s in (seeds or [0, 1])]\n"
@@ -61,12 +62,12 @@ def _counter_notebook(path: Path, artefact: str) -> None:
     nbformat.write(nb, path)
 
 
-def _counter(tmp_path: Path, artefact: str = "counter", runs: str = "fake_training:counter_runs"
+def _counter(tmp_path: Path, artefact: str = "counter", runs=fake_training.counter_runs
              ) -> Artefact:
     nb = tmp_path / f"{artefact}.ipynb"
     _counter_notebook(nb, artefact)
     return Artefact(artefact, str(nb), artefact, "§0", params=PARAMS,
-                    settings="fake_training:SETTINGS", runs=runs)
+                    settings=fake_training.SETTINGS, runs=runs)
 
 
 def _manifest(out: Path) -> dict:
@@ -120,7 +121,7 @@ def test_a_failed_run_fails_only_the_notebooks_that_need_it(tmp_path):
 
 
 def test_a_run_the_notebook_did_not_declare_fails_it_by_name(tmp_path):
-    reg = Registry((_counter(tmp_path, runs=""),))  # trains in the store, declares nothing
+    reg = Registry((_counter(tmp_path, runs=None),))  # trains in the store, declares nothing
     out = tmp_path / "out"
     assert runner.execute_plan(runner.plan("smoke", out, registry=reg), quiet=True,
                                registry=reg) == {"counter": "failed"}
@@ -133,7 +134,7 @@ def test_plan_estimates_the_hours_left_from_measured_rates(tmp_path):
     out = tmp_path / "out"
     extra = {"steps": 40, "step_seconds": 0.01}
     assert runner.run("smoke", out, registry=reg, extra=extra, seeds=[0], quiet=True) == 0
-    from thesis_lib.workbook.costs import estimate
+    from thesis_lib.batch.costs import estimate
 
     p = runner.plan("smoke", out, registry=reg, extra=extra, seeds=[0, 1], force=True)
     est = estimate(p.runs, "smoke", rates_file=tmp_path / "none.csv")
@@ -208,7 +209,7 @@ def test_the_costs_page_states_what_a_budget_costs(tmp_path, budget):
     """The costs page's estimates are what ``--plan`` prints on an empty store."""
     from doc_blocks import block
 
-    from thesis_lib.workbook.costs import estimate
+    from thesis_lib.batch.costs import estimate
 
     shown = block("docs/costs.md", f"plan:{budget}")
     assert shown is not None, f"docs/costs.md lacks the {budget} budget's estimate"

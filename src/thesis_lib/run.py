@@ -22,8 +22,8 @@ from pathlib import Path
 
 import yaml
 
-from thesis_lib import locking
-from thesis_lib.paths import FIGURES_DIR
+from thesis_lib.foundation import locking
+from thesis_lib.foundation.paths import FIGURES_DIR
 
 # The workbook is imported inside the functions: it locks files, so on a platform without
 # fcntl (Windows) importing it raises, and main() refuses that in one line instead.
@@ -64,7 +64,7 @@ def yaml_value(text: str) -> object:
 
 
 def _param(text: str) -> tuple[str, object]:
-    from thesis_lib.workbook.params import shown
+    from thesis_lib.foundation.params import shown
 
     name, sep, value = text.partition("=")
     if not sep or not name.strip().isidentifier():
@@ -78,7 +78,7 @@ def _param(text: str) -> tuple[str, object]:
 
 
 def _positive_seconds(text: str) -> float:
-    from thesis_lib.workbook.params import shown
+    from thesis_lib.foundation.params import shown
 
     try:
         value = float(text)
@@ -91,7 +91,7 @@ def _positive_seconds(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
-    from thesis_lib.workbook.params import BUDGETS
+    from thesis_lib.foundation.params import BUDGETS
 
     ap = argparse.ArgumentParser(prog="python -m thesis_lib.run", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -123,16 +123,30 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def settings_name(a) -> str:
+    """Where artefact ``a``'s settings table is defined: ``module.NAME`` in its study (or
+    among the tabulations' and the shared declarations)."""
+    import importlib
+
+    for module in (f"thesis_lib.experiments.{a.experiment or 'tabulations'}",
+                   "thesis_lib.experiments.artefact"):
+        found = importlib.import_module(module)
+        name = next((k for k, v in vars(found).items() if v is a.settings), None)
+        if name is not None:
+            return f"{module}.{name}"
+    return "(a table of no module)"
+
+
 def describe(artefact_id: str, budget: str) -> str:
     """An artefact's notebook parameters (type, default, allowed values) and its settings at
     ``budget`` (each field's type, value and doc), as plain text."""
+    from thesis_lib.foundation.params import CORE
     from thesis_lib.workbook.budgets import preset
-    from thesis_lib.workbook.params import CORE
     from thesis_lib.workbook.registry import REGISTRY
 
     a = REGISTRY.get(artefact_id)
     lines = [f"{a.id}: {a.title} (thesis {a.section})", f"notebook: notebooks/{a.notebook}",
-             f"settings: thesis_lib.{a.settings}",
+             f"settings: {settings_name(a)}",
              f"budgets: {', '.join(a.budgets)}", "", "parameters (-p NAME=VALUE):"]
     for p in (*CORE, *a.params):
         allowed = f"; one of {', '.join(p.choices)}" if p.choices else ""
@@ -151,7 +165,7 @@ def _print_plan(p, jobs: int, markdown: bool = False) -> int:
     """``--plan``: every declared run of the selected notebooks and the CPU-hours left."""
     import os
 
-    from thesis_lib.workbook.costs import estimate
+    from thesis_lib.batch.costs import estimate
 
     est = estimate(p.runs, p.budget)
     if markdown:
@@ -166,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     if problem := locking.problem():
         print(f"error: {problem}", file=sys.stderr)
         return 2
-    from thesis_lib.workbook.params import ParameterError
+    from thesis_lib.foundation.params import ParameterError
     from thesis_lib.workbook.registry import REGISTRY
 
     args = parser().parse_args(argv)

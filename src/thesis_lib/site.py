@@ -45,10 +45,11 @@ from thesis_lib.batch.report import (
     stale_note,
     status,
 )
-from thesis_lib.paths import FIGURES_DIR
-from thesis_lib.workbook import claims as claims_mod
-from thesis_lib.workbook.params import BUDGETS
-from thesis_lib.workbook.registry import REGISTRY, Artefact, Registry
+from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.foundation.params import BUDGETS
+from thesis_lib.foundation.paths import FIGURES_DIR
+from thesis_lib.statistics import claims as claims_mod
+from thesis_lib.workbook.registry import REGISTRY, Registry
 
 SITE = "site"
 HEADLINE = "headline_claims"

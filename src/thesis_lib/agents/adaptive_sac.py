@@ -9,13 +9,13 @@ One run = the wrapper (holding a fresh :class:`SequencePredictor`), SAC built on
 attached to it, and two callbacks: :class:`PredictorTrainer` (online predictor training)
 and :class:`RunRecorder` (per-step horizon/entropy and wall time, per-episode return).
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
 (its key: the settings and the sources of this module and of the env's classes; then the
 measured times), ``<name>_episodes.csv``, ``<name>_steps.csv``, ``<name>.monitor.csv``
 (SB3's Monitor CSV, one row per training episode; :func:`training_curve` reads it) and
 ``<name>_tb/`` (SB3's TensorBoard log ``SAC_1``, with the predictor's ``predictor/loss``).
-While training, the step count goes to :class:`thesis_lib.progress.Progress` (the batch
+While training, the step count goes to :class:`thesis_lib.foundation.progress.Progress` (the batch
 runner's progress file). A finished run with the same key is loaded instead of retrained.
 
 Every ``save_every`` steps a resumable part goes to ``<name>_parts/``: SAC and its replay
@@ -66,8 +66,8 @@ from thesis_lib.agents.training_logs import (
     read_monitor,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.cache import CachedRun, class_modules
+from thesis_lib.foundation.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"
 ENV_KWARGS: Mapping[str, Any] = {"continuous": True}

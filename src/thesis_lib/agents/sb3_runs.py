@@ -4,14 +4,14 @@
                   checkpoint=run.checkpoints / "sac_seed0.zip", learning_starts=100)
     table = evaluate(model, SocNavEnv(cfg), episodes=50, seed=10_000, frame="robot")
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.json`` (its key: the settings the model was trained with and
 the sources of this module and of the env's classes; any difference retrains from
 scratch), ``<name>.monitor.csv`` (SB3's Monitor CSV, one row per training episode with its
 ``outcome``; :func:`training_curve` reads it), ``<name>_tb/`` (SB3's TensorBoard log,
 ``<algo>_1``) and, while training, ``<name>_parts/`` (the latest intermediate model, for
 off-policy algorithms its replay buffer, and a copy of the Monitor CSV). While training,
-the step count goes to :class:`thesis_lib.progress.Progress` (the batch runner's progress
+the step count goes to :class:`thesis_lib.foundation.progress.Progress` (the batch runner's progress
 file). A run killed mid-way resumes from the latest part: the Monitor CSV is cut back to
 the part's copy and appended to, the TensorBoard log carries on in the same folder; it
 reaches the same step count, but not bit for bit the same model as an uninterrupted run
@@ -52,8 +52,8 @@ from thesis_lib.agents.training_logs import (
     read_monitor,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
+from thesis_lib.foundation.cache import CachedRun, class_modules
+from thesis_lib.foundation.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
                                               "DDPG": DDPG, "DQN": DQN,

@@ -5,7 +5,7 @@ covers everything a result depends on: the notebook, its validated parameters, t
 of the library code the notebook imports (transitively: :func:`notebook_sources`), the
 artefact's data files and the pinned environment. Code the notebook does not import (the
 runner itself, the site, another study's plots) is not in it, and neither is where code
-lives: moving a module keeps every key (:func:`thesis_lib.cache.content_hash`).
+lives: moving a module keeps every key (:func:`thesis_lib.foundation.cache.content_hash`).
 """
 
 from __future__ import annotations
@@ -18,15 +18,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from thesis_lib.cache import (
+from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.foundation.cache import (
     code_sources,
     content_hash,
     hash_files,
     imported_modules,
     source_digests,
 )
-from thesis_lib.paths import REPO_ROOT
-from thesis_lib.workbook.registry import Artefact
+from thesis_lib.foundation.paths import REPO_ROOT
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,7 @@ def notebook_imports(path: Path) -> tuple[str, ...]:
 @functools.cache
 def notebook_sources(path: Path) -> tuple[Path, ...]:
     """The library files a notebook's results depend on: those its imports execute, less
-    the foundation's bookkeeping (:func:`~thesis_lib.cache.code_sources`)."""
+    the foundation's bookkeeping (:func:`~thesis_lib.foundation.cache.code_sources`)."""
     return code_sources(*notebook_imports(path))
 
 

@@ -5,11 +5,11 @@ output folder (the ``headline_claims`` notebook runs after the artefacts it read
 A :class:`Headline` names its row of ``data/thesis/prose_headline_claims.csv`` and the
 claims that test it: ``(artefact, words)`` pairs, each matching the one verdict of that
 artefact whose claim text contains ``words``. Its verdict combines theirs as
-:func:`~thesis_lib.workbook.evidence.all_of` does (a failed part fails it, all holding
+:func:`~thesis_lib.statistics.evidence.all_of` does (a failed part fails it, all holding
 holds it), with *not comparable* when a part is, and *not run* when an artefact has no
 results in the folder. A claim no artefact tests says why. At ``medium``, an artefact whose
-``medium`` is its ``small`` (:attr:`~thesis_lib.workbook.registry.Artefact.own_medium`) is
-read from the ``small`` folder beside it when the ``medium`` one lacks it: the same
+``medium`` is its ``small`` (:attr:`~thesis_lib.experiments.artefact.Artefact.own_medium`)
+is read from the ``small`` folder beside it when the ``medium`` one lacks it: the same
 settings, the same results.
 """
 
@@ -21,10 +21,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from thesis_lib.paths import published_dir
+from thesis_lib.foundation.paths import published_dir
+from thesis_lib.statistics.claims import NOT_COMPARABLE
+from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook import thesis
-from thesis_lib.workbook.claims import NOT_COMPARABLE
-from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook.registry import REGISTRY
 
 NOT_RUN, UNTESTED = "not run", "not tested"
@@ -91,7 +91,8 @@ def return_gain_follows_table(table_7_3: pd.DataFrame, said_pct: float,
 
 def folder(budget: str) -> Path:
     """Where this budget's results are read from: the batch's output folder when the runner
-    executes the page, else ``figures/<budget>/`` (:func:`thesis_lib.paths.published_dir`)."""
+    executes the page, else ``figures/<budget>/``
+    (:func:`thesis_lib.foundation.paths.published_dir`)."""
     return published_dir(budget)
 
 

@@ -28,17 +28,23 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from thesis_lib.outputs import atomic_write, write_json, write_text
-from thesis_lib.paths import TORCH_THREADS_ENV, checkpoint_root, output_dir, training_store
-from thesis_lib.settings import ExperimentSettings
-from thesis_lib.workbook import claims as claims_mod
+from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.foundation.outputs import atomic_write, write_json, write_text
+from thesis_lib.foundation.params import CORE_NAMES, ParameterError, device_problem
+from thesis_lib.foundation.paths import (
+    TORCH_THREADS_ENV,
+    checkpoint_root,
+    output_dir,
+    training_store,
+)
+from thesis_lib.foundation.settings import ExperimentSettings
+from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook import tables
 from thesis_lib.workbook.budgets import preset
-from thesis_lib.workbook.params import CORE_NAMES, ParameterError, device_problem
-from thesis_lib.workbook.registry import REGISTRY, Artefact
+from thesis_lib.workbook.registry import REGISTRY
 
 if TYPE_CHECKING:
-    from thesis_lib.training_runs import TrainingRun
+    from thesis_lib.foundation.training_runs import TrainingRun
     from thesis_lib.workbook.animation import Episode
 
 #: Names IPython puts in a notebook's namespace; they are not parameters.
@@ -124,8 +130,8 @@ class Run:
 
     @property
     def training_store(self) -> Path:
-        """The store of declared training runs (:mod:`thesis_lib.training_runs`), shared by
-        every notebook and budget (:func:`thesis_lib.paths.training_store`): the batch
+        """The store of declared training runs (:mod:`thesis_lib.foundation.training_runs`), shared
+        by every notebook and budget (:func:`thesis_lib.foundation.paths.training_store`): the batch
         runner trains them there first."""
         return training_store()
 
@@ -191,11 +197,12 @@ class Run:
               noise: float | None = None, max_steps: int | None = None) -> Episode:
         """Fly a finished declared run's agent on its notebook's first test episode (or the
         one reset with ``seed``), under its chapter's test noise unless ``noise`` says other,
-        and save it as ``<name>.gif`` (:mod:`thesis_lib.animate`, which renders any run from
-        the command line). Returns the episode; in a notebook the GIF is shown inline."""
-        from thesis_lib import animate
+        and save it as ``<name>.gif`` (:func:`thesis_lib.workbook.animation.fly`;
+        ``python -m thesis_lib.animate`` renders any run from the command line). Returns the
+        episode; in a notebook the GIF is shown inline."""
+        from thesis_lib.workbook import animation  # the agents' stack, only when asked for
 
-        episode, _ = animate.fly(training_run, seed=seed, noise=noise, max_steps=max_steps)
+        episode, _ = animation.fly(training_run, seed=seed, noise=noise, max_steps=max_steps)
         self.save_animation(episode, name)
         return episode
 

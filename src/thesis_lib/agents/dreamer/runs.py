@@ -4,7 +4,7 @@
                           checkpoint=run.checkpoints / "dreamer_cglstm_seed0.pt",
                           cell="cglstm", config=DreamerConfig())
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+A run is a :class:`~thesis_lib.foundation.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.pt`` live ``<name>.json`` (its key: the settings and the sources of this module
 and of the env's classes; any difference retrains from scratch; ``train_seconds`` once
 finished), ``<name>.monitor.csv`` (SB3's Monitor CSV around the env, one row per training
@@ -13,7 +13,7 @@ TensorBoard log: the agent's losses and gradient norms ``train/*`` every ``log_e
 updates, ``episode/return`` and ``episode/length`` per episode, against the env step) and,
 while training, ``<name>_parts/`` (the latest intermediate agent, its replay buffer and a
 copy of the Monitor CSV, every ``save_every`` steps). While training, the step count goes
-to :class:`thesis_lib.progress.Progress` (the batch runner's progress file). A killed run
+to :class:`thesis_lib.foundation.progress.Progress` (the batch runner's progress file). A killed run
 resumes from the latest part: same step count, not bit for bit the same agent (a new
 episode starts and the generators are reseeded from the seed and the step); the Monitor
 CSV is cut back to the part's copy and the TensorBoard log purged of the steps after the
@@ -45,9 +45,9 @@ from thesis_lib.agents.training_logs import (
     monitored,
     stop_monitor,
 )
-from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
-from thesis_lib.progress import Progress
+from thesis_lib.foundation.cache import CachedRun, class_modules
+from thesis_lib.foundation.outputs import atomic_write
+from thesis_lib.foundation.progress import Progress
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
 
