@@ -4,7 +4,8 @@
                   checkpoint=run.checkpoints / "sac_seed0.zip", learning_starts=100)
     table = evaluate(model, SocNavEnv(cfg), episodes=50, seed=10_000, frame="robot")
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+The plumbing is :func:`thesis_lib.agents.resumable.train_resumable`'s; this module holds
+the method. A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.json`` (its key: the settings the model was trained with and
 the sources of this module and of the env's classes; any difference retrains from
 scratch), ``<name>.monitor.csv`` (SB3's Monitor CSV, one row per training episode with its
@@ -24,43 +25,28 @@ from __future__ import annotations
 import copy
 import inspect
 import json
-import re
-import time
-from collections.abc import Callable
-from dataclasses import asdict, is_dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import pandas as pd
 import stable_baselines3 as sb3
 from stable_baselines3 import DDPG, DQN, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from thesis_lib.agents.dueling_dqn import DuelingDoubleDQN
-from thesis_lib.agents.training_logs import (
-    MONITOR,
-    TENSORBOARD,
-    ProgressCallback,
-    close_logger,
-    fresh_tensorboard,
-    keep_monitor,
-    monitor_part,
-    monitored,
-    read_monitor,
-    stop_monitor,
-)
+from thesis_lib.agents.resumable import Method, Session, Writer, train_resumable
+from thesis_lib.agents.training_logs import MONITOR, read_monitor
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "PPO": PPO, "TD3": TD3,
                                               "DDPG": DDPG, "DQN": DQN,
                                               "DuelingDoubleDQN": DuelingDoubleDQN}
 #: Keyword arguments that change where or how loudly a model trains, not what it learns.
 _NOT_SETTINGS = ("device", "verbose", "tensorboard_log")
-_PART = re.compile(r"part_(\d+)_steps\.zip$")
 
 
 def algorithm(name: str) -> type[BaseAlgorithm]:
@@ -77,42 +63,6 @@ def describe_env(env: gym.Env) -> Any:
     if env.spec is not None:  # the id and its keyword arguments (continuous=True, ...)
         return {"id": env.spec.id, "kwargs": dict(env.spec.kwargs)}
     return type(env.unwrapped).__name__
-
-
-class _LatestPart(BaseCallback):
-    """Every ``every`` steps the model (and replay buffer) and a copy of the Monitor CSV,
-    written at the end of a rollout so that the buffer holds every counted step; only the
-    latest set is kept."""
-
-    def __init__(self, every: int, run: CachedRun):
-        super().__init__()
-        self.every, self.run, self.folder, self.last = every, run, run.parts, 0
-
-    def _on_training_start(self) -> None:
-        self.last = self.model.num_timesteps
-
-    def _on_step(self) -> bool:
-        return True
-
-    def _on_rollout_end(self) -> None:
-        steps = self.model.num_timesteps
-        if steps - self.last < self.every:
-            return
-        self.last, tag = steps, f"{steps}_steps"
-        keep = (f"part_{tag}.zip", f"part_replay_buffer_{tag}.pkl",
-                monitor_part(self.folder, steps).name)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        keep_monitor(self.run, self.folder / keep[2])
-        atomic_write(self.folder / keep[0], self.model.save)
-        if isinstance(self.model, OffPolicyAlgorithm):
-            atomic_write(self.folder / keep[1], self.model.save_replay_buffer)
-        for old in self.folder.iterdir():
-            if old.name not in keep:
-                old.unlink()
-
-
-def _buffer(parts: Path, steps: int | str) -> Path:
-    return parts / f"part_replay_buffer_{steps}_steps.pkl"
 
 
 def training_curve(checkpoint: Path) -> pd.DataFrame:
@@ -146,50 +96,73 @@ def train(algo: str, make_env: Callable[[], gym.Env], total_timesteps: int, seed
     cls, checkpoint = algorithm(algo), Path(checkpoint)
     env = make_env()
     kwargs = {"policy": "MlpPolicy", **algo_kwargs}
-    off_policy = issubclass(cls, OffPolicyAlgorithm)
-    if off_policy and "buffer_size" not in kwargs:  # a shorter run never fills SB3's default
+    if issubclass(cls, OffPolicyAlgorithm) and "buffer_size" not in kwargs:
         default = inspect.signature(cls).parameters["buffer_size"].default
-        kwargs["buffer_size"] = min(default, total_timesteps)
+        kwargs["buffer_size"] = min(default, total_timesteps)  # a shorter run never fills it
     settings = json.loads(json.dumps(
         {"algo": algo, "total_timesteps": total_timesteps, "seed": seed, "env": describe_env(env),
          "algo_kwargs": {k: v for k, v in kwargs.items() if k not in _NOT_SETTINGS},
          **({"depends_on": depends_on} if depends_on is not None else {})},
         default=str))
-    run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
     device = kwargs.pop("device", "auto")
     kwargs.pop("tensorboard_log", None)  # always <stem>_tb
-    with run.locked():
-        if run.finished(".zip", MONITOR):
-            return cls.load(checkpoint, env=env, device=device)
-        run.begin(outputs=(".zip", MONITOR))
-        parts = run.parts
-        done = sorted(int(m[1]) for p in parts.glob("part_*_steps.zip")
-                      if (m := _PART.search(p.name)) and monitor_part(parts, m[1]).exists()
-                      and (not off_policy or _buffer(parts, m[1]).exists()))
-        resumed_at = done[-1] if done else None
-        tensorboard = str(run.path(TENSORBOARD) if done else fresh_tensorboard(run))
-        env = monitored(env, run, monitor_part(parts, resumed_at) if done else None)
-        if done:  # resume from the latest complete part (model and, off-policy, its buffer)
-            model = cls.load(parts / f"part_{resumed_at}_steps.zip", env=env, device=device,
-                             tensorboard_log=tensorboard)
-            model.set_random_seed(seed + resumed_at)  # reproducible, not identical
-            if off_policy:
-                model.load_replay_buffer(_buffer(parts, resumed_at))
-        else:
+    method = _SB3(cls=cls, env=env, seed=seed, device=device, kwargs=kwargs,
+                  tb_log_name=algo, progress_bar=progress)
+    return train_resumable(method, stem=checkpoint.with_suffix(""), settings=settings,
+                           modules=[__name__, *class_modules(env)],
+                           total_timesteps=total_timesteps, save_every=save_every)
+
+
+@dataclass(kw_only=True)
+class _SB3(Method[BaseAlgorithm, BaseAlgorithm]):
+    """SB3's ``cls`` on ``env``, ``kwargs`` its constructor's (``policy`` included); a part
+    is the model and, off-policy, its replay buffer."""
+
+    cls: type[BaseAlgorithm]
+    env: gym.Env
+    seed: int
+    device: str
+    kwargs: dict[str, Any]
+    tb_log_name: str
+    progress_bar: bool
+    outputs: ClassVar[tuple[str, ...]] = (".zip",)
+    part: Mapping[str, str] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.off_policy = issubclass(self.cls, OffPolicyAlgorithm)
+        self.part = {"model": "part_{steps}_steps.zip",
+                     **({"buffer": "part_replay_buffer_{steps}_steps.pkl"}
+                        if self.off_policy else {})}
+
+    def load(self, run: CachedRun) -> BaseAlgorithm:
+        return self.cls.load(run.path(".zip"), env=self.env, device=self.device)
+
+    def build(self, session: Session) -> BaseAlgorithm:
+        env, tensorboard = session.monitored(self.env), str(session.tensorboard)
+        if session.part is None:
+            kwargs = dict(self.kwargs)
             policy = kwargs.pop("policy")
-            model = cls(policy, env, seed=seed, device=device, tensorboard_log=tensorboard,
-                        **copy.deepcopy(kwargs))
-        every = save_every or max(total_timesteps // 10, 1)
-        callbacks = [_LatestPart(every, run), ProgressCallback(total_timesteps)]
-        t0 = time.perf_counter()
-        try:  # a resumed run continues the same TensorBoard log (<algo>_1)
-            model.learn(total_timesteps - model.num_timesteps, callback=callbacks,
-                        reset_num_timesteps=not done, tb_log_name=algo, progress_bar=progress)
-        finally:
-            stop_monitor(env)
-            close_logger(model)
-        seconds = time.perf_counter() - t0
-        atomic_write(checkpoint, lambda p: model.save(p))
-        run.finish(sb3=sb3.__version__, device=str(model.device), train_seconds=seconds,
-                   resumed_at=resumed_at)
-    return model
+            return self.cls(policy, env, seed=self.seed, device=self.device,
+                            tensorboard_log=tensorboard, **copy.deepcopy(kwargs))
+        model = self.cls.load(session.part["model"], env=env, device=self.device,
+                              tensorboard_log=tensorboard)
+        model.set_random_seed(self.seed + session.resumed_at)  # reproducible, not identical
+        if self.off_policy:
+            model.load_replay_buffer(session.part["buffer"])
+        return model
+
+    def learn(self, model: BaseAlgorithm, steps: int, session: Session) -> None:
+        # a resumed run continues the same TensorBoard log (<algo>_1)
+        model.learn(steps, callback=session.callback(),
+                    reset_num_timesteps=session.resumed_at is None,
+                    tb_log_name=self.tb_log_name, progress_bar=self.progress_bar)
+
+    def save_part(self, model: BaseAlgorithm) -> dict[str, Writer]:
+        return {"model": model.save, **({"buffer": model.save_replay_buffer}
+                                        if self.off_policy else {})}
+
+    def save(self, model: BaseAlgorithm) -> dict[str, Writer]:
+        return {".zip": model.save}
+
+    def meta(self, model: BaseAlgorithm, seconds: float) -> dict[str, Any]:
+        return {"sb3": sb3.__version__, "device": str(model.device), "train_seconds": seconds}

@@ -182,8 +182,9 @@ def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], 
     hp["buffer_size"] = min(hp["buffer_size"], a["steps"])
     torch.manual_seed(seed)
     wm_key = None if builder == "vanilla" or wm is None else wm.lstm_run.key
-    return sb3_runs.train("DuelingDoubleDQN", lambda: make_env(builder, wm), a["steps"], seed,
-                          checkpoint, progress=progress, device=device,
+    return sb3_runs.train("DuelingDoubleDQN", lambda: make_env(builder, wm),
+                          total_timesteps=a["steps"], seed=seed, checkpoint=checkpoint,
+                          progress=progress, device=device,
                           depends_on={"world_model": wm_key}, **hp)
 
 
