@@ -4,7 +4,8 @@
                           checkpoint=run.checkpoints / "dreamer_cglstm_seed0.pt",
                           cell="cglstm", config=DreamerConfig())
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+The plumbing is :func:`thesis_lib.agents.resumable.train_resumable`'s; this module holds
+the method. A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.pt`` live ``<name>.json`` (its key: the settings and the sources of this module
 and of the env's classes; any difference retrains from scratch; ``train_seconds`` once
 finished), ``<name>.monitor.csv`` (SB3's Monitor CSV around the env, one row per training
@@ -23,41 +24,20 @@ part, then both carry on.
 from __future__ import annotations
 
 import json
-import re
-import time
-from collections.abc import Callable
-from dataclasses import asdict
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import torch
-from torch.utils.tensorboard import SummaryWriter
 
 from thesis_lib.agents.dreamer.agent import DreamerConfig, DreamerV3
+from thesis_lib.agents.resumable import Method, Session, Writer, train_resumable
 from thesis_lib.agents.sb3_runs import describe_env, training_curve, training_seconds
-from thesis_lib.agents.training_logs import (
-    MONITOR,
-    TENSORBOARD,
-    fresh_tensorboard,
-    keep_monitor,
-    monitor_part,
-    monitored,
-    stop_monitor,
-)
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
-from thesis_lib.progress import Progress
 
 __all__ = ["train_dreamer", "training_curve", "training_seconds"]
-
-_PART = re.compile(r"part_(\d+)_steps\.pt$")
-
-
-def _part(parts: Path, steps: int | str) -> tuple[Path, Path, Path]:
-    """The agent, its replay buffer and the Monitor CSV's copy of the part at ``steps``."""
-    return (parts / f"part_{steps}_steps.pt", parts / f"part_replay_buffer_{steps}_steps.npz",
-            monitor_part(parts, steps))
 
 
 def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: int,
@@ -79,63 +59,66 @@ def train_dreamer(make_env: Callable[[], gym.Env], total_timesteps: int, seed: i
     settings = json.loads(json.dumps(
         {"algo": "DreamerV3", "cell": cell, "total_timesteps": total_timesteps, "seed": seed,
          "env": describe_env(env), "config": asdict(config)}, default=str))
-    run = CachedRun(checkpoint.with_suffix(""), settings, [__name__, *class_modules(env)])
-    with run.locked():
-        if run.finished(".pt", MONITOR):
-            return DreamerV3.load(checkpoint, env=env, device=device)
-        run.begin(outputs=(".pt", MONITOR))
-        parts = run.parts
-        done = sorted(int(m[1]) for p in parts.glob("part_*_steps.pt")
-                      if (m := _PART.search(p.name))
-                      and all(f.exists() for f in _part(parts, m[1])))
-        resumed_at = done[-1] if done else None
-        if not done:
-            fresh_tensorboard(run)
-        env = monitored(env, run, _part(parts, resumed_at)[2] if done else None)
-        if done:  # resume from the latest complete part (agent and its replay buffer)
-            agent_path, buffer_path, _ = _part(parts, resumed_at)
-            agent = DreamerV3.load(agent_path, env=env, device=device)
-            agent.set_random_seed(seed + resumed_at)  # reproducible, not identical
-            agent.load_replay_buffer(buffer_path)
-        else:
-            agent = DreamerV3(env, cell, config, seed, device)
-        # purge_step: TensorBoard hides what a killed run logged after the part
-        writer = SummaryWriter(str(run.path(TENSORBOARD)), purge_step=resumed_at)
-        watch = Progress(total_timesteps, done=agent.num_timesteps)
-        every = save_every or max(total_timesteps // 10, 1)
-        last, logged = agent.num_timesteps, agent.num_updates // log_every
+    method = _Dreamer(env=env, cell=cell, config=config, seed=seed, device=device,
+                      progress_bar=progress, log_every=log_every)
+    return train_resumable(method, stem=checkpoint.with_suffix(""), settings=settings,
+                           modules=[__name__, *class_modules(env)],
+                           total_timesteps=total_timesteps, save_every=save_every)
+
+
+@dataclass(kw_only=True)
+class _Dreamer(Method[DreamerV3, DreamerV3]):
+    """DreamerV3 with ``cell`` and ``config`` on ``env``; a part is the agent (weights,
+    optimisers, counters, generators) and its replay buffer."""
+
+    env: gym.Env
+    cell: str
+    config: DreamerConfig
+    seed: int
+    device: str
+    progress_bar: bool
+    log_every: int
+    outputs: ClassVar[tuple[str, ...]] = (".pt",)
+    part: ClassVar[Mapping[str, str]] = {"agent": "part_{steps}_steps.pt",
+                                         "buffer": "part_replay_buffer_{steps}_steps.npz"}
+
+    def load(self, run: CachedRun) -> DreamerV3:
+        return DreamerV3.load(run.path(".pt"), env=self.env, device=self.device)
+
+    def build(self, session: Session) -> DreamerV3:
+        env = session.monitored(self.env)
+        if session.part is None:
+            return DreamerV3(env, cell=self.cell, config=self.config, seed=self.seed,
+                             device=self.device)
+        agent = DreamerV3.load(session.part["agent"], env=env, device=self.device)
+        agent.set_random_seed(self.seed + session.resumed_at)  # reproducible, not identical
+        agent.load_replay_buffer(session.part["buffer"])
+        return agent
+
+    def learn(self, agent: DreamerV3, steps: int, session: Session) -> None:
+        writer = session.writer()  # a resumed log hides what a killed run logged after the part
+        logged = agent.num_updates // self.log_every
 
         def callback(step: dict[str, Any]) -> None:
-            nonlocal last, logged
+            nonlocal logged
             n = step["num_timesteps"]
             if step["episode"] is not None:
                 writer.add_scalar("episode/return", step["episode"]["r"], n)
                 writer.add_scalar("episode/length", step["episode"]["l"], n)
-            if agent.num_updates // log_every > logged:
-                logged = agent.num_updates // log_every
+            if agent.num_updates // self.log_every > logged:
+                logged = agent.num_updates // self.log_every
                 for name, value in agent.metrics.items():
                     writer.add_scalar(f"train/{name}", value, n)
-            watch.update(n)
-            if n - last >= every:
-                last = n
-                keep = _part(parts, last)
-                keep_monitor(run, keep[2])
-                atomic_write(keep[0], agent.save)
-                atomic_write(keep[1], agent.save_replay_buffer)
-                for old in parts.iterdir():
-                    if old not in keep:
-                        old.unlink()
+            session.step(n)  # progress, and every save_every steps a part
 
-        t0 = time.perf_counter()
-        try:
-            agent.learn(total_timesteps - agent.num_timesteps, callback=callback,
-                        progress_bar=progress)
-        finally:
-            stop_monitor(env)
-            writer.close()
-        seconds = time.perf_counter() - t0
-        watch.close(agent.num_timesteps)
-        atomic_write(checkpoint, agent.save)
-        run.finish(torch=torch.__version__, device=str(agent.device), train_seconds=seconds,
-                   resumed_at=resumed_at)
-    return agent
+        agent.learn(steps, callback=callback, progress_bar=self.progress_bar)
+
+    def save_part(self, agent: DreamerV3) -> dict[str, Writer]:
+        return {"agent": agent.save, "buffer": agent.save_replay_buffer}
+
+    def save(self, agent: DreamerV3) -> dict[str, Writer]:
+        return {".pt": agent.save}
+
+    def meta(self, agent: DreamerV3, seconds: float) -> dict[str, Any]:
+        return {"torch": torch.__version__, "device": str(agent.device),
+                "train_seconds": seconds}
