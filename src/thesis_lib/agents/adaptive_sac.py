@@ -9,7 +9,8 @@ One run = the wrapper (holding a fresh :class:`SequencePredictor`), SAC built on
 attached to it, and two callbacks: :class:`PredictorTrainer` (online predictor training)
 and :class:`RunRecorder` (per-step horizon/entropy and wall time, per-episode return).
 
-A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
+The plumbing is :func:`thesis_lib.agents.resumable.train_resumable`'s; this module holds
+the method. A run is a :class:`~thesis_lib.cache.CachedRun` at the checkpoint's stem: beside
 ``<name>.zip`` live ``<name>.predictor.pt`` (:func:`predictor_path`), ``<name>.json``
 (its key: the settings and the sources of this module and of the env's classes; then the
 measured times), ``<name>_episodes.csv``, ``<name>_steps.csv``, ``<name>.monitor.csv``
@@ -36,13 +37,12 @@ from __future__ import annotations
 
 import copy
 import json
-import re
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -54,20 +54,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from thesis_lib.agents.evaluation import ObservationNoise
 from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
 from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor
-from thesis_lib.agents.training_logs import (
-    MONITOR,
-    TENSORBOARD,
-    ProgressCallback,
-    close_logger,
-    fresh_tensorboard,
-    keep_monitor,
-    monitor_part,
-    monitored,
-    read_monitor,
-    stop_monitor,
-)
+from thesis_lib.agents.resumable import Method, Session, Writer, train_resumable
+from thesis_lib.agents.training_logs import MONITOR, read_monitor
 from thesis_lib.cache import CachedRun, class_modules
-from thesis_lib.outputs import atomic_write
 
 ENV_ID = "LunarLander-v3"
 ENV_KWARGS: Mapping[str, Any] = {"continuous": True}
@@ -173,23 +162,11 @@ class AdaptiveRun:
         return (h.value_counts(normalize=True).sort_index().to_dict() if len(h) else {})
 
 
-#: What a finished run leaves beside its stem (``<stem>.json`` marks it finished).
-OUTPUTS = (".zip", ".predictor.pt", "_episodes.csv", "_steps.csv", MONITOR)
-_PART = re.compile(r"part_(\d+)_steps\.pt$")
-
-
 def training_curve(checkpoint: str | Path) -> pd.DataFrame:
     """The training episodes of ``checkpoint``'s run from its Monitor CSV: step (the
     cumulative episode length), return, length, outcome."""
     stem = Path(checkpoint).name.removesuffix(".zip")
     return read_monitor(Path(checkpoint).with_name(stem + MONITOR))
-
-
-def _part(parts: Path, steps: int | str) -> tuple[Path, Path, Path, Path]:
-    """SAC, its replay buffer, the Monitor CSV's copy and the rest of the part at ``steps``
-    (the last written: its presence makes the part complete)."""
-    return (parts / f"part_{steps}_steps.zip", parts / f"part_replay_buffer_{steps}_steps.pkl",
-            monitor_part(parts, steps), parts / f"part_{steps}_steps.pt")
 
 
 def _state(env: PredictiveHorizonWrapper, trainer: PredictorTrainer, recorder: RunRecorder
@@ -240,37 +217,6 @@ def _restore(state: Mapping[str, Any], env: PredictiveHorizonWrapper,
                     state["train_seconds"])
 
 
-class _LatestPart(BaseCallback):
-    """Every ``every`` steps, at the end of a rollout (the replay buffer and the callbacks
-    have seen every counted step), the part of :func:`_part`; only the latest is kept."""
-
-    def __init__(self, every: int, run: CachedRun, env: PredictiveHorizonWrapper,
-                 trainer: PredictorTrainer, recorder: RunRecorder):
-        super().__init__()
-        self.every, self.run, self.last = every, run, 0
-        self.env, self.trainer, self.recorder = env, trainer, recorder
-
-    def _on_training_start(self) -> None:
-        self.last = self.model.num_timesteps
-
-    def _on_step(self) -> bool:
-        return True
-
-    def _on_rollout_end(self) -> None:
-        steps = self.model.num_timesteps
-        if steps - self.last < self.every:
-            return
-        self.last, keep = steps, _part(self.run.parts, steps)
-        keep_monitor(self.run, keep[2])
-        atomic_write(keep[0], self.model.save)
-        atomic_write(keep[1], self.model.save_replay_buffer)
-        state = _state(self.env, self.trainer, self.recorder)
-        atomic_write(keep[3], lambda p: torch.save(state, p))
-        for old in self.run.parts.iterdir():
-            if old not in keep:
-                old.unlink()
-
-
 def make_env(env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> gym.Env:
     return gym.make(env_id, **dict(env_kwargs))
 
@@ -300,64 +246,108 @@ def train_adaptive_sac(rule: Callable[[float], int], steps: int, seed: int,
          "env_kwargs": dict(env_kwargs), "predictor": pred_kw, "trainer": train_kw,
          "wrapper": wrap_kw, "sac": sac_kw}, default=str))
     base = make_env(env_id, env_kwargs)
+    method = _AdaptiveSAC(base=base, rule=rule, seed=seed, device=device, predictor_kw=pred_kw,
+                          trainer_kw=train_kw, wrapper_kw=wrap_kw, sac_kw=sac_kw,
+                          env_id=env_id, env_kwargs=env_kwargs)
     stem = Path(checkpoint).with_name(Path(checkpoint).name.removesuffix(".zip"))
-    run = CachedRun(stem, settings, [__name__, *class_modules(base)])
-    with run.locked():
-        if not force and run.finished(*OUTPUTS):
-            env = PredictiveHorizonWrapper(base, SequencePredictor.load(run.path(".predictor.pt")),
-                                           rule, seed=seed, **wrap_kw)
-            model = SAC.load(run.path(".zip"), env=env, device=device)
-            env.attach(model)
-            return AdaptiveRun(model, env.predictor, pd.read_csv(run.path("_episodes.csv")),
-                               pd.read_csv(run.path("_steps.csv")), run.meta, True, rule,
-                               env_id, env_kwargs, wrap_kw)
-        run.begin(OUTPUTS, fresh=force)
-        parts = run.parts
-        done = sorted(int(m[1]) for p in parts.glob("part_*_steps.pt")
-                      if (m := _PART.search(p.name))
-                      and all(f.exists() for f in _part(parts, m[1])))
-        resumed_at = done[-1] if done else None
-        tensorboard = str(run.path(TENSORBOARD) if done else fresh_tensorboard(run))
-        torch.manual_seed(seed)  # the predictor's first weights: from the seed, not the process
-        pred = SequencePredictor(base.observation_space.shape[0], base.action_space.shape[0],
-                                 **pred_kw)
-        env = PredictiveHorizonWrapper(base, pred, rule, seed=seed, **wrap_kw)
-        callback = PredictorTrainer(pred, seed=seed, **train_kw)
-        recorder = RunRecorder()
-        outer = monitored(env, run, _part(parts, resumed_at)[2] if done else None)
-        if done:  # resume from the latest complete part
-            sac_path, buffer_path, _, state_path = _part(parts, resumed_at)
-            _restore(torch.load(state_path, weights_only=False), env, callback, recorder)
-            model = SAC.load(sac_path, env=outer, device=device, tensorboard_log=tensorboard)
-            model.set_random_seed(seed + resumed_at)  # reproducible, not identical
-            model.load_replay_buffer(buffer_path)
-        else:
-            model = SAC(env=outer, seed=seed, device=device, verbose=0,
-                        tensorboard_log=tensorboard, **copy.deepcopy(sac_kw))
+    return train_resumable(method, stem=stem, settings=settings,
+                           modules=[__name__, *class_modules(base)], total_timesteps=steps,
+                           save_every=save_every, force=force)
+
+
+@dataclass(kw_only=True)
+class _AdaptiveSAC(Method[SAC, AdaptiveRun]):
+    """SAC on a :class:`PredictiveHorizonWrapper` around ``base`` (holding a fresh
+    :class:`SequencePredictor`), with the :class:`PredictorTrainer` and
+    :class:`RunRecorder` callbacks; a part is SAC, its replay buffer and the rest of the
+    run's state (:func:`_state`), written last."""
+
+    base: gym.Env
+    rule: Callable[[float], int]
+    seed: int
+    device: str
+    predictor_kw: dict[str, Any]
+    trainer_kw: dict[str, Any]
+    wrapper_kw: dict[str, Any]
+    sac_kw: dict[str, Any]
+    env_id: str
+    env_kwargs: Mapping[str, Any]
+    outputs: ClassVar[tuple[str, ...]] = (".zip", ".predictor.pt", "_episodes.csv",
+                                          "_steps.csv")
+    part: ClassVar[Mapping[str, str]] = {"model": "part_{steps}_steps.zip",
+                                         "buffer": "part_replay_buffer_{steps}_steps.pkl",
+                                         "state": "part_{steps}_steps.pt"}
+    # built by build(), read by the later hooks
+    predictor: SequencePredictor = field(init=False, repr=False)
+    env: PredictiveHorizonWrapper = field(init=False, repr=False)
+    trainer: PredictorTrainer = field(init=False, repr=False)
+    recorder: RunRecorder = field(init=False, repr=False)
+    logs: tuple[pd.DataFrame, pd.DataFrame] = field(init=False, repr=False)
+
+    def load(self, run: CachedRun) -> AdaptiveRun:
+        predictor = SequencePredictor.load(run.path(".predictor.pt"))
+        env = PredictiveHorizonWrapper(self.base, predictor, self.rule, seed=self.seed,
+                                       **self.wrapper_kw)
+        model = SAC.load(run.path(".zip"), env=env, device=self.device)
         env.attach(model)
-        every = save_every or max(steps // 10, 1)
-        callbacks = [callback, recorder, _LatestPart(every, run, env, callback, recorder),
-                     ProgressCallback(steps)]
-        t0 = time.perf_counter()
-        try:  # a resumed run continues the same TensorBoard log (SAC_1)
-            model.learn(steps - model.num_timesteps, callback=callbacks,
-                        reset_num_timesteps=not done, tb_log_name="SAC")
-        finally:
-            stop_monitor(outer)
-            close_logger(model)
-        train_seconds = recorder.wall_offset + time.perf_counter() - t0
-        meta = {"train_seconds": train_seconds,
-                "predictor_seconds": env.timing.total_s, "predicted_steps": env.timing.steps,
-                "predictor_ms_per_step": 1e3 * env.timing.per_step_s,
-                "predictor_updates": int(pred.n_updates),
-                "predictor_final_loss": callback.losses[-1] if callback.losses else None,
-                "horizon_counts": {str(k): v for k, v in sorted(env.horizon_counts.items())},
-                "resumed_at": resumed_at}
-        episodes, step_log = recorder.episodes_frame(), recorder.steps_frame()
-        atomic_write(run.path(".zip"), model.save)
-        atomic_write(run.path(".predictor.pt"), pred.save)
-        atomic_write(run.path("_episodes.csv"), lambda p: episodes.to_csv(p, index=False))
-        atomic_write(run.path("_steps.csv"), lambda p: step_log.to_csv(p, index=False))
-        run.finish(**meta)  # last: it marks the run finished
-    return AdaptiveRun(model, pred, episodes, step_log, run.meta, False, rule, env_id,
-                       env_kwargs, wrap_kw)
+        return self._run(model, predictor=predictor,
+                         episodes=pd.read_csv(run.path("_episodes.csv")),
+                         steps=pd.read_csv(run.path("_steps.csv")), meta=run.meta, loaded=True)
+
+    def build(self, session: Session) -> SAC:
+        torch.manual_seed(self.seed)  # the predictor's first weights: from the seed only
+        self.predictor = SequencePredictor(self.base.observation_space.shape[0],
+                                           self.base.action_space.shape[0], **self.predictor_kw)
+        self.env = PredictiveHorizonWrapper(self.base, self.predictor, self.rule, seed=self.seed,
+                                            **self.wrapper_kw)
+        self.trainer = PredictorTrainer(self.predictor, seed=self.seed, **self.trainer_kw)
+        self.recorder = RunRecorder()
+        outer, tensorboard = session.monitored(self.env), str(session.tensorboard)
+        if session.part is None:
+            model = SAC(env=outer, seed=self.seed, device=self.device, verbose=0,
+                        tensorboard_log=tensorboard, **copy.deepcopy(self.sac_kw))
+        else:  # the predictor, its trainer, the logs and the wrapper's counters first
+            state = torch.load(session.part["state"], weights_only=False)
+            _restore(state, self.env, self.trainer, self.recorder)
+            model = SAC.load(session.part["model"], env=outer, device=self.device,
+                             tensorboard_log=tensorboard)
+            model.set_random_seed(self.seed + session.resumed_at)  # reproducible, not identical
+            model.load_replay_buffer(session.part["buffer"])
+        self.env.attach(model)
+        return model
+
+    def learn(self, model: SAC, steps: int, session: Session) -> None:
+        # a resumed run continues the same TensorBoard log (SAC_1)
+        model.learn(steps, callback=[self.trainer, self.recorder, session.callback()],
+                    reset_num_timesteps=session.resumed_at is None, tb_log_name="SAC")
+
+    def save_part(self, model: SAC) -> dict[str, Writer]:
+        def state(path: Path) -> None:
+            torch.save(_state(self.env, self.trainer, self.recorder), path)
+
+        return {"model": model.save, "buffer": model.save_replay_buffer, "state": state}
+
+    def save(self, model: SAC) -> dict[str, Writer]:
+        self.logs = (self.recorder.episodes_frame(), self.recorder.steps_frame())
+        episodes, step_log = self.logs
+        return {".zip": model.save, ".predictor.pt": self.predictor.save,
+                "_episodes.csv": lambda p: episodes.to_csv(p, index=False),
+                "_steps.csv": lambda p: step_log.to_csv(p, index=False)}
+
+    def meta(self, model: SAC, seconds: float) -> dict[str, Any]:
+        timing, losses = self.env.timing, self.trainer.losses
+        return {"train_seconds": self.recorder.wall_offset + seconds,
+                "predictor_seconds": timing.total_s, "predicted_steps": timing.steps,
+                "predictor_ms_per_step": 1e3 * timing.per_step_s,
+                "predictor_updates": int(self.predictor.n_updates),
+                "predictor_final_loss": losses[-1] if losses else None,
+                "horizon_counts": {str(k): v for k, v in sorted(self.env.horizon_counts.items())}}
+
+    def result(self, model: SAC, run: CachedRun) -> AdaptiveRun:
+        episodes, step_log = self.logs
+        return self._run(model, predictor=self.predictor, episodes=episodes, steps=step_log,
+                         meta=run.meta, loaded=False)
+
+    def _run(self, model: SAC, **logs: Any) -> AdaptiveRun:
+        return AdaptiveRun(model=model, rule=self.rule, env_id=self.env_id,
+                           env_kwargs=self.env_kwargs, wrapper_kwargs=self.wrapper_kw, **logs)
