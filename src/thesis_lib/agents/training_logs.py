@@ -1,5 +1,6 @@
 """What every RL trainer of the workbook leaves beside its run (``sb3_runs.train``,
-``dreamer.train_dreamer``, ``adaptive_sac.train_adaptive_sac``):
+``dreamer.train_dreamer``, ``adaptive_sac.train_adaptive_sac``, all through the skeleton of
+:mod:`thesis_lib.agents.resumable`, which calls these helpers):
 
 - ``<stem>.monitor.csv``: SB3's :class:`~stable_baselines3.common.monitor.Monitor` CSV, one
   row per finished training episode after a JSON header line: ``r`` (return), ``l``
@@ -7,9 +8,8 @@
   ``info["outcome"]`` at the episode's end; :class:`EpisodeOutcome` makes it ``""`` for envs
   that name none). :func:`read_monitor` reads it as ``step, return, length, outcome``.
 - ``<stem>_tb/``: a TensorBoard log (SB3's, or the trainer's own ``SummaryWriter``).
-- live progress: :class:`ProgressCallback` (or the trainer itself) feeds
-  :class:`thesis_lib.progress.Progress`, a no-op unless the runner set
-  ``THESIS_PROGRESS_FILE``.
+- live progress: the skeleton feeds :class:`thesis_lib.progress.Progress`, a no-op unless
+  the runner set ``THESIS_PROGRESS_FILE``.
 
 A resumable part keeps a copy of the Monitor CSV (:func:`monitor_part`, :func:`keep_monitor`);
 a run that resumes from the part starts from that copy (:func:`monitored`), so the CSV holds
@@ -24,12 +24,10 @@ from typing import Any
 
 import gymnasium as gym
 import pandas as pd
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 from thesis_lib.cache import CachedRun
 from thesis_lib.outputs import atomic_write
-from thesis_lib.progress import Progress
 
 #: The Monitor CSV beside a run's stem (Monitor appends ``.monitor.csv`` to the stem).
 MONITOR = ".monitor.csv"
@@ -91,26 +89,6 @@ def read_monitor(path: Path) -> pd.DataFrame:
     length = rows["l"].astype(int)
     return pd.DataFrame({"step": length.cumsum(), "return": rows["r"].astype(float),
                          "length": length, "outcome": rows["outcome"].astype(str)})
-
-
-class ProgressCallback(BaseCallback):
-    """Reports ``model.num_timesteps`` of ``total`` through :class:`Progress` at every step
-    (it throttles its own writes) and once more when training ends."""
-
-    def __init__(self, total: int):
-        super().__init__()
-        self.total = int(total)
-        self.progress: Progress | None = None
-
-    def _on_training_start(self) -> None:
-        self.progress = Progress(self.total, done=self.model.num_timesteps)
-
-    def _on_step(self) -> bool:
-        self.progress.update(self.model.num_timesteps)
-        return True
-
-    def _on_training_end(self) -> None:
-        self.progress.close(self.model.num_timesteps)
 
 
 def close_logger(model: Any) -> None:
