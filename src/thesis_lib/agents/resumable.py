@@ -112,9 +112,10 @@ class Method(ABC, Generic[ModelT, ResultT]):
         """What the run's JSON records (``train_seconds``, the device, ...) beside
         ``resumed_at``; ``seconds`` is the wall time of this call's :meth:`learn`."""
 
-    def result(self, model: ModelT, run: CachedRun) -> Any:
-        """What the trainer returns after training (default: the model)."""
-        return model
+    def result(self, model: ModelT, run: CachedRun) -> ResultT:
+        """What the trainer returns after training (default, for ``ResultT`` the model's
+        type: the model)."""
+        return model  # type: ignore[return-value]
 
 
 def _pattern(template: str) -> re.Pattern[str]:
