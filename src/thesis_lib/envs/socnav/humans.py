@@ -127,14 +127,29 @@ def linear_step_in_turn(P, theta, G, bounds: Bounds, cfg: SocNavConfig, others=N
 
 # Social force (Helbing & Molnár) constants: relaxation, interaction strength and range.
 SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
+#: :func:`sfm_step` moves at most this many agents (humans and ``others``) with Python
+#: floats, more with numpy arrays: the pairs grow as the square of the agents, and numpy's
+#: cost per call pays off beyond a handful.
+SFM_FLOATS_MAX_AGENTS = 6
 
 
-def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
-             substep: float = 0.1):
+def sfm_step(P: np.ndarray, V: np.ndarray, G: np.ndarray, bounds: Bounds, cfg: SocNavConfig,
+             others: np.ndarray | None = None, substep: float = 0.1
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Social force: ``dv/dt = (v0 e - v)/τ + Σ A exp((r_ij - d_ij)/B) n_ij`` plus the
     same from walls and boxes, integrated in ``substep`` seconds; speed ≤ ``sfm_speed_cap``
-    · v0."""
+    · v0. Returns the new positions, headings and velocities.
+
+    Two implementations of the same arithmetic, bit for bit: :func:`_sfm_floats` for a
+    few agents (SocNavGym-v1's 3 humans), :func:`_sfm_arrays` for crowds."""
     n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
+    n_agents = len(P) + (0 if others is None else len(others))
+    step = _sfm_floats if n_agents <= SFM_FLOATS_MAX_AGENTS else _sfm_arrays
+    return step(P, V, G, bounds, cfg, others, n_sub)
+
+
+def _sfm_arrays(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
+    """:func:`sfm_step` with every human at once in numpy arrays."""
     h = cfg.dt / n_sub
     v0, r = cfg.human_speed, cfg.human_radius
     half = cfg.half_size
@@ -157,6 +172,120 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
         speed = norm(V)[:, None]
         V = V * np.minimum(1.0, cfg.sfm_speed_cap * v0 / np.maximum(speed, 1e-9))
         P = P + V * h
+    return P, np.arctan2(V[:, 1], V[:, 0]), V
+
+
+def _sfm_floats(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
+    """:func:`sfm_step` one human after the other in Python floats, bit for bit the
+    floats of :func:`_sfm_arrays`: the same IEEE operations on the same operands in the
+    same order, each sum over the agents from the first to the last with 0.0 where a
+    human meets itself (its distance is inf there, its force 0). What IEEE arithmetic
+    leaves to the library is still numpy's, on lists, at most three calls a sub-step:
+    ``np.hypot`` of the goal, agent and box vectors, ``np.exp`` of the forces, and
+    ``np.hypot`` of the speeds, the last only when ``math.hypot`` puts a speed within
+    1e-9 of the cap (below it the cap changes nothing: both are accurate to an ulp)."""
+    h = cfg.dt / n_sub
+    v0, r, half = cfg.human_speed, cfg.human_radius, cfg.half_size
+    two_r, r_wall, cap = 2 * r, r - half, cfg.sfm_speed_cap * v0
+    below_cap = cap / (1 + 1e-9)
+    px, py = P[:, 0].tolist(), P[:, 1].tolist()
+    vx, vy = V[:, 0].tolist(), V[:, 1].tolist()
+    gx, gy = G[:, 0].tolist(), G[:, 1].tolist()
+    ox, oy = ([], []) if others is None else (others[:, 0].tolist(), others[:, 1].tolist())
+    boxes = [(*lo, *hi) for lo, hi in zip(bounds[0].tolist(), bounds[1].tolist(),
+                                           strict=True)]
+    n, m = len(px), len(px) + len(ox)
+    # per human, the agents in the order of its sum, None where it meets itself
+    order = [[None if j == i else j for j in range(m)] for i in range(n)]
+    hypot, exp = np.hypot, np.exp
+    for _ in range(n_sub):
+        qx, qy = px + ox, py + oy
+        # human by human: the way to its goal, from each other agent, from each box
+        lx, ly = [], []
+        for i in range(n):
+            x, y = px[i], py[i]
+            lx.append(gx[i] - x)
+            ly.append(gy[i] - y)
+            for j in order[i]:
+                if j is not None:
+                    lx.append(x - qx[j])
+                    ly.append(y - qy[j])
+            for x0, y0, x1, y1 in boxes:
+                lx.append(x - min(max(x, x0), x1))
+                ly.append(y - min(max(y, y0), y1))
+        lens = hypot(lx, ly).tolist()
+        # the exponents in the same order: agents, the walls (−x, +x, −y, +y), boxes
+        args = []
+        at = 0
+        for i in range(n):
+            at += 1
+            for _j in range(m - 1):
+                args.append((two_r - lens[at]) / SFM_B)
+                at += 1
+            x, y = px[i], py[i]
+            args.append((r_wall - x) / SFM_B_WALL)
+            args.append((r_wall + x) / SFM_B_WALL)
+            args.append((r_wall - y) / SFM_B_WALL)
+            args.append((r_wall + y) / SFM_B_WALL)
+            for _b in boxes:
+                d = lens[at]
+                args.append((r - (1e-9 if d < 1e-9 else d)) / SFM_B_WALL)
+                at += 1
+        ex = exp(args).tolist()
+        at = ae = 0
+        capped = False
+        for i in range(n):
+            d = lens[at]
+            if d < 1e-9:
+                d = 1e-9
+            fx = (v0 * (lx[at] / d) - vx[i]) / SFM_TAU
+            fy = (v0 * (ly[at] / d) - vy[i]) / SFM_TAU
+            at += 1
+            sx = sy = None
+            for j in order[i]:
+                if j is None:
+                    tx = ty = 0.0
+                else:
+                    d = lens[at]
+                    mag = SFM_A * ex[ae] / (1e-9 if d < 1e-9 else d)
+                    tx, ty = lx[at] * mag, ly[at] * mag
+                    at += 1
+                    ae += 1
+                if sx is None:
+                    sx, sy = tx, ty
+                else:
+                    sx += tx
+                    sy += ty
+            fx = fx + sx + SFM_A_WALL * (ex[ae] - ex[ae + 1])
+            fy = fy + sy + SFM_A_WALL * (ex[ae + 2] - ex[ae + 3])
+            ae += 4
+            if boxes:
+                sx = sy = None
+                for _b in boxes:
+                    d = lens[at]
+                    w = SFM_A_WALL * ex[ae] / (1e-9 if d < 1e-9 else d)
+                    tx, ty = lx[at] * w, ly[at] * w
+                    at += 1
+                    ae += 1
+                    if sx is None:
+                        sx, sy = tx, ty
+                    else:
+                        sx += tx
+                        sy += ty
+                fx, fy = fx + sx, fy + sy
+            x, y = vx[i] + fx * h, vy[i] + fy * h
+            vx[i], vy[i] = x, y
+            if not math.hypot(x, y) < below_cap:  # NaN too
+                capped = True
+        if capped:
+            for i, s in enumerate(hypot(vx, vy).tolist()):
+                s = min(1.0, cap / (1e-9 if s < 1e-9 else s))
+                vx[i], vy[i] = vx[i] * s, vy[i] * s
+        for i in range(n):
+            px[i] += vx[i] * h
+            py[i] += vy[i] * h
+    P, V = np.empty((n, 2)), np.empty((n, 2))
+    P[:, 0], P[:, 1], V[:, 0], V[:, 1] = px, py, vx, vy
     return P, np.arctan2(V[:, 1], V[:, 0]), V
 
 
