@@ -289,6 +289,10 @@ def _sfm_floats(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
     return P, np.arctan2(V[:, 1], V[:, 0]), V
 
 
+#: RVO2's largest leaf of its agent k-d tree (``RVO_MAX_LEAF_SIZE`` in KdTree.cc).
+RVO_MAX_LEAF_SIZE = 10
+
+
 class OrcaCrowd:
     """ORCA for one episode through ``pyrvo``. Parameters by ``cfg.orca_parameters``:
     CrowdNav's defaults (neighbour distance 10, 10 neighbours, time horizons 5 and 5) or
@@ -340,24 +344,53 @@ class OrcaCrowd:
 
     def step(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None):
         """Advance the humans in ``idx`` by ORCA; the others' (and the robot's) positions
-        are written into the simulator first, so ORCA humans avoid them."""
+        are written into the simulator first, so ORCA humans avoid them.
+
+        With ``orca_rebuild`` the simulator of the last step is reset instead of built
+        anew where that is the same (:meth:`_fresh`)."""
         c = self.cfg
-        to_goal = G - P
-        dist = np.maximum(norm(to_goal)[:, None], 1e-9)
-        speed = c.human_speed if c.orca_rebuild else np.minimum(c.human_speed, dist / c.dt)
-        pref = to_goal / dist * speed
-        if c.orca_rebuild:
-            self.sim = self._build(P, robot_pos if self.robot_id is not None else None)
+        px, py = P[:, 0].tolist(), P[:, 1].tolist()
+        tx = [g - x for g, x in zip(G[:, 0].tolist(), px, strict=True)]
+        ty = [g - y for g, y in zip(G[:, 1].tolist(), py, strict=True)]
+        dist = [1e-9 if d < 1e-9 else d for d in np.hypot(tx, ty).tolist()]
+        v, dt = c.human_speed, c.dt
+        speed = [v] * self.n if c.orca_rebuild else [min(v, d / dt) for d in dist]
+        robot = robot_pos if self.robot_id is not None else None
+        fresh = c.orca_rebuild and not self._fresh(px, py, robot)
+        if fresh:
+            self.sim = self._build(P, robot)
+        sim = self.sim
         for i in range(self.n):
             if not c.orca_rebuild:
-                self.sim.set_agent_position(i, (float(P[i, 0]), float(P[i, 1])))
-            self.sim.set_agent_pref_velocity(i, (float(pref[i, 0]), float(pref[i, 1])))
+                sim.set_agent_position(i, (px[i], py[i]))
+            d, s = dist[i], speed[i]
+            sim.set_agent_pref_velocity(i, (tx[i] / d * s, ty[i] / d * s))
         if self.robot_id is not None and robot_pos is not None:
-            self.sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
-            self.sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
-        self.sim.do_step()
+            sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
+            sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
+        sim.do_step()
         P, V = P.copy(), np.zeros_like(P)
-        for i in idx:
-            p, v = self.sim.get_agent_position(int(i)), self.sim.get_agent_velocity(int(i))
-            P[i], V[i] = (p.x, p.y), (v.x, v.y)
+        for i in np.asarray(idx).tolist():
+            p, u = sim.get_agent_position(i), sim.get_agent_velocity(i)
+            P[i], V[i] = (p.x, p.y), (u.x, u.y)
         return P, V
+
+    def _fresh(self, px: list[float], py: list[float], robot) -> bool:
+        """Make the simulator of the last step what :meth:`_build` would build now —
+        every agent where given and at rest — and say whether it could. RVO2 keeps
+        nothing else from a step to the next that ORCA reads but the order of its
+        agent k-d tree, which only a tree of more than one leaf (``MAX_LEAF_SIZE`` = 10
+        agents) shuffles (and ties in distance would show). With more agents, or a
+        robot in one simulator and not the other, it says no: build anew."""
+        sim, robot_in = self.sim, self.robot_id is not None
+        n = self.n + (robot is not None)
+        if n > RVO_MAX_LEAF_SIZE or sim.get_num_agents() != n:
+            return False
+        rest = (0.0, 0.0)
+        for i in range(self.n):
+            sim.set_agent_position(i, (px[i], py[i]))
+            sim.set_agent_velocity(i, rest)
+        if robot_in and robot is not None:
+            sim.set_agent_position(self.robot_id, tuple(map(float, robot)))
+            sim.set_agent_velocity(self.robot_id, rest)
+        return True
