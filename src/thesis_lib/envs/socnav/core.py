@@ -124,8 +124,11 @@ class SocNavEnv(gym.Env):
             self.models = np.where(rng.random(n) < 0.5, "orca", "sfm")
         else:
             self.models = np.full(n, c.human_model)
-        kinds = set(self.models.tolist())
-        self._single = kinds.pop() if len(kinds) == 1 else None
+        kinds = sorted(set(self.models.tolist()))
+        self._single = kinds[0] if len(kinds) == 1 else None
+        # each model's humans, for the mixed step: (mask, indices)
+        self._groups = {k: (self.models == k, np.flatnonzero(self.models == k))
+                        for k in kinds}
         self._orca = None
         if (self.models == "orca").any():
             self._orca = hm.OrcaCrowd(self.P, self._boxes, c,
@@ -161,6 +164,11 @@ class SocNavEnv(gym.Env):
 
     def _robot_command(self, action) -> tuple[float, float]:
         c = self.cfg
+        if (c.action == "discrete" and c.discrete_set == "four"
+                and (type(action) is int or isinstance(action, np.integer))
+                and 0 <= action < len(DISCRETE)):  # the common case, checked below too
+            f, w = DISCRETE[int(action)]
+            return f * c.v_max, w * c.w_max
         # real numbers only (bool, int, float): a complex action or a string is refused,
         # not silently cast (numpy drops an imaginary part; float() parses "0.5")
         try:
@@ -202,18 +210,19 @@ class SocNavEnv(gym.Env):
         c = self.cfg
         v, w = self._robot_command(action)
         self._v, self._w = v, w
-        old = self.robot.copy()
+        old = self.robot  # replaced below, never changed in place
+        ox, oy = old.tolist()
         turned = (self.theta + w * c.dt + math.pi) % (2 * math.pi) - math.pi
         heading = turned if c.robot_update == "turn_move" else self.theta
-        self.robot = np.array([old[0] + v * c.dt * math.cos(heading),
-                               old[1] + v * c.dt * math.sin(heading)])
+        x, y = ox + v * c.dt * math.cos(heading), oy + v * c.dt * math.sin(heading)
+        self.robot = np.array([x, y])
         self.theta = turned
         self._move_humans(v)
         self.t += 1
         d_h = self._human_distances()
         outcome = self._outcome(d_h)
-        (gx, gy), (x, y) = self.goal, self.robot
-        progress = math.hypot(gx - old[0], gy - old[1]) - math.hypot(gx - x, gy - y)
+        gx, gy = self.goal.tolist()
+        progress = math.hypot(gx - ox, gy - oy) - math.hypot(gx - x, gy - y)
         d_r = self._swept_distances(v, w) if c.discomfort_measure == "swept" else d_h
         r = reward(c, outcome, d_r, progress)
         self.metrics.update(old, self.robot, d_h, r, stopped=v == 0.0 and w == 0.0)
@@ -238,7 +247,8 @@ class SocNavEnv(gym.Env):
             self._move_mixed(robot_speed, others)
         if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
             slow = hm.norm(self.V) < c.human_speed_threshold
-            self.P[slow], self.V[slow] = before[slow], 0.0
+            if slow.any():
+                self.P[slow], self.V[slow] = before[slow], 0.0
         arrived = hm.norm(self.G - self.P) < c.human_goal_radius
         if arrived.any():
             for i in np.flatnonzero(arrived):
@@ -247,24 +257,25 @@ class SocNavEnv(gym.Env):
     def _move_mixed(self, robot_speed: float, others) -> None:
         c = self.cfg
         P, H, V = self.P.copy(), self.H.copy(), self.V.copy()
-        lin = self.models == "linear"
-        if lin.any():
+        groups = self._groups  # the humans of each model, fixed at reset
+        if "linear" in groups:
+            lin = groups["linear"][1]
             P[lin], H[lin], V[lin] = hm.linear_step(self.P[lin], self.H[lin], self.G[lin],
                                                    self._bounds, c, others)
-        sfm = self.models == "sfm"
-        if sfm.any():
+        if "sfm" in groups:
+            sfm = groups["sfm"][1]
             P[sfm], H[sfm], V[sfm] = self._sfm(self.P[sfm], self.V[sfm], self.G[sfm], others)
-        orca = self.models == "orca"
-        if orca.any():
-            rv = robot_speed * np.array([np.cos(self.theta), np.sin(self.theta)])
+        if "orca" in groups:
+            mask, orca = groups["orca"]
+            rv = (robot_speed * np.cos(self.theta), robot_speed * np.sin(self.theta))
             # the author's fresh simulator sees every human where it was; ours sees the
             # other models' humans where they have just moved
-            seen = self.P if c.orca_rebuild else np.where(orca[:, None], self.P, P)
-            Po, Vo = self._orca.step(seen, self.G,
-                                     np.flatnonzero(orca), self.robot, rv)
-            P[orca], V[orca] = Po[orca], Vo[orca]
-            moving = hm.norm(Vo[orca]) > 1e-9
-            H[orca] = np.where(moving, np.arctan2(Vo[orca, 1], Vo[orca, 0]), self.H[orca])
+            seen = self.P if c.orca_rebuild else np.where(mask[:, None], self.P, P)
+            Po, Vo = self._orca.step(seen, self.G, orca, self.robot, rv)
+            Vo = Vo[orca]
+            P[orca], V[orca] = Po[orca], Vo
+            moving = hm.norm(Vo) > 1e-9
+            H[orca] = np.where(moving, np.arctan2(Vo[:, 1], Vo[:, 0]), self.H[orca])
         self.P, self.H, self.V = P, H, V
 
     def _sfm(self, P, V, G, others):
@@ -274,7 +285,7 @@ class SocNavEnv(gym.Env):
         out = hm.sfm_step(P, V, G, self._bounds, c, others)
         if others is None and c.sfm_avoid_robot > 0:
             avoid = self.np_random.random(len(P)) < c.sfm_avoid_robot
-            if avoid.any():
+            if avoid.any():  # rarely (1 − 0.95³ of SocNavGym-v1's steps)
                 seen = hm.sfm_step(P, V, G, self._bounds, c, self.robot[None])
                 out = tuple(np.where(avoid.reshape(-1, *[1] * (a.ndim - 1)), b, a)
                             for a, b in zip(out, seen, strict=True))
@@ -291,10 +302,20 @@ class SocNavEnv(gym.Env):
         its heading turned by ``w · dt`` (the author's SocNavGym-v1 reward)."""
         c = self.cfg
         heading = self.theta + w * c.dt
-        p = self.P - self.robot
-        d = (self.V - v * np.array([math.cos(heading), math.sin(heading)])) * c.dt
-        t = np.clip(-(p * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
-        return hm.norm(p + t[:, None] * d) - c.robot_radius - c.human_radius
+        ux, uy = v * math.cos(heading), v * math.sin(heading)
+        rx, ry = self.robot.tolist()
+        dt = c.dt
+        # in floats, human by human, as the arrays' p = P − robot, d = (V − u) dt,
+        # t = clip(−p·d / max(d·d, 1e-12), 0, 1) (a sum of two is the same either way)
+        xs, ys = [], []
+        for (x, y), (vx, vy) in zip(self.P.tolist(), self.V.tolist(), strict=True):
+            px, py = x - rx, y - ry
+            dx, dy = (vx - ux) * dt, (vy - uy) * dt
+            dd = dx * dx + dy * dy
+            t = min(max(-(px * dx + py * dy) / (1e-12 if dd < 1e-12 else dd), 0.0), 1.0)
+            xs.append(px + t * dx)
+            ys.append(py + t * dy)
+        return np.hypot(xs, ys).reshape(-1) - c.robot_radius - c.human_radius
 
     @property
     def wall_clearance(self) -> float:
@@ -306,8 +327,10 @@ class SocNavEnv(gym.Env):
     def _hits_object(self) -> bool:
         """Whether the robot collides with a wall or an object, by ``table_collision``."""
         c = self.cfg
-        if c.walls and max(abs(self.robot[0]), abs(self.robot[1])) >= self.wall_clearance:
-            return True
+        if c.walls:
+            x, y = self.robot.tolist()
+            if max(abs(x), abs(y)) >= self.wall_clearance:
+                return True
         if not len(self._boxes):
             return False
         if c.table_collision == "box":
@@ -318,10 +341,11 @@ class SocNavEnv(gym.Env):
     def _outcome(self, d_h: np.ndarray) -> str | None:
         """First match wins, in LiteSocNavGym's order."""
         c = self.cfg
-        x, y = self.robot
+        x, y = self.robot.tolist()
         if abs(x) > c.half_size or abs(y) > c.half_size:
             return "out_of_map"
-        if math.hypot(self.goal[0] - x, self.goal[1] - y) < c.goal_radius:
+        gx, gy = self.goal.tolist()
+        if math.hypot(gx - x, gy - y) < c.goal_radius:
             return "success"
         if (d_h < 0).any():
             return "human_collision"
