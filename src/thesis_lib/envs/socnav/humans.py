@@ -10,7 +10,10 @@ models take their :func:`box_bounds`.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -130,7 +133,7 @@ SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
 #: :func:`sfm_step` moves at most this many agents (humans and ``others``) with Python
 #: floats, more with numpy arrays: the pairs grow as the square of the agents, and numpy's
 #: cost per call pays off beyond a handful.
-SFM_FLOATS_MAX_AGENTS = 6
+SFM_FLOATS_MAX_AGENTS = 10
 
 
 def sfm_step(P: np.ndarray, V: np.ndarray, G: np.ndarray, bounds: Bounds, cfg: SocNavConfig,
@@ -144,7 +147,7 @@ def sfm_step(P: np.ndarray, V: np.ndarray, G: np.ndarray, bounds: Bounds, cfg: S
     few agents (SocNavGym-v1's 3 humans), :func:`_sfm_arrays` for crowds."""
     n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
     n_agents = len(P) + (0 if others is None else len(others))
-    step = _sfm_floats if n_agents <= SFM_FLOATS_MAX_AGENTS else _sfm_arrays
+    step = _sfm_floats if len(P) > 0 and n_agents <= SFM_FLOATS_MAX_AGENTS else _sfm_arrays
     return step(P, V, G, bounds, cfg, others, n_sub)
 
 
@@ -176,117 +179,146 @@ def _sfm_arrays(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
 
 
 def _sfm_floats(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
-    """:func:`sfm_step` one human after the other in Python floats, bit for bit the
-    floats of :func:`_sfm_arrays`: the same IEEE operations on the same operands in the
-    same order, each sum over the agents from the first to the last with 0.0 where a
-    human meets itself (its distance is inf there, its force 0). What IEEE arithmetic
-    leaves to the library is still numpy's, on lists, at most three calls a sub-step:
-    ``np.hypot`` of the goal, agent and box vectors, ``np.exp`` of the forces, and
-    ``np.hypot`` of the speeds, the last only when ``math.hypot`` puts a speed within
-    1e-9 of the cap (below it the cap changes nothing: both are accurate to an ulp)."""
-    h = cfg.dt / n_sub
-    v0, r, half = cfg.human_speed, cfg.human_radius, cfg.half_size
-    two_r, r_wall, cap = 2 * r, r - half, cfg.sfm_speed_cap * v0
-    below_cap = cap / (1 + 1e-9)
-    px, py = P[:, 0].tolist(), P[:, 1].tolist()
-    vx, vy = V[:, 0].tolist(), V[:, 1].tolist()
-    gx, gy = G[:, 0].tolist(), G[:, 1].tolist()
-    ox, oy = ([], []) if others is None else (others[:, 0].tolist(), others[:, 1].tolist())
-    boxes = [(*lo, *hi) for lo, hi in zip(bounds[0].tolist(), bounds[1].tolist(),
-                                           strict=True)]
-    n, m = len(px), len(px) + len(ox)
-    # per human, the agents in the order of its sum, None where it meets itself
-    order = [[None if j == i else j for j in range(m)] for i in range(n)]
-    hypot, exp = np.hypot, np.exp
-    for _ in range(n_sub):
-        qx, qy = px + ox, py + oy
-        # human by human: the way to its goal, from each other agent, from each box
-        lx, ly = [], []
-        for i in range(n):
-            x, y = px[i], py[i]
-            lx.append(gx[i] - x)
-            ly.append(gy[i] - y)
-            for j in order[i]:
-                if j is not None:
-                    lx.append(x - qx[j])
-                    ly.append(y - qy[j])
-            for x0, y0, x1, y1 in boxes:
-                lx.append(x - min(max(x, x0), x1))
-                ly.append(y - min(max(y, y0), y1))
-        lens = hypot(lx, ly).tolist()
-        # the exponents in the same order: agents, the walls (−x, +x, −y, +y), boxes
-        args = []
-        at = 0
-        for i in range(n):
-            at += 1
-            for _j in range(m - 1):
-                args.append((two_r - lens[at]) / SFM_B)
-                at += 1
-            x, y = px[i], py[i]
-            args.append((r_wall - x) / SFM_B_WALL)
-            args.append((r_wall + x) / SFM_B_WALL)
-            args.append((r_wall - y) / SFM_B_WALL)
-            args.append((r_wall + y) / SFM_B_WALL)
-            for _b in boxes:
-                d = lens[at]
-                args.append((r - (1e-9 if d < 1e-9 else d)) / SFM_B_WALL)
-                at += 1
-        ex = exp(args).tolist()
-        at = ae = 0
-        capped = False
-        for i in range(n):
-            d = lens[at]
-            if d < 1e-9:
-                d = 1e-9
-            fx = (v0 * (lx[at] / d) - vx[i]) / SFM_TAU
-            fy = (v0 * (ly[at] / d) - vy[i]) / SFM_TAU
-            at += 1
-            sx = sy = None
-            for j in order[i]:
-                if j is None:
-                    tx = ty = 0.0
-                else:
-                    d = lens[at]
-                    mag = SFM_A * ex[ae] / (1e-9 if d < 1e-9 else d)
-                    tx, ty = lx[at] * mag, ly[at] * mag
-                    at += 1
-                    ae += 1
-                if sx is None:
-                    sx, sy = tx, ty
-                else:
-                    sx += tx
-                    sy += ty
-            fx = fx + sx + SFM_A_WALL * (ex[ae] - ex[ae + 1])
-            fy = fy + sy + SFM_A_WALL * (ex[ae + 2] - ex[ae + 3])
-            ae += 4
-            if boxes:
-                sx = sy = None
-                for _b in boxes:
-                    d = lens[at]
-                    w = SFM_A_WALL * ex[ae] / (1e-9 if d < 1e-9 else d)
-                    tx, ty = lx[at] * w, ly[at] * w
-                    at += 1
-                    ae += 1
-                    if sx is None:
-                        sx, sy = tx, ty
-                    else:
-                        sx += tx
-                        sy += ty
-                fx, fy = fx + sx, fy + sy
-            x, y = vx[i] + fx * h, vy[i] + fy * h
-            vx[i], vy[i] = x, y
-            if not math.hypot(x, y) < below_cap:  # NaN too
-                capped = True
-        if capped:
-            for i, s in enumerate(hypot(vx, vy).tolist()):
-                s = min(1.0, cap / (1e-9 if s < 1e-9 else s))
-                vx[i], vy[i] = vx[i] * s, vy[i] * s
-        for i in range(n):
-            px[i] += vx[i] * h
-            py[i] += vy[i] * h
-    P, V = np.empty((n, 2)), np.empty((n, 2))
-    P[:, 0], P[:, 1], V[:, 0], V[:, 1] = px, py, vx, vy
+    """:func:`sfm_step` in Python floats, by the straight-line code of
+    :func:`sfm_source` for this many humans, others and boxes (compiled once)."""
+    n = len(P)
+    n_others = 0 if others is None else len(others)
+    lo, hi = bounds
+    step = _sfm_compiled(n, n_others, len(lo),
+                         (SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL))
+    v0, r = cfg.human_speed, cfg.human_radius
+    boxes = np.concatenate([lo, hi], axis=1).ravel().tolist()  # x0, y0, x1, y1 per box
+    p, v = step(P.ravel().tolist(), V.ravel().tolist(), G.ravel().tolist(),
+                [] if others is None else others.ravel().tolist(), boxes, n_sub,
+                cfg.dt / n_sub, v0, r, 2 * r, r - cfg.half_size, cfg.sfm_speed_cap * v0,
+                np.exp)
+    P, V = np.array(p).reshape(n, 2), np.array(v).reshape(n, 2)
     return P, np.arctan2(V[:, 1], V[:, 0]), V
+
+
+@functools.cache
+def _sfm_compiled(n: int, n_others: int, n_boxes: int, constants: tuple[float, ...]
+                  ) -> Callable[..., tuple[list[float], list[float]]]:
+    """:func:`sfm_source` compiled, once per shape (and per value of the SFM constants,
+    which the source holds as literals)."""
+    namespace: dict[str, Any] = {}
+    name = f"<sfm_source({n}, {n_others}, {n_boxes})>"
+    exec(compile(sfm_source(n, n_others, n_boxes), name, "exec"), namespace)
+    return namespace["sfm_substeps"]
+
+
+def sfm_source(n: int, n_others: int = 0, n_boxes: int = 0) -> str:
+    """The Python source of :func:`sfm_step`'s sub-steps for ``n`` humans, ``n_others``
+    other agents and ``n_boxes`` boxes, unrolled: one local float per coordinate, the
+    operations of :func:`_sfm_arrays` one by one, in its order, on the same operands — so
+    each float comes out bit for bit the same. Where numpy's arrays broadcast, the code
+    names each human, pair and box; where they sum over the agents (in order, from the
+    first), it writes the sum out, with the 0.0 a human adds where it meets itself (its
+    distance is inf there, its force 0). Two identities keep it short, both exact: the
+    offset of j from i is the negation of i's from j, and so is the force
+    (``hypot(-x, -y) = hypot(x, y)``); and C's ``hypot``, behind ``np.hypot``, is also
+    behind Python's ``abs(complex(x, y))``. ``np.exp`` has no twin in Python
+    (numpy's is its own, vectorised, code): one call a sub-step takes every exponent.
+
+    The function it defines, ``sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r,
+    r_wall, cap, exp)``, takes flat lists (``[x0, y0, x1, y1, ...]``; the boxes as
+    ``x0, y0, x1, y1`` corners) and returns the positions and velocities."""
+    fl = repr  # a float as Python source, exactly
+    hum = range(n)
+    pairs = [(i, j) for i in hum for j in range(i + 1, n)]
+    out: list[str] = []
+
+    def line(text: str, depth: int = 2) -> None:
+        out.append("    " * depth + text)
+
+    def flat(names: list[str]) -> str:
+        return "".join(f"{x}, " for x in names)
+
+    line("def sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r, r_wall, cap, exp):", 0)
+    line(f"{flat([f'x{i}, y{i}' for i in hum])}= p", 1)
+    line(f"{flat([f'u{i}, w{i}' for i in hum])}= v", 1)
+    line(f"{flat([f'gx{i}, gy{i}' for i in hum])}= g", 1)
+    if n_others:
+        line(f"{flat([f'ox{k}, oy{k}' for k in range(n_others)])}= o", 1)
+    if n_boxes:
+        line(f"{flat([f'lx{b}, ly{b}, hx{b}, hy{b}' for b in range(n_boxes)])}= boxes", 1)
+    line("for _ in range(n_sub):", 1)
+    # offsets and distances: human pairs (i from j), human from other, human from box
+    exps, args = [], []
+    for i, j in pairs:
+        line(f"dx{i}_{j} = x{i} - x{j}")
+        line(f"dy{i}_{j} = y{i} - y{j}")
+        line(f"d{i}_{j} = abs(complex(dx{i}_{j}, dy{i}_{j}))")
+        exps.append(f"e{i}_{j}")
+        args.append(f"(two_r - d{i}_{j}) / {fl(SFM_B)}")
+    for i in hum:
+        for k in range(n_others):
+            line(f"dx{i}_o{k} = x{i} - ox{k}")
+            line(f"dy{i}_o{k} = y{i} - oy{k}")
+            line(f"d{i}_o{k} = abs(complex(dx{i}_o{k}, dy{i}_o{k}))")
+            exps.append(f"e{i}_o{k}")
+            args.append(f"(two_r - d{i}_o{k}) / {fl(SFM_B)}")
+    for i in hum:  # the walls: left, right, bottom, top
+        exps += [f"wl{i}", f"wr{i}", f"wb{i}", f"wt{i}"]
+        args += [f"(r_wall - x{i}) / {fl(SFM_B_WALL)}", f"(r_wall + x{i}) / {fl(SFM_B_WALL)}",
+                 f"(r_wall - y{i}) / {fl(SFM_B_WALL)}", f"(r_wall + y{i}) / {fl(SFM_B_WALL)}"]
+    for i in hum:
+        for b in range(n_boxes):
+            line(f"cx{i}_b{b} = x{i} - min(max(x{i}, lx{b}), hx{b})")
+            line(f"cy{i}_b{b} = y{i} - min(max(y{i}, ly{b}), hy{b})")
+            line(f"c{i}_b{b} = abs(complex(cx{i}_b{b}, cy{i}_b{b}))")
+            line(f"if c{i}_b{b} < 1e-9:")
+            line(f"c{i}_b{b} = 1e-9", 3)
+            exps.append(f"eb{i}_{b}")
+            args.append(f"(r - c{i}_b{b}) / {fl(SFM_B_WALL)}")
+    line(f"{flat(exps)}= exp([{', '.join(args)}]).tolist()")
+    # the agents' forces, A exp(...) / max(d, 1e-9) along the offset
+    for a in [f"{i}_{j}" for i, j in pairs] + [f"{i}_o{k}" for i in hum
+                                                  for k in range(n_others)]:
+        line(f"m = {fl(SFM_A)} * e{a} / (1e-9 if d{a} < 1e-9 else d{a})")
+        line(f"tx{a} = dx{a} * m")
+        line(f"ty{a} = dy{a} * m")
+    for i in hum:
+        line(f"# human {i}")
+        line(f"ax = gx{i} - x{i}")
+        line(f"ay = gy{i} - y{i}")
+        line("d = abs(complex(ax, ay))")
+        line("if d < 1e-9:")
+        line("d = 1e-9", 3)
+        # the sum over the agents j in order: j < i the pair (j, i) negated, j = i 0.0
+        terms = [f"-t?{j}_{i}" for j in range(i)] + ["0.0"]
+        terms += [f"t?{i}_{j}" for j in range(i + 1, n)]
+        terms += [f"t?{i}_o{k}" for k in range(n_others)]
+        for c, vel, wall in (("x", "u", "wl{i} - wr{i}"), ("y", "w", "wb{i} - wt{i}")):
+            total = terms[0].replace("?", c)
+            for t in terms[1:]:
+                total = (f"({total} - {t[1:]})" if t.startswith("-") else f"({total} + {t})"
+                         ).replace("?", c)
+            line(f"f{c} = (v0 * (a{c} / d) - {vel}{i}) / {fl(SFM_TAU)}")
+            line(f"f{c} = f{c} + {total} + {fl(SFM_A_WALL)} * ({wall.format(i=i)})")
+        if n_boxes:
+            for b in range(n_boxes):
+                line(f"m = {fl(SFM_A_WALL)} * eb{i}_{b} / c{i}_b{b}")
+                line(f"bx{b} = cx{i}_b{b} * m")
+                line(f"by{b} = cy{i}_b{b} * m")
+            for c in "xy":
+                total = f"b{c}0"
+                for b in range(1, n_boxes):
+                    total = f"({total} + b{c}{b})"
+                line(f"f{c} = f{c} + {total}")
+        line(f"u{i} = u{i} + fx * h")
+        line(f"w{i} = w{i} + fy * h")
+        line(f"s = abs(complex(u{i}, w{i}))")
+        line("s = cap / (1e-9 if s < 1e-9 else s)")
+        line("if not s >= 1.0:  # np.minimum(1.0, s): s, NaN included, below 1")
+        line(f"u{i} = u{i} * s", 3)
+        line(f"w{i} = w{i} * s", 3)
+    for i in hum:
+        line(f"x{i} = x{i} + u{i} * h")
+        line(f"y{i} = y{i} + w{i} * h")
+    line(f"return [{flat([f'x{i}, y{i}' for i in hum])}], [{flat([f'u{i}, w{i}' for i in hum])}]",
+         1)
+    return "\n".join(out) + "\n"
 
 
 #: RVO2's largest leaf of its agent k-d tree (``RVO_MAX_LEAF_SIZE`` in KdTree.cc).
