@@ -245,14 +245,17 @@ class SocNavEnv(gym.Env):
             self.P, self.H, self.V = self._sfm(self.P, self.V, self.G, others)
         else:
             self._move_mixed(robot_speed, others)
+        # hm.norm (np.hypot) in floats: abs(complex(x, y)) is the same C hypot
         if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
-            slow = hm.norm(self.V) < c.human_speed_threshold
-            if slow.any():
+            slow = [abs(complex(u, w)) < c.human_speed_threshold for u, w in self.V.tolist()]
+            if any(slow):
+                slow = np.array(slow)
                 self.P[slow], self.V[slow] = before[slow], 0.0
-        arrived = hm.norm(self.G - self.P) < c.human_goal_radius
-        if arrived.any():
-            for i in np.flatnonzero(arrived):
-                self.G[i] = self._free_point([], c.human_radius)
+        goals = zip(self.G.tolist(), self.P.tolist(), strict=True)
+        arrived = [i for i, ((gx, gy), (x, y)) in enumerate(goals)
+                   if abs(complex(gx - x, gy - y)) < c.human_goal_radius]
+        for i in arrived:
+            self.G[i] = self._free_point([], c.human_radius)
 
     def _move_mixed(self, robot_speed: float, others) -> None:
         c = self.cfg
@@ -284,8 +287,9 @@ class SocNavEnv(gym.Env):
         c = self.cfg
         out = hm.sfm_step(P, V, G, self._bounds, c, others)
         if others is None and c.sfm_avoid_robot > 0:
-            avoid = self.np_random.random(len(P)) < c.sfm_avoid_robot
-            if avoid.any():  # rarely (1 − 0.95³ of SocNavGym-v1's steps)
+            draws = self.np_random.random(len(P))
+            if len(P) and draws.min() < c.sfm_avoid_robot:  # rarely (1 − 0.95³ of v1's steps)
+                avoid = draws < c.sfm_avoid_robot
                 seen = hm.sfm_step(P, V, G, self._bounds, c, self.robot[None])
                 out = tuple(np.where(avoid.reshape(-1, *[1] * (a.ndim - 1)), b, a)
                             for a, b in zip(out, seen, strict=True))
@@ -294,7 +298,11 @@ class SocNavEnv(gym.Env):
     def _human_distances(self) -> np.ndarray:
         """Surface distances robot–human (centre distance minus both radii)."""
         c = self.cfg
-        return hm.norm(self.P - self.robot) - c.robot_radius - c.human_radius
+        rx, ry = self.robot.tolist()
+        rr, rh = c.robot_radius, c.human_radius
+        # abs(complex(x, y)) is C's hypot, as np.hypot (hm.norm)
+        return np.array([abs(complex(x - rx, y - ry)) - rr - rh for x, y in self.P.tolist()],
+                        dtype=float)
 
     def _swept_distances(self, v: float, w: float) -> np.ndarray:
         """Surface distances robot–human to the segment each human sweeps, relative to
@@ -307,15 +315,15 @@ class SocNavEnv(gym.Env):
         dt = c.dt
         # in floats, human by human, as the arrays' p = P − robot, d = (V − u) dt,
         # t = clip(−p·d / max(d·d, 1e-12), 0, 1) (a sum of two is the same either way)
-        xs, ys = [], []
+        rr, rh = c.robot_radius, c.human_radius
+        out = []
         for (x, y), (vx, vy) in zip(self.P.tolist(), self.V.tolist(), strict=True):
             px, py = x - rx, y - ry
             dx, dy = (vx - ux) * dt, (vy - uy) * dt
             dd = dx * dx + dy * dy
             t = min(max(-(px * dx + py * dy) / (1e-12 if dd < 1e-12 else dd), 0.0), 1.0)
-            xs.append(px + t * dx)
-            ys.append(py + t * dy)
-        return np.hypot(xs, ys).reshape(-1) - c.robot_radius - c.human_radius
+            out.append(abs(complex(px + t * dx, py + t * dy)) - rr - rh)  # C's hypot
+        return np.array(out, dtype=float)
 
     @property
     def wall_clearance(self) -> float:
@@ -403,14 +411,14 @@ class SocNavEnv(gym.Env):
         out = self._template.copy()
         cos, sin = math.cos(self.theta), math.sin(self.theta)
         pts = np.concatenate([self.goal[None], self.P]) - self.robot
-        pts = pts @ np.array([[cos, -sin], [sin, cos]])
-        out[0:2] = pts[0]
-        hum = out[2:].reshape(c.max_humans, 7)
+        pts = (pts @ np.array([[cos, -sin], [sin, cos]])).tolist()  # numpy's matmul kept
         dth = self.H - self.theta
-        hum[:n, 0:2], hum[:n, 2], hum[:n, 3] = pts[1:], np.sin(dth), np.cos(dth)
-        hum[:n, 4] = c.human_radius
-        hum[:n, 5] = hm.norm(self.V - self._v * np.array([cos, sin]))
-        hum[:n, 6] = -self._w
+        ux, uy, r, w = self._v * cos, self._v * sin, c.human_radius, -self._w
+        values = pts[0]  # then 7 per human, cast to float32 on the way in as before
+        for (x, y), s, co, (vx, vy) in zip(pts[1:], np.sin(dth).tolist(), np.cos(dth).tolist(),
+                                          self.V.tolist(), strict=True):
+            values += (x, y, s, co, r, abs(complex(vx - ux, vy - uy)), w)  # C's hypot
+        out[:2 + 7 * n] = values
         return out
 
     def render(self) -> np.ndarray | None:

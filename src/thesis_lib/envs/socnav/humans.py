@@ -187,7 +187,7 @@ def _sfm_floats(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
     step = _sfm_compiled(n, n_others, len(lo),
                          (SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL))
     v0, r = cfg.human_speed, cfg.human_radius
-    boxes = np.concatenate([lo, hi], axis=1).ravel().tolist()  # x0, y0, x1, y1 per box
+    boxes = np.concatenate([lo, hi], axis=1).ravel().tolist() if len(lo) else []
     p, v = step(P.ravel().tolist(), V.ravel().tolist(), G.ravel().tolist(),
                 [] if others is None else others.ravel().tolist(), boxes, n_sub,
                 cfg.dt / n_sub, v0, r, 2 * r, r - cfg.half_size, cfg.sfm_speed_cap * v0,
