@@ -274,11 +274,14 @@ class SocNavEnv(gym.Env):
             # the author's fresh simulator sees every human where it was; ours sees the
             # other models' humans where they have just moved
             seen = self.P if c.orca_rebuild else np.where(mask[:, None], self.P, P)
-            Po, Vo = self._orca.step(seen, self.G, orca, self.robot, rv)
-            Vo = Vo[orca]
-            P[orca], V[orca] = Po[orca], Vo
-            moving = hm.norm(Vo) > 1e-9
-            H[orca] = np.where(moving, np.arctan2(Vo[:, 1], Vo[:, 0]), self.H[orca])
+            rows_p, rows_v = self._orca.advance(seen, self.G, orca, self.robot, rv)
+            P[orca], V[orca] = rows_p, rows_v
+            # a human at rest keeps its heading (|v| by C's hypot, as hm.norm)
+            vx, vy = zip(*rows_v, strict=True)
+            heading = np.arctan2(vy, vx).tolist()
+            H[orca] = [t if abs(complex(x, y)) > 1e-9 else old
+                       for t, x, y, old in zip(heading, vx, vy, self.H[orca].tolist(),
+                                               strict=True)]
         self.P, self.H, self.V = P, H, V
 
     def _sfm(self, P, V, G, others):
@@ -288,7 +291,7 @@ class SocNavEnv(gym.Env):
         out = hm.sfm_step(P, V, G, self._bounds, c, others)
         if others is None and c.sfm_avoid_robot > 0:
             draws = self.np_random.random(len(P))
-            if len(P) and draws.min() < c.sfm_avoid_robot:  # rarely (1 − 0.95³ of v1's steps)
+            if len(P) and min(draws.tolist()) < c.sfm_avoid_robot:  # 1 − 0.95³ of v1's steps
                 avoid = draws < c.sfm_avoid_robot
                 seen = hm.sfm_step(P, V, G, self._bounds, c, self.robot[None])
                 out = tuple(np.where(avoid.reshape(-1, *[1] * (a.ndim - 1)), b, a)

@@ -234,7 +234,8 @@ def sfm_source(n: int, n_others: int = 0, n_boxes: int = 0) -> str:
     def flat(names: list[str]) -> str:
         return "".join(f"{x}, " for x in names)
 
-    line("def sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r, r_wall, cap, exp):", 0)
+    line("def sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r, r_wall, cap, exp,", 0)
+    line("abs=abs, complex=complex, min=min, max=max):  # builtins as locals: faster", 4)
     line(f"{flat([f'x{i}, y{i}' for i in hum])}= p", 1)
     line(f"{flat([f'u{i}, w{i}' for i in hum])}= v", 1)
     line(f"{flat([f'gx{i}, gy{i}' for i in hum])}= g", 1)
@@ -376,20 +377,30 @@ class OrcaCrowd:
 
     def step(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None):
         """Advance the humans in ``idx`` by ORCA; the others' (and the robot's) positions
-        are written into the simulator first, so ORCA humans avoid them.
+        are written into the simulator first, so ORCA humans avoid them. Returns all
+        positions (the others' as given) and velocities (the others' 0)."""
+        idx = np.asarray(idx, dtype=int)
+        rows_p, rows_v = self.advance(P, G, idx, robot_pos, robot_vel)
+        P, V = P.copy(), np.zeros_like(P)
+        if len(idx):
+            P[idx], V[idx] = rows_p, rows_v
+        return P, V
 
-        With ``orca_rebuild`` the simulator of the last step is reset instead of built
-        anew where that is the same (:meth:`_fresh`)."""
+    def advance(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None
+                ) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+        """:meth:`step`, returning only the new positions and velocities of the humans in
+        ``idx``, as ``(x, y)`` pairs. With ``orca_rebuild`` the simulator of the last step
+        is reset instead of built anew where that is the same (:meth:`_fresh`)."""
         c = self.cfg
         px, py = P[:, 0].tolist(), P[:, 1].tolist()
         tx = [g - x for g, x in zip(G[:, 0].tolist(), px, strict=True)]
         ty = [g - y for g, y in zip(G[:, 1].tolist(), py, strict=True)]
-        dist = [1e-9 if d < 1e-9 else d for d in np.hypot(tx, ty).tolist()]
+        # np.maximum(norm(G - P), 1e-9); abs(complex(x, y)) is np.hypot's C hypot
+        dist = [max(abs(complex(x, y)), 1e-9) for x, y in zip(tx, ty, strict=True)]
         v, dt = c.human_speed, c.dt
         speed = [v] * self.n if c.orca_rebuild else [min(v, d / dt) for d in dist]
         robot = robot_pos if self.robot_id is not None else None
-        fresh = c.orca_rebuild and not self._fresh(px, py, robot)
-        if fresh:
+        if c.orca_rebuild and not self._fresh(px, py, robot):
             self.sim = self._build(P, robot)
         sim = self.sim
         for i in range(self.n):
@@ -401,11 +412,12 @@ class OrcaCrowd:
             sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
             sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
         sim.do_step()
-        P, V = P.copy(), np.zeros_like(P)
+        rows_p, rows_v = [], []
         for i in np.asarray(idx).tolist():
             p, u = sim.get_agent_position(i), sim.get_agent_velocity(i)
-            P[i], V[i] = (p.x, p.y), (u.x, u.y)
-        return P, V
+            rows_p.append((p.x, p.y))
+            rows_v.append((u.x, u.y))
+        return rows_p, rows_v
 
     def _fresh(self, px: list[float], py: list[float], robot) -> bool:
         """Make the simulator of the last step what :meth:`_build` would build now —

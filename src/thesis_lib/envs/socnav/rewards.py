@@ -31,10 +31,10 @@ def reward(c: SocNavConfig, outcome: str | None, d_humans: np.ndarray,
     if c.reward == "simple":
         return {"success": 1.0, "human_collision": -1.0, "object_collision": -1.0,
                 "out_of_map": -1.0}.get(outcome or "", 0.0)
-    terminal = {"success": c.goal_reward, "human_collision": c.collision_reward,
-                "object_collision": c.collision_reward, "out_of_map": c.out_of_map_reward,
-                "timeout": c.timeout_reward}
     if outcome is not None:
+        terminal = {"success": c.goal_reward, "human_collision": c.collision_reward,
+                    "object_collision": c.collision_reward, "out_of_map": c.out_of_map_reward,
+                    "timeout": c.timeout_reward}
         return float(terminal[outcome])
     dd, r = c.discomfort_distance, c.alive_reward
     if c.reward == "discomfort":
