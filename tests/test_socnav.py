@@ -301,3 +301,79 @@ def test_discomfort_reward_pays_for_progress_and_charges_for_closeness():
     assert reward(c, None, far, progress=0.5) > reward(c, None, far, progress=0.0)
     assert reward(c, None, np.array([0.1]), 0.0) < reward(c, None, far, 0.0)
     assert reward(c, "human_collision", far) == -1.0
+
+
+# ----- the fast paths compute the same floats as the numpy ones -------------------------
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def test_abs_of_a_complex_is_np_hypot():
+    """The float paths take np.hypot as abs(complex(x, y)): both are C's hypot."""
+    rng = np.random.default_rng(0)
+    x, y = (rng.standard_normal(20_000) * 10.0 ** rng.integers(-300, 300, 20_000)
+            for _ in range(2))
+    special = [0.0, -0.0, 5e-324, -1e-310, 1e308, np.inf, -np.inf, np.nan, 1.0, -2.5]
+    x = np.concatenate([x, np.repeat(special, len(special))])
+    y = np.concatenate([y, np.tile(special, len(special))])
+    got = np.array([abs(complex(u, v)) for u, v in zip(x.tolist(), y.tolist(), strict=True)])
+    assert _same_bits(got, np.hypot(x, y))
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+def test_sfm_in_floats_is_the_arrays_bit_for_bit(n):
+    rng = np.random.default_rng(n)
+    for trial in range(40):
+        cfg = (SOCNAV_V1, LITE)[trial % 2]
+        P, G = rng.uniform(-5, 5, (n, 2)), rng.uniform(-5, 5, (n, 2))
+        V = rng.uniform(-0.3, 0.3, (n, 2))
+        if trial % 5 == 0:
+            P[0] = G[0]  # at its goal
+        if trial % 7 == 0 and n > 1:
+            P[1] = P[0]  # two humans on one point
+        k = trial % 3
+        boxes = np.c_[rng.uniform(-3, 3, (k, 2)), rng.uniform(0.2, 1.0, (k, 2))]
+        if k and trial % 4 == 0:
+            P[-1] = boxes[0, :2]  # inside a box
+        others = None if trial % 3 == 0 else rng.uniform(-5, 5, (trial % 3, 2))
+        args = (P, V, G, hm.box_bounds(boxes), cfg, others, 1 + trial % 10)
+        for a, b in zip(hm._sfm_floats(*args), hm._sfm_arrays(*args), strict=True):
+            assert _same_bits(a, b), (n, trial)
+
+
+def _walk(cfg: SocNavConfig, episodes: int = 3) -> list[np.ndarray]:
+    """Everything seen in a few seeded episodes of random actions."""
+    env, rng, seen = SocNavEnv(cfg), np.random.default_rng(0), []
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=ep)
+        seen.append(obs)
+        done = False
+        while not done:
+            obs, r, terminated, truncated, _ = env.step(int(rng.integers(4)))
+            seen += [obs, np.array([r]), env.P, env.V, env.H, env.G]
+            done = terminated or truncated
+    return seen
+
+
+@pytest.mark.parametrize("overrides", [{"human_model": "sfm"}, {},
+                                       {"human_model": "sfm", "humans_see_robot": True},
+                                       {"human_model": "sfm", "n_humans": (7, 7),
+                                        "max_humans": 7}])
+def test_socnavgym_v1_walks_the_same_with_numpy_arrays(monkeypatch, overrides):
+    cfg = replace(SOCNAV_V1, **overrides)
+    fast = _walk(cfg)
+    monkeypatch.setattr(hm, "SFM_FLOATS_MAX_AGENTS", 0)  # every SFM step by _sfm_arrays
+    assert all(_same_bits(a, b) for a, b in zip(fast, _walk(cfg), strict=True))
+
+
+@pytest.mark.parametrize("sees", [False, True])
+def test_orca_reset_simulator_walks_as_a_fresh_one_each_step(monkeypatch, sees):
+    cfg = replace(SOCNAV_V1, human_model="orca", humans_see_robot=sees)
+    reused = _walk(cfg)
+    monkeypatch.setattr(hm, "RVO_MAX_LEAF_SIZE", 0)  # a new simulator every step
+    assert all(_same_bits(a, b) for a, b in zip(reused, _walk(cfg), strict=True))
+
+
+def test_sfm_source_compiles_for_each_shape():
+    for shape in [(1, 0, 0), (3, 0, 0), (2, 1, 0), (3, 1, 2), (6, 2, 1)]:
+        compile(hm.sfm_source(*shape), "<test>", "exec")

@@ -1,11 +1,13 @@
-"""How the humans move: ``linear`` (LiteSocNavGym's rule), ``sfm`` (social force, numpy),
+"""How the humans move: ``linear`` (LiteSocNavGym's rule), ``sfm`` (social force),
 ``orca`` (RVO2 through ``pyrvo``), or a ``random`` mix of ORCA and SFM per human.
 
 All models share one state — positions ``P [n, 2]``, headings ``theta [n]``, velocities
 ``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy, except the
-author's order of the linear rule (:func:`linear_step_in_turn`), one human at a time. Static objects
-are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height); the motion
-models take their :func:`box_bounds`.
+author's order of the linear rule (:func:`linear_step_in_turn`), one human at a time, and
+the social force of a few agents (SocNavGym-v1's 3 humans): straight-line Python floats
+generated per shape (:func:`sfm_source`), the numpy arithmetic bit for bit at a fraction
+of numpy's cost per call. Static objects are axis-aligned boxes ``[k, 4]`` = (centre x,
+centre y, width, height); the motion models take their :func:`box_bounds`.
 """
 
 from __future__ import annotations
@@ -335,7 +337,9 @@ class OrcaCrowd:
     ORCA works from each agent's last velocity, and a human near its goal slows to reach
     it. True (the author's SocNavGym-v1, ``compute_orca_velocities``): a fresh simulator
     every step, every agent starting at rest and preferring full speed towards its goal;
-    what a human does then depends on the positions alone, not on how it got there."""
+    what a human does then depends on the positions alone, not on how it got there. That
+    fresh simulator is the last step's one with its agents moved and stopped (obstacles
+    processed once), which is the same to RVO2 up to ``RVO_MAX_LEAF_SIZE`` agents."""
 
     def __init__(self, P: np.ndarray, boxes: np.ndarray, cfg: SocNavConfig,
                  robot: np.ndarray | None = None):
