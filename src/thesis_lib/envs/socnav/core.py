@@ -245,15 +245,13 @@ class SocNavEnv(gym.Env):
             self.P, self.H, self.V = self._sfm(self.P, self.V, self.G, others)
         else:
             self._move_mixed(robot_speed, others)
-        # hm.norm (np.hypot) in floats: abs(complex(x, y)) is the same C hypot
         if c.human_speed_threshold > 0:  # too slow a step is dropped: the human stays
-            slow = [abs(complex(u, w)) < c.human_speed_threshold for u, w in self.V.tolist()]
+            slow = [s < c.human_speed_threshold for s in hm.lengths(self.V)]
             if any(slow):
                 slow = np.array(slow)
                 self.P[slow], self.V[slow] = before[slow], 0.0
-        goals = zip(self.G.tolist(), self.P.tolist(), strict=True)
-        arrived = [i for i, ((gx, gy), (x, y)) in enumerate(goals)
-                   if abs(complex(gx - x, gy - y)) < c.human_goal_radius]
+        arrived = [i for i, d in enumerate(hm.lengths(self.G - self.P))
+                   if d < c.human_goal_radius]
         for i in arrived:
             self.G[i] = self._free_point([], c.human_radius)
 
@@ -301,9 +299,10 @@ class SocNavEnv(gym.Env):
     def _human_distances(self) -> np.ndarray:
         """Surface distances robot–human (centre distance minus both radii)."""
         c = self.cfg
-        rx, ry = self.robot.tolist()
         rr, rh = c.robot_radius, c.human_radius
-        # abs(complex(x, y)) is C's hypot, as np.hypot (hm.norm)
+        if len(self.P) > hm.FEW:
+            return hm.norm(self.P - self.robot) - rr - rh
+        rx, ry = self.robot.tolist()  # abs(complex(x, y)) is np.hypot's C hypot
         return np.array([abs(complex(x - rx, y - ry)) - rr - rh for x, y in self.P.tolist()],
                         dtype=float)
 

@@ -50,6 +50,19 @@ def norm(v: np.ndarray) -> np.ndarray:
     return np.hypot(v[..., 0], v[..., 1])
 
 
+#: :func:`lengths` takes up to this many vectors in Python floats, more with numpy.
+FEW = 8
+
+
+def lengths(v: np.ndarray) -> list[float]:
+    """:func:`norm` of the rows of ``v [n, 2]`` as a list of floats, bit for bit: C's
+    ``hypot`` either way, through ``abs(complex(x, y))`` for a few rows (cheaper than a
+    numpy call), ``np.hypot`` for more."""
+    if len(v) <= FEW:
+        return [abs(complex(x, y)) for x, y in v.tolist()]
+    return norm(v).tolist()
+
+
 def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
