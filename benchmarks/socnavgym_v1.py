@@ -211,9 +211,11 @@ def main() -> None:
     today = datetime.date.today().isoformat()
     df = pd.DataFrame([{**r, "baseline": baseline, "commit": _commit(), **where,
                         "measured": today} for r in rows])
-    cols = ["humans", "old_steps_per_s", "new_steps_per_s", "ratio", "old_wall_steps_per_s",
-            "new_wall_steps_per_s", "wall_ratio", "identical"]
-    print(df[[c for c in cols if c in df]].round(3).to_string(index=False))
+    rates = ["old_steps_per_s", "new_steps_per_s", "ratio", "old_wall_steps_per_s",
+             "new_wall_steps_per_s", "wall_ratio", "identical"]
+    df = df[["humans", "steps", "rounds", *[c for c in rates if c in df],
+             "baseline", "commit", *where, "measured"]]
+    print(df[["humans", *[c for c in rates if c in df]]].round(3).to_string(index=False))
     if a.baseline:
         for r in rows:
             if r["humans"] in ("default", "sfm"):
