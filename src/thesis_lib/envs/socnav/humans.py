@@ -1,16 +1,21 @@
-"""How the humans move: ``linear`` (LiteSocNavGym's rule), ``sfm`` (social force, numpy),
+"""How the humans move: ``linear`` (LiteSocNavGym's rule), ``sfm`` (social force),
 ``orca`` (RVO2 through ``pyrvo``), or a ``random`` mix of ORCA and SFM per human.
 
 All models share one state — positions ``P [n, 2]``, headings ``theta [n]``, velocities
 ``V [n, 2]``, goals ``G [n, 2]`` — and step every human at once with numpy, except the
-author's order of the linear rule (:func:`linear_step_in_turn`), one human at a time. Static objects
-are axis-aligned boxes ``[k, 4]`` = (centre x, centre y, width, height); the motion
-models take their :func:`box_bounds`.
+author's order of the linear rule (:func:`linear_step_in_turn`), one human at a time, and
+the social force of a few agents (SocNavGym-v1's 3 humans): straight-line Python floats
+generated per shape (:func:`sfm_source`), the numpy arithmetic bit for bit at a fraction
+of numpy's cost per call. Static objects are axis-aligned boxes ``[k, 4]`` = (centre x,
+centre y, width, height); the motion models take their :func:`box_bounds`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -43,6 +48,19 @@ def norm(v: np.ndarray) -> np.ndarray:
     """Length of 2-D vectors over the last axis (``np.linalg.norm`` costs ~20 µs a call,
     this ~2 µs)."""
     return np.hypot(v[..., 0], v[..., 1])
+
+
+#: :func:`lengths` takes up to this many vectors in Python floats, more with numpy.
+FEW = 8
+
+
+def lengths(v: np.ndarray) -> list[float]:
+    """:func:`norm` of the rows of ``v [n, 2]`` as a list of floats, bit for bit: C's
+    ``hypot`` either way, through ``abs(complex(x, y))`` for a few rows (cheaper than a
+    numpy call), ``np.hypot`` for more."""
+    if len(v) <= FEW:
+        return [abs(complex(x, y)) for x, y in v.tolist()]
+    return norm(v).tolist()
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -127,14 +145,29 @@ def linear_step_in_turn(P, theta, G, bounds: Bounds, cfg: SocNavConfig, others=N
 
 # Social force (Helbing & Molnár) constants: relaxation, interaction strength and range.
 SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL = 0.5, 2.0, 0.3, 5.0, 0.1
+#: :func:`sfm_step` moves at most this many agents (humans and ``others``) with Python
+#: floats, more with numpy arrays: the pairs grow as the square of the agents, and numpy's
+#: cost per call pays off beyond a handful.
+SFM_FLOATS_MAX_AGENTS = 10
 
 
-def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
-             substep: float = 0.1):
+def sfm_step(P: np.ndarray, V: np.ndarray, G: np.ndarray, bounds: Bounds, cfg: SocNavConfig,
+             others: np.ndarray | None = None, substep: float = 0.1
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Social force: ``dv/dt = (v0 e - v)/τ + Σ A exp((r_ij - d_ij)/B) n_ij`` plus the
     same from walls and boxes, integrated in ``substep`` seconds; speed ≤ ``sfm_speed_cap``
-    · v0."""
+    · v0. Returns the new positions, headings and velocities.
+
+    Two implementations of the same arithmetic, bit for bit: :func:`_sfm_floats` for a
+    few agents (SocNavGym-v1's 3 humans), :func:`_sfm_arrays` for crowds."""
     n_sub = max(1, math.ceil(cfg.dt / substep - 1e-9))
+    n_agents = len(P) + (0 if others is None else len(others))
+    step = _sfm_floats if len(P) > 0 and n_agents <= SFM_FLOATS_MAX_AGENTS else _sfm_arrays
+    return step(P, V, G, bounds, cfg, others, n_sub)
+
+
+def _sfm_arrays(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
+    """:func:`sfm_step` with every human at once in numpy arrays."""
     h = cfg.dt / n_sub
     v0, r = cfg.human_speed, cfg.human_radius
     half = cfg.half_size
@@ -160,6 +193,154 @@ def sfm_step(P, V, G, bounds: Bounds, cfg: SocNavConfig, others=None,
     return P, np.arctan2(V[:, 1], V[:, 0]), V
 
 
+def _sfm_floats(P, V, G, bounds: Bounds, cfg: SocNavConfig, others, n_sub: int):
+    """:func:`sfm_step` in Python floats, by the straight-line code of
+    :func:`sfm_source` for this many humans, others and boxes (compiled once)."""
+    n = len(P)
+    n_others = 0 if others is None else len(others)
+    lo, hi = bounds
+    step = _sfm_compiled(n, n_others, len(lo),
+                         (SFM_TAU, SFM_A, SFM_B, SFM_A_WALL, SFM_B_WALL))
+    v0, r = cfg.human_speed, cfg.human_radius
+    boxes = np.concatenate([lo, hi], axis=1).ravel().tolist() if len(lo) else []
+    p, v = step(P.ravel().tolist(), V.ravel().tolist(), G.ravel().tolist(),
+                [] if others is None else others.ravel().tolist(), boxes, n_sub,
+                cfg.dt / n_sub, v0, r, 2 * r, r - cfg.half_size, cfg.sfm_speed_cap * v0,
+                np.exp)
+    P, V = np.array(p).reshape(n, 2), np.array(v).reshape(n, 2)
+    return P, np.arctan2(V[:, 1], V[:, 0]), V
+
+
+@functools.cache
+def _sfm_compiled(n: int, n_others: int, n_boxes: int, constants: tuple[float, ...]
+                  ) -> Callable[..., tuple[list[float], list[float]]]:
+    """:func:`sfm_source` compiled, once per shape (and per value of the SFM constants,
+    which the source holds as literals)."""
+    namespace: dict[str, Any] = {}
+    name = f"<sfm_source({n}, {n_others}, {n_boxes})>"
+    exec(compile(sfm_source(n, n_others, n_boxes), name, "exec"), namespace)
+    return namespace["sfm_substeps"]
+
+
+def sfm_source(n: int, n_others: int = 0, n_boxes: int = 0) -> str:
+    """The Python source of :func:`sfm_step`'s sub-steps for ``n`` humans, ``n_others``
+    other agents and ``n_boxes`` boxes, unrolled: one local float per coordinate, the
+    operations of :func:`_sfm_arrays` one by one, in its order, on the same operands — so
+    each float comes out bit for bit the same. Where numpy's arrays broadcast, the code
+    names each human, pair and box; where they sum over the agents (in order, from the
+    first), it writes the sum out, with the 0.0 a human adds where it meets itself (its
+    distance is inf there, its force 0). Two identities keep it short, both exact: the
+    offset of j from i is the negation of i's from j, and so is the force
+    (``hypot(-x, -y) = hypot(x, y)``); and C's ``hypot``, behind ``np.hypot``, is also
+    behind Python's ``abs(complex(x, y))``. ``np.exp`` has no twin in Python
+    (numpy's is its own, vectorised, code): one call a sub-step takes every exponent.
+
+    The function it defines, ``sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r,
+    r_wall, cap, exp)``, takes flat lists (``[x0, y0, x1, y1, ...]``; the boxes as
+    ``x0, y0, x1, y1`` corners) and returns the positions and velocities."""
+    fl = repr  # a float as Python source, exactly
+    hum = range(n)
+    pairs = [(i, j) for i in hum for j in range(i + 1, n)]
+    out: list[str] = []
+
+    def line(text: str, depth: int = 2) -> None:
+        out.append("    " * depth + text)
+
+    def flat(names: list[str]) -> str:
+        return "".join(f"{x}, " for x in names)
+
+    line("def sfm_substeps(p, v, g, o, boxes, n_sub, h, v0, r, two_r, r_wall, cap, exp,", 0)
+    line("abs=abs, complex=complex, min=min, max=max):  # builtins as locals: faster", 4)
+    line(f"{flat([f'x{i}, y{i}' for i in hum])}= p", 1)
+    line(f"{flat([f'u{i}, w{i}' for i in hum])}= v", 1)
+    line(f"{flat([f'gx{i}, gy{i}' for i in hum])}= g", 1)
+    if n_others:
+        line(f"{flat([f'ox{k}, oy{k}' for k in range(n_others)])}= o", 1)
+    if n_boxes:
+        line(f"{flat([f'lx{b}, ly{b}, hx{b}, hy{b}' for b in range(n_boxes)])}= boxes", 1)
+    line("for _ in range(n_sub):", 1)
+    # offsets and distances: human pairs (i from j), human from other, human from box
+    exps, args = [], []
+    for i, j in pairs:
+        line(f"dx{i}_{j} = x{i} - x{j}")
+        line(f"dy{i}_{j} = y{i} - y{j}")
+        line(f"d{i}_{j} = abs(complex(dx{i}_{j}, dy{i}_{j}))")
+        exps.append(f"e{i}_{j}")
+        args.append(f"(two_r - d{i}_{j}) / {fl(SFM_B)}")
+    for i in hum:
+        for k in range(n_others):
+            line(f"dx{i}_o{k} = x{i} - ox{k}")
+            line(f"dy{i}_o{k} = y{i} - oy{k}")
+            line(f"d{i}_o{k} = abs(complex(dx{i}_o{k}, dy{i}_o{k}))")
+            exps.append(f"e{i}_o{k}")
+            args.append(f"(two_r - d{i}_o{k}) / {fl(SFM_B)}")
+    for i in hum:  # the walls: left, right, bottom, top
+        exps += [f"wl{i}", f"wr{i}", f"wb{i}", f"wt{i}"]
+        args += [f"(r_wall - x{i}) / {fl(SFM_B_WALL)}", f"(r_wall + x{i}) / {fl(SFM_B_WALL)}",
+                 f"(r_wall - y{i}) / {fl(SFM_B_WALL)}", f"(r_wall + y{i}) / {fl(SFM_B_WALL)}"]
+    for i in hum:
+        for b in range(n_boxes):
+            line(f"cx{i}_b{b} = x{i} - min(max(x{i}, lx{b}), hx{b})")
+            line(f"cy{i}_b{b} = y{i} - min(max(y{i}, ly{b}), hy{b})")
+            line(f"c{i}_b{b} = abs(complex(cx{i}_b{b}, cy{i}_b{b}))")
+            line(f"if c{i}_b{b} < 1e-9:")
+            line(f"c{i}_b{b} = 1e-9", 3)
+            exps.append(f"eb{i}_{b}")
+            args.append(f"(r - c{i}_b{b}) / {fl(SFM_B_WALL)}")
+    line(f"{flat(exps)}= exp([{', '.join(args)}]).tolist()")
+    # the agents' forces, A exp(...) / max(d, 1e-9) along the offset
+    for a in [f"{i}_{j}" for i, j in pairs] + [f"{i}_o{k}" for i in hum
+                                                  for k in range(n_others)]:
+        line(f"m = {fl(SFM_A)} * e{a} / (1e-9 if d{a} < 1e-9 else d{a})")
+        line(f"tx{a} = dx{a} * m")
+        line(f"ty{a} = dy{a} * m")
+    for i in hum:
+        line(f"# human {i}")
+        line(f"ax = gx{i} - x{i}")
+        line(f"ay = gy{i} - y{i}")
+        line("d = abs(complex(ax, ay))")
+        line("if d < 1e-9:")
+        line("d = 1e-9", 3)
+        # the sum over the agents j in order: j < i the pair (j, i) negated, j = i 0.0
+        terms = [f"-t?{j}_{i}" for j in range(i)] + ["0.0"]
+        terms += [f"t?{i}_{j}" for j in range(i + 1, n)]
+        terms += [f"t?{i}_o{k}" for k in range(n_others)]
+        for c, vel, wall in (("x", "u", "wl{i} - wr{i}"), ("y", "w", "wb{i} - wt{i}")):
+            total = terms[0].replace("?", c)
+            for t in terms[1:]:
+                total = (f"({total} - {t[1:]})" if t.startswith("-") else f"({total} + {t})"
+                         ).replace("?", c)
+            line(f"f{c} = (v0 * (a{c} / d) - {vel}{i}) / {fl(SFM_TAU)}")
+            line(f"f{c} = f{c} + {total} + {fl(SFM_A_WALL)} * ({wall.format(i=i)})")
+        if n_boxes:
+            for b in range(n_boxes):
+                line(f"m = {fl(SFM_A_WALL)} * eb{i}_{b} / c{i}_b{b}")
+                line(f"bx{b} = cx{i}_b{b} * m")
+                line(f"by{b} = cy{i}_b{b} * m")
+            for c in "xy":
+                total = f"b{c}0"
+                for b in range(1, n_boxes):
+                    total = f"({total} + b{c}{b})"
+                line(f"f{c} = f{c} + {total}")
+        line(f"u{i} = u{i} + fx * h")
+        line(f"w{i} = w{i} + fy * h")
+        line(f"s = abs(complex(u{i}, w{i}))")
+        line("s = cap / (1e-9 if s < 1e-9 else s)")
+        line("if not s >= 1.0:  # np.minimum(1.0, s): s, NaN included, below 1")
+        line(f"u{i} = u{i} * s", 3)
+        line(f"w{i} = w{i} * s", 3)
+    for i in hum:
+        line(f"x{i} = x{i} + u{i} * h")
+        line(f"y{i} = y{i} + w{i} * h")
+    line(f"return [{flat([f'x{i}, y{i}' for i in hum])}], [{flat([f'u{i}, w{i}' for i in hum])}]",
+         1)
+    return "\n".join(out) + "\n"
+
+
+#: RVO2's largest leaf of its agent k-d tree (``RVO_MAX_LEAF_SIZE`` in KdTree.cc).
+RVO_MAX_LEAF_SIZE = 10
+
+
 class OrcaCrowd:
     """ORCA for one episode through ``pyrvo``. Parameters by ``cfg.orca_parameters``:
     CrowdNav's defaults (neighbour distance 10, 10 neighbours, time horizons 5 and 5) or
@@ -169,7 +350,9 @@ class OrcaCrowd:
     ORCA works from each agent's last velocity, and a human near its goal slows to reach
     it. True (the author's SocNavGym-v1, ``compute_orca_velocities``): a fresh simulator
     every step, every agent starting at rest and preferring full speed towards its goal;
-    what a human does then depends on the positions alone, not on how it got there."""
+    what a human does then depends on the positions alone, not on how it got there. That
+    fresh simulator is the last step's one with its agents moved and stopped (obstacles
+    processed once), which is the same to RVO2 up to ``RVO_MAX_LEAF_SIZE`` agents."""
 
     def __init__(self, P: np.ndarray, boxes: np.ndarray, cfg: SocNavConfig,
                  robot: np.ndarray | None = None):
@@ -211,24 +394,64 @@ class OrcaCrowd:
 
     def step(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None):
         """Advance the humans in ``idx`` by ORCA; the others' (and the robot's) positions
-        are written into the simulator first, so ORCA humans avoid them."""
+        are written into the simulator first, so ORCA humans avoid them. Returns all
+        positions (the others' as given) and velocities (the others' 0)."""
+        idx = np.asarray(idx, dtype=int)
+        rows_p, rows_v = self.advance(P, G, idx, robot_pos, robot_vel)
+        P, V = P.copy(), np.zeros_like(P)
+        if len(idx):
+            P[idx], V[idx] = rows_p, rows_v
+        return P, V
+
+    def advance(self, P, G, idx: np.ndarray, robot_pos=None, robot_vel=None
+                ) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+        """:meth:`step`, returning only the new positions and velocities of the humans in
+        ``idx``, as ``(x, y)`` pairs. With ``orca_rebuild`` the simulator of the last step
+        is reset instead of built anew where that is the same (:meth:`_fresh`)."""
         c = self.cfg
-        to_goal = G - P
-        dist = np.maximum(norm(to_goal)[:, None], 1e-9)
-        speed = c.human_speed if c.orca_rebuild else np.minimum(c.human_speed, dist / c.dt)
-        pref = to_goal / dist * speed
-        if c.orca_rebuild:
-            self.sim = self._build(P, robot_pos if self.robot_id is not None else None)
+        px, py = P[:, 0].tolist(), P[:, 1].tolist()
+        tx = [g - x for g, x in zip(G[:, 0].tolist(), px, strict=True)]
+        ty = [g - y for g, y in zip(G[:, 1].tolist(), py, strict=True)]
+        # np.maximum(norm(G - P), 1e-9); abs(complex(x, y)) is np.hypot's C hypot
+        dist = [max(abs(complex(x, y)), 1e-9) for x, y in zip(tx, ty, strict=True)]
+        v, dt = c.human_speed, c.dt
+        speed = [v] * self.n if c.orca_rebuild else [min(v, d / dt) for d in dist]
+        robot = robot_pos if self.robot_id is not None else None
+        if c.orca_rebuild and not self._fresh(px, py, robot):
+            self.sim = self._build(P, robot)
+        sim = self.sim
         for i in range(self.n):
             if not c.orca_rebuild:
-                self.sim.set_agent_position(i, (float(P[i, 0]), float(P[i, 1])))
-            self.sim.set_agent_pref_velocity(i, (float(pref[i, 0]), float(pref[i, 1])))
+                sim.set_agent_position(i, (px[i], py[i]))
+            d, s = dist[i], speed[i]
+            sim.set_agent_pref_velocity(i, (tx[i] / d * s, ty[i] / d * s))
         if self.robot_id is not None and robot_pos is not None:
-            self.sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
-            self.sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
-        self.sim.do_step()
-        P, V = P.copy(), np.zeros_like(P)
-        for i in idx:
-            p, v = self.sim.get_agent_position(int(i)), self.sim.get_agent_velocity(int(i))
-            P[i], V[i] = (p.x, p.y), (v.x, v.y)
-        return P, V
+            sim.set_agent_position(self.robot_id, tuple(map(float, robot_pos)))
+            sim.set_agent_pref_velocity(self.robot_id, tuple(map(float, robot_vel)))
+        sim.do_step()
+        rows_p, rows_v = [], []
+        for i in np.asarray(idx).tolist():
+            p, u = sim.get_agent_position(i), sim.get_agent_velocity(i)
+            rows_p.append((p.x, p.y))
+            rows_v.append((u.x, u.y))
+        return rows_p, rows_v
+
+    def _fresh(self, px: list[float], py: list[float], robot) -> bool:
+        """Make the simulator of the last step what :meth:`_build` would build now —
+        every agent where given and at rest — and say whether it could. RVO2 keeps
+        nothing else from a step to the next that ORCA reads but the order of its
+        agent k-d tree, which only a tree of more than one leaf (``MAX_LEAF_SIZE`` = 10
+        agents) shuffles (and ties in distance would show). With more agents, or a
+        robot in one simulator and not the other, it says no: build anew."""
+        sim, robot_in = self.sim, self.robot_id is not None
+        n = self.n + (robot is not None)
+        if n > RVO_MAX_LEAF_SIZE or sim.get_num_agents() != n:
+            return False
+        rest = (0.0, 0.0)
+        for i in range(self.n):
+            sim.set_agent_position(i, (px[i], py[i]))
+            sim.set_agent_velocity(i, rest)
+        if robot_in and robot is not None:
+            sim.set_agent_position(self.robot_id, tuple(map(float, robot)))
+            sim.set_agent_velocity(self.robot_id, rest)
+        return True
