@@ -73,3 +73,18 @@ def test_a_missing_marker_is_a_clear_error():
         show_source(_three_steps, end="nowhere")
     with pytest.raises(ValueError, match=r"end marker 'a = ' .* after 'b = '"):
         source_lines(_three_steps, start="b = ", end="a = ")  # the end must follow the start
+
+
+def test_a_claim_or_a_bound_check_shows_its_check_function():
+    from functools import partial
+
+    from thesis_lib.workbook.claims import Claim
+
+    bound = partial(partial(_three_steps), 4)
+    claim = Claim("four steps", "§0", bound, kind="finding")
+    for obj in (bound, claim):
+        text = source_markdown(obj)
+        assert "def _three_steps(x):" in text
+        assert "test_source._three_steps`" in text.splitlines()[0]
+        assert source_lines(obj, start="b = ")[0][0] == "b = a * 2"
+    assert "def _three_steps(x):" in show_source(claim).data

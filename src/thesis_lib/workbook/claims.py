@@ -24,15 +24,30 @@ results cannot speak to the claim: below ``min_budget`` (the data are too small 
 with ``comparable=False`` (e.g. a row trained on a stand-in dataset), or when the claim's
 :class:`Gate` — the competence its comparison needs, measured on the run's own results — is
 not met. What the check gave is still shown.
+
+A study's claims are built by its findings module (``thesis_lib.workbook.findings``), each
+with a named check, so its notebook's verdict cell is short::
+
+    claims = sequence_findings.table_6_7_claims(results, counts, speed, datasets)
+    display(Markdown(claims_markdown(claims)))  # a check's code: show_source(claims[1])
+    Markdown(run.check_claims(claims))
+
+:func:`claims_table` (and :func:`claims_markdown`) lists what each claim tests: its check
+function, the tolerance the check allows, the least budget it is decided at and its gate.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from thesis_lib.workbook.evidence import FAILS, HOLDS, INCONCLUSIVE, Outcome
 from thesis_lib.workbook.params import BUDGETS
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 NOT_COMPARABLE = "not comparable"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_COMPARABLE)
@@ -40,8 +55,8 @@ FINDING, CONSISTENCY = "finding", "consistency"
 KINDS = (FINDING, CONSISTENCY)
 
 __all__ = ["CONSISTENCY", "FAILS", "FINDING", "HOLDS", "INCONCLUSIVE", "KINDS",
-           "NOT_COMPARABLE", "VERDICTS", "Claim", "Gate", "Outcome", "Verdict", "evaluate",
-           "to_markdown"]
+           "NOT_COMPARABLE", "VERDICTS", "Claim", "Gate", "Outcome", "Verdict", "check_function",
+           "check_name", "claims_markdown", "claims_table", "evaluate", "to_markdown"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +80,9 @@ class Claim:
     #: "finding" or "consistency", always stated (keyword only)
     kind: str = field(kw_only=True)
     gate: Gate | None = None
+    #: what the check allows, in words (e.g. "95 % interval within ±10 points"); shown by
+    #: :func:`claims_table`, never part of the verdict
+    tolerance: str = field(default="", kw_only=True)
 
     def __post_init__(self) -> None:
         if self.min_budget not in BUDGETS:
@@ -145,3 +163,59 @@ def to_markdown(verdicts: Iterable[Verdict]) -> str:
         parts.append("Consistency checks of our setup (not findings; they do not count as "
                      "the thesis holding up):\n\n" + "\n".join(head + checks))
     return "\n\n".join(parts)
+
+
+def check_function(check: Callable[..., Any]) -> Callable[..., Any]:
+    """The function a claim's check calls: ``check`` itself, or, for a
+    :func:`functools.partial` (how a findings module binds a check to its results), the
+    function it wraps (nested partials unwrapped)."""
+    while isinstance(check, functools.partial):
+        check = check.func
+    return check
+
+
+def check_name(check: Callable[..., Any]) -> str:
+    """A check's name as a reader finds it: ``<module>.<function>``, the module's last
+    dotted part (e.g. ``ch6_sequence_tasks.practically_equal_accuracy``); a lambda reads
+    ``<lambda>``."""
+    fn = check_function(check)
+    qualname = getattr(fn, "__qualname__", None) or getattr(fn, "__name__", repr(fn))
+    if "<lambda>" in qualname:
+        return "<lambda>"
+    module = (getattr(fn, "__module__", None) or "").rpartition(".")[2]
+    return f"{module}.{qualname}" if module else qualname
+
+
+def claims_table(claims: Iterable[Claim]) -> pd.DataFrame:
+    """What each claim tests, one row per claim in order (``#`` is its index, so
+    ``show_source(claims[i])`` shows its check): the claim, the thesis' section, the kind,
+    the check function, the tolerance it allows, the least budget that decides it, whether
+    our data can speak to it (``comparable``) and the gate's requirement."""
+    import pandas as pd
+
+    return pd.DataFrame([
+        {"#": i, "claim": c.text, "thesis": c.source, "kind": c.kind,
+         "check": check_name(c.check), "tolerance": c.tolerance or "—",
+         "min_budget": c.min_budget, "comparable": c.comparable,
+         "gate": c.gate.text if c.gate is not None else "—"}
+        for i, c in enumerate(claims)],
+        columns=["#", "claim", "thesis", "kind", "check", "tolerance", "min_budget",
+                 "comparable", "gate"])
+
+
+def _cell(value: object) -> str:
+    return str(value).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_markdown(claims: Iterable[Claim]) -> str:
+    """:func:`claims_table` as a Markdown table (``comparable`` shown only when some claim
+    is not), the check names in code font."""
+    table = claims_table(claims)
+    if table["comparable"].all():
+        table = table.drop(columns="comparable")
+    table["check"] = "`" + table["check"] + "`"
+    head = "| " + " | ".join(table.columns) + " |"
+    rule = "| " + " | ".join("---" for _ in table.columns) + " |"
+    rows = ["| " + " | ".join(_cell(v) for v in row) + " |"
+            for row in table.itertuples(index=False)]
+    return "\n".join([head, rule, *rows])

@@ -4,10 +4,12 @@ renders the function that computes it, so the equations and the code sit side by
     from thesis_lib.workbook import show_source
     show_source(AdaptiveHorizon.__call__)
     show_source(CGLSTM._gated, start="im = ", end="return")   # only those lines
+    show_source(claims[1])   # a claim's check (a findings function, partials unwrapped)
 """
 
 from __future__ import annotations
 
+import functools
 import inspect
 import textwrap
 from pathlib import Path
@@ -19,6 +21,19 @@ if TYPE_CHECKING:
 _PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the folder that holds thesis_lib/
 
 
+def _unwrap(obj: Any) -> Any:
+    """What to show for ``obj``: a :class:`~thesis_lib.workbook.claims.Claim`'s check, and
+    for a :func:`functools.partial` (a check bound to a notebook's results) the function it
+    wraps; anything else as it is."""
+    from thesis_lib.workbook.claims import Claim
+
+    if isinstance(obj, Claim):
+        obj = obj.check
+    while isinstance(obj, functools.partial):
+        obj = obj.func
+    return obj
+
+
 def _name(obj: Any) -> str:
     qualname = getattr(obj, "__qualname__", None) or getattr(obj, "__name__", repr(obj))
     module = getattr(obj, "__module__", None)
@@ -27,12 +42,14 @@ def _name(obj: Any) -> str:
 
 def source_lines(obj: Any, *, start: str | None = None, end: str | None = None
                  ) -> tuple[list[str], int]:
-    """The dedented source lines of ``obj`` (a function, method, class or module) and the
-    file line number of the first one.
+    """The dedented source lines of ``obj`` (a function, method, class or module; a claim
+    or a :func:`functools.partial` shows the check function it calls) and the file line
+    number of the first one.
 
     ``start``: begin at the first line that contains this substring; ``end``: stop after
     the first line, from there on, that contains it (both lines included). A marker that
     is not found raises ``ValueError`` naming the marker and the object."""
+    obj = _unwrap(obj)
     lines, first = inspect.getsourcelines(obj)
     first = max(first, 1)  # a module's source starts at line 1 (inspect says 0)
     lines = textwrap.dedent("".join(lines)).splitlines()
@@ -53,6 +70,7 @@ def source_lines(obj: Any, *, start: str | None = None, end: str | None = None
 
 def source_markdown(obj: Any, *, start: str | None = None, end: str | None = None) -> str:
     """Markdown text: a caption (the object, its file and lines) and a python code block."""
+    obj = _unwrap(obj)
     lines, first = source_lines(obj, start=start, end=end)
     path = Path(inspect.getsourcefile(obj) or "?").resolve()
     if path.is_relative_to(_PACKAGE_ROOT):
@@ -64,7 +82,8 @@ def source_markdown(obj: Any, *, start: str | None = None, end: str | None = Non
 
 
 def show_source(obj: Any, *, start: str | None = None, end: str | None = None) -> Markdown:
-    """The source of a function, method or class, rendered in a notebook (see
+    """The source of a function, method or class, rendered in a notebook; a claim (or a
+    check bound with :func:`functools.partial`) shows its check function (see
     :func:`source_lines` for ``start`` and ``end``)."""
     from IPython.display import Markdown
 
