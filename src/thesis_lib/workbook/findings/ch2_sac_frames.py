@@ -2,16 +2,19 @@
 against the robot frame, :mod:`thesis_lib.experiments.ch2_sac_frames`), as checks on the
 notebook's greedy test episodes: one row per episode, with ``frame``, ``train_seed``,
 ``return``, ``success`` and how it ended (``human_collision``, ``object_collision``,
-``out_of_map``, ``max_steps_reached``).
+``out_of_map``, ``max_steps_reached``). :func:`sec_2_5_1_claims` states the notebook's
+claims with these checks.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from functools import partial
 
 import pandas as pd
 
 from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.claims import Claim
 from thesis_lib.workbook.evidence import Outcome
 
 FRAME_NAMES = ("world", "robot")
@@ -59,3 +62,35 @@ def mostly_fails(episodes: pd.DataFrame, frames: Iterable[str] = FRAME_NAMES,
     episodes = episodes.assign(failed=failed(episodes))
     return evidence.all_of([evidence.at_least(*episode_share(episodes, f, "failed"), bound,
                                               what=f"{f}: share") for f in frames])
+
+
+def sec_2_5_1_claims(episodes: pd.DataFrame, frames: Iterable[str] = FRAME_NAMES
+                     ) -> list[Claim]:
+    """§2.5.1's claims on the greedy test *episodes* of every frame of ``frames`` and
+    training seed: the robot frame's higher return (from ``smoke``), and, from ``small``
+    (an agent that hardly trained fails trivially), rare successes and mostly failures."""
+    frames = tuple(frames)
+    episodes = episodes.assign(failed=failed(episodes))
+    mean = episodes.groupby("frame", sort=False)["return"].mean()
+    per_seed = episodes.groupby(["frame", "train_seed"])["return"].mean()
+
+    def shares(column: str) -> str:  # each frame's share of test episodes, for the details
+        return ", ".join(f"{f} {100 * episode_share(episodes, f, column)[0]:.1f} %"
+                         for f in frames)
+
+    return [
+        Claim("The robot frame reaches a higher mean test return than the world frame "
+              "(separated over seeds)", "§2.5.1", partial(robot_frame_returns_higher, episodes),
+              min_budget="smoke",
+              detail=lambda: f"robot {mean['robot']:.3f}, world {mean['world']:.3f}; per seed: "
+                             + ", ".join(f"{f} s{s} {v:.2f}" for (f, s), v in per_seed.items()),
+              kind="finding", tolerance="one-sided Welch over seeds at 5 %"),
+        Claim("Neither frame learns to reach the goal often (success under 20 %: every frame's "
+              "Wilson interval below it)", "§2.5.1", partial(rarely_reaches_goal, episodes, frames),
+              min_budget="small", detail=lambda: shares("success"), kind="finding",
+              tolerance="Wilson 95 % interval below 20 %"),
+        Claim("Most test episodes end in a collision or off the map (every frame's Wilson "
+              "interval above half)", "§2.5.1", partial(mostly_fails, episodes, frames),
+              min_budget="small", detail=lambda: shares("failed"), kind="finding",
+              tolerance="Wilson 95 % interval above 50 %"),
+    ]

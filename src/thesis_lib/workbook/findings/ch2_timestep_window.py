@@ -3,16 +3,19 @@ timestep × window grid, :mod:`thesis_lib.experiments.ch2_timestep_window`), as 
 the grid's scores: one row per timestep, window and seed
 (:func:`~thesis_lib.experiments.ch2_timestep_window.grid`). Each judges the test MSE over
 seeds (one-sided Welch at 5 %, :mod:`thesis_lib.workbook.evidence`).
+:func:`sec_2_6_claims` states the notebook's claims with these checks.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 
 import pandas as pd
 
 from thesis_lib.experiments.ch2_timestep_window import TIMESTEPS
 from thesis_lib.workbook import evidence
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import Outcome
 
 
@@ -70,3 +73,42 @@ def window_gains_diminish(scores: pd.DataFrame, timestep: float = 1.0) -> Outcom
         evidence.better(cell[(timestep, 8)], cell[(timestep, 4)], lower=True,
                         names=("window 8", "window 4")),
         evidence.better(gain_816, gain_48, lower=True, names=("gain 8→16", "gain 4→8"))])
+
+
+def sec_2_6_claims(scores: pd.DataFrame) -> list[Claim]:
+    """§2.6's claims on the grid's *scores*, each gated on every (timestep, window) cell's
+    mean test MSE beating the persistence guess."""
+    mean = scores.groupby(["timestep", "window"]).mean(numeric_only=True)
+    by = mean["test_mse"].unstack("window")  # rows: timestep, columns: window
+    spread = (by.max(axis=1) - by.min(axis=1)) / by.mean(axis=1)
+    at1 = by.loc[1.0]
+    beaten = bool((mean["test_mse"] < mean["persistence_mse"]).all())
+    learned = Gate("every model beats the persistence guess ('the next observation is the "
+                   "current one')", lambda: beaten,
+                   lambda: f"{int((mean['test_mse'] >= mean['persistence_mse']).sum())} of "
+                           f"{len(mean)} cells do not")
+    over_seeds = "one-sided Welch over seeds at 5 %"
+    return [
+        Claim("The timestep 0.25 gives the lowest loss for every window (separated from every "
+              "other timestep over seeds, at every window)", "§2.6",
+              partial(smallest_timestep_best, scores), min_budget="smoke", gate=learned,
+              detail=lambda: f"best timestep per window: {by.idxmin(axis=0).to_dict()}",
+              kind="finding", tolerance=f"{over_seeds}, Holm over the rivals"),
+        Claim("The loss rises with the timestep (each step up separated over seeds)", "§2.6",
+              partial(loss_rises_with_timestep, scores), min_budget="smoke", gate=learned,
+              detail=lambda: ", ".join(f"{dt}: {v:.4g}" for dt, v in by.mean(axis=1).items()),
+              kind="finding", tolerance=over_seeds),
+        Claim("The window matters less at the smallest timestep than at the largest (relative "
+              "spread over windows, separated over seeds)", "§2.6",
+              partial(window_matters_less_at_small_timestep, scores), min_budget="smoke",
+              gate=learned,
+              detail=lambda: f"relative spread over windows: {spread.round(3).to_dict()}",
+              kind="finding", tolerance=over_seeds),
+        Claim("A longer window helps, with diminishing gains beyond 8 (at dt = 1: 8 beats 4, "
+              "and the gain from 8 to 16 is smaller than from 4 to 8, over seeds)", "§2.6",
+              partial(window_gains_diminish, scores, timestep=1.0), min_budget="smoke",
+              gate=learned,
+              detail=lambda: f"loss by window: {at1.round(5).to_dict()}; gain 4→8: "
+                             f"{at1[4] - at1[8]:.4g}, 8→16: {at1[8] - at1[16]:.4g}",
+              kind="finding", tolerance=over_seeds),
+    ]
