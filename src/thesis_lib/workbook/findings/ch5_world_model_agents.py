@@ -14,16 +14,22 @@ Each takes the table its notebook already has and returns an
   the nine metrics;
 - ``per_seed`` of §5.3's trunks: one row per trunk and seed with ``final`` and
   ``ms_per_step``.
+
+:func:`fig_5_5_claims`, :func:`figs_5_6_5_7_claims` and :func:`sec_5_3_claims` state each
+notebook's claims with these checks and their competence gates.
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 import numpy as np
 import pandas as pd
 
 from thesis_lib.envs.socnav.metrics import dominated_by
-from thesis_lib.experiments.ch5_world_model_agents import CONTROLLERS
+from thesis_lib.experiments.ch5_world_model_agents import CONTROLLERS, LEARNED_MARGIN, learned
 from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import FAILS, INCONCLUSIVE, Outcome
 
 #: The agent §5.3.1 and §5.3.2 put first.
@@ -160,3 +166,94 @@ def wider_trunk_extra_time(per_seed: pd.DataFrame, claimed_extra_pct: float,
     target = 1 + claimed_extra_pct / 100
     return evidence.about(*ratio, target, band=(target - band, target + band),
                           what="time per step, 512-128 / 128-128")
+
+
+# ----- each notebook's claims ----------------------------------------------------------
+def _learned_gate(finals: dict[str, float], random_return: float, what: str) -> Gate:
+    """The gate of Fig 5.5 and §5.3: the best of ``finals`` (agent or trunk → mean final
+    return) ends at least :data:`~thesis_lib.experiments.ch5_world_model_agents.LEARNED_MARGIN`
+    above a random policy's ``random_return``."""
+    gate_ok, gate_shown = learned(finals, random_return)
+    return Gate(f"the {what} final return ends at least {LEARNED_MARGIN:g} above a random "
+                "policy's", lambda: gate_ok, lambda: gate_shown)
+
+
+def fig_5_5_claims(per_seed: pd.DataFrame, table: pd.DataFrame, random_return: float, *,
+                   solved: float) -> list[Claim]:
+    """Fig 5.5's claims (§5.3.1) on the training curves' *per_seed* rows and the notebook's
+    *table* (one row per agent with its ``final_reward``), gated on the best agent ending
+    above a random policy's ``random_return``; ``solved`` is the smoothed return at which
+    the notebook calls the task solved."""
+    fin = table.set_index("agent")["final_reward"]
+    gate = _learned_gate(fin.to_dict(), random_return, "best agent's")
+    over_seeds = "one-sided Welch over seeds at 5 %"
+    return [
+        Claim("2StepAhead-MASPM reaches the highest final reward (separated from every agent "
+              "over seeds, Holm-corrected)", "§5.3.1, Fig 5.5",
+              partial(highest_final_reward, per_seed), min_budget="smoke", gate=gate,
+              detail=lambda: f"highest mean: {fin.idxmax()} ({fin.max():.3f})",
+              kind="finding", tolerance=f"{over_seeds}, Holm over the rivals"),
+        Claim("Every world-model agent ends above the plain Dueling DQN (each separated over "
+              "seeds)", "§5.3.1", partial(world_models_beat_plain, per_seed),
+              min_budget="smoke", gate=gate, kind="finding", tolerance=over_seeds),
+        Claim(f"2StepAhead solves the task in about {SOLVED_IN:,} episodes (within "
+              f"±{SOLVED_BAND:.0%}; solved: smoothed return ≥ {solved})", "§5.3.1",
+              partial(solves_in_about, per_seed), min_budget="full", gate=gate,
+              kind="finding", tolerance=f"95 % interval within ±{SOLVED_BAND:.0%}"),
+    ]
+
+
+def figs_5_6_5_7_claims(episodes: pd.DataFrame, means: pd.DataFrame,
+                        random_policy: pd.DataFrame) -> list[Claim]:
+    """Figs 5.6/5.7's claims (§5.3.2) on the test *episodes* of every agent and scripted
+    robot and their *means* per method (the nine metrics), gated on the best learned
+    agent's success beating a random policy's (its test episodes: *random_policy*)."""
+    top = best_learned_agent(episodes)
+    beats_random = evidence.higher_share(*successes(episodes[episodes["agent"] == top]),
+                                         *successes(random_policy),
+                                         names=(top, "random policy"))
+    gate = Gate("the best agent's test success beats a random policy's clearly (Wilson 95 % "
+                "intervals apart)", lambda: beats_random.verdict == evidence.HOLDS,
+                lambda: beats_random.detail)
+    best = "one-sided Welch over seeds at 5 %, Holm over the rivals"
+    return [
+        Claim("2StepAhead-MASPM has the highest average cumulative reward (separated from "
+              "every agent over seeds, Holm-corrected)", "§5.3.2",
+              partial(highest_test_reward, episodes), min_budget="smoke", gate=gate,
+              kind="finding", tolerance=best),
+        Claim("2StepAhead-MASPM has the highest success rate (same test)", "§5.3.2",
+              partial(highest_success_rate, episodes), min_budget="smoke", gate=gate,
+              kind="finding", tolerance=best),
+        Claim("2StepAhead-MASPM has the fewest human collisions (same test)", "§5.3.2",
+              partial(fewest_human_collisions, episodes), min_budget="smoke", gate=gate,
+              kind="finding", tolerance=best),
+        Claim("2StepAhead-MASPM is Pareto non-dominated on the means of the nine metrics",
+              "§5.3.2", partial(pareto_non_dominated, means), min_budget="smoke", gate=gate,
+              detail=lambda: "dominated by: "
+                             + (", ".join(dominated_by(means)[BEST_AGENT]) or "none"),
+              kind="finding", tolerance="exact, on the means"),
+        Claim("(ours) The best learned agent beats both scripted robots on success (Wilson "
+              "95 % intervals apart)", "§5.3.2", partial(beats_scripted_robots, episodes),
+              min_budget="smoke", gate=gate, kind="finding",
+              tolerance="Wilson 95 % intervals apart"),
+    ]
+
+
+def sec_5_3_claims(per_seed: pd.DataFrame, table: pd.DataFrame, random_return: float,
+                   claimed_extra_pct: float) -> list[Claim]:
+    """§5.3's claims on the trunks' *per_seed* rows and the notebook's *table* (one row per
+    trunk, index ``trunk``, with its ``final_reward``): the reward claim gated on the
+    better trunk ending above a random policy's ``random_return``, and the time claim
+    against the thesis' ``claimed_extra_pct``."""
+    gate = _learned_gate(table["final_reward"].to_dict(), random_return, "better trunk's")
+    return [
+        Claim("The 512-128 trunk reaches a higher reward than 128-128 (separated over seeds)",
+              "§5.3", partial(wider_trunk_higher_reward, per_seed), min_budget="smoke",
+              gate=gate, kind="finding", tolerance="one-sided Welch over seeds at 5 %"),
+        Claim(f"The 512-128 trunk costs about {claimed_extra_pct:.0f} % more time (ratio "
+              f"{1 + claimed_extra_pct / 100:.2f}: its 95 % interval over seeds within ±5 "
+              "points; per step here, per episode in the thesis)", "§5.3",
+              partial(wider_trunk_extra_time, per_seed, claimed_extra_pct),
+              min_budget="smoke", kind="finding",
+              tolerance=f"95 % interval within ±{100 * TIME_BAND:g} points"),
+    ]
