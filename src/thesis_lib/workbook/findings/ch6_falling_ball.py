@@ -6,26 +6,42 @@ Tables 6.4–6.5 (``ch6_tables_6_4_6_5_k_step_errors``), all §6.4.1, and Table 
 (``ch6_table_6_6_long_run``, §6.4.2).
 
 Each function takes the results a notebook already has (the tidy DataFrames its Run cell
-builds) and decides one finding with a function of :mod:`thesis_lib.workbook.evidence`,
-so a notebook's verdict cell reads ``lambda: claims.cglstm_lowest_validation_loss(results)``
-and the unit tests can make every finding hold, fail and, where the evidence allows it, be
-inconclusive on constructed results. The model names are the notebooks' display names
-(:data:`~thesis_lib.experiments.ch6_falling_ball.DISPLAY`).
+builds) and decides one finding with a function of :mod:`thesis_lib.workbook.evidence`, so
+the unit tests can make every finding hold, fail and, where the evidence allows it, be
+inconclusive on constructed results. One function per notebook (:func:`fig_6_2_claims`,
+:func:`figs_6_3_6_8_claims`, :func:`fig_6_9_claims`, :func:`table_6_3_claims`,
+:func:`tables_6_4_6_5_claims`, :func:`table_6_6_claims`) states its claims with these checks
+and their gates, so its verdict cell only builds and decides them. The model names are the
+notebooks' display names (:data:`~thesis_lib.experiments.ch6_falling_ball.DISPLAY`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
+from functools import partial
+from typing import TYPE_CHECKING
+
+import numpy as np
 import pandas as pd
 
 from thesis_lib.experiments.ch6_falling_ball import DISPLAY, balance_reduction
+from thesis_lib.training import stopped_improving
 from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import Outcome
 
-__all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balancing_lowers_error",
-           "bounces_under_represented", "cglstm_lowest_error_at_every_k",
-           "cglstm_lowest_recurrent_final_loss", "cglstm_lowest_validation_loss",
-           "cglstm_predictions_match_best", "cglstm_time_between_gru_and_transformer",
-           "prediction_time_ranking", "transformer_lowest_final_loss"]
+if TYPE_CHECKING:
+    from thesis_lib.data.falling_ball import FallingBallData
+    from thesis_lib.training import History
+
+__all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balanced_kinds", "balanced_set_is_balanced",
+           "balancing_lowers_error", "bounces_under_represented",
+           "cglstm_lowest_error_at_every_k", "cglstm_lowest_recurrent_final_loss",
+           "cglstm_lowest_validation_loss", "cglstm_predictions_match_best",
+           "cglstm_time_between_gru_and_transformer", "fig_6_2_claims", "fig_6_9_claims",
+           "figs_6_3_6_8_claims", "parameter_counts_match", "prediction_time_ranking",
+           "table_6_3_claims", "table_6_6_claims", "tables_6_4_6_5_claims",
+           "transformer_lowest_final_loss"]
 
 #: "About x %" (§6.4.1's balancing gains): within ±10 points of the thesis' reduction.
 BALANCE_BAND = 10.0
@@ -168,3 +184,186 @@ def cglstm_lowest_error_at_every_k(results: pd.DataFrame, metric: str = "mae") -
         return _not_run()
     return evidence.best_at_every(auto[auto["model"].isin(four)], CGLSTM, over="k",
                                   by="model", value=metric, lower=True)
+
+
+def balanced_kinds(data: FallingBallData, balance_by: str) -> np.ndarray:
+    """Per window of the balanced set, whether it is of the kind its rule balances:
+    a bounce window (``balance_by="bounce"``) or one that starts falling
+    (``"velocity_sign"``)."""
+    kind = data.has_bounce if balance_by == "bounce" else data.windows[:, 0, 2] < 0
+    return kind[data.subsets["balanced"]]
+
+
+def balanced_set_is_balanced(data: FallingBallData, balance_by: str) -> bool:
+    """§6.3 (our balanced set): it holds as many windows of each kind as its rule defines
+    (:func:`balanced_kinds`); exact."""
+    kind = balanced_kinds(data, balance_by)
+    return bool(kind.sum() == (~kind).sum())
+
+
+def parameter_counts_match(results: pd.DataFrame, published: pd.DataFrame,
+                           models: Iterable[str]) -> bool:
+    """Table 6.3: the trainable-parameter count of each of the four models among
+    ``models`` equals the thesis'; exact. ``results`` and ``published``: one row per model
+    with ``model`` and ``trainable_params``."""
+    ours, theirs = (dict(zip(t["model"], t["trainable_params"], strict=True))
+                    for t in (results, published))
+    return all(ours[m] == theirs[m] for m in _timed_four(models))
+
+
+def _timed_four(models: Iterable[str]) -> list[str]:
+    models = set(models)
+    return [DISPLAY[n] for n in ("gru", "lstm", "transformer", "cglstm") if n in models]
+
+
+# ----- each notebook's claims ----------------------------------------------------------
+def _stopped_gate(still_improving: Sequence[str], what: str, shown_when_all: str) -> Gate:
+    return Gate(f"every model's validation loss had stopped improving (early stopping or a "
+                f"{what}", lambda: not still_improving,
+                lambda: f"still improving: {', '.join(still_improving)}" if still_improving
+                else shown_when_all)
+
+
+def fig_6_2_claims(sizes: pd.DataFrame, data: FallingBallData, balance_by: str
+                   ) -> list[Claim]:
+    """Fig 6.2's claims (§6.3) on the notebook's *sizes* (one row per dataset with
+    ``bounce_share``) and the FallingBall *data* balanced by ``balance_by``."""
+    share = dict(zip(sizes["dataset"], sizes["bounce_share"], strict=True))
+    kind = balanced_kinds(data, balance_by)
+    return [
+        Claim("Bounces are under-represented in the raw trajectories: fewer than half of the "
+              "full set's windows hold one", "§6.3", partial(bounces_under_represented, sizes),
+              min_budget="smoke",
+              detail=lambda: f"{100 * share['full']:.1f} % of full-dataset windows hold a "
+                             "bounce", kind="finding", tolerance="exact: below 50 %"),
+        Claim("Our balanced set holds as many windows of each kind as its rule defines",
+              "§6.3", partial(balanced_set_is_balanced, data, balance_by), min_budget="smoke",
+              kind="consistency",
+              detail=lambda: f"{kind.sum()} of {len(kind)} windows are "
+                             f"{'bounce' if balance_by == 'bounce' else 'falling-start'} "
+                             f"windows (rule: {balance_by}); {100 * share['balanced']:.1f} % "
+                             "hold a bounce", tolerance="exact"),
+    ]
+
+
+def figs_6_3_6_8_claims(panels: pd.DataFrame, share: pd.DataFrame, datasets: Sequence[str]
+                        ) -> list[Claim]:
+    """Figs 6.3–6.8's claim (§6.4.1, Fig 6.8) on the pictures' *panels* (one row per model,
+    training set and seed with ``within_tolerance``) and their *share* table (models ×
+    ``datasets``)."""
+    s = share[list(datasets)]
+    return [
+        Claim("CGLSTM's predictions match best, on every training set (separated over seeds; "
+              "one test episode per panel)", "§6.4.1, Fig 6.8",
+              partial(cglstm_predictions_match_best, panels), min_budget="smoke",
+              detail=lambda: "; ".join(f"{d}: best {s[d].idxmax()} ({s[d].max():.2f})"
+                                       for d in datasets), kind="finding",
+              tolerance="one-sided Welch over seeds at 5 %, Holm, on every set"),
+    ]
+
+
+def fig_6_9_claims(results: pd.DataFrame, histories: Mapping[str, Mapping[str, list[History]]],
+                   claimed: Mapping[str, float], datasets: Sequence[str]) -> list[Claim]:
+    """Fig 6.9's claims (§6.4.1) on the one-step *results* (one row per set, model and
+    seed), gated on every model's training *histories* (set → model → one per seed) having
+    stopped improving; ``claimed``: the thesis' MAE and MSE reductions (%, keys ``mae`` and
+    ``mse``). The balancing claims need both subsets among ``datasets``."""
+    still_improving = [f"{m} on {ds}" for ds, per_model in histories.items()
+                       for m, hs in per_model.items() if not all(map(stopped_improving, hs))]
+    trained = _stopped_gate(still_improving, "best epoch before the last)",
+                            "all stopped improving")
+    has_both = {"balanced", "unbalanced"} <= set(datasets)
+    about = f"95 % interval within ±{BALANCE_BAND:g} points"
+    return [
+        Claim(f"Training on the balanced set gives about {claimed['mae']:.0f} % lower MAE "
+              f"than the unbalanced one (95 % interval over seeds within ±{BALANCE_BAND:g} "
+              "points)", "§6.4.1",
+              partial(balancing_lowers_error, results, claimed["mae"], metric="mae",
+                      band=BALANCE_BAND),
+              min_budget="smoke", gate=trained, comparable=has_both, kind="finding",
+              tolerance=about),
+        Claim(f"... and about {claimed['mse']:.0f} % lower MSE (same tolerance)", "§6.4.1",
+              partial(balancing_lowers_error, results, claimed["mse"], metric="mse",
+                      band=BALANCE_BAND),
+              min_budget="smoke", gate=trained, comparable=has_both, kind="finding",
+              tolerance=about),
+        Claim("On the balanced set, CGLSTM ends with the lowest validation loss (separated "
+              "from every other model over seeds, Holm-corrected)", "§6.4.1",
+              partial(cglstm_lowest_validation_loss, results), min_budget="smoke",
+              gate=trained, kind="finding",
+              tolerance="one-sided Welch over seeds at 5 %, Holm over the rivals"),
+    ]
+
+
+def table_6_3_claims(results: pd.DataFrame, published: pd.DataFrame, models: Sequence[str]
+                     ) -> list[Claim]:
+    """Table 6.3's claims (§6.4.1) on the timed *results* (one row per model) beside the
+    thesis' *published* table; ``models``: the notebook's model keys."""
+    counts = dict(zip(results["model"], results["trainable_params"], strict=True))
+    four = _timed_four(models)
+    return [
+        Claim("Parameter counts are 63,363 / 84,419 / 1,125,059 / 104,771", "Table 6.3",
+              partial(parameter_counts_match, results, published, models), min_budget="smoke",
+              kind="consistency", detail=lambda: ", ".join(f"{m} {counts[m]:,}" for m in four),
+              tolerance="exact"),
+        Claim("GRU and LSTM predict faster than CGLSTM, which is faster than the Transformer "
+              "(each step at least 10 % apart: single timings on a shared CPU move that much)",
+              "§6.4.1", partial(prediction_time_ranking, results), min_budget="smoke",
+              kind="finding", tolerance=f"each step ≥ {TIMING_TOLERANCE:.0%} apart"),
+    ]
+
+
+def tables_6_4_6_5_claims(results: pd.DataFrame) -> list[Claim]:
+    """Tables 6.4/6.5's claims (§6.4.1) on the k-step *results* (one row per model, seed,
+    mode, subset and k), gated on every model having stopped improving at every k (the
+    ``stopped_improving`` column of the autoregressive rows on all test windows)."""
+    auto = results[(results["mode"] == "autoregressive") & (results["subset"] == "all")]
+    mean_mae = auto.groupby(["model", "k"])["mae"].mean().unstack()
+    mean_mse = auto.groupby(["model", "k"])["mse"].mean().unstack()
+    four = [m for m in FOUR if m in mean_mae.index]
+
+    def ranking(table: pd.DataFrame) -> str:
+        return "; ".join(f"k={k}: " + " < ".join(table.loc[four, k].sort_values().index)
+                         for k in table.columns)
+
+    still = sorted(set(auto.loc[~auto["stopped_improving"].astype(bool), "model"]))
+    trained = _stopped_gate(still, "best epoch before the last), at every k", "all stopped")
+    every_k = "one-sided Welch over seeds at 5 %, Holm, at every k"
+    return [
+        Claim("CGLSTM has the lowest MAE of the four models at every k (separated from each "
+              "over seeds, Holm-corrected, at every k)", "§6.4.1, Table 6.4",
+              partial(cglstm_lowest_error_at_every_k, results, "mae"), min_budget="smoke",
+              gate=trained, detail=lambda: ranking(mean_mae), kind="finding",
+              tolerance=every_k),
+        Claim("CGLSTM has the lowest MSE of the four models at every k (same test)",
+              "§6.4.1, Table 6.5", partial(cglstm_lowest_error_at_every_k, results, "mse"),
+              min_budget="smoke", gate=trained, detail=lambda: ranking(mean_mse),
+              kind="finding", tolerance=every_k),
+    ]
+
+
+def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame) -> list[Claim]:
+    """Table 6.6's claims (§6.4.2) on the long run's *results* (one row per model and seed)
+    and the notebook's per-model means *ours* (``final_training_loss``, and ``x_gru``, the
+    wall-clock as a multiple of the GRU's)."""
+    loss, ratio = ours["final_training_loss"], ours["x_gru"]
+    recurrent_models = [m for m in RECURRENT if m in loss.index]
+    return [
+        Claim("The Transformer reaches the lowest final training loss (separated over seeds; "
+              "the thesis ran one)", "§6.4.2, Table 6.6",
+              partial(transformer_lowest_final_loss, results), min_budget="smoke",
+              detail=lambda: " < ".join(loss.sort_values().index), kind="finding",
+              tolerance="one-sided Welch over seeds at 5 %, Holm over the rivals"),
+        Claim("CGLSTM has the lowest final loss of the recurrent models (same test)",
+              "§6.4.2", partial(cglstm_lowest_recurrent_final_loss, results),
+              min_budget="smoke",
+              detail=lambda: ", ".join(f"{m} {loss[m]:.2e}" for m in recurrent_models),
+              kind="finding", tolerance="one-sided Welch over seeds at 5 %, Holm"),
+        Claim("CGLSTM takes longer than the GRU but less than the Transformer (each step at "
+              "least 10 % apart: single wall-clock times)", "§6.4.2",
+              partial(cglstm_time_between_gru_and_transformer, results), min_budget="small",
+              detail=lambda: f"CGLSTM {ratio['CGLSTM']:.2f} × GRU, Transformer "
+                             f"{ratio['Transformer Model']:.2f} × GRU (thesis 1.21 × and "
+                             "1.32 ×)",
+              kind="finding", tolerance=f"each step ≥ {TIMING_TOLERANCE:.0%} apart"),
+    ]
