@@ -12,15 +12,21 @@ Every function returns an :class:`~thesis_lib.workbook.evidence.Outcome`: *holds
 *fails*, or *inconclusive* when the seeds do not separate what the claim compares or a
 model the claim names was not run. This module is on the workbook floor, apart from the
 trainer's, so an edit here keeps every cached predictor (a trainer's key covers the modules
-it imports).
+it imports). :func:`table_6_9_claims` states the notebook's claims with these checks.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from functools import partial
+from typing import Any
+
 import pandas as pd
 
 from thesis_lib.experiments.ch6_socnav_prediction import DISPLAY
+from thesis_lib.training import stopped_improving
 from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.claims import Claim, Gate
 
 #: Table 6.9's four models, as the results name them.
 FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))
@@ -107,3 +113,53 @@ def lowest_overlap_at_every_k(overlap: pd.DataFrame, model: str = "Vanilla LSTM"
     (lowest IoU) at every k, separated from each of the other three models over seeds at
     every k (one-sided Welch at 5 %, Holm-corrected)."""
     return _best_at_every_k(overlap, model, "iou", lower=True)
+
+
+def table_6_9_claims(errors: pd.DataFrame, overlap: pd.DataFrame, pred_times: pd.DataFrame,
+                     fits: Mapping[tuple[str, int], Any], claimed_extra_pct: float,
+                     thesis_time_ratio: float) -> list[Claim]:
+    """Table 6.9's and Fig 6.14's claims (§6.4.9) on the notebook's *errors*, *overlap* and
+    *pred_times*, gated on the four models' training having stopped improving (*fits*:
+    (model key, seed) → a fit with its training ``history``). ``claimed_extra_pct``: the
+    text's extra prediction time of the CGLSTM over the GRU; ``thesis_time_ratio``: the
+    ratio the thesis' own table gives."""
+    mae = errors.groupby(["model", "k"])["mae"].mean().unstack()
+    iou = overlap.groupby(["model", "k"])["iou"].mean().unstack()
+    t = pred_times.groupby("model")["prediction_time_s"].mean()
+    four = four_models(errors)  # Table 6.9's models, where they were run
+
+    def ranking(table: pd.DataFrame, ascending: bool = True) -> str:
+        return "; ".join(f"k={k}: " + (" < " if ascending else " > ").join(
+            table.loc[four, k].sort_values(ascending=ascending).index) for k in table.columns)
+
+    still = sorted({DISPLAY[n] for (n, _), f in fits.items()
+                    if DISPLAY[n] in four and not stopped_improving(f.history)})
+    trained = Gate("every model's validation loss had stopped improving (early stopping or a "
+                   "best epoch before the last)", lambda: not still,
+                   lambda: f"still improving: {', '.join(still)}" if still else "all stopped")
+    every_k = "one-sided Welch over seeds at 5 %, Holm, at every k"
+    return [
+        Claim("CGLSTM has the lowest MAE of the four models at every k (separated from each "
+              "over seeds, Holm-corrected, at every k)", "§6.4.9, Table 6.9",
+              partial(lowest_mae_at_every_k, errors), min_budget="smoke", gate=trained,
+              detail=lambda: ranking(mae), kind="finding", tolerance=every_k),
+        Claim("GRU is the fastest of the four predictors (separated over seeds)",
+              "§6.4.9, Table 6.9", partial(fastest_predictor, pred_times), min_budget="small",
+              detail=lambda: ", ".join(f"{m} {1e3 * t[m]:.3f} ms" for m in four),
+              kind="finding", tolerance="one-sided Welch over seeds at 5 %, Holm"),
+        Claim(f"CGLSTM's time per prediction is about {claimed_extra_pct:g} % above GRU's "
+              f"(ratio {1 + claimed_extra_pct / 100:.2f}, within ±5 points)", "§6.4.9",
+              partial(prediction_time_about, pred_times, claimed_extra_pct),
+              min_budget="small",
+              detail=lambda: f"the thesis' own Table 6.9 gives {thesis_time_ratio:.1f} ×, not "
+                             f"the text's {claimed_extra_pct:g} %", kind="finding",
+              tolerance=f"95 % interval within ±{100 * TIME_BAND:g} points"),
+        Claim("CGLSTM's predictions overlap the actual future most (highest IoU) at every k "
+              "(separated over seeds)", "§6.4.9, Fig 6.14",
+              partial(highest_overlap_at_every_k, overlap), min_budget="smoke", gate=trained,
+              detail=lambda: ranking(iou, ascending=False), kind="finding", tolerance=every_k),
+        Claim("The Vanilla LSTM's predictions overlap the actual future least at every k "
+              "(separated over seeds)", "§6.4.9, Fig 6.14",
+              partial(lowest_overlap_at_every_k, overlap), min_budget="smoke", gate=trained,
+              detail=lambda: ranking(iou, ascending=False), kind="finding", tolerance=every_k),
+    ]
