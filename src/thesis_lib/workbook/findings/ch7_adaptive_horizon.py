@@ -1,12 +1,17 @@
 """The claims of Figs 7.7/7.8 (§7.4.1, §8.2), as checks on the notebook's ``per_seed`` rows:
 one row per horizon variant (``"set A"``, ``"set B"``, ``"fixed 8"``) and seed, with
-``final_return``, ``wall_time_s`` and ``predictor_ms_per_step``."""
+``final_return``, ``wall_time_s`` and ``predictor_ms_per_step``. :func:`figs_7_7_7_8_claims`
+states the notebook's claims with these checks and the gate."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import partial
 
 import pandas as pd
 
 from thesis_lib.workbook import evidence
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import Outcome
 from thesis_lib.workbook.intervals import mean_interval
 
@@ -51,3 +56,42 @@ def predictor_cost_about(per_seed: pd.DataFrame, fixed: str, increase_pct: float
     return evidence.about(*mean_interval(ratio, low=0.0), target,
                           band=(target - band_points, target + band_points),
                           what="cost ratio B / fixed")
+
+
+def figs_7_7_7_8_claims(per_seed: pd.DataFrame, table: pd.DataFrame, fixed: str,
+                        prose: Mapping[str, float], inference_increase_pct: float,
+                        final_fraction: float) -> list[Claim]:
+    """Figs 7.7/7.8's claims (§7.4.1, §8.2) on the variants' *per_seed* rows and their
+    means *table* (index: variant, with ``wall_ratio_vs_fixed``); ``fixed``: the fixed
+    variant's label; ``prose``: the thesis' preliminary numbers (its final returns and wall
+    times); ``inference_increase_pct``: §8.2's extra inference cost; ``final_fraction``: the
+    share of last episodes a final return averages. Every claim is gated on the best variant
+    reaching half the lowest final return of Fig 7.7."""
+    bar = prose["set_a_final_reward_low"] / 2
+    gate_ok, gate_shown = learned(per_seed, bar)
+    gate = Gate(f"the best variant's mean final return reaches {bar:.0f} (half the lowest "
+                "final return of Fig 7.7)", lambda: gate_ok, lambda: gate_shown)
+    thesis_ratio = prose["adaptive_time_to_500k_steps"] / prose["fixed_time_to_500k_steps"]
+    target = 1 + inference_increase_pct / 100
+    return [
+        Claim("Adaptive set B ends with a higher return than adaptive set A (separated over "
+              "seeds)", "§7.4.1", partial(set_b_beats_set_a, per_seed), min_budget="smoke",
+              gate=gate,
+              detail=lambda: f"mean final return over the last {final_fraction:.0%} of "
+                             f"episodes (thesis: ≈{prose['set_b_final_reward']:.0f} vs "
+                             f"{prose['set_a_final_reward_low']:.0f}–"
+                             f"{prose['set_a_final_reward_high']:.0f})", kind="finding",
+              tolerance="one-sided Welch over seeds at 5 %"),
+        Claim(f"Adaptive set B trains the same steps in less wall time than {fixed} "
+              "(separated over seeds)", "§7.4.1", partial(set_b_trains_faster, per_seed, fixed),
+              min_budget="smoke", gate=gate,
+              detail=lambda: f"wall-time ratio {table.loc['set B', 'wall_ratio_vs_fixed']:.2f} "
+                             f"(thesis {thesis_ratio:.2f})", kind="finding",
+              tolerance="one-sided Welch over seeds at 5 %"),
+        Claim(f"Adaptive set B's predictor inference per step costs about "
+              f"{inference_increase_pct:.0f} % more than the fixed horizon's (ratio "
+              f"{target:.2f}: its 95 % interval over seeds within ±2 points)", "§8.2",
+              partial(predictor_cost_about, per_seed, fixed, inference_increase_pct),
+              min_budget="smoke", gate=gate, kind="finding",
+              tolerance="95 % interval within ±2 points"),
+    ]

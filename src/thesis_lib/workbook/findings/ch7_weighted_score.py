@@ -8,12 +8,19 @@ table, one row per environment and model: ``environment``, ``model``,
 from the printed success rate and path length,
 :func:`thesis_lib.agents.metrics.weighted_success_efficiency`). The numbers are exact
 transcriptions, so each check is a plain comparison within a stated ``tolerance`` and
-returns a bool.
+returns a bool. :func:`eq_7_6_claims` states the notebook's claims with them.
 """
 
 from __future__ import annotations
 
+from functools import partial
+
 import pandas as pd
+
+from thesis_lib.workbook.claims import Claim
+
+#: The agent the thesis proposes, as Table 7.4 names it.
+PROPOSED = "SAC + CGLSTM (Adaptive Prediction Horizon)"
 
 #: The score column the thesis prints, and ours.
 PRINTED, RECOMPUTED = "weighted_success_efficiency", "eq_7_6"
@@ -38,3 +45,37 @@ def has_highest_score(printed: pd.DataFrame, environment: str, model: str,
     """§7.6.2, Tables 7.4 / 7.6: ``model`` has the highest Eq. 7.6 score (recomputed) of
     ``environment``, a tie within ``tolerance`` counting as highest."""
     return model in top_scorers(printed, environment, RECOMPUTED, tolerance)
+
+
+def eq_7_6_claims(printed: pd.DataFrame, lunarlander: str, litesocnavgym: str,
+                  tolerance: float) -> list[Claim]:
+    """Eq. 7.6's claims on the notebook's *printed* join (with its ``residual`` and
+    ``follows`` columns), for the environments labelled ``lunarlander`` and
+    ``litesocnavgym``, ties and matches within ``tolerance``."""
+
+    def best(env: str, column: str) -> str:  # ties count as ties
+        return " = ".join(sorted(top_scorers(printed, env, column, tolerance)))
+
+    within = f"within {tolerance:g} (ties count)"
+    return [
+        Claim("The printed weighted scores follow from Eq. 7.6 and the printed inputs",
+              "§7.5, Eq. 7.6", partial(follows_eq_7_6, printed, tolerance), min_budget="smoke",
+              detail=lambda: f"{int(printed['follows'].sum())} of {len(printed)} rows within "
+                             f"{tolerance}; median |residual| "
+                             f"{printed['residual'].abs().median():.2f}",
+              kind="finding", tolerance=f"every row within {tolerance:g}"),
+        Claim("On LunarLander the proposed agent has the highest weighted score (Eq. 7.6 "
+              "recomputed; ties within the tolerance count)", "§7.6.2, Table 7.4",
+              partial(has_highest_score, printed, lunarlander, PROPOSED, tolerance),
+              min_budget="smoke",
+              detail=lambda: f"printed best: {best(lunarlander, PRINTED)}; "
+                             f"recomputed best: {best(lunarlander, RECOMPUTED)}",
+              kind="finding", tolerance=within),
+        Claim("On LiteSocNavGym DreamerV3 has the highest weighted score (Eq. 7.6 recomputed)",
+              "§7.6.2, Table 7.6",
+              partial(has_highest_score, printed, litesocnavgym, "DreamerV3", tolerance),
+              min_budget="smoke",
+              detail=lambda: f"printed best: {best(litesocnavgym, PRINTED)}; "
+                             f"recomputed best: {best(litesocnavgym, RECOMPUTED)}",
+              kind="finding", tolerance=within),
+    ]

@@ -6,15 +6,19 @@ Each takes ``per_seed``, the notebook's table of
 :func:`~thesis_lib.experiments.ch7_window_study.summary` rows with a ``seed`` column (one
 row per window and seed), and returns an :class:`~thesis_lib.workbook.evidence.Outcome`.
 The windows are compared over seeds: each seed's value is one sample
-(:func:`~thesis_lib.workbook.evidence.per_seed_groups`).
+(:func:`~thesis_lib.workbook.evidence.per_seed_groups`). :func:`figs_7_5_7_6_claims`
+states the notebook's claims with these checks.
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 import numpy as np
 import pandas as pd
 
 from thesis_lib.workbook import evidence
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import Outcome
 
 
@@ -67,3 +71,45 @@ def costliest_update(per_seed: pd.DataFrame, window: int = 64) -> Outcome:
     """§7.4.1: ``window`` costs the most milliseconds per update, separated from every other
     window over seeds (:func:`~thesis_lib.workbook.evidence.best`: Welch at 5 %, Holm)."""
     return evidence.best(windows_over_seeds(per_seed, "ms_per_update"), str(window))
+
+
+def figs_7_5_7_6_claims(per_seed: pd.DataFrame, table: pd.DataFrame, updates: int
+                        ) -> list[Claim]:
+    """Figs 7.5/7.6's claims (§7.4.1) on the *per_seed* rows and their per-window means
+    *table* (``final_train_loss``, ``best_val_loss``, ``ms_per_update``). The loss claims
+    are gated on every run having stopped improving: early stopping (fewer than
+    ``updates``), or a best evaluation before the last."""
+    t, v, c = table["final_train_loss"], table["best_val_loss"], table["ms_per_update"]
+
+    def order(s: pd.Series) -> str:
+        return " < ".join(f"{w} ({s[w]:.3g})" for w in s.sort_values().index)
+
+    done = ((per_seed["best_val_loss"] < per_seed["final_val_loss"])
+            | (per_seed["updates"] < updates))
+    trained = Gate("every window's validation loss had stopped improving (early stopping, or "
+                   "a best evaluation before the last)", lambda: bool(done.all()),
+                   lambda: f"{int((~done).sum())} of {len(done)} runs still improving")
+    holm = "one-sided Welch over seeds at 5 %, Holm over the rivals"
+    step = "one-sided Welch over seeds at 5 %, each step"
+    return [
+        Claim("Window 64 ends with the lowest training loss (separated over seeds, Holm)",
+              "§7.4.1", partial(lowest_training_loss, per_seed), min_budget="smoke",
+              gate=trained, detail=lambda: f"final training loss: {order(t)}", kind="finding",
+              tolerance=holm),
+        Claim("Window 32 has the second-lowest training loss (64 < 32 < 16, each step "
+              "separated over seeds)", "§7.4.1", partial(training_loss_order, per_seed),
+              min_budget="smoke", gate=trained,
+              detail=lambda: f"final training loss: {order(t)}", kind="finding",
+              tolerance=step),
+        Claim("Window 64 has the lowest validation loss (separated over seeds, Holm)",
+              "§7.4.1", partial(lowest_validation_loss, per_seed), min_budget="smoke",
+              gate=trained, detail=lambda: f"best validation loss: {order(v)}",
+              kind="finding", tolerance=holm),
+        Claim("On validation, window 16 comes second, ahead of 32 (separated over seeds)",
+              "§7.4.1", partial(window_16_second_on_validation, per_seed), min_budget="smoke",
+              gate=trained, detail=lambda: f"best validation loss: {order(v)}",
+              kind="finding", tolerance="one-sided Welch over seeds at 5 %"),
+        Claim("Window 64 costs the most compute per update (separated over seeds, Holm)",
+              "§7.4.1", partial(costliest_update, per_seed), min_budget="smoke",
+              detail=lambda: f"ms per update: {order(c)}", kind="finding", tolerance=holm),
+    ]
