@@ -5,15 +5,19 @@ as checks on our results.
 Each takes ``per_seed``, the notebook's table of one row per cell and training seed
 (``model`` named as in :data:`thesis_lib.experiments.ch7_dreamer_cell.CELLS`, ``seed``,
 ``test_return``, ``open_loop_mse_mean``), and returns an
-:class:`~thesis_lib.workbook.evidence.Outcome`.
+:class:`~thesis_lib.workbook.evidence.Outcome`. :func:`sec_7_3_4_claims` states the
+notebook's claims with them.
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 import pandas as pd
 
 from thesis_lib.experiments.ch7_dreamer_cell import CELLS
 from thesis_lib.workbook import evidence, intervals
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import Outcome
 
 #: Our reading of "about 5 % more reward" (abstract): within ±5 points of it.
@@ -47,3 +51,31 @@ def reward_gain_about(per_seed: pd.DataFrame, claimed_gain_pct: float,
     return evidence.about(*intervals.mean_interval(gains), claimed_gain_pct,
                           band=(claimed_gain_pct - band, claimed_gain_pct + band),
                           what="reward gain %")
+
+
+def sec_7_3_4_claims(per_seed: pd.DataFrame, table: pd.DataFrame, random_return: float,
+                     claimed_gain_pct: float, steps: int) -> list[Claim]:
+    """§7.3.4's claims on the cells' *per_seed* rows, gated on both cells learning: each
+    one's mean final training return in the notebook's *table* (index: model) at least twice
+    a random policy's ``random_return`` after ``steps`` env steps. ``claimed_gain_pct``: the
+    abstract's reward gain of the CGLSTM cell."""
+    gru, cg = table.loc[CELLS["gru"]], table.loc[CELLS["cglstm"]]
+    learned = Gate("both cells learn: each one's final training return is at least twice a "
+                   "random policy's", lambda: bool(min(gru["final_training_return"],
+                                                        cg["final_training_return"])
+                                                    >= 2 * random_return),
+                   lambda: f"GRU {gru['final_training_return']:.0f}, CGLSTM "
+                           f"{cg['final_training_return']:.0f}, random {random_return:.0f} "
+                           f"after {steps:,} steps")
+    return [
+        Claim("With the CGLSTM cell the world model predicts better open loop (lower mean MSE "
+              "over the imagined steps, separated over seeds)", "§7.3.4",
+              partial(predicts_better_open_loop, per_seed), min_budget="smoke", gate=learned,
+              kind="finding", tolerance="one-sided Welch over seeds at 5 %"),
+        Claim(f"DreamerV3 + CGLSTM collects about {claimed_gain_pct:g} % more test reward than "
+              f"DreamerV3 (GRU) (its 95 % interval over seeds within ±{GAIN_BAND:g} "
+              "points)", "Abstract, §7.3.4",
+              partial(reward_gain_about, per_seed, claimed_gain_pct), min_budget="smoke",
+              gate=learned, kind="finding",
+              tolerance=f"95 % interval within ±{GAIN_BAND:g} points"),
+    ]
