@@ -12,11 +12,16 @@ episode (training seed, episode index) that both hybrids ran from the same reset
 scenario's entropy rank is the mean, over the two hybrids, of the percentile of that
 episode's mean policy entropy among the same model's test episodes (so neither policy's
 entropy scale dominates); the high-entropy scenarios are those ranked above the median.
+
+:func:`tables_7_3_7_4_claims` (LunarLander) and :func:`tables_7_5_7_6_claims`
+(LiteSocNavGym) state each notebook's claims with these checks, its competence gate and,
+for a claim on models that were not run, ``comparable=False``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -27,8 +32,10 @@ from thesis_lib.experiments.ch7_comparison import (
     COMPETENCE_EPISODES,
     MODELS,
     by_model,
+    competent,
 )
 from thesis_lib.workbook import evidence
+from thesis_lib.workbook.claims import Claim, Gate
 from thesis_lib.workbook.evidence import INCONCLUSIVE, Outcome
 from thesis_lib.workbook.intervals import (
     mean_interval,
@@ -240,3 +247,126 @@ def high_entropy_success_gain(episodes: pd.DataFrame, target_points: float,
                           what=f"gain in points ({relative})")
     return evidence.all_of([evidence.higher_share(k_a, n, k_f, n, names=("adaptive", "fixed")),
                             size])
+
+
+# ----- each notebook's claims ----------------------------------------------------------
+#: The tolerances of the claims, in words.
+_HOLM = "one-sided Welch over seeds at 5 %, Holm over the rivals"
+_WELCH = "one-sided Welch over seeds at 5 %"
+
+
+def _entropy_gain_tolerance(gain: float) -> str:
+    return f"Wilson intervals apart; Newcombe 95 % interval within {gain - 5:.0f}–{gain + 5:.0f}"
+
+
+def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
+                          clean: pd.DataFrame, final: Mapping[str, Sequence[float]],
+                          increase_pct: float, gain_points: float) -> list[Claim]:
+    """Tables 7.3/7.4's and Fig 7.12's claims on LunarLander: the noisy test's *per_seed*
+    rows and *episodes*, and *final*, each model's final training returns (Fig 7.12's ends,
+    :func:`final_returns`). Every claim is gated on plain SAC landing on every seed in the
+    noise-free test episodes *clean* (:func:`learned_every_seed`); a claim on models that
+    were not run is not comparable. ``increase_pct``: §8.2's extra inference cost of the
+    adaptive rule; ``gain_points``: the abstract's high-entropy success gain."""
+    gate_ok, gate_shown = learned_every_seed(clean)
+    gate = Gate(f"plain SAC lands in at least {COMPETENCE:.0%} of at least "
+                f"{COMPETENCE_EPISODES} noise-free test episodes on every seed",
+                lambda: gate_ok, lambda: gate_shown)
+    ran = set(per_seed["model"])  # a claim on models not run is not comparable
+    both, dreamers = {ADAPTIVE, FIXED} <= ran, {GRU, CGLSTM} <= ran
+    gain, increase = gain_points, increase_pct
+    return [
+        Claim("Under test noise, SAC + CGLSTM (adaptive) has the highest average return "
+              "(separated from every model over seeds, Holm-corrected)", "§7.6.2, Table 7.3",
+              partial(highest_return, per_seed, ADAPTIVE), min_budget="smoke",
+              comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
+              tolerance=_HOLM),
+        Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
+              "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
+              min_budget="smoke", comparable=both, gate=gate, kind="finding", tolerance=_WELCH),
+        Claim("The adaptive horizon beats plain SAC on average return (separated over seeds)",
+              "§7.6.2, §8.2, Table 7.3", partial(adaptive_beats_sac_on_return, per_seed),
+              min_budget="smoke", comparable={ADAPTIVE, SAC} <= ran, gate=gate,
+              kind="finding", tolerance=_WELCH),
+        Claim(f"On the high-entropy half of the noisy test scenarios the adaptive horizon lands "
+              f"more often than the fixed one (Wilson intervals apart), by about {gain:.0f} "
+              f"percentage points (Newcombe 95 % interval within {gain - 5:.0f}–"
+              f"{gain + 5:.0f}); the thesis measured it in SocNavGym",
+              "abstract, §1.2.3, §8.1.3",
+              partial(high_entropy_success_gain, episodes, gain, band=(gain - 5, gain + 5)),
+              min_budget="smoke", comparable=both, gate=gate, kind="finding",
+              tolerance=_entropy_gain_tolerance(gain)),
+        Claim("The adaptive horizon lands at least as often as every other model (no model "
+              "separated ahead of it)", "§7.6.2, Table 7.3",
+              partial(succeeds_at_least_as_often, per_seed, ADAPTIVE), min_budget="smoke",
+              comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
+              tolerance="no rival ahead by one-sided Welch at 5 %, Holm"),
+        Claim(f"The adaptive horizon's inference per step costs about {increase:.0f} % more "
+              f"than the fixed one's (ratio {1 + increase / 100:.2f}: its 95 % interval over "
+              "seeds within ±2 points)", "§8.2, Table 7.4",
+              partial(inference_cost_about, per_seed, increase), min_budget="smoke",
+              comparable=both, gate=gate, kind="finding",
+              tolerance="95 % interval within ±2 points"),
+        Claim("DreamerV3 + CGLSTM lands at least as often as DreamerV3 (GRU)",
+              "§7.6.2, Table 7.3", partial(succeeds_at_least_as_often, per_seed, CGLSTM, [GRU]),
+              min_budget="smoke", comparable=dreamers, gate=gate, kind="finding",
+              tolerance="GRU not ahead by one-sided Welch at 5 %"),
+        Claim("Both DreamerV3 variants end training with a higher return than SAC, PPO, TD3 "
+              "and DDPG (each separated from every baseline run, Holm-corrected per variant)",
+              "§7.6.1, Fig 7.12", partial(dreamers_end_above_baselines, final),
+              min_budget="smoke", comparable=dreamers and bool(set(final) & set(MODEL_FREE)),
+              gate=gate, kind="finding", tolerance=_HOLM),
+    ]
+
+
+def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
+                          clean: pd.DataFrame, final: Mapping[str, Sequence[float]],
+                          increase_pct: float, gain_points: float) -> list[Claim]:
+    """Tables 7.5/7.6's and Fig 7.11's claims on LiteSocNavGym, read as
+    :func:`tables_7_3_7_4_claims` reads LunarLander's. Every claim is gated on the best
+    model-free baseline reaching the goal in the noise-free test episodes *clean*
+    (:func:`~thesis_lib.experiments.ch7_comparison.competent`)."""
+    gate_ok, gate_shown = competent(clean)
+    gate = Gate(f"the best model-free baseline reaches the goal in at least {COMPETENCE:.0%} "
+                f"of at least {COMPETENCE_EPISODES} noise-free test episodes",
+                lambda: gate_ok, lambda: gate_shown)
+    ran = set(per_seed["model"])  # a claim on models not run is not comparable
+    both, dreamers = {ADAPTIVE, FIXED} <= ran, {GRU, CGLSTM} <= ran
+    gain, increase = gain_points, increase_pct
+    return [
+        Claim("SAC + CGLSTM (adaptive) reaches the goal more often than SAC, PPO, TD3, DDPG "
+              "and the fixed horizon (separated from each over seeds, Holm-corrected)",
+              "§7.6.2, §7.7, Table 7.5", partial(adaptive_most_successful, per_seed),
+              min_budget="smoke", comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate,
+              kind="finding", tolerance=_HOLM),
+        Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
+              "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
+              min_budget="smoke", comparable=both, gate=gate, kind="finding", tolerance=_WELCH),
+        Claim(f"On the high-entropy half of the test scenarios the adaptive horizon reaches the "
+              f"goal more often than the fixed one (Wilson intervals apart), by about "
+              f"{gain:.0f} percentage points (Newcombe 95 % interval within "
+              f"{gain - 5:.0f}–{gain + 5:.0f})", "abstract, §1.2.3, §8.1.3",
+              partial(high_entropy_success_gain, episodes, gain, band=(gain - 5, gain + 5)),
+              min_budget="smoke", comparable=both, gate=gate, kind="finding",
+              tolerance=_entropy_gain_tolerance(gain)),
+        Claim(f"The adaptive horizon's inference per step costs about {increase:.0f} % more "
+              f"than the fixed one's (ratio {1 + increase / 100:.2f}: its 95 % interval over "
+              "seeds within ±2 points)", "§8.2, Table 7.6",
+              partial(inference_cost_about, per_seed, increase), min_budget="smoke",
+              comparable=both, gate=gate, kind="finding",
+              tolerance="95 % interval within ±2 points"),
+        Claim("The two DreamerV3 variants reach the goal more often than every other model "
+              "(each separated from all of them, Holm-corrected per variant)",
+              "§7.6.2, Table 7.5", partial(dreamers_most_successful, per_seed),
+              min_budget="smoke", comparable=dreamers and len(ran) > 2, gate=gate,
+              kind="finding", tolerance=_HOLM),
+        Claim("DreamerV3 + CGLSTM has the highest average return (separated from every model, "
+              "Holm-corrected)", "§7.6.2, Table 7.5", partial(highest_return, per_seed, CGLSTM),
+              min_budget="smoke", comparable=CGLSTM in ran and len(ran) > 1, gate=gate,
+              kind="finding", tolerance=_HOLM),
+        Claim("Both DreamerV3 variants end training with a higher return than SAC, PPO, TD3 "
+              "and DDPG (each separated from every baseline run, Holm-corrected per variant)",
+              "§7.6.1, Fig 7.11", partial(dreamers_end_above_baselines, final),
+              min_budget="smoke", comparable=dreamers and bool(set(final) & set(MODEL_FREE)),
+              gate=gate, kind="finding", tolerance=_HOLM),
+    ]
