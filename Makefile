@@ -64,7 +64,7 @@ list: venv
 	$(BIN)/python -m thesis_lib.run --list
 
 test: venv data site-deps
-	$(BIN)/python -m ruff check src tests benchmarks scripts
+	$(BIN)/python -m ruff check src tests benchmarks scripts notebooks
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
 # JupyterLab refuses to start as root (a container's usual user) without --allow-root.
@@ -72,7 +72,7 @@ lab: venv
 	$(BIN)/jupyter lab --notebook-dir=notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 lint: venv
-	$(BIN)/python -m ruff check src tests benchmarks scripts
+	$(BIN)/python -m ruff check src tests benchmarks scripts notebooks
 
 clean-outputs:
 	rm -rf figures/smoke figures/small figures/full

@@ -15,6 +15,11 @@ from thesis_lib.workbook.registry import REGISTRY
 SKELETON = ("## The question", "## The thesis' claim", "## Setup", "## Run",
             "## Beside the thesis", "## Verdict")
 ARTEFACTS = list(REGISTRY)
+#: The module aliases a notebook may keep short: the community's own.
+SHORT_ALIASES = {"np", "pd"}
+#: The most lines of the cell that decides the claims: the claims themselves are built by
+#: the study's findings module (``thesis_lib.workbook.findings``).
+VERDICT_LINES = 15
 
 
 def _load(a):
@@ -56,6 +61,38 @@ def test_skeleton_no_outputs_no_classes(a):
             assert not c.outputs and c.execution_count is None, "commit without outputs"
             assert not any(isinstance(n, ast.ClassDef) for n in ast.walk(ast.parse(c.source)))
     assert "run.finish()" in nb.cells[-1].source
+
+
+@pytest.mark.parametrize("a", ARTEFACTS, ids=lambda a: a.id)
+def test_imports_sit_in_the_setup_cell_with_descriptive_aliases(a):
+    """Every import is in the second code cell, before ``workbook.start``, one statement a
+    line; no other cell imports; no module gets a one- or two-letter alias."""
+    code = [c for c in _load(a).cells if c.cell_type == "code"]
+    setup = ast.parse(code[1].source).body
+    imports = [n for n in setup if isinstance(n, ast.Import | ast.ImportFrom)]
+    assert imports and setup[:len(imports)] == imports, "imports first, then workbook.start"
+    for cell in code[2:]:
+        assert not any(isinstance(n, ast.Import | ast.ImportFrom)
+                       for n in ast.walk(ast.parse(cell.source))), cell.source[:80]
+    for n in imports:
+        assert n.lineno == n.end_lineno, f"one line per import: {ast.unparse(n)}"
+        for alias in n.names:
+            short = alias.asname is not None and len(alias.asname) <= 2
+            assert not short or alias.asname in SHORT_ALIASES, ast.unparse(n)
+
+
+@pytest.mark.parametrize("a", ARTEFACTS, ids=lambda a: a.id)
+def test_no_trailing_semicolons_and_a_short_verdict_cell(a):
+    """A cell hides its last value by assigning it (``_ = run.save_figure(...)``), not with
+    IPython's trailing ``;`` (which ruff does not flag on a cell's last line), and the cell
+    that decides the claims is short: the findings module builds them."""
+    code = [c for c in _load(a).cells if c.cell_type == "code"]
+    for cell in code:
+        assert not [ln for ln in cell.source.splitlines() if ln.rstrip().endswith(";")]
+    verdicts = [c.source for c in code if "run.check_claims(" in c.source]
+    assert len(verdicts) == 1
+    assert len(verdicts[0].splitlines()) <= VERDICT_LINES, verdicts[0]
+    assert "Claim(" not in verdicts[0] and "lambda" not in verdicts[0]
 
 
 def test_readme_index_is_the_registry():

@@ -156,3 +156,13 @@ def test_make_venv_takes_torch_from_torch_index_when_given(tmp_path):
     cpu = "https://download.pytorch.org/whl/cpu"
     assert torch_line(f"TORCH_INDEX={cpu}").endswith(f"torch==2.13.0 --index-url {cpu}")
     assert torch_line().endswith("torch==2.13.0")  # these machines: the default index
+
+
+def test_make_lint_and_make_test_run_ruff_on_the_notebooks_too():
+    makefile = (paths.REPO_ROOT / "Makefile").read_text()
+    ruff = [ln.split("ruff check", 1)[1].split() for ln in makefile.splitlines()
+            if "ruff check" in ln]
+    targets = {t: makefile.split(f"\n{t}:", 1)[1].split("\n\n", 1)[0] for t in ("lint", "test")}
+    assert all("ruff check" in body for body in targets.values()), targets
+    assert len(ruff) == 2 and all(set(paths_) == {"src", "tests", "benchmarks", "scripts",
+                                                   "notebooks"} for paths_ in ruff), ruff
