@@ -46,11 +46,13 @@ def test_claims_table_has_one_row_per_claim_in_order():
 def test_claims_markdown_escapes_pipes_and_drops_an_all_true_comparable_column():
     md = claims.claims_markdown(_claims())
     lines = md.splitlines()
-    assert lines[0].startswith("| # | claim | thesis | kind | check | tolerance |")
-    assert "comparable" in lines[0] and len(lines) == 4
+    assert lines[0] == ("| # | claim | thesis | kind | check | tolerance | decided from "
+                        "| our data | gate |")
+    assert len(lines) == 4
     assert "the counts \\| agree" in lines[3] and "`<lambda>`" in lines[3]
+    assert "| other data |" in lines[3] and "| comparable |" in lines[2]
     assert "`test_claims_table._separated`" in lines[2]
-    assert "comparable" not in claims.claims_markdown(_claims()[:1])
+    assert "our data" not in claims.claims_markdown(_claims()[:1])
 
 
 def test_the_tolerance_never_changes_the_verdict():

@@ -208,12 +208,17 @@ def _cell(value: object) -> str:
 
 
 def claims_markdown(claims: Iterable[Claim]) -> str:
-    """:func:`claims_table` as a Markdown table (``comparable`` shown only when some claim
-    is not), the check names in code font."""
+    """:func:`claims_table` as a Markdown table, the check names in code font, the least
+    budget as "decided from" and ``comparable`` as "our data" (shown only when some claim
+    is not comparable: "other data")."""
     table = claims_table(claims)
     if table["comparable"].all():
         table = table.drop(columns="comparable")
+    else:
+        table["comparable"] = table["comparable"].map({True: "comparable",
+                                                       False: "other data"})
     table["check"] = "`" + table["check"] + "`"
+    table = table.rename(columns={"min_budget": "decided from", "comparable": "our data"})
     head = "| " + " | ".join(table.columns) + " |"
     rule = "| " + " | ".join("---" for _ in table.columns) + " |"
     rows = ["| " + " | ".join(_cell(v) for v in row) + " |"
