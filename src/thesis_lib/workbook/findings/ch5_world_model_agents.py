@@ -199,7 +199,7 @@ def fig_5_5_claims(per_seed: pd.DataFrame, table: pd.DataFrame, random_return: f
         Claim(f"2StepAhead solves the task in about {SOLVED_IN:,} episodes (within "
               f"±{SOLVED_BAND:.0%}; solved: smoothed return ≥ {solved})", "§5.3.1",
               partial(solves_in_about, per_seed), min_budget="full", gate=gate,
-              kind="finding", tolerance=f"95 % interval within ±{SOLVED_BAND:.0%}"),
+              kind="finding", tolerance=f"95 % interval within ±{100 * SOLVED_BAND:g} %"),
     ]
 
 

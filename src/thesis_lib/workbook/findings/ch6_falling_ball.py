@@ -309,7 +309,7 @@ def table_6_3_claims(results: pd.DataFrame, published: pd.DataFrame, models: Seq
         Claim("GRU and LSTM predict faster than CGLSTM, which is faster than the Transformer "
               "(each step at least 10 % apart: single timings on a shared CPU move that much)",
               "§6.4.1", partial(prediction_time_ranking, results), min_budget="smoke",
-              kind="finding", tolerance=f"each step ≥ {TIMING_TOLERANCE:.0%} apart"),
+              kind="finding", tolerance=f"each step ≥ {100 * TIMING_TOLERANCE:g} % apart"),
     ]
 
 
@@ -365,5 +365,5 @@ def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame) -> list[Claim]:
               detail=lambda: f"CGLSTM {ratio['CGLSTM']:.2f} × GRU, Transformer "
                              f"{ratio['Transformer Model']:.2f} × GRU (thesis 1.21 × and "
                              "1.32 ×)",
-              kind="finding", tolerance=f"each step ≥ {TIMING_TOLERANCE:.0%} apart"),
+              kind="finding", tolerance=f"each step ≥ {100 * TIMING_TOLERANCE:g} % apart"),
     ]
