@@ -12,10 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import pandas as pd
 
+from thesis_lib.statistics.claims import Claim
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.budgets import preset
 
@@ -138,3 +140,35 @@ def unexplained(frame: pd.DataFrame) -> list[str]:
     """The settings that differ from the thesis without a reason."""
     bad = frame[~frame["agrees"] & (frame["reason"].str.len() == 0)]
     return [f"{a}: {s}" for a, s in zip(bad["artefact"], bad["setting"], strict=True)]
+
+
+# ----- the page's own claims (its notebook's verdict cell) ------------------------------
+def every_difference_explained(stated: pd.DataFrame) -> bool:
+    """Every setting that differs from the thesis' value says why
+    (:func:`unexplained` is empty)."""
+    return not unexplained(stated)
+
+
+def every_setting_agrees(stated: pd.DataFrame) -> bool:
+    """The full budget runs every stated setting of the thesis."""
+    return bool(stated["agrees"].all())
+
+
+def full_settings_claims(stated: pd.DataFrame) -> list[Claim]:
+    """The two consistency checks of the ``full`` budget's settings."""
+    missing = unexplained(stated)
+    differ = stated[~stated["agrees"]]
+    return [
+        Claim("Every full-budget setting that differs from the thesis' stated value says why",
+              "§2.5.1–§7.4.3", partial(every_difference_explained, stated),
+              min_budget="smoke", kind="consistency",
+              detail=lambda: "unexplained: " + (", ".join(missing) or "none"),
+              tolerance="exact"),
+        Claim("The full budget runs the thesis' stated settings", "§2.5.1–§7.4.3",
+              partial(every_setting_agrees, stated), min_budget="smoke", kind="consistency",
+              detail=lambda: f"{int(stated['agrees'].sum())} of {len(stated)} agree; differ: "
+                             + ", ".join(f"{a} {s}" for a, s in zip(differ["artefact"],
+                                                                    differ["setting"],
+                                                                    strict=True)),
+              tolerance="exact, every setting"),
+    ]

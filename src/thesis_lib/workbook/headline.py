@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import pandas as pd
 
 from thesis_lib.foundation.paths import published_dir
-from thesis_lib.statistics.claims import NOT_COMPARABLE
+from thesis_lib.statistics.claims import NOT_COMPARABLE, Claim
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.registry import REGISTRY
@@ -144,3 +145,34 @@ def table(budget_dir: Path, headlines: tuple[Headline, ...] = HEADLINES) -> pd.D
                      "tested by": "; ".join(shown) or h.untested,
                      "verdict": _combine(parts) if parts else UNTESTED})
     return pd.DataFrame(rows)
+
+
+# ----- the page's own claims (its notebook's verdict cell) ------------------------------
+#: §8.2's return gain of the adaptive agent over SAC on LunarLander, as transcribed.
+RETURN_GAIN = "conclusions_adaptive_return_gain_vs_sac_pct"
+
+
+def every_headline_has_a_row(said: pd.Series) -> bool:
+    """Every transcribed headline number has a row in
+    :data:`HEADLINES`; exact."""
+    return set(said.index) <= {h.quantity for h in HEADLINES}
+
+
+def headline_claims(rows: pd.DataFrame, said: pd.Series, table_7_3: pd.DataFrame
+                    ) -> list[Claim]:
+    """The headline page's own claims: every headline number has a row (*rows*), and §8.2's
+    return gain follows from the thesis' *table_7_3* within half a point
+    (:func:`return_gain_follows_table`)."""
+    table_gain = return_gain_pct(table_7_3)
+    return [
+        Claim("Every quantitative headline claim of the abstract, §1.2 and chapter 8 has a row "
+              "here", "abstract, §1.2, §8", partial(every_headline_has_a_row, said),
+              min_budget="smoke", kind="consistency",
+              detail=lambda: f"{len(rows)} rows for {len(said)} claims of the abstract, §1.2 "
+                             "and §8, and §7.1.1's wasted compute", tolerance="exact"),
+        Claim(f"§8.2's {said[RETURN_GAIN]:g} % return gain over SAC on LunarLander follows from "
+              "Table 7.3 (within half a point)", "§8.2, Table 7.3",
+              partial(return_gain_follows_table, table_7_3, said[RETURN_GAIN]),
+              min_budget="smoke", detail=lambda: f"Table 7.3 gives {table_gain:.1f} %",
+              kind="finding", tolerance="±0.5 percentage points"),
+    ]
