@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
 import torch
 
 from thesis_lib.batch import runner
+
+# The tests mirror src/thesis_lib in sub-folders and import (--import-mode=importlib) without
+# touching sys.path; their shared helpers (constructed, fake_notebooks, ...) live here.
+sys.path.insert(0, str(Path(__file__).parent))
 
 # The suite shares two cores with the notebooks it executes (two at a time, in their own
 # processes): one torch thread here avoids oversubscription, which slows training 10x.

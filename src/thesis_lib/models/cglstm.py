@@ -45,7 +45,7 @@ from thesis_lib.models.cosine_gate import cosine_gated_output
 LSTMState = tuple[Tensor, Tensor]
 #: ``CGLSTM.forward_last`` gates at least this many rows (steps × batch), and at least two
 #: steps: fewer rows take other BLAS and kernel paths, whose last bits differ from the
-#: whole sequence's (tests/test_models.py checks the values are bit for bit the same).
+#: whole sequence's (tests/models/test_models.py checks the values are bit for bit the same).
 LAST_ROWS = 8
 
 
@@ -106,7 +106,7 @@ class CGLSTM(_CosineGatedLSTM):
         last few steps only (the gate of step t reads only ``x_t``, ``h_t`` and ``h_{t-1}``).
         Bit for bit the same value. Its weight gradients sum fewer rows, so in general
         they may differ from ``forward``'s in the last bits; in the look-ahead predictor's
-        shapes they are the same (tests/test_chapter7_predictor.py)."""
+        shapes they are the same (tests/agents/test_predictor.py)."""
         self.check_input(x)
         lstm = self.lstm
         if state is None:  # what nn.LSTM.forward does, less its checks: same numbers

@@ -1,7 +1,7 @@
 """The thesis' published numbers, transcribed into ``data/thesis/<id>.csv``.
 
 Each file starts with one ``# source: ...`` line naming the thesis table or section it
-was transcribed from (see ``data/thesis/README.md``); ``tests/test_thesis_data.py``
+was transcribed from (see ``data/thesis/README.md``); ``tests/workbook/test_thesis.py``
 checks the numbers against the thesis text.
 """
 

@@ -1,7 +1,7 @@
 """DreamerV3's numerics (Hafner et al. 2023): symlog, two-hot, KL balancing, λ-returns.
 
 Everything here is a pure function of tensors, or a module with nothing but buffers, so
-each piece is unit-tested on its own (``tests/test_dreamer.py``).
+each piece is unit-tested on its own (``tests/agents/dreamer/test_dreamer.py``).
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ def _claims() -> list[Claim]:
 def test_check_name_unwraps_partials_and_names_the_module():
     check = partial(partial(_separated, [1.0]), band=2.0)
     assert claims.check_function(check) is _separated
-    assert claims.check_name(check) == "test_claims_table._separated"
+    assert claims.check_name(check) == "test_claims._separated"
     assert claims.check_name(claims.evaluate) == "claims.evaluate"
     assert claims.check_name(lambda: True) == "<lambda>"
 
@@ -35,7 +35,7 @@ def test_claims_table_has_one_row_per_claim_in_order():
     assert list(table.columns) == ["#", "claim", "thesis", "kind", "check", "tolerance",
                                    "min_budget", "comparable", "gate"]
     assert table["#"].tolist() == [0, 1]
-    assert table["check"].tolist() == ["test_claims_table._separated", "<lambda>"]
+    assert table["check"].tolist() == ["test_claims._separated", "<lambda>"]
     assert table["tolerance"].tolist() == ["more than 1 apart", "—"]
     assert table["gate"].tolist() == ["the runs learned", "—"]
     assert table["min_budget"].tolist() == ["small", "smoke"]
@@ -51,7 +51,7 @@ def test_claims_markdown_escapes_pipes_and_drops_an_all_true_comparable_column()
     assert len(lines) == 4
     assert "the counts \\| agree" in lines[3] and "`<lambda>`" in lines[3]
     assert "| other data |" in lines[3] and "| comparable |" in lines[2]
-    assert "`test_claims_table._separated`" in lines[2]
+    assert "`test_claims._separated`" in lines[2]
     assert "our data" not in claims.claims_markdown(_claims()[:1])
 
 

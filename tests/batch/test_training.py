@@ -24,7 +24,7 @@ from thesis_lib.foundation.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
-TESTS = Path(__file__).parent
+TESTS = Path(__file__).resolve().parents[1]  # the helpers (fake_training) live there
 PARAMS = (Param("fail", "bool", False, "fail the training on purpose"),
           Param("steps", "int", 30, "counter steps"),
           Param("step_seconds", "float", 0.0, "seconds per step"))

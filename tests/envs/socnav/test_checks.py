@@ -190,7 +190,7 @@ def _library_configs() -> dict[str, SocNavConfig]:
             configs[f"benchmark {model} {n}"] = replace(
                 LITE, n_humans=(n, n), max_humans=n, human_model=model,
                 spawn_half=3.5 if n <= 10 else 3.9, max_steps=5001)
-    for model in ("linear", "sfm", "orca", "random"):  # tests/test_socnav.py's
+    for model in ("linear", "sfm", "orca", "random"):  # tests/envs/socnav/test_core.py's
         for base in (LITE, SOCNAV_V1):
             configs[f"{model} on {base.reward}"] = replace(
                 base, human_model=model, n_humans=(0, base.max_humans))

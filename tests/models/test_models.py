@@ -362,7 +362,7 @@ def test_forward_last_is_the_last_step_of_forward_bit_for_bit(fused):
 
 def test_forward_last_trains_like_forward():
     """Its gradients equal forward's up to rounding (bit for bit in the predictor's shapes,
-    which tests/test_chapter7_predictor.py checks)."""
+    which tests/agents/test_predictor.py checks)."""
     torch.manual_seed(0)
     m = CGLSTM(11, 32)
     x = torch.randn(64, 32, 11)

@@ -28,7 +28,7 @@ def test_renders_the_def_line_in_a_python_block():
     text = md.data
     assert "def _three_steps(x):" in text
     assert "```python\n" in text and text.rstrip().endswith("```")
-    assert "tests/test_source.py" in text and "_three_steps" in text.splitlines()[0]
+    assert "tests/workbook/test_source.py" in text and "_three_steps" in text.splitlines()[0]
 
 
 def test_a_library_function_names_its_module_and_file():

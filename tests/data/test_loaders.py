@@ -19,7 +19,7 @@ import torch
 from thesis_lib.data import CACHE_DIR, FetchError, adding, idx, imdb, mnist, ptb
 from thesis_lib.data.__main__ import main as data_main
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 
 
 # --- IDX ------------------------------------------------------------------------------------
