@@ -91,7 +91,7 @@ def test_gradient_descent_study_is_seeded_and_behaves():
     assert (sgd.loc[0.3, "final_loss"] < 0.1).all()
     assert sgd.loc[1.05, "diverged"].all()
     # Without noise a step of 0.5 lands on the minimum in one step (|1 - 2α| = 0).
-    path = gd.descend(5.0, "sgd", 0.5, 3, 0.0, None)
+    path = gd.descend(5.0, "sgd", 0.5, 3, grad_noise=0.0, generator=None)
     assert path[1] == pytest.approx(gd.W_STAR)
 
 

@@ -57,8 +57,8 @@ def train(frame: str, steps: int, seed: int, checkpoint: Path, save_every: int,
           sac: Mapping[str, Any], device: str = "cpu") -> BaseAlgorithm:
     """Train (or load) SAC on SocNavGym-v1 seen in ``frame``."""
     cfg = FRAMES[frame]
-    return sb3_runs.train("SAC", lambda: SocNavEnv(cfg), steps, seed, checkpoint,
-                          save_every=save_every, device=device, **sac)
+    return sb3_runs.train("SAC", lambda: SocNavEnv(cfg), total_timesteps=steps, seed=seed,
+                          checkpoint=checkpoint, save_every=save_every, device=device, **sac)
 
 
 def declare(frame: str, seed: int, preset: SacFramesSettings, store: str | Path
@@ -68,9 +68,10 @@ def declare(frame: str, seed: int, preset: SacFramesSettings, store: str | Path
     name = f"socnav-sac_{frame}_frame-s{seed}"
     ckpt = checkpoint_in(store, name, {"frame": FRAMES[frame], "steps": preset.steps,
                                        "seed": seed, "sac": sac}, ".zip")
-    return TrainingRun(name, ckpt, train, {"frame": frame, "steps": preset.steps, "seed": seed,
-                                           "checkpoint": ckpt, "save_every": preset.save_every,
-                                           "sac": sac}, preset.steps, "sac@socnav-v1")
+    return TrainingRun(name, ckpt, train,
+                       kwargs={"frame": frame, "steps": preset.steps, "seed": seed,
+                               "checkpoint": ckpt, "save_every": preset.save_every, "sac": sac},
+                       steps=preset.steps, family="sac@socnav-v1")
 
 
 def training_runs(params: Mapping[str, Any], preset: SacFramesSettings, seeds: Sequence[int],

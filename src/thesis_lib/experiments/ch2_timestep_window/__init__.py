@@ -83,7 +83,7 @@ def _subsample(n: int, cap: int | None, seed: int) -> np.ndarray:
     return idx
 
 
-def run_cell(data: Rollouts, window: int, seed: int, settings: Mapping[str, Any],
+def run_cell(data: Rollouts, window: int, seed: int, settings: Mapping[str, Any], *,
              checkpoint_dir: Path | None = None, progress=None
              ) -> tuple[Trained, dict[str, float]]:
     """Train the window-``window`` model on ``data`` and score it on the test episodes."""
@@ -122,6 +122,6 @@ def grid(settings: Mapping[str, Any], seeds: Sequence[int], episodes: int,
     for dt, w, s in (progress(cells, desc="grid") if progress else cells):
         if dt not in data:
             data[dt] = rollouts(dt, episodes)
-        _, scores = run_cell(data[dt], w, s, settings, checkpoint_dir)
+        _, scores = run_cell(data[dt], w, s, settings, checkpoint_dir=checkpoint_dir)
         rows.append({"timestep": dt, "window": w, "seed": s, **scores})
     return pd.DataFrame(rows)

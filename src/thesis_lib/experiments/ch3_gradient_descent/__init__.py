@@ -43,7 +43,7 @@ def loss(w: torch.Tensor) -> torch.Tensor:
     return (w - W_STAR) ** 2
 
 
-def descend(w0: float, optimizer: str, lr: float, steps: int, grad_noise: float,
+def descend(w0: float, optimizer: str, lr: float, steps: int, *, grad_noise: float,
             generator: torch.Generator) -> np.ndarray:
     """The trajectory ``w_0 .. w_steps`` of one run (autograd gradient + noise)."""
     w = torch.tensor([w0], dtype=torch.float64, requires_grad=True)
@@ -73,7 +73,7 @@ def study(learning_rates: Sequence[float], adam_lr: float, seeds: Sequence[int],
         for i, (optimizer, lr) in enumerate(configs):
             # Each configuration draws from its own noise stream.
             noise = torch.Generator().manual_seed(1000 * seed + i + 1)
-            path = descend(w0, optimizer, lr, steps, grad_noise, noise)
+            path = descend(w0, optimizer, lr, steps=steps, grad_noise=grad_noise, generator=noise)
             err = np.abs(path - W_STAR)
             reached = np.flatnonzero(err < TOL)
             rows.append({"optimizer": optimizer, "lr": lr, "seed": seed, "w0": w0,
