@@ -29,7 +29,7 @@ def test_agents_are_declared_per_input_trunk_and_seed_and_keyed_by_the_world_mod
         tmp_path, monkeypatch):
     preset = {"agent": W.AgentTraining(steps=120, learning_starts=32, train_freq=4),
               "world_model": W.SETTINGS["smoke"].world_model}
-    runs = [W.declare(b, s, preset, tmp_path, arch) for b in ("vanilla", "maspm")
+    runs = [W.declare(b, s, preset, tmp_path, net_arch=arch) for b in ("vanilla", "maspm")
             for s in (0, 1) for arch in ((512, 128), (128, 128))]
     assert len({r.checkpoint for r in runs}) == 8 and len({r.name for r in runs}) == 8
     assert all(r.checkpoint.parent == tmp_path and r.steps == 120 for r in runs)
@@ -40,7 +40,7 @@ def test_agents_are_declared_per_input_trunk_and_seed_and_keyed_by_the_world_mod
     wm = WorldModel(VAE(SOCNAV_V1.obs_size).eval(), LSTMWorldModel(16).eval())
     wm.lstm_run = type("Run", (), {"key": "abc"})()
     ckpt = runs[4].checkpoint
-    model = W.train_agent("maspm", wm, preset, 0, ckpt)
+    model = W.train_agent("maspm", wm, preset, 0, checkpoint=ckpt)
     assert model.num_timesteps >= 120 and sb3_runs.training_seconds(ckpt) > 0
     curve = sb3_runs.training_curve(ckpt)
     assert list(curve.columns) == ["step", "return", "length", "outcome"]
@@ -49,13 +49,13 @@ def test_agents_are_declared_per_input_trunk_and_seed_and_keyed_by_the_world_mod
         raise AssertionError("a trained agent must be loaded, not retrained")
 
     monkeypatch.setattr("stable_baselines3.dqn.dqn.DQN.learn", no_training)
-    again = W.train_agent("maspm", wm, preset, 0, ckpt)
+    again = W.train_agent("maspm", wm, preset, 0, checkpoint=ckpt)
     obs = torch.zeros(1, 80)
     with torch.no_grad():
         assert torch.equal(model.q_net(obs), again.q_net(obs))
     wm.lstm_run.key = "retrained"  # another world model: the agent's key changes
     with pytest.raises(AssertionError, match="must be loaded"):
-        W.train_agent("maspm", wm, preset, 0, ckpt)
+        W.train_agent("maspm", wm, preset, 0, checkpoint=ckpt)
     with pytest.raises(ValueError, match="unknown agent input"):
         W.declare("dreamer", 0, preset, tmp_path)
 

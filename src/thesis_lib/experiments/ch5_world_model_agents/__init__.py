@@ -139,7 +139,7 @@ def world_model_dir(store: str | Path) -> Path:
     return Path(store) / "socnav_ch5_world_model"
 
 
-def declare(builder: str, seed: int, preset: Mapping[str, Any], store: str | Path,
+def declare(builder: str, seed: int, preset: Mapping[str, Any], store: str | Path, *,
             net_arch: tuple[int, ...] = (512, 128)) -> TrainingRun:
     """The training run of the Dueling Double DQN on ``builder``'s inputs: named by input,
     trunk and seed, keyed by the agent's and (for world-model inputs) the world model's
@@ -152,23 +152,25 @@ def declare(builder: str, seed: int, preset: Mapping[str, Any], store: str | Pat
     ckpt = checkpoint_in(store, name, {"agent": a, "world_model": wm, "seed": seed,
                                        "net_arch": list(net_arch)}, ".zip")
     return TrainingRun(name, ckpt, train_declared,
-                       {"builder": builder, "seed": seed, "checkpoint": ckpt, "agent": a,
-                        "world_model_settings": wm, "store": Path(store),
-                        "net_arch": tuple(net_arch)}, a.steps,
-                       f"dqn_{builder}@socnav-v1:{'x'.join(map(str, net_arch))}")
+                       kwargs={"builder": builder, "seed": seed, "checkpoint": ckpt, "agent": a,
+                               "world_model_settings": wm, "store": Path(store),
+                               "net_arch": tuple(net_arch)},
+                       steps=a.steps,
+                       family=f"dqn_{builder}@socnav-v1:{'x'.join(map(str, net_arch))}")
 
 
-def train_declared(builder: str, seed: int, checkpoint: Path, agent: AgentTraining,
+def train_declared(builder: str, seed: int, checkpoint: Path, agent: AgentTraining, *,
                    world_model_settings: WorldModelTraining | None, store: Path,
                    net_arch: tuple[int, ...] = (512, 128), device: str = "cpu"):
     """A declared agent's training: the shared world model first (trained once, by whichever
     run needs it first), then the agent (:func:`train_agent`)."""
     wm = (None if world_model_settings is None else
           world_model({"world_model": world_model_settings}, checkpoint_dir=world_model_dir(store)))
-    return train_agent(builder, wm, {"agent": agent}, seed, checkpoint, net_arch, device=device)
+    return train_agent(builder, wm, {"agent": agent}, seed, checkpoint=checkpoint,
+                       net_arch=net_arch, device=device)
 
 
-def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], seed: int,
+def train_agent(builder: str, wm: WorldModel | None, preset: Mapping[str, Any], seed: int, *,
                 checkpoint: Path, net_arch: tuple[int, ...] = (512, 128),
                 progress: bool = False, device: str = "cpu"):
     """Train (or load) the Dueling Double DQN on ``builder``'s inputs for
@@ -194,7 +196,7 @@ def training_runs(agents: Sequence[str] | None = None, trunks: Sequence[tuple[in
     ``trunks``, for every seed."""
     def runs(params: Mapping[str, Any], preset: WorldModelAgentsSettings,
              seeds: Sequence[int], store: Path) -> list[TrainingRun]:
-        return [declare(builder, seed, preset, store, arch) for builder in
+        return [declare(builder, seed, preset, store, net_arch=arch) for builder in
                 (agents or list(AGENTS.values())) for arch in trunks for seed in seeds]
     return runs
 
