@@ -177,7 +177,7 @@ def test_training_is_deterministic_and_cached(data, tmp_path, monkeypatch):
 def test_every_predictor_predicts_a_next_observation(name, data):
     fit = sp.train(name, 0, data, {**TINY, "epochs": 1})
     x, y = sp.test_windows(data, 4, horizon=3, episodes=np.arange(data.n_episodes))
-    pred = sp.rollout_windows(fit.model, x, CFG.obs_size, 4, 3)
+    pred = sp.rollout_windows(fit.model, x, CFG.obs_size, 4, horizon=3)
     assert pred.shape == (len(x), 3, CFG.obs_size)
     # Sizes and masks never change in the training episodes: the model keeps them.
     const = np.setdiff1d(np.arange(CFG.obs_size), sp.dynamic_components(CFG))

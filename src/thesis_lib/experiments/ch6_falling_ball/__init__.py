@@ -147,19 +147,19 @@ def train(name: str, dataset: str, seed: int, data: FallingBallData,
     torch.manual_seed(seed)
     model = NextState(predictor(name, init=init))
     hist = train_once(run if checkpoint_dir is not None else None, model,
-                      lambda ckpt: _fit(model, dataset, seed, data, s, k, device, ckpt,
-                                        progress))
+                      lambda ckpt: _fit(model, dataset, seed, data, s=s, k=k, device=device,
+                                        checkpoint=ckpt, progress=progress))
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
-def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, s: FitSettings,
-         k: int,
-         device: str, checkpoint: Path | None, progress) -> History:
+def _fit(model: NextState, dataset: str, seed: int, data: FallingBallData, *, s: FitSettings,
+         k: int, device: str, checkpoint: Path | None, progress) -> History:
     w = torch.from_numpy(data.dataset(dataset))
     x, y = w[:, : w.shape[1] - k], w[:, -1]
     n_val = max(1, int(round(s["val_fraction"] * len(w))))  # windows are already shuffled
     xv, yv, xt, yt = x[:n_val], y[:n_val], x[n_val:], y[n_val:]
-    return fit_regression(model, xt, yt, xv, yv, s, seed, checkpoint, device, progress)
+    return fit_regression(model, xt, yt, xv=xv, yv=yv, settings=s, seed=seed,
+                          checkpoint=checkpoint, device=device, progress=progress)
 
 
 def test_windows(data: FallingBallData, context: int = 16, horizon: int = max(KS)

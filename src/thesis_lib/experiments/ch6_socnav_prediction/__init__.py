@@ -115,7 +115,7 @@ def dynamic_components(cfg: SocNavConfig) -> np.ndarray:
     return np.asarray(idx)
 
 
-def predictor(name: str, input_size: int, obs_size: int, hidden: int = 128,
+def predictor(name: str, input_size: int, obs_size: int, *, hidden: int = 128,
               layers: int = 1, init: str = "author") -> nn.Module:
     """``name`` as a sequence model ``[B, T, input_size] → [B, T, obs_size]``, its weights
     started as :func:`thesis_lib.models.table_6_3` starts the FallingBall models (the
@@ -207,13 +207,15 @@ def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
     obs = data.obs.shape[1]
     torch.manual_seed(seed)
     n_in = obs + data.actions.shape[1]
-    model = NextObs(predictor(name, n_in, obs, s["hidden"], s["layers"], s["init"]), obs, n_in)
+    model = NextObs(predictor(name, n_in, obs, hidden=s["hidden"], layers=s["layers"],
+                              init=s["init"]), obs, n_in)
     hist = train_once(run if checkpoint_dir is not None else None, model,
-                      lambda ckpt: _fit(model, seed, data, s, device, ckpt, progress))
+                      lambda ckpt: _fit(model, seed, data, s, device=device, checkpoint=ckpt,
+                                        progress=progress))
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
-def _fit(model: NextObs, seed: int, data: Rollouts, s: PredictorTraining, device: str,
+def _fit(model: NextObs, seed: int, data: Rollouts, s: PredictorTraining, *, device: str,
          checkpoint: Path | None, progress) -> History:
     train_eps, val_eps, _ = split(data, s.val_fraction, s.context)
     xt, yt = (torch.from_numpy(a) for a in data.windows(s["context"], train_eps))
@@ -221,7 +223,8 @@ def _fit(model: NextObs, seed: int, data: Rollouts, s: PredictorTraining, device
     yt, yv = yt[:, -1], yv[:, -1]
     for buf, value in zip(("in_mean", "in_std", "delta_std"), scales(xt, yt), strict=True):
         getattr(model, buf).copy_(value)
-    return fit_regression(model, xt, yt, xv, yv, s, seed, checkpoint, device, progress)
+    return fit_regression(model, xt, yt, xv=xv, yv=yv, settings=s, seed=seed,
+                          checkpoint=checkpoint, device=device, progress=progress)
 
 
 def test_windows(data: Rollouts, context: int, horizon: int = max(KS),
@@ -250,7 +253,7 @@ def rollout(model: nn.Module, context: Tensor, actions: Tensor) -> Tensor:
     return torch.stack(out, dim=1)
 
 
-def rollout_windows(model: nn.Module, x: np.ndarray | Tensor, obs_size: int, context: int,
+def rollout_windows(model: nn.Module, x: np.ndarray | Tensor, obs_size: int, context: int, *,
                     horizon: int, device: str = "cpu") -> Tensor:
     """Predictions ``[m, horizon, obs]`` for :func:`test_windows` inputs ``x``."""
     x = torch.as_tensor(x, device=device)
@@ -262,7 +265,8 @@ def k_step_errors(model: nn.Module, x: np.ndarray, y: np.ndarray, context: int,
                   device: str = "cpu") -> list[dict[str, Any]]:
     """MAE and MSE ``k`` steps ahead (autoregressive, recorded actions) over
     ``components`` of the observation (all when ``None``)."""
-    preds = rollout_windows(model, x, y.shape[-1], context, max(ks), device).cpu().numpy()
+    preds = rollout_windows(model, x, y.shape[-1], context, horizon=max(ks),
+                            device=device).cpu().numpy()
     cols = slice(None) if components is None else np.asarray(components)
     rows = []
     for k in ks:
