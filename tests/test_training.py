@@ -115,14 +115,14 @@ def test_imdb_stacks_two_layers_as_the_authors_sentiment_model(model):
     assert {preset("table_6_8", b).tasks["imdb"].layers for b in BUDGETS} == {2}
     assert {s.layers for t, s in preset("table_6_8", "full").tasks.items() if t != "imdb"} == {1}
     data = sequence_tasks.load("imdb", {**TINY, "max_len": 20, "vocab": 100})
-    net = sequence_tasks.build("imdb", model, data, 16, "published", layers=2)
+    net = sequence_tasks.build("imdb", model, data, 16, variant="published", layers=2)
     rnns = [m for m in net.modules() if isinstance(m, torch.nn.LSTM | torch.nn.GRU)]
     if model == "transformer":
         assert len(net.net.body.layers) == 2 and not rnns
     else:
         assert [m.num_layers for m in rnns] == [2]
     assert net(data.train[0][:3]).shape == (3, 2)
-    one = sequence_tasks.build("imdb", model, data, 16, "published")
+    one = sequence_tasks.build("imdb", model, data, 16, variant="published")
     assert count_parameters(net) > count_parameters(one)
 
 
@@ -157,14 +157,17 @@ def test_fresh_adding_batches_are_new_every_epoch_and_reproducible():
 def test_adding_run_halves_its_rate_and_resumes_mid_schedule(tmp_path):
     settings = sequence_tasks.TaskSettings.of(
         {**TINY, "T": 12, "fresh_batches": True, "lr_halving_steps": 3, "epochs": 3})
-    straight = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
-                                     None, None, None)
+    straight = sequence_tasks._train("adding", "gru", 0, settings, device="cpu",
+                                     variant="published", hidden=16, data=None,
+                                     checkpoint=None, progress=None)
     assert straight["final_lr"] == pytest.approx(1e-3 * 0.5 ** (3 * 2 // 3))
     ck = tmp_path / "fit.ckpt"
-    sequence_tasks._train("adding", "gru", 0, settings.replace(epochs=1), "cpu", "published",
-                          16, None, ck, None)  # "killed" after one epoch
-    resumed = sequence_tasks._train("adding", "gru", 0, settings, "cpu", "published", 16,
-                                    None, ck, None)
+    sequence_tasks._train("adding", "gru", 0, settings.replace(epochs=1), device="cpu",
+                          variant="published", hidden=16, data=None, checkpoint=ck,
+                          progress=None)  # "killed" after one epoch
+    resumed = sequence_tasks._train("adding", "gru", 0, settings, device="cpu",
+                                    variant="published", hidden=16, data=None, checkpoint=ck,
+                                    progress=None)
     timings = {"train_time_s", "test_time_s", "ms_per_sample"}
     assert {k: v for k, v in resumed.items() if k not in timings} == pytest.approx(
         {k: v for k, v in straight.items() if k not in timings})

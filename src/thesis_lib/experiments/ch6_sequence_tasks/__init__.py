@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -109,6 +109,7 @@ class CodeDifference:
     """the TaskSettings field it corresponds to"""
     author: Any
     """its value in the author's script"""
+    _: KW_ONLY
     script: str
     """where: a path in the author's CosineGatedLSTM repository"""
     why: str
@@ -128,32 +129,35 @@ _PTB_WHY = ("not followed: the author's language model predicts one token from t
 #: set something the table leaves out (checked against the repository's latest commit).
 #: Where a task's Table 6.2 setting is not here, the author's script has the table's value.
 TABLE_6_2_DIFFERENCES: tuple[CodeDifference, ...] = (
-    CodeDifference("ptb", "hidden", 650, _PTB_PY, _PTB_WHY),
-    CodeDifference("ptb", "epochs", 65, _PTB_PY, _PTB_WHY),
-    CodeDifference("ptb", "batch_size", 20, _PTB_PY, _PTB_WHY),
-    CodeDifference("ptb", "bptt", 1, _PTB_PY,
-                   "not followed: a language model needs more context than the last token, "
-                   "so the workbook reads BPTT windows"),
-    CodeDifference("ptb", "layers", "1 (the Transformer: 2)", "model.py (LanguageModel)",
-                   "not followed: the workbook gives every model one layer here"),
+    CodeDifference("ptb", "hidden", 650, script=_PTB_PY, why=_PTB_WHY),
+    CodeDifference("ptb", "epochs", 65, script=_PTB_PY, why=_PTB_WHY),
+    CodeDifference("ptb", "batch_size", 20, script=_PTB_PY, why=_PTB_WHY),
+    CodeDifference("ptb", "bptt", 1, script=_PTB_PY,
+                   why="not followed: a language model needs more context than the last "
+                       "token, so the workbook reads BPTT windows"),
+    CodeDifference("ptb", "layers", "1 (the Transformer: 2)",
+                   script="model.py (LanguageModel)",
+                   why="not followed: the workbook gives every model one layer here"),
     CodeDifference("ptb", "lr_halving_steps",
                    "ReduceLROnPlateau: x0.9 after 20 epochs without a better validation loss",
-                   _PTB_PY, "not followed: the workbook keeps Table 6.2's constant rate"),
-    CodeDifference("imdb", "layers", IMDB_LAYERS, "model.py (SA_RecurrentModel)",
-                   "followed; the thesis gives no count"),
-    CodeDifference("imdb", "clip_grad", 1.0, _IMDB_PY,
-                   "not followed yet: the thesis does not mention clipping"),
-    CodeDifference("imdb", "vocab", "every word of the corpus", _IMDB_PY,
-                   "not followed: the workbook caps the vocabulary (rarer words share one "
-                   "id); the thesis gives no size"),
-    CodeDifference("imdb", "max_len", "the 95th percentile of the review lengths", _IMDB_PY,
-                   "not followed: the workbook fixes the length; the thesis gives none"),
-    CodeDifference("adding", "lr_halving_steps", ADDING_LR_HALVING_STEPS, _ADDING_PY,
-                   "followed (thesis §6.4.3: the rate is reduced every 20,000 steps)"),
-    CodeDifference("adding", "fresh_batches", True, _ADDING_PY,
-                   "followed for training; the author also draws the validation and test "
-                   "sets afresh every epoch and reports the mean test MAE over the epochs, "
-                   "where the workbook keeps them fixed and tests its best epoch"),
+                   script=_PTB_PY,
+                   why="not followed: the workbook keeps Table 6.2's constant rate"),
+    CodeDifference("imdb", "layers", IMDB_LAYERS, script="model.py (SA_RecurrentModel)",
+                   why="followed; the thesis gives no count"),
+    CodeDifference("imdb", "clip_grad", 1.0, script=_IMDB_PY,
+                   why="not followed yet: the thesis does not mention clipping"),
+    CodeDifference("imdb", "vocab", "every word of the corpus", script=_IMDB_PY,
+                   why="not followed: the workbook caps the vocabulary (rarer words share "
+                       "one id); the thesis gives no size"),
+    CodeDifference("imdb", "max_len", "the 95th percentile of the review lengths",
+                   script=_IMDB_PY,
+                   why="not followed: the workbook fixes the length; the thesis gives none"),
+    CodeDifference("adding", "lr_halving_steps", ADDING_LR_HALVING_STEPS, script=_ADDING_PY,
+                   why="followed (thesis §6.4.3: the rate is reduced every 20,000 steps)"),
+    CodeDifference("adding", "fresh_batches", True, script=_ADDING_PY,
+                   why="followed for training; the author also draws the validation and "
+                       "test sets afresh every epoch and reports the mean test MAE over the "
+                       "epochs, where the workbook keeps them fixed and tests its best epoch"),
 )
 
 
@@ -314,7 +318,7 @@ def _fresh_adding(s: TaskSettings, seed: int) -> EpochBatches:
                          f"batch_size={s.batch_size}, got {s.n_train}")
 
     def draw(epoch: int):
-        for x, y in adding.fresh_batches(s.batch_size, s["T"], steps, seed, epoch):
+        for x, y in adding.fresh_batches(s.batch_size, s["T"], steps, seed=seed, epoch=epoch):
             yield torch.from_numpy(x), torch.from_numpy(y).reshape(-1, 1)
     return draw
 
@@ -335,7 +339,7 @@ def lr_schedule(settings: TaskSettings) -> Schedule | None:
     return None if k is None else (lambda opt: StepLR(opt, step_size=k, gamma=0.5))
 
 
-def build(task: str, model: str, data: TaskData, hidden: int, variant: str,
+def build(task: str, model: str, data: TaskData, hidden: int, *, variant: str,
           layers: int = 1) -> nn.Module:
     """The model for ``task``: hidden size ``hidden``, ``layers`` stacked layers, CGLSTM
     ``variant`` where it applies."""
@@ -378,7 +382,8 @@ def run(task: str, model: str, seed: int, settings: TaskSettings | Mapping[str, 
     settings = TaskSettings.of(settings)
     hidden = settings.hidden if hidden is None else hidden
     if checkpoint_dir is None:
-        return _train(task, model, seed, settings, device, variant, hidden, data, None, progress)
+        return _train(task, model, seed, settings, device=device, variant=variant, hidden=hidden,
+                      data=data, checkpoint=None, progress=progress)
     run_ = CachedRun.keyed(checkpoint_dir, f"{task}-{model}-s{seed}",
                            {"task": task, "model": model, "seed": seed,
                             "settings": settings, "variant": variant, "hidden": hidden},
@@ -388,18 +393,19 @@ def run(task: str, model: str, seed: int, settings: TaskSettings | Mapping[str, 
             return run_.meta["row"]
         run_.begin()
         run_.parts.mkdir(parents=True, exist_ok=True)
-        row = _train(task, model, seed, settings, device, variant, hidden, data,
-                     run_.parts / "fit.ckpt", progress)
+        row = _train(task, model, seed, settings, device=device, variant=variant,
+                     hidden=hidden, data=data, checkpoint=run_.parts / "fit.ckpt",
+                     progress=progress)
         run_.finish(row=row)
         return row
 
 
-def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str,
+def _train(task: str, model: str, seed: int, settings: TaskSettings, *, device: str,
            variant: str, hidden: int, data: TaskData | None, checkpoint: Path | None,
            progress) -> dict[str, Any]:
     data = data or load(task, settings, seed)
     torch.manual_seed(seed)
-    net = build(task, model, data, hidden, variant, settings.layers)
+    net = build(task, model, data, hidden, variant=variant, layers=settings.layers)
     loss_fn, metric, higher = _objective(task)
     gen_seed, bs = 10_000 + seed, settings.batch_size
 
@@ -409,13 +415,13 @@ def _train(task: str, model: str, seed: int, settings: TaskSettings, device: str
         g = torch.Generator().manual_seed(gen_seed * 1000 + epoch)
         return batches(*data.train, bs, shuffle=True, generator=g)
 
-    hist = fit(net, train, lambda: batches(*data.val, 512), loss_fn, metric,
+    hist = fit(net, train, lambda: batches(*data.val, 512), loss_fn, metric=metric,
                epochs=settings.epochs, lr=settings.lr, higher_is_better=higher,
                patience=settings.patience, device=device, checkpoint=checkpoint,
                clip_grad=settings.clip_grad, schedule=lr_schedule(settings),
                progress=progress)
     _, test_metric, test_seconds = evaluate(net, lambda: batches(*data.test, 512), loss_fn,
-                                            metric, device)
+                                            metric, device=device)
     val_metric = hist.val_metric[hist.best_epoch]
     if task == "ptb":  # the metric was cross-entropy; report perplexity
         test_metric, val_metric = math.exp(test_metric), math.exp(val_metric)
