@@ -222,14 +222,15 @@ def hybrid_run(store: str | Path, rule: Callable[[float], int], steps: int, seed
                env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> TrainingRun:
     """The declared training run of one SAC + CGLSTM variant (``look``: a
     :class:`LookAhead`, or settings that hold one)."""
-    ckpt = hybrid_checkpoint(store, rule, steps, seed, look, sac, env_id=env_id,
+    ckpt = hybrid_checkpoint(store, rule, steps, seed, look=look, sac=sac, env_id=env_id,
                              env_kwargs=env_kwargs)
     kwargs = {"rule": rule, "steps": steps, "seed": seed, "checkpoint": ckpt, "env_id": env_id,
               "env_kwargs": dict(env_kwargs), "sac": sac.sb3_kwargs(),
               **{k: dict(look[k]) for k in ("predictor", "trainer", "wrapper")}}
     family = f"sac_cglstm_{'fixed' if isinstance(rule, FixedHorizon) else 'adaptive'}"
-    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train_adaptive_sac, kwargs, steps,
-                       f"{family}@{env_id}:{dict(look['predictor']).get('hidden')}")
+    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train_adaptive_sac, kwargs=kwargs,
+                       steps=steps,
+                       family=f"{family}@{env_id}:{dict(look['predictor']).get('hidden')}")
 
 
 def variants(fixed_horizon: int) -> dict[str, Callable[[float], int]]:
@@ -241,5 +242,5 @@ def variants(fixed_horizon: int) -> dict[str, Callable[[float], int]]:
 def training_runs(params: Mapping[str, Any], preset: AdaptiveHorizonSettings,
                   seeds: Sequence[int], store: Path) -> list[TrainingRun]:
     """Figs 7.7/7.8: every variant for every seed."""
-    return [hybrid_run(store, rule, preset.steps, seed, preset, preset.sac)
+    return [hybrid_run(store, rule, preset.steps, seed, look=preset, sac=preset.sac)
             for rule in variants(preset.fixed_horizon).values() for seed in seeds]

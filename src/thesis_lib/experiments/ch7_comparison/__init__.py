@@ -295,20 +295,22 @@ def declare(key: str, environment: Environment, steps: int, seed: int, store: st
     share it."""
     check_models([key])
     if key in DREAMERS:
-        return dreamer_run(store, environment.env_id, DREAMERS[key], steps, seed,
-                           DreamerConfig.of(settings["dreamer"]), environment.env_kwargs)
+        return dreamer_run(store, environment.env_id, DREAMERS[key], steps, seed=seed,
+                           config=DreamerConfig.of(settings["dreamer"]),
+                           env_kwargs=environment.env_kwargs)
     if key not in SB3_BASELINES:
-        return hybrid_run(store, horizon_rule(key, settings), steps, seed, settings,
-                          settings["sac"], env_id=environment.env_id,
+        return hybrid_run(store, horizon_rule(key, settings), steps, seed, look=settings,
+                          sac=settings["sac"], env_id=environment.env_id,
                           env_kwargs=environment.env_kwargs)
     kwargs = baseline_kwargs(key, settings)
     name = f"{environment.env_id.split('-')[0].lower()}-{key}-s{seed}"
     ckpt = checkpoint_in(store, name, {"env": environment, "steps": steps, "seed": seed,
                                        "sb3": kwargs}, ".zip")
     return TrainingRun(name, ckpt, train_baseline,
-                       {"key": key, "environment": environment, "steps": steps, "seed": seed,
-                        "checkpoint": ckpt, "kwargs": kwargs}, steps,
-                       f"{key}@{environment.env_id}:{kwargs['policy_kwargs']['net_arch']}")
+                       kwargs={"key": key, "environment": environment, "steps": steps,
+                               "seed": seed, "checkpoint": ckpt, "kwargs": kwargs},
+                       steps=steps,
+                       family=f"{key}@{environment.env_id}:{kwargs['policy_kwargs']['net_arch']}")
 
 
 def train_baseline(key: str, environment: Environment, steps: int, seed: int,
@@ -319,7 +321,7 @@ def train_baseline(key: str, environment: Environment, steps: int, seed: int,
     if std := kwargs.pop("action_noise_std", None):  # SB3 takes a noise object
         n = environment.make().action_space.shape[0]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, float(std)))
-    return sb3_runs.train(key.upper(), environment.make, steps, seed, checkpoint,
+    return sb3_runs.train(key.upper(), environment.make, steps, seed, checkpoint=checkpoint,
                           device=device, **kwargs)
 
 
@@ -328,14 +330,15 @@ def train_model(key: str, environment: Environment, steps: int, seed: int,
                 device: str = "cpu") -> TrainedModel:
     """Train model ``key`` for ``steps`` env steps (or load the finished run) in the store
     ``store`` at :func:`declare`'s path; ``settings`` as in the module docstring."""
-    run = declare(key, environment, steps, seed, store, settings)
+    run = declare(key, environment, steps, seed, store=store, settings=settings)
     trained = run.train(device=device)
     if key in SB3_BASELINES or key in DREAMERS:
         curve = sb3_runs.training_curve(run.checkpoint)[["step", "return"]]
-        return TrainedModel(key, seed, environment, trained, curve,
-                            sb3_runs.training_seconds(run.checkpoint))
-    return TrainedModel(key, seed, environment, trained.model,
-                        trained.episodes[["step", "return"]], trained.train_seconds, trained)
+        return TrainedModel(key, seed, environment, agent=trained, curve=curve,
+                            train_seconds=sb3_runs.training_seconds(run.checkpoint))
+    return TrainedModel(key, seed, environment, agent=trained.model,
+                        curve=trained.episodes[["step", "return"]],
+                        train_seconds=trained.train_seconds, run=trained)
 
 
 def training_runs(environment: str) -> Callable[..., list[TrainingRun]]:
@@ -344,7 +347,8 @@ def training_runs(environment: str) -> Callable[..., list[TrainingRun]]:
     def runs(params: Mapping[str, Any], preset: ComparisonSettings, seeds: Sequence[int],
              store: Path) -> list[TrainingRun]:
         keys = check_models(params.get("models") or preset.models)
-        return [declare(key, ENVIRONMENTS[environment], preset.steps, seed, store, preset)
+        return [declare(key, ENVIRONMENTS[environment], preset.steps, seed, store=store,
+                        settings=preset)
                 for seed in seeds for key in keys]
     return runs
 

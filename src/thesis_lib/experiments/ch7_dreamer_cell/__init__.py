@@ -92,23 +92,25 @@ def train(env_id: str, cell: str, steps: int, seed: int, checkpoint: Path,
           device: str = "cpu"):
     """Train (or load) DreamerV3 with ``cell`` on ``env_id``: :func:`train_dreamer` on a
     named environment, so a run can be declared and sent to a worker."""
-    return train_dreamer(lambda: make_env(env_id, env_kwargs), steps, seed, checkpoint, cell,
-                         config, device=device)
+    return train_dreamer(lambda: make_env(env_id, env_kwargs), steps, seed, checkpoint,
+                         cell=cell, config=config, device=device)
 
 
 def dreamer_run(store: str | Path, env_id: str, cell: str, steps: int, seed: int,
                 config: DreamerConfig, env_kwargs: Mapping[str, Any] | None = None
                 ) -> TrainingRun:
     """The declared training run of one DreamerV3 agent."""
-    ckpt = dreamer_checkpoint(store, env_id, cell, steps, seed, config, env_kwargs)
+    ckpt = dreamer_checkpoint(store, env_id, cell, steps=steps, seed=seed, config=config,
+                              env_kwargs=env_kwargs)
     kwargs = {"env_id": env_id, "cell": cell, "steps": steps, "seed": seed,
               "checkpoint": ckpt, "config": config, "env_kwargs": dict(env_kwargs or {})}
-    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train, kwargs, steps,
-                       f"dreamer_{cell}@{env_id}:{config.deter}")
+    return TrainingRun(ckpt.stem.rsplit("-", 1)[0], ckpt, train, kwargs=kwargs, steps=steps,
+                       family=f"dreamer_{cell}@{env_id}:{config.deter}")
 
 
 def training_runs(params: Mapping[str, Any], preset: DreamerCellSettings,
                   seeds: Sequence[int], store: Path) -> list[TrainingRun]:
     """§7.3.4: both cells for every seed."""
-    return [dreamer_run(store, preset.env_id, cell, preset.steps, seed, preset.config)
+    return [dreamer_run(store, preset.env_id, cell, preset.steps, seed=seed,
+                        config=preset.config)
             for cell in CELLS for seed in seeds]

@@ -61,7 +61,7 @@ def behaviour_policy(name: str, make_env: Callable[[], gym.Env], *, steps: int =
         return None
     if checkpoint is None or steps < 1:
         raise ValueError("the 'sac' behaviour needs steps >= 1 and a checkpoint path")
-    model = sb3_train("SAC", make_env, steps, seed, checkpoint, **sac_kwargs)
+    model = sb3_train("SAC", make_env, steps, seed, checkpoint=checkpoint, **sac_kwargs)
     return lambda obs: model.predict(obs, deterministic=False)[0]
 
 
@@ -125,8 +125,9 @@ def collect(make_env: Callable[[], gym.Env], policy: Policy | None, train_episod
     env.close()
     tr, va = episodes[:train_episodes], episodes[train_episodes:]
     return WindowData(_buffer(tr, context), _buffer(va, context),
-                      seeds[:train_episodes], seeds[train_episodes:],
-                      [len(e[0]) - 1 for e in tr], [len(e[0]) - 1 for e in va])
+                      train_seeds=seeds[:train_episodes], val_seeds=seeds[train_episodes:],
+                      train_lengths=[len(e[0]) - 1 for e in tr],
+                      val_lengths=[len(e[0]) - 1 for e in va])
 
 
 @torch.no_grad()
@@ -198,7 +199,8 @@ def train_behaviour(steps: int, seed: int, checkpoint: Path, sac: Mapping[str, A
                     device: str = "cpu"):
     """Train (or load) the behaviour SAC on LunarLander (what ``behaviour_policy("sac")``
     acts with)."""
-    return sb3_train("SAC", lunarlander, steps, seed, checkpoint, device=device, **sac)
+    return sb3_train("SAC", lunarlander, steps, seed, checkpoint=checkpoint, device=device,
+                     **sac)
 
 
 def declare_behaviour(preset: WindowStudySettings, store: str | Path) -> TrainingRun | None:
@@ -208,9 +210,10 @@ def declare_behaviour(preset: WindowStudySettings, store: str | Path) -> Trainin
     name = "lunarlander-sac_behaviour-s0"
     sac = preset.sac.sb3_kwargs()
     ckpt = checkpoint_in(store, name, {"steps": preset.sac_steps, "seed": 0, "sac": sac}, ".zip")
-    return TrainingRun(name, ckpt, train_behaviour, {"steps": preset.sac_steps, "seed": 0,
-                                                     "checkpoint": ckpt, "sac": sac},
-                       preset.sac_steps, "sac@LunarLander-v3:[256, 256]")
+    return TrainingRun(name, ckpt, train_behaviour,
+                       kwargs={"steps": preset.sac_steps, "seed": 0, "checkpoint": ckpt,
+                               "sac": sac},
+                       steps=preset.sac_steps, family="sac@LunarLander-v3:[256, 256]")
 
 
 def training_runs(params: Mapping[str, Any], preset: WindowStudySettings,
