@@ -66,14 +66,15 @@ def eq_7_6_claims(printed: pd.DataFrame, lunarlander: str, litesocnavgym: str,
               kind="finding", tolerance=f"every row within {tolerance:g}"),
         Claim("On LunarLander the proposed agent has the highest weighted score (Eq. 7.6 "
               "recomputed; ties within the tolerance count)", "§7.6.2, Table 7.4",
-              partial(has_highest_score, printed, lunarlander, PROPOSED, tolerance),
+              partial(has_highest_score, printed, lunarlander, PROPOSED, tolerance=tolerance),
               min_budget="smoke",
               detail=lambda: f"printed best: {best(lunarlander, PRINTED)}; "
                              f"recomputed best: {best(lunarlander, RECOMPUTED)}",
               kind="finding", tolerance=within),
         Claim("On LiteSocNavGym DreamerV3 has the highest weighted score (Eq. 7.6 recomputed)",
               "§7.6.2, Table 7.6",
-              partial(has_highest_score, printed, litesocnavgym, "DreamerV3", tolerance),
+              partial(has_highest_score, printed, litesocnavgym, "DreamerV3",
+                      tolerance=tolerance),
               min_budget="smoke",
               detail=lambda: f"printed best: {best(litesocnavgym, PRINTED)}; "
                              f"recomputed best: {best(litesocnavgym, RECOMPUTED)}",
