@@ -9,7 +9,8 @@ import pytest
 import torch
 
 import thesis_lib.envs  # noqa: F401  (registers LiteSocNavGym-v0)
-from thesis_lib.agents.evaluation import ObservationNoise, evaluate, succeeded, summarise
+from thesis_lib.agents.evaluation import evaluate, succeeded, summarise
+from thesis_lib.agents.observation_noise import ObservationNoise
 
 
 class Constant:

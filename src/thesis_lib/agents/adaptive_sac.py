@@ -51,7 +51,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
-from thesis_lib.agents.evaluation import ObservationNoise
+from thesis_lib.agents.observation_noise import ObservationNoise
 from thesis_lib.agents.predictive_wrapper import PredictiveHorizonWrapper
 from thesis_lib.agents.predictor import PredictorTrainer, SequencePredictor
 from thesis_lib.agents.resumable import Method, Session, Writer, train_resumable
@@ -135,7 +135,7 @@ class AdaptiveRun:
     def test_env(self, noise_std: float = 0.0, seed: int = 0) -> PredictiveHorizonWrapper:
         """A fresh wrapper around a fresh env, holding this run's predictor and rule and
         attached to its model, for test episodes; ``noise_std`` > 0 puts
-        :class:`~thesis_lib.agents.evaluation.ObservationNoise` *under* the wrapper, so the
+        :class:`~thesis_lib.agents.observation_noise.ObservationNoise` *under* the wrapper, so the
         predictor and the policy both see the noisy observation (as a noisy sensor would).
         Its look-ahead and horizon log start empty."""
         env = make_env(self.env_id, self.env_kwargs)

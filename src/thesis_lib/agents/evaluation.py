@@ -12,7 +12,7 @@ Success (spec decision): in ``LunarLander-v3``, the episode ends with the lander
 (gymnasium's terminal +100 landing reward, not a crash or leaving the screen); in the
 social-navigation envs, ``info["outcome"] == "success"``. Observation noise (σ = 0.085 for
 the thesis' noisy LunarLander tables) is added at test time only, by
-:class:`ObservationNoise`, from its own seeded generator.
+:class:`~thesis_lib.agents.observation_noise.ObservationNoise`, from its own seeded generator.
 """
 
 from __future__ import annotations
@@ -25,28 +25,9 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.agents import metrics
+from thesis_lib.agents.observation_noise import ObservationNoise
 
 LANDED_REWARD = 100.0  # gymnasium's LunarLander reward when the lander comes to rest
-
-
-class ObservationNoise(gym.ObservationWrapper):
-    """Adds ``N(0, std²)`` to every observation; the generator is reseeded on
-    ``reset(seed=...)``, so a noisy evaluation is reproducible."""
-
-    def __init__(self, env: gym.Env, std: float):
-        super().__init__(env)
-        if not std >= 0:
-            raise ValueError(f"noise std must be >= 0, got {std}")
-        self.std, self.rng = float(std), np.random.default_rng()
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if seed is not None:
-            self.rng = np.random.default_rng([seed, 7])
-        return super().reset(seed=seed, options=options)
-
-    def observation(self, observation):
-        noisy = observation + self.rng.normal(0.0, self.std, np.shape(observation))
-        return noisy.astype(np.asarray(observation).dtype)
 
 
 def succeeded(reward: float, terminated: bool, info: dict[str, Any]) -> bool:

@@ -39,6 +39,6 @@ Watchers = dict[Callable[..., Any], Callable[["TrainingRun"], Watchable]]
 
 def noisy(env: gym.Env, noise_std: float) -> gym.Env:
     """``env`` under observation noise σ ``noise_std`` (itself when σ is 0)."""
-    from thesis_lib.agents.evaluation import ObservationNoise
+    from thesis_lib.agents.observation_noise import ObservationNoise
 
     return ObservationNoise(env, noise_std) if noise_std else env

@@ -45,6 +45,7 @@ from thesis_lib.agents import evaluation, sb3_runs
 from thesis_lib.agents.adaptive_sac import AdaptiveRun
 from thesis_lib.agents.dreamer.config import DreamerConfig
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
+from thesis_lib.agents.observation_noise import ObservationNoise
 from thesis_lib.experiments.ch7_adaptive_horizon import (
     LOOKAHEAD,
     MEDIUM_STEPS,
@@ -123,7 +124,7 @@ class TrainedModel:
             run = dataclasses.replace(self.run, env_kwargs={**self.run.env_kwargs, **extra})
             return run.test_env(noise_std, seed=seed)
         env = self.environment.make(**extra)
-        return evaluation.ObservationNoise(env, noise_std) if noise_std else env
+        return ObservationNoise(env, noise_std) if noise_std else env
 
     def evaluate(self, episodes: int, seed: int, noise_std: float = 0.0) -> pd.DataFrame:
         """Greedy test episodes (:func:`thesis_lib.agents.evaluation.evaluate`), labelled
