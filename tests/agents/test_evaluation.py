@@ -111,6 +111,21 @@ def test_noise_outside_a_predictive_wrapper_is_refused():
         evaluate(Constant(np.zeros(2, np.float32)), env, 1, seed=0, noise_std=0.085)
 
 
+def test_steps_rows_match_the_episodes():
+    from thesis_lib.agents.evaluation import evaluate_steps
+
+    env = ReportsEntropy(gym.make("LunarLander-v3", continuous=True))
+    episodes, steps = evaluate_steps(Constant(np.zeros(2, np.float32)), env, 2, seed=0,
+                                     model="m")
+    assert len(steps) == episodes["length"].sum() and (steps["model"] == "m").all()
+    first = steps[steps["episode"] == 0]
+    assert list(first["step"]) == list(range(1, episodes["length"][0] + 1))
+    assert np.isnan(first["entropy"].iloc[0]) and first["entropy"].iloc[1] == 2.0
+    assert first["horizon"].isna().all() and (steps["inference_ms"] > 0).all()
+    # the episode's inference per step is at least its steps' (the reset's look-ahead adds)
+    assert episodes["inference_ms"][0] * episodes["length"][0] >= first["inference_ms"].sum()
+
+
 def test_look_ahead_counts_as_inference_adaptive_vs_fixed_in_one_run():
     """The same SAC and predictor tested with fixed-8 and with the adaptive rule: the
     look-ahead shows up in inference time, and the adaptive rule at low entropy (horizon
@@ -157,7 +172,11 @@ def test_summary_by_hand():
     assert s["simulation_ms_per_step"] == pytest.approx(0.5)
     assert s["evaluation_hours"] == pytest.approx(0.4)
     none = summarise(episodes.assign(success=False))
-    assert np.isnan(none["average_successful_path_length"]) and np.isnan(none["weighted_score"])
+    # Eq. 7.6 scores a run that never succeeded 0 (it keeps its seed in the means)
+    assert np.isnan(none["average_successful_path_length"]) and none["weighted_score"] == 0.0
+    # the path of a success is ``path_length`` where the rows carry one
+    touchdown = summarise(episodes.assign(path_length=[4.0, np.nan, 6.0, np.nan]))
+    assert touchdown["average_successful_path_length"] == 5.0
 
 
 def test_random_agent_and_trajectories_are_reproducible():

@@ -76,8 +76,9 @@ def _curves() -> plt.Figure:
 
 
 def _by_entropy() -> plt.Figure:
-    rows = pd.DataFrame([{"model": m, "entropy group": g, "success_rate": 0.5,
-                          "success_rate_ci95_low": 0.3, "success_rate_ci95_high": 0.7}
+    rows = pd.DataFrame([{"model": m, "entropy group": g, "success_rate_pct": 50.0,
+                          "success_rate_pct_ci95_low": 30.0,
+                          "success_rate_pct_ci95_high": 70.0}
                          for m in ("fixed", "adaptive") for g in (1, 2, 3, 4)])
     fig, ax = plt.subplots(figsize=(6, 4.4))
     CP.success_by_entropy(ax, rows, "success rate (%)", "by entropy")

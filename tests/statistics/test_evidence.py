@@ -75,6 +75,14 @@ def test_about_and_at_least():
     assert evidence.at_least(0.5, 0.3, 0.7, 0.5).verdict == evidence.INCONCLUSIVE
 
 
+def test_at_most_is_one_sided():
+    assert evidence.at_most(0.9, 0.85, 0.95, 1.04).verdict == evidence.HOLDS  # far below
+    assert evidence.at_most(0.895, 0.895, 0.895, 1.04).verdict == evidence.HOLDS  # one cell
+    assert evidence.at_most(1.2, 1.1, 1.3, 1.04).verdict == evidence.FAILS
+    assert evidence.at_most(1.0, 0.9, 1.1, 1.04).verdict == evidence.INCONCLUSIVE
+    assert evidence.at_most(1.0, np.nan, np.nan, 1.04).verdict == evidence.INCONCLUSIVE
+
+
 def test_outcome_rejects_unknown_verdicts():
     with pytest.raises(ValueError, match="holds, fails or inconclusive"):
         evidence.Outcome("maybe")

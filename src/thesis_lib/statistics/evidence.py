@@ -203,6 +203,22 @@ def at_least(estimate: float, low: float, high: float, threshold: float, *,
     return Outcome(INCONCLUSIVE, shown)
 
 
+def at_most(estimate: float, low: float, high: float, bound: float, *,
+            what: str = "value") -> Outcome:
+    """Whether a quantity stays at or below ``bound`` (a one-sided claim such as "at most
+    about 2 % more"): its whole interval at or below (holds), entirely above (fails), or
+    straddling it (inconclusive). A number without spread (a thesis' own table cell) is
+    its own interval: ``at_most(x, x, x, bound)``."""
+    shown = f"{what} {estimate:.3g} (interval {low:.3g}–{high:.3g}; at most {bound:g})"
+    if np.isnan(low) or np.isnan(high):
+        return Outcome(INCONCLUSIVE, f"{what} {estimate:.3g}: no interval, so no verdict")
+    if high <= bound:
+        return Outcome(HOLDS, shown)
+    if low > bound:
+        return Outcome(FAILS, shown)
+    return Outcome(INCONCLUSIVE, shown)
+
+
 def at_least_as_good(groups: Mapping[Hashable, Sequence[float]], claimed: Hashable, *,
                      lower: bool = False, alpha: float = ALPHA) -> Outcome:
     """Whether ``claimed`` does at least as well as every rival: it fails when a rival is

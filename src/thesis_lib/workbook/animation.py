@@ -24,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from thesis_lib.agents import landing
 from thesis_lib.agents.evaluation import succeeded
 from thesis_lib.envs.socnav.render import save_gif  # the one GIF writer
 from thesis_lib.experiments.watching import Watchable
@@ -78,6 +79,7 @@ def record_episode(agent: Any, env: gym.Env, seed: int, *, every: int = 2,
             ep.frames.append(np.asarray(env.render()))
             ep.captions.append("  ".join(parts))
 
+    log = landing.LandingLog(env) if landing.is_lunar_lander(env) else None
     keep()
     while not done and (max_steps is None or ep.length < max_steps):
         action, state = agent.predict(obs, state=state, episode_start=np.array([ep.length == 0]),
@@ -86,8 +88,12 @@ def record_episode(agent: Any, env: gym.Env, seed: int, *, every: int = 2,
         ep.total_return += float(reward)
         ep.length += 1
         done = terminated or truncated
+        if log is not None:
+            log.step(ep.length, terminated, truncated)
         keep(last=done)
-    ep.success = bool(done) and succeeded(float(reward), terminated, info)
+    # the tables' reading: LunarLander landed (thesis_lib.agents.landing), else the env's
+    ep.success = bool(done) and (log.outcome()["landed"] if log is not None
+                                 else succeeded(float(reward), terminated, info))
     return ep
 
 

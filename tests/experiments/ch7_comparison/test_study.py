@@ -10,6 +10,8 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
 from thesis_lib.experiments import ch7_comparison as C
+from thesis_lib.experiments.ch7_comparison import findings as K
+from thesis_lib.experiments.ch7_comparison import tables as CT
 from thesis_lib.workbook import thesis
 from thesis_lib.workbook.animation import record_episode
 from thesis_lib.workbook.budgets import preset
@@ -92,12 +94,12 @@ def test_per_seed_table_by_hand():
 def test_curve_band_by_hand():
     a = pd.DataFrame({"step": [10, 20], "return": [0.0, 2.0]})
     b = pd.DataFrame({"step": [5, 20], "return": [4.0, 4.0]})
-    band = C.curve_band([a, b], steps=20, smooth=1, points=4)  # grid 5, 10, 15, 20
+    band = CT.curve_band([a, b], steps=20, smooth=1, points=4)  # grid 5, 10, 15, 20
     assert list(band["step"]) == [5, 10, 15, 20]
     assert band["mean"][0] == band["min"][0] == 4.0  # a has not finished an episode yet
     assert band["mean"][2] == pytest.approx((1.0 + 4.0) / 2)
     assert band["min"][3] == 2.0 and band["max"][3] == 4.0
-    empty = C.curve_band([a.iloc[:0]], steps=20, smooth=1, points=4)
+    empty = CT.curve_band([a.iloc[:0]], steps=20, smooth=1, points=4)
     assert empty["mean"].isna().all()
 
 
@@ -131,19 +133,19 @@ def test_the_competence_gate_reads_the_best_models_success():
 
     episodes = pd.DataFrame({"model": ["SAC"] * 4 + ["PPO"] * 4,
                              "success": [True, True, False, True, False, False, False, True]})
-    assert C.best_success(episodes) == ("SAC", 0.75)
-    assert C.best_success(episodes.iloc[:0]) == ("none", 0.0)
+    assert K.best_success(episodes) == ("SAC", 0.75)
+    assert K.best_success(episodes.iloc[:0]) == ("none", 0.0)
     per_seed = pd.DataFrame({"model": ["SAC", "SAC", "PPO"], "seed": [0, 1, 0],
                              "avg_return": [1.0, 2.0, 3.0]})
-    assert {k: v.tolist() for k, v in C.by_model(per_seed, "avg_return").items()} == {
+    assert {k: v.tolist() for k, v in K.by_model(per_seed, "avg_return").items()} == {
         "SAC": [1.0, 2.0], "PPO": [3.0]}
 
 
-def test_competence_needs_half_of_enough_noise_free_episodes():
+def test_competence_needs_half_of_enough_test_episodes():
     import pandas as pd
 
     good = pd.DataFrame({"model": "SAC", "success": [True] * 15 + [False] * 5})
-    assert C.competent(good)[0] and "75 % of 20" in C.competent(good)[1]
-    assert not C.competent(good.iloc[:10])[0]  # too few episodes to say
-    assert not C.competent(good.assign(success=False))[0]
-    assert not C.competent(good.iloc[:0])[0]
+    assert K.competent(good)[0] and "75 % of 20" in K.competent(good)[1]
+    assert not K.competent(good.iloc[:10])[0]  # too few episodes to say
+    assert not K.competent(good.assign(success=False))[0]
+    assert not K.competent(good.iloc[:0])[0]

@@ -86,6 +86,8 @@ ENVIRONMENTS: dict[str, Environment] = {
 }
 
 SB3_BASELINES = ("sac", "ppo", "td3", "ddpg")
+#: The model-free baselines: the competence gate of the chapter-7 comparisons.
+BASELINES = SB3_BASELINES
 DREAMERS = {"dreamer_gru": "gru", "dreamer_cglstm": "cglstm"}  # key → RSSM cell
 #: The models of Tables 7.3–7.6 built here, as the tables name them.
 MODELS: dict[str, str] = {
@@ -130,12 +132,19 @@ class TrainedModel:
         """Greedy test episodes (:func:`thesis_lib.agents.evaluation.evaluate`), labelled
         with ``model`` (the thesis' name) and ``train_seed``. For the hybrids the noise
         goes under the predictive wrapper, and the look-ahead counts as inference."""
+        return self.evaluate_steps(episodes, seed, noise_std)[0]
+
+    def evaluate_steps(self, episodes: int, seed: int, noise_std: float = 0.0
+                       ) -> tuple[pd.DataFrame, pd.DataFrame]:
+        """:meth:`evaluate`'s episodes and their steps
+        (:func:`thesis_lib.agents.evaluation.evaluate_steps`: each step's inference time,
+        entropy and horizon), labelled alike."""
         labels = {"model": self.name, "train_seed": self.seed}
         if self.run is not None:
             env = self.run.test_env(noise_std, seed=seed)
-            return evaluation.evaluate(self.agent, env, episodes, seed, **labels)
-        return evaluation.evaluate(self.agent, self.environment.make(), episodes, seed,
-                                   noise_std=noise_std, **labels)
+            return evaluation.evaluate_steps(self.agent, env, episodes, seed, **labels)
+        return evaluation.evaluate_steps(self.agent, self.environment.make(), episodes, seed,
+                                         noise_std=noise_std, **labels)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -387,61 +396,3 @@ def per_seed_table(episodes: pd.DataFrame) -> pd.DataFrame:
 def thesis_rows(table: pd.DataFrame) -> pd.DataFrame:
     """A thesis table (``model`` column) indexed by the names :data:`MODELS` uses."""
     return table.assign(model=table["model"].replace(_THESIS_ALIASES)).set_index("model")
-
-
-def curve_band(curves: Sequence[pd.DataFrame], steps: int, smooth: int,
-               points: int = 60) -> pd.DataFrame:
-    """Training curves of several seeds on one step grid: each seed's episode return,
-    rolling mean of ``smooth`` episodes, interpolated at ``points`` steps in ``(0, steps]``
-    (NaN before the seed's first finished episode, held at its last value after its last
-    one); then the mean, min and max over seeds."""
-    grid = np.linspace(steps / points, steps, points)
-    lines = []
-    for c in curves:
-        if len(c) == 0:
-            lines.append(np.full(points, np.nan))
-            continue
-        y = c["return"].rolling(smooth, min_periods=1).mean().to_numpy()
-        x = c["step"].to_numpy()
-        lines.append(np.where(grid >= x[0], np.interp(grid, x, y), np.nan))
-    seeds = pd.DataFrame(np.vstack(lines).T)  # NaN-skipping statistics over seeds
-    return pd.DataFrame({"step": grid, "mean": seeds.mean(axis=1), "min": seeds.min(axis=1),
-                         "max": seeds.max(axis=1)})
-
-
-#: The model-free baselines: the competence gate of the chapter-7 comparisons.
-BASELINES = ("sac", "ppo", "td3", "ddpg")
-#: Share of noise-free test episodes the best baseline must succeed in before models are
-#: compared: the thesis' baselines succeed in 94–99 % (Tables 7.3 and 7.5, with noise),
-#: so an agent below half has not learned the task.
-COMPETENCE = 0.5
-
-
-#: ... in at least this many noise-free test episodes (fewer say too little).
-COMPETENCE_EPISODES = 20
-
-
-def competent(clean: pd.DataFrame) -> tuple[bool, str]:
-    """The competence gate on noise-free test episodes of the baselines: whether the best
-    one succeeds in at least :data:`COMPETENCE` of at least :data:`COMPETENCE_EPISODES`
-    episodes, and the numbers in words."""
-    model, share = best_success(clean)
-    n = int((clean["model"] == model).sum()) if len(clean) else 0
-    ok = share >= COMPETENCE and n >= COMPETENCE_EPISODES
-    return ok, (f"{model} succeeds in {100 * share:.0f} % of {n} episodes "
-                f"({'≥' if ok else 'below'} {100 * COMPETENCE:.0f} % of ≥ "
-                f"{COMPETENCE_EPISODES})")
-
-
-def best_success(episodes: pd.DataFrame) -> tuple[str, float]:
-    """The model with the highest share of successful episodes in ``episodes`` (rows with
-    ``model`` and ``success``), and that share; ``("none", 0.0)`` for no episodes."""
-    if episodes.empty:
-        return "none", 0.0
-    share = episodes.groupby("model", sort=False)["success"].mean()
-    return str(share.idxmax()), float(share.max())
-
-
-def by_model(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
-    """``column`` per model over seeds, from :func:`per_seed_table` rows."""
-    return {m: g[column].to_numpy(float) for m, g in per_seed.groupby("model", sort=False)}

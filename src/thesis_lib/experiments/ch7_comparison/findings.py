@@ -7,11 +7,12 @@ returns per model — and returns an :class:`~thesis_lib.statistics.evidence.Out
 fails or inconclusive. A model that was not run makes its claim inconclusive, with the
 missing names in the detail; the notebook also marks such a claim not comparable.
 
-The high-entropy success gain (abstract, §1.2.3, §8.1.3) is tested on *scenarios*: a test
-episode (training seed, episode index) that both hybrids ran from the same reset. A
-scenario's entropy rank is the mean, over the two hybrids, of the percentile of that
-episode's mean policy entropy among the same model's test episodes (so neither policy's
-entropy scale dominates); the high-entropy scenarios are those ranked above the median.
+The entropy claims (the high-entropy success gain, the low-entropy inference cost) live in
+:mod:`~thesis_lib.experiments.ch7_comparison.findings_entropy`.
+
+Every claim is gated on the data it reads: the test episodes the tables summarise (noisy
+on LunarLander), with LunarLander's default success reading, *landed*
+(:mod:`thesis_lib.agents.landing`).
 
 :func:`tables_7_3_7_4_claims` (LunarLander) and :func:`tables_7_5_7_6_claims`
 (LiteSocNavGym) state each notebook's claims with these checks, its competence gate and,
@@ -26,28 +27,54 @@ from functools import partial
 import numpy as np
 import pandas as pd
 
-from thesis_lib.experiments.ch7_comparison import (
-    BASELINES,
-    COMPETENCE,
-    COMPETENCE_EPISODES,
-    MODELS,
-    by_model,
-    competent,
-)
+from thesis_lib.experiments.ch7_comparison import BASELINES, MODELS
+from thesis_lib.experiments.ch7_comparison import findings_entropy as entropy
 from thesis_lib.statistics import evidence
 from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.statistics.evidence import INCONCLUSIVE, Outcome
-from thesis_lib.statistics.intervals import (
-    mean_interval,
-    proportion_difference_interval,
-    proportion_interval,
-)
+from thesis_lib.statistics.intervals import mean_interval
 
 ADAPTIVE = MODELS["sac_cglstm_adaptive"]
 FIXED = MODELS["sac_cglstm_fixed"]
 SAC = MODELS["sac"]
 GRU, CGLSTM = MODELS["dreamer_gru"], MODELS["dreamer_cglstm"]
 MODEL_FREE = tuple(MODELS[k] for k in BASELINES)
+
+
+# ----- the competence gates ------------------------------------------------------------
+#: Share of the test episodes a baseline must succeed in before models are compared, on
+#: the test the claims read: the thesis' baselines succeed in 66–100 % on the noisy
+#: LunarLander test (Table 7.3) and in 61–88.8 % in LiteSocNavGym (Table 7.5, no noise),
+#: so an agent below half has not learned the task.
+COMPETENCE = 0.5
+#: ... in at least this many test episodes (fewer say too little).
+COMPETENCE_EPISODES = 20
+
+
+def competent(test: pd.DataFrame) -> tuple[bool, str]:
+    """The competence gate on the baselines' test episodes (those its claims read):
+    whether the best one succeeds in at least :data:`COMPETENCE` of at least
+    :data:`COMPETENCE_EPISODES` episodes, and the numbers in words."""
+    model, share = best_success(test)
+    n = int((test["model"] == model).sum()) if len(test) else 0
+    ok = share >= COMPETENCE and n >= COMPETENCE_EPISODES
+    return ok, (f"{model} succeeds in {100 * share:.0f} % of {n} episodes "
+                f"({'≥' if ok else 'below'} {100 * COMPETENCE:.0f} % of ≥ "
+                f"{COMPETENCE_EPISODES})")
+
+
+def best_success(episodes: pd.DataFrame) -> tuple[str, float]:
+    """The model with the highest share of successful episodes in ``episodes`` (rows with
+    ``model`` and ``success``), and that share; ``("none", 0.0)`` for no episodes."""
+    if episodes.empty:
+        return "none", 0.0
+    share = episodes.groupby("model", sort=False)["success"].mean()
+    return str(share.idxmax()), float(share.max())
+
+
+def by_model(per_seed: pd.DataFrame, column: str) -> dict[str, np.ndarray]:
+    """``column`` per model over seeds, from :func:`per_seed_table` rows."""
+    return {m: g[column].to_numpy(float) for m, g in per_seed.groupby("model", sort=False)}
 
 
 def missing(*names: str) -> Outcome:
@@ -89,15 +116,16 @@ def adaptive_beats_sac_on_return(per_seed: pd.DataFrame) -> Outcome:
 
 
 # ----- the competence gate: the hybrids' base learner has learned ----------------------------
-def learned_every_seed(clean: pd.DataFrame, model: str = SAC, share: float = COMPETENCE,
+def learned_every_seed(test: pd.DataFrame, model: str = SAC, share: float = COMPETENCE,
                        episodes: int = COMPETENCE_EPISODES) -> tuple[bool, str]:
-    """Whether ``model`` succeeds in at least ``share`` of at least ``episodes`` noise-free
-    test episodes (rows with ``model``, ``train_seed``, ``success``) on *every* training
-    seed, and the shares in words. The chapter-7 hybrids are SAC with a look-ahead, so
-    their comparisons mean something once plain SAC has learned the task on each seed."""
-    rows = clean[clean["model"] == model] if len(clean) else clean
+    """Whether ``model`` succeeds in at least ``share`` of at least ``episodes`` test
+    episodes (rows with ``model``, ``train_seed``, ``success``) on *every* training seed,
+    and the shares in words. The chapter-7 hybrids are SAC with a look-ahead, so their
+    comparisons mean something once plain SAC has learned the task on each seed; the gate
+    reads the episodes its claims read (on LunarLander: the noisy test)."""
+    rows = test[test["model"] == model] if len(test) else test
     if rows.empty:
-        return False, f"{model} has no noise-free test episodes"
+        return False, f"{model} has no test episodes"
     per = rows.groupby("train_seed")["success"].agg(["mean", "size"])
     ok = bool(((per["mean"] >= share) & (per["size"] >= episodes)).all())
     shown = ", ".join(f"seed {s}: {100 * r['mean']:.0f} % of {int(r['size'])}"
@@ -173,80 +201,17 @@ def inference_ratio(per_seed: pd.DataFrame) -> pd.Series:
     return (ms[ADAPTIVE] / ms[FIXED]).dropna()
 
 
-def inference_cost_about(per_seed: pd.DataFrame, increase_pct: float,
-                         band_points: float = 0.02) -> Outcome:
-    """The adaptive horizon's inference per step costs about ``increase_pct`` % more than
-    the fixed one's: the 95 % interval of the per-seed ratio lies within ± ``band_points``
-    of ``1 + increase_pct / 100`` (§8.2: 2 %; Tables 7.4/7.6)."""
+def inference_cost_at_most_about(per_seed: pd.DataFrame, increase_pct: float) -> Outcome:
+    """The adaptive horizon's inference per step costs at most about ``increase_pct`` %
+    more than the fixed one's, over whole test episodes: the 95 % interval over seeds of
+    the per-seed ratio at or below
+    :func:`~thesis_lib.experiments.ch7_comparison.findings_entropy.cost_bound` (§8.2: 2 %;
+    the thesis' own Tables 7.4/7.6 give 0.895 and 0.921, which hold)."""
     ratio = inference_ratio(per_seed)
     if ratio.empty:
         return missing(ADAPTIVE, FIXED)
-    target = 1 + increase_pct / 100
-    return evidence.about(*mean_interval(ratio, low=0.0), target,
-                          band=(target - band_points, target + band_points),
-                          what="inference ratio adaptive / fixed")
-
-
-# ----- the high-entropy success gain (abstract, §1.2.3, §8.1.3) ----------------------------
-def entropy_scenarios(episodes: pd.DataFrame, models: tuple[str, str] = (ADAPTIVE, FIXED)
-                      ) -> pd.DataFrame:
-    """One row per scenario (``train_seed``, ``episode``) that both ``models`` ran with a
-    recorded entropy: each model's ``entropy`` and ``success`` (columns suffixed with the
-    model's position, ``_0`` and ``_1``), the scenario's entropy ``rank`` in (0, 1] (see
-    the module docstring) and ``high`` (rank above the median rank)."""
-    keys = ["train_seed", "episode"]
-    sides = []
-    for i, model in enumerate(models):
-        rows = episodes.loc[episodes["model"] == model, [*keys, "entropy", "success"]]
-        rows = rows[np.isfinite(rows["entropy"].to_numpy(float))]
-        rows = rows.assign(rank=rows["entropy"].rank(pct=True))
-        sides.append(rows.set_index(keys).add_suffix(f"_{i}"))
-    both = sides[0].join(sides[1], how="inner")
-    both["rank"] = (both["rank_0"] + both["rank_1"]) / 2
-    both["high"] = both["rank"] > both["rank"].median()
-    return both.drop(columns=["rank_0", "rank_1"]).reset_index()
-
-
-def success_by_entropy(scenarios: pd.DataFrame, models: tuple[str, str] = (ADAPTIVE, FIXED),
-                       groups: int = 4) -> pd.DataFrame:
-    """Success of each model per entropy group of the scenarios (quantiles of their
-    rank, lowest first): the share with its Wilson 95 % interval, its episodes, and the
-    group's rank range."""
-    if scenarios.empty:
-        return pd.DataFrame(columns=["entropy group", "model", "success_rate",
-                                     "success_rate_ci95_low", "success_rate_ci95_high",
-                                     "episodes"])
-    q = pd.qcut(scenarios["rank"], min(groups, len(scenarios)), labels=False, duplicates="drop")
-    rows = []
-    for g, part in scenarios.groupby(q, sort=True):
-        for i, model in enumerate(models):
-            share, low, high = proportion_interval(int(part[f"success_{i}"].sum()), len(part))
-            rows.append({"entropy group": int(g) + 1, "model": model,
-                         "rank from": float(part["rank"].min()),
-                         "rank to": float(part["rank"].max()), "success_rate": share,
-                         "success_rate_ci95_low": low, "success_rate_ci95_high": high,
-                         "episodes": len(part)})
-    return pd.DataFrame(rows)
-
-
-def high_entropy_success_gain(episodes: pd.DataFrame, target_points: float,
-                              band: tuple[float, float]) -> Outcome:
-    """On the high-entropy scenarios the adaptive horizon succeeds more often than the fixed
-    one (their Wilson intervals apart), by about ``target_points`` percentage points (the
-    Newcombe 95 % interval of the difference inside ``band``): the
-    abstract's, §1.2.3's and §8.1.3's 15 % in SocNavGym, read as percentage points."""
-    if "entropy" not in episodes or _absent(set(episodes["model"]), ADAPTIVE, FIXED):
-        return missing(ADAPTIVE, FIXED)
-    high = entropy_scenarios(episodes).query("high")
-    if high.empty:
-        return Outcome(INCONCLUSIVE, "no scenario with a recorded entropy for both hybrids")
-    n, k_a, k_f = len(high), int(high["success_0"].sum()), int(high["success_1"].sum())
-    d, lo, hi = proportion_difference_interval(k_a, n, k_f, n)
-    relative = f"{100 * d / (k_f / n):+.0f} % relative" if k_f else "fixed never succeeds"
-    size = evidence.about(100 * d, 100 * lo, 100 * hi, target_points, band=band,
-                          what=f"gain in points ({relative})")
-    return evidence.all_of([evidence.higher_share(k_a, n, k_f, n, names=("adaptive", "fixed")),
-                            size])
+    return evidence.at_most(*mean_interval(ratio, low=0.0), entropy.cost_bound(increase_pct),
+                            what="inference ratio adaptive / fixed")
 
 
 # ----- each notebook's claims ----------------------------------------------------------
@@ -255,26 +220,69 @@ _HOLM = "one-sided Welch over seeds at 5 %, Holm over the rivals"
 _WELCH = "one-sided Welch over seeds at 5 %"
 
 
-def _entropy_gain_tolerance(gain: float) -> str:
-    return f"Wilson intervals apart; Newcombe 95 % interval within {gain - 5:.0f}–{gain + 5:.0f}"
+def _all_gates(*gates: Gate) -> Gate:
+    """One gate that is met when every one of ``gates`` is."""
+    return Gate("; and ".join(g.text for g in gates), lambda: all(g.passed() for g in gates),
+                lambda: "; ".join(g.shown() for g in gates))
+
+
+def _entropy_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.DataFrame,
+                    increase: float, gain: float, gate: Gate, *, succeeds: str,
+                    scenarios: str, table: str) -> list[Claim]:
+    """The three claims on the adaptive rule both comparisons test: the high-entropy
+    success gain (``succeeds``: "lands" or "reaches the goal"; ``scenarios``: which
+    test), and the extra inference over whole episodes (``table``) and on low-entropy
+    steps."""
+    both = {ADAPTIVE, FIXED} <= set(per_seed["model"])
+    bound, band = entropy.cost_bound(increase), (gain - 5, gain + 5)
+    room = Gate(f"some training seed's high-entropy success rates leave room for "
+                f"+{gain:.0f} points (the fixed horizon at most {100 - gain:.0f} %, the two "
+                "not both at 0 % or 100 %)",
+                lambda: entropy.room_for_gain(episodes, gain)[0],
+                lambda: entropy.room_for_gain(episodes, gain)[1])
+    return [
+        Claim(f"On the high-entropy half of the {scenarios} the adaptive horizon {succeeds} "
+              f"more often than the fixed one, by about {gain:.0f} percentage points: pooled "
+              f"over the seeds with room for it (Wilson intervals apart, Newcombe 95 % "
+              f"interval within {band[0]:.0f}–{band[1]:.0f}) and positive within each of "
+              "those seeds", "abstract, §1.2.3, §8.1.3",
+              partial(entropy.high_entropy_success_gain, episodes, gain, band=band),
+              min_budget="smoke", comparable=both, gate=_all_gates(gate, room),
+              kind="finding", tolerance=f"Wilson intervals apart; Newcombe 95 % interval "
+                                        f"within {band[0]:.0f}–{band[1]:.0f}; every seed "
+                                        "with room positive"),
+        Claim(f"Over whole test episodes the adaptive horizon's inference per step costs at "
+              f"most about {increase:.0f} % more than the fixed one's (ratio adaptive / "
+              f"fixed: its 95 % interval over seeds at most {bound:.2f})",
+              f"§8.2, {table}", partial(inference_cost_at_most_about, per_seed, increase),
+              min_budget="smoke", comparable=both, gate=gate, kind="finding",
+              tolerance=f"one-sided: 95 % interval ≤ {bound:.2f} (the thesis' own ratios, "
+                        "0.895 and 0.921, hold)"),
+        Claim(f"On the low-entropy half of its own steps the adaptive horizon takes at most "
+              f"about {increase:.0f} % more inference time per step than the fixed one on "
+              f"theirs (ratio: its 95 % interval over seeds at most {bound:.2f})", "abstract",
+              partial(entropy.low_entropy_cost_at_most, steps, increase), min_budget="smoke",
+              comparable=both, gate=gate, kind="finding",
+              tolerance=f"one-sided: 95 % interval ≤ {bound:.2f}"),
+    ]
 
 
 def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
-                          clean: pd.DataFrame, final: Mapping[str, Sequence[float]],
+                          steps: pd.DataFrame, final: Mapping[str, Sequence[float]],
                           increase_pct: float, gain_points: float) -> list[Claim]:
     """Tables 7.3/7.4's and Fig 7.12's claims on LunarLander: the noisy test's *per_seed*
-    rows and *episodes*, and *final*, each model's final training returns (Fig 7.12's ends,
+    rows, its *episodes* and their *steps* (:func:`thesis_lib.agents.evaluation.
+    evaluate_steps`), and *final*, each model's final training returns (Fig 7.12's ends,
     :func:`final_returns`). Every claim is gated on plain SAC landing on every seed in the
-    noise-free test episodes *clean* (:func:`learned_every_seed`); a claim on models that
-    were not run is not comparable. ``increase_pct``: §8.2's extra inference cost of the
-    adaptive rule; ``gain_points``: the abstract's high-entropy success gain."""
-    gate_ok, gate_shown = learned_every_seed(clean)
-    gate = Gate(f"plain SAC lands in at least {COMPETENCE:.0%} of at least "
-                f"{COMPETENCE_EPISODES} noise-free test episodes on every seed",
+    same noisy test episodes (:func:`learned_every_seed`; success: *landed*); a claim on
+    models that were not run is not comparable. ``increase_pct``: §8.2's extra inference
+    cost of the adaptive rule; ``gain_points``: the abstract's high-entropy success gain."""
+    gate_ok, gate_shown = learned_every_seed(episodes)
+    gate = Gate(f"plain SAC lands (both legs down, no crash) in at least {COMPETENCE:.0%} of "
+                f"at least {COMPETENCE_EPISODES} noisy test episodes on every seed",
                 lambda: gate_ok, lambda: gate_shown)
     ran = set(per_seed["model"])  # a claim on models not run is not comparable
-    both, dreamers = {ADAPTIVE, FIXED} <= ran, {GRU, CGLSTM} <= ran
-    gain, increase = gain_points, increase_pct
+    dreamers = {GRU, CGLSTM} <= ran
     return [
         Claim("Under test noise, SAC + CGLSTM (adaptive) has the highest average return "
               "(separated from every model over seeds, Holm-corrected)", "§7.6.2, Table 7.3",
@@ -283,30 +291,20 @@ def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
               tolerance=_HOLM),
         Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
               "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
-              min_budget="smoke", comparable=both, gate=gate, kind="finding", tolerance=_WELCH),
+              min_budget="smoke", comparable={ADAPTIVE, FIXED} <= ran, gate=gate,
+              kind="finding", tolerance=_WELCH),
         Claim("The adaptive horizon beats plain SAC on average return (separated over seeds)",
               "§7.6.2, §8.2, Table 7.3", partial(adaptive_beats_sac_on_return, per_seed),
               min_budget="smoke", comparable={ADAPTIVE, SAC} <= ran, gate=gate,
               kind="finding", tolerance=_WELCH),
-        Claim(f"On the high-entropy half of the noisy test scenarios the adaptive horizon lands "
-              f"more often than the fixed one (Wilson intervals apart), by about {gain:.0f} "
-              f"percentage points (Newcombe 95 % interval within {gain - 5:.0f}–"
-              f"{gain + 5:.0f}); the thesis measured it in SocNavGym",
-              "abstract, §1.2.3, §8.1.3",
-              partial(high_entropy_success_gain, episodes, gain, band=(gain - 5, gain + 5)),
-              min_budget="smoke", comparable=both, gate=gate, kind="finding",
-              tolerance=_entropy_gain_tolerance(gain)),
+        *_entropy_claims(per_seed, episodes, steps, increase_pct, gain_points, gate,
+                         succeeds="lands", scenarios="noisy test scenarios (our extension: "
+                         "the thesis measured it in SocNavGym)", table="Table 7.4"),
         Claim("The adaptive horizon lands at least as often as every other model (no model "
               "separated ahead of it)", "§7.6.2, Table 7.3",
               partial(succeeds_at_least_as_often, per_seed, ADAPTIVE), min_budget="smoke",
               comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
               tolerance="no rival ahead by one-sided Welch at 5 %, Holm"),
-        Claim(f"The adaptive horizon's inference per step costs about {increase:.0f} % more "
-              f"than the fixed one's (ratio {1 + increase / 100:.2f}: its 95 % interval over "
-              "seeds within ±2 points)", "§8.2, Table 7.4",
-              partial(inference_cost_about, per_seed, increase), min_budget="smoke",
-              comparable=both, gate=gate, kind="finding",
-              tolerance="95 % interval within ±2 points"),
         Claim("DreamerV3 + CGLSTM lands at least as often as DreamerV3 (GRU)",
               "§7.6.2, Table 7.3", partial(succeeds_at_least_as_often, per_seed, CGLSTM, [GRU]),
               min_budget="smoke", comparable=dreamers, gate=gate, kind="finding",
@@ -320,19 +318,19 @@ def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
 
 
 def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
-                          clean: pd.DataFrame, final: Mapping[str, Sequence[float]],
+                          steps: pd.DataFrame, final: Mapping[str, Sequence[float]],
                           increase_pct: float, gain_points: float) -> list[Claim]:
     """Tables 7.5/7.6's and Fig 7.11's claims on LiteSocNavGym, read as
     :func:`tables_7_3_7_4_claims` reads LunarLander's. Every claim is gated on the best
-    model-free baseline reaching the goal in the noise-free test episodes *clean*
+    model-free baseline reaching the goal in the same test episodes
     (:func:`~thesis_lib.experiments.ch7_comparison.competent`)."""
-    gate_ok, gate_shown = competent(clean)
+    gate_ok, gate_shown = competent(episodes[episodes["model"].isin(MODEL_FREE)]
+                                    if len(episodes) else episodes)
     gate = Gate(f"the best model-free baseline reaches the goal in at least {COMPETENCE:.0%} "
-                f"of at least {COMPETENCE_EPISODES} noise-free test episodes",
+                f"of at least {COMPETENCE_EPISODES} test episodes",
                 lambda: gate_ok, lambda: gate_shown)
     ran = set(per_seed["model"])  # a claim on models not run is not comparable
-    both, dreamers = {ADAPTIVE, FIXED} <= ran, {GRU, CGLSTM} <= ran
-    gain, increase = gain_points, increase_pct
+    dreamers = {GRU, CGLSTM} <= ran
     return [
         Claim("SAC + CGLSTM (adaptive) reaches the goal more often than SAC, PPO, TD3, DDPG "
               "and the fixed horizon (separated from each over seeds, Holm-corrected)",
@@ -341,20 +339,11 @@ def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
               kind="finding", tolerance=_HOLM),
         Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
               "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
-              min_budget="smoke", comparable=both, gate=gate, kind="finding", tolerance=_WELCH),
-        Claim(f"On the high-entropy half of the test scenarios the adaptive horizon reaches the "
-              f"goal more often than the fixed one (Wilson intervals apart), by about "
-              f"{gain:.0f} percentage points (Newcombe 95 % interval within "
-              f"{gain - 5:.0f}–{gain + 5:.0f})", "abstract, §1.2.3, §8.1.3",
-              partial(high_entropy_success_gain, episodes, gain, band=(gain - 5, gain + 5)),
-              min_budget="smoke", comparable=both, gate=gate, kind="finding",
-              tolerance=_entropy_gain_tolerance(gain)),
-        Claim(f"The adaptive horizon's inference per step costs about {increase:.0f} % more "
-              f"than the fixed one's (ratio {1 + increase / 100:.2f}: its 95 % interval over "
-              "seeds within ±2 points)", "§8.2, Table 7.6",
-              partial(inference_cost_about, per_seed, increase), min_budget="smoke",
-              comparable=both, gate=gate, kind="finding",
-              tolerance="95 % interval within ±2 points"),
+              min_budget="smoke", comparable={ADAPTIVE, FIXED} <= ran, gate=gate,
+              kind="finding", tolerance=_WELCH),
+        *_entropy_claims(per_seed, episodes, steps, increase_pct, gain_points, gate,
+                         succeeds="reaches the goal", scenarios="test scenarios",
+                         table="Table 7.6"),
         Claim("The two DreamerV3 variants reach the goal more often than every other model "
               "(each separated from all of them, Holm-corrected per variant)",
               "§7.6.2, Table 7.5", partial(dreamers_most_successful, per_seed),

@@ -43,15 +43,15 @@ def training_curves(ax: plt.Axes, bands: Mapping[str, pd.DataFrame], smooth: int
 def success_by_entropy(ax: plt.Axes, by_entropy: pd.DataFrame, ylabel: str,
                        title: str) -> None:
     """Success (%) per entropy quarter of the test scenarios, one line per model with its
-    Wilson 95 % interval (``by_entropy``: ``ch7_comparison.findings.success_by_entropy``);
+    Wilson 95 % interval (``by_entropy``: ``findings_entropy.success_by_entropy``, in %);
     the legend below the axes."""
     groups = by_entropy.groupby("model", sort=False)
     for i, (model, rows) in enumerate(groups):
         x = rows["entropy group"] + (i - (groups.ngroups - 1) / 2) * 0.08  # side by side
-        ax.errorbar(x, 100 * rows["success_rate"], capsize=3, fmt="o-", color=f"C{i}",
-                    label=model,
-                    yerr=[100 * (rows["success_rate"] - rows["success_rate_ci95_low"]),
-                          100 * (rows["success_rate_ci95_high"] - rows["success_rate"])])
+        share = rows["success_rate_pct"]
+        ax.errorbar(x, share, capsize=3, fmt="o-", color=f"C{i}", label=model,
+                    yerr=[share - rows["success_rate_pct_ci95_low"],
+                          rows["success_rate_pct_ci95_high"] - share])
     ax.set(xlabel="entropy quarter of the test scenarios (1 = most confident)",
            ylabel=ylabel, xticks=sorted(by_entropy["entropy group"].unique()), title=title)
     ax.legend(fontsize=7, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.18),
