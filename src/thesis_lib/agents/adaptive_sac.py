@@ -30,7 +30,10 @@ run (a new episode starts and SB3's generators are reseeded from the seed and th
 step. ``force=True`` retrains from scratch.
 
 Wall time is measured from the start of ``learn`` (SAC updates, predictor training, the
-wrapper's look-ahead and the parts' writing included), with ``time.perf_counter``.
+wrapper's look-ahead and the parts' writing included), with ``time.perf_counter``; the
+process's CPU seconds over the same span (``train_cpu_seconds``, ``time.process_time``)
+are what a run costs whatever else shared the machine, so runs trained in different
+batches compare on them.
 """
 
 from __future__ import annotations
@@ -70,20 +73,27 @@ class RunRecorder(BaseCallback):
     def __init__(self) -> None:
         super().__init__()
         self.t0, self.wall_offset = 0.0, 0.0
+        self.cpu0, self.cpu_offset = 0.0, 0.0
         self.step_rows: list[tuple[int, float, int, float]] = []
         self.episode_rows: list[dict[str, Any]] = []
         self._ret, self._len, self._first = 0.0, 0, 0
 
     def resume(self, step_rows: list[tuple[int, float, int, float]],
-               episode_rows: list[dict[str, Any]], wall_s: float) -> None:
-        """Carry on from a part's rows, ``wall_s`` seconds into the run; the episode in
-        progress then was dropped (the env restarts), its steps stay in ``step_rows``."""
+               episode_rows: list[dict[str, Any]], wall_s: float, cpu_s: float = 0.0) -> None:
+        """Carry on from a part's rows, ``wall_s`` seconds (``cpu_s`` CPU seconds) into the
+        run; the episode in progress then was dropped (the env restarts), its steps stay in
+        ``step_rows``."""
         self.step_rows, self.episode_rows = [tuple(r) for r in step_rows], list(episode_rows)
-        self.wall_offset = wall_s
+        self.wall_offset, self.cpu_offset = wall_s, cpu_s
         self._ret, self._len, self._first = 0.0, 0, len(self.step_rows)
 
     def _on_training_start(self) -> None:
-        self.t0 = time.perf_counter()
+        self.t0, self.cpu0 = time.perf_counter(), time.process_time()
+
+    def cpu(self) -> float:
+        """CPU seconds of this process since the run started (its parts before a resume
+        included): what the run cost, whatever else shared the machine."""
+        return self.cpu_offset + time.process_time() - self.cpu0
 
     def wall(self) -> float:
         """Seconds since the run started (the parts before a resume included)."""
@@ -150,6 +160,11 @@ class AdaptiveRun:
         return float(self.meta["train_seconds"])
 
     @property
+    def train_cpu_seconds(self) -> float:
+        """The run's CPU seconds (NaN for a run recorded before they were kept)."""
+        return float(self.meta.get("train_cpu_seconds", float("nan")))
+
+    @property
     def predictor_ms_per_step(self) -> float:
         """Mean wall time of the wrapper's look-ahead (candidates + rollouts) per step."""
         return float(self.meta["predictor_ms_per_step"])
@@ -188,6 +203,7 @@ def _state(env: PredictiveHorizonWrapper, trainer: PredictorTrainer, recorder: R
                     "horizon_counts": dict(env.horizon_counts),
                     "agent_seconds": env.agent_seconds, "rng": env.rng.bit_generator.state},
         "train_seconds": recorder.wall(),
+        "train_cpu_seconds": recorder.cpu(),
     }
 
 
@@ -214,7 +230,7 @@ def _restore(state: Mapping[str, Any], env: PredictiveHorizonWrapper,
     env.agent_seconds = w["agent_seconds"]
     env.rng.bit_generator.state = w["rng"]
     recorder.resume(state["recorder"]["step_rows"], state["recorder"]["episode_rows"],
-                    state["train_seconds"])
+                    state["train_seconds"], state.get("train_cpu_seconds", 0.0))
 
 
 def make_env(env_id: str = ENV_ID, env_kwargs: Mapping[str, Any] = ENV_KWARGS) -> gym.Env:
@@ -337,6 +353,7 @@ class _AdaptiveSAC(Method[SAC, AdaptiveRun]):
     def meta(self, model: SAC, seconds: float) -> dict[str, Any]:
         timing, losses = self.env.timing, self.trainer.losses
         return {"train_seconds": self.recorder.wall_offset + seconds,
+                "train_cpu_seconds": self.recorder.cpu(),
                 "predictor_seconds": timing.total_s, "predicted_steps": timing.steps,
                 "predictor_ms_per_step": 1e3 * timing.per_step_s,
                 "predictor_updates": int(self.predictor.n_updates),
