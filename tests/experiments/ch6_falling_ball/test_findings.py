@@ -7,7 +7,10 @@ import pandas as pd
 import pytest
 
 from thesis_lib.experiments.ch6_falling_ball import findings as claims
+from thesis_lib.statistics.claims import evaluate
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.statistics.reductions import up_to_figures
+from thesis_lib.workbook import thesis
 
 LSTM, GRU, TRANSFORMER, CGLSTM = "Vanilla LSTM", "GRU", "Transformer Model", "CGLSTM"
 CELL = "CGLSTM (causal cell)"
@@ -211,3 +214,42 @@ def test_cglstm_lowest_error_at_every_k(metric):
     assert verdict({1: LEADS, 10: {**LEADS, TRANSFORMER: 1.01}}) == INCONCLUSIVE  # level
     assert verdict({1: LEADS}, seeds=(0,)) == INCONCLUSIVE
     assert verdict({1: {m: v for m, v in LEADS.items() if m != CGLSTM}}) == INCONCLUSIVE
+
+
+# --- the headline's "up to x % lower MAE", on Table 6.4's models --------------------------
+
+def test_cglstm_mae_reduction_up_to_reads_the_largest_reduction_against_each():
+    """The largest reduction over k decides, against the LSTM and the GRU only (the
+    Transformer is not named); the direct reading and the subsets do not count."""
+    def verdict(mae, seeds=SEEDS) -> str:
+        return claims.cglstm_mae_reduction_up_to(k_step(mae, seeds), 30.0).verdict
+
+    near = {CGLSTM: 0.7, GRU: 1.0, LSTM: 1.0, TRANSFORMER: 0.1}  # 30 % at k = 10
+    assert verdict({1: {**near, CGLSTM: 0.95}, 10: near}) == HOLDS
+    assert verdict({1: LEADS, 10: near}) == FAILS  # 50 % at k = 1: the largest
+    assert verdict({1: {**near, CGLSTM: 0.75}, 10: {**near, CGLSTM: 0.76}}) == INCONCLUSIVE
+    assert verdict({10: near}, seeds=(0,)) == INCONCLUSIVE
+    assert claims.cglstm_mae_reduction_up_to(k_step({1: {CGLSTM: 1.0, GRU: 2.0}}), 30.0
+                                             ).detail == "not run: Vanilla LSTM"
+
+
+def test_the_thesis_own_table_6_4_is_far_beyond_every_stated_figure():
+    published = thesis.load("table_6_4")  # the largest reductions: 86.5 % and 88.9 % (k = 5)
+    assert not any(claims.thesis_mae_reduction_up_to(published, x) for x in (30, 50, 5))
+    assert claims.thesis_mae_reduction_up_to(published, 87.0)
+    shrunk = published.assign(mae_k5=published["mae_k5"].where(
+        published["model"] != CGLSTM, 1.5e-4), mae_k1=published["mae_k1"].where(
+        published["model"] != CGLSTM, 1.2e-4))  # now 27 % and 31 % at k = 1 / k = 3
+    assert claims.thesis_mae_reduction_up_to(shrunk.drop(columns=["mae_k3", "mae_k10"]), 30.0)
+
+
+def test_tables_6_4_6_5_claims_state_each_figure_with_its_thesis_check():
+    said = thesis.load("prose_headline_claims")
+    built = claims.tables_6_4_6_5_claims(k_step({1: LEADS, 10: LEADS}).assign(
+        stopped_improving=True), stated=up_to_figures(said), published=thesis.load("table_6_4"))
+    verdicts = evaluate(built, "small")
+    shown = {v.claim: v.verdict for v in verdicts}
+    assert sum("CGLSTM's MAE is up to 30 % lower" in c for c in shown) == 1
+    thesis_checks = [v for v in verdicts if v.kind == "consistency"]
+    assert [v.verdict for v in thesis_checks] == [FAILS] * 3
+    assert "Vanilla LSTM 86.5 % (mae_k5), GRU 88.9 % (mae_k5)" in thesis_checks[0].detail

@@ -10,6 +10,7 @@ from constructed import spread_sd as spread
 
 from thesis_lib.experiments.ch6_socnav_prediction import findings as socnav_claims
 from thesis_lib.statistics.evidence import FAILS, HOLDS, INCONCLUSIVE
+from thesis_lib.workbook import thesis
 
 # ----- Table 6.9 and Fig 6.14 ----------------------------------------------------------
 KS = (1, 3, 5, 10)
@@ -147,3 +148,25 @@ def test_the_extra_rows_never_enter_a_claim():
     assert set(EXTRAS) <= set(errors["model"])
     assert socnav_claims.lowest_mae_at_every_k(errors).verdict == HOLDS
     assert socnav_claims.highest_overlap_at_every_k(per_k("iou", IOU)).verdict == HOLDS
+
+
+# ----- the headline's "up to x % lower MAE", on Table 6.9's models --------------------------
+def test_mae_reduction_up_to_holds_fails_and_is_inconclusive():
+    half = {**MAE, "Vanilla LSTM": 0.040, "GRU": 0.040, "CGLSTM": 0.020}  # 50 % at every k
+    assert socnav_claims.mae_reduction_up_to(per_k("mae", half), 50.0).verdict == HOLDS
+    assert socnav_claims.mae_reduction_up_to(per_k("mae", half), 30.0).verdict == FAILS
+    noisy = per_k("mae", half, sd=6e-3)
+    assert socnav_claims.mae_reduction_up_to(noisy, 50.0).verdict == INCONCLUSIVE
+    assert socnav_claims.mae_reduction_up_to(per_k("mae", half, seeds=1), 50.0
+                                             ).verdict == INCONCLUSIVE
+    # the largest reduction decides: 50 % at k = 10 against 20 % elsewhere
+    mostly = per_k("mae", {**half, "CGLSTM": 0.032}, at_k10={"CGLSTM": 0.020})
+    outcome = socnav_claims.mae_reduction_up_to(mostly, 50.0)
+    assert outcome.verdict == HOLDS and "at k=10" in outcome.detail
+
+
+def test_the_thesis_own_table_6_9_bears_out_50_percent_only():
+    published = thesis.load("table_6_9")  # largest: 49.1 % (LSTM) and 55.3 % (GRU), k = 1
+    assert socnav_claims.thesis_mae_reduction_up_to(published, 50.0)
+    assert not socnav_claims.thesis_mae_reduction_up_to(published, 30.0)
+    assert not socnav_claims.thesis_mae_reduction_up_to(published, 5.0)

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from thesis_lib.experiments.ch6_falling_ball import DISPLAY, balance_reduction
-from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics import evidence, intervals, reductions
 from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.statistics.evidence import Outcome
 from thesis_lib.training import stopped_improving
@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 __all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balanced_kinds", "balanced_set_is_balanced",
            "balancing_lowers_error", "bounces_under_represented",
            "cglstm_lowest_error_at_every_k", "cglstm_lowest_recurrent_final_loss",
+           "cglstm_mae_reduction_up_to", "thesis_mae_reduction_up_to",
            "cglstm_lowest_validation_loss", "cglstm_predictions_match_best",
            "cglstm_time_between_gru_and_transformer", "fig_6_2_claims", "fig_6_9_claims",
            "figs_6_3_6_8_claims", "parameter_counts_match", "prediction_time_ranking",
@@ -52,6 +53,9 @@ FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))
 RECURRENT = (DISPLAY["gru"], DISPLAY["lstm"], DISPLAY["cglstm"])
 CGLSTM, GRU, LSTM, TRANSFORMER = (DISPLAY[n] for n in ("cglstm", "gru", "lstm",
                                                          "transformer"))
+#: The baselines the headline's "up to x % lower MAE" names that Table 6.4 has (its RAU
+#: is not in the table).
+NAMED = (LSTM, GRU)
 
 
 def _not_run(what: str = "CGLSTM or its rivals") -> Outcome:
@@ -178,12 +182,34 @@ def cglstm_lowest_error_at_every_k(results: pd.DataFrame, metric: str = "mae") -
     The autoregressive reading on all test windows decides; the causal-cell row and the
     bounce-ahead subset do not count. ``results``: rows with ``model``, ``seed``, ``mode``,
     ``subset``, ``k`` and ``metric``."""
-    auto = results[(results["mode"] == "autoregressive") & (results["subset"] == "all")]
+    auto = _auto(results)
     four = [m for m in FOUR if m in set(auto["model"])]
     if CGLSTM not in four or len(four) < 2:
         return _not_run()
     return evidence.best_at_every(auto[auto["model"].isin(four)], CGLSTM, over="k",
                                   by="model", value=metric, lower=True)
+
+
+def _auto(results: pd.DataFrame) -> pd.DataFrame:
+    return results[(results["mode"] == "autoregressive") & (results["subset"] == "all")]
+
+
+def cglstm_mae_reduction_up_to(results: pd.DataFrame, stated: float) -> Outcome:
+    """Abstract, §1.2.2, §8.1.2 (on Table 6.4's models): CGLSTM's MAE is "up to ``stated``
+    % lower" than the LSTM's and the GRU's: against each, its largest reduction over k
+    (reduction of the mean over seeds, autoregressive reading on all test windows) has a
+    95 % interval within a fifth of ``stated``
+    (:func:`~thesis_lib.statistics.reductions.up_to`). ``results``: as for
+    :func:`cglstm_lowest_error_at_every_k`."""
+    return reductions.up_to(_auto(results), CGLSTM, NAMED, stated)
+
+
+def thesis_mae_reduction_up_to(published: pd.DataFrame, stated: float) -> bool:
+    """Whether the thesis' own Table 6.4 (``published``: ``model``, ``mae_k1`` ...) bears out
+    "up to ``stated`` % lower MAE" against the LSTM and the GRU, by the rule of
+    :func:`cglstm_mae_reduction_up_to` (:func:`~thesis_lib.statistics.reductions.
+    table_up_to`)."""
+    return reductions.table_up_to(published, CGLSTM, NAMED, stated)
 
 
 def balanced_kinds(data: FallingBallData, balance_by: str) -> np.ndarray:
@@ -313,11 +339,15 @@ def table_6_3_claims(results: pd.DataFrame, published: pd.DataFrame, models: Seq
     ]
 
 
-def tables_6_4_6_5_claims(results: pd.DataFrame) -> list[Claim]:
+def tables_6_4_6_5_claims(results: pd.DataFrame, *, stated: Mapping[str, float],
+                          published: pd.DataFrame) -> list[Claim]:
     """Tables 6.4/6.5's claims (§6.4.1) on the k-step *results* (one row per model, seed,
     mode, subset and k), gated on every model having stopped improving at every k (the
-    ``stopped_improving`` column of the autoregressive rows on all test windows)."""
-    auto = results[(results["mode"] == "autoregressive") & (results["subset"] == "all")]
+    ``stopped_improving`` column of the autoregressive rows on all test windows); and, for
+    each of the headline's *stated* "up to x %" figures (section → x,
+    :func:`~thesis_lib.statistics.reductions.up_to_figures`), its size on our results and
+    on the thesis' *published* Table 6.4."""
+    auto = _auto(results)
     mean_mae = auto.groupby(["model", "k"])["mae"].mean().unstack()
     mean_mse = auto.groupby(["model", "k"])["mse"].mean().unstack()
     four = [m for m in FOUR if m in mean_mae.index]
@@ -339,6 +369,12 @@ def tables_6_4_6_5_claims(results: pd.DataFrame) -> list[Claim]:
               "§6.4.1, Table 6.5", partial(cglstm_lowest_error_at_every_k, results, "mse"),
               min_budget="smoke", gate=trained, detail=lambda: ranking(mean_mse),
               kind="finding", tolerance=every_k),
+        *reductions.up_to_claims(
+            partial(cglstm_mae_reduction_up_to, results),
+            partial(thesis_mae_reduction_up_to, published), stated, table="Table 6.4",
+            baselines="the LSTM's and the GRU's", gate=trained,
+            thesis_shown=lambda: reductions.shown_reductions(reductions.table_reductions(
+                published, CGLSTM, NAMED))),
     ]
 
 

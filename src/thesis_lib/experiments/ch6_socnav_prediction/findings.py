@@ -24,12 +24,15 @@ from typing import Any
 import pandas as pd
 
 from thesis_lib.experiments.ch6_socnav_prediction import DISPLAY
-from thesis_lib.statistics import evidence, intervals
+from thesis_lib.statistics import evidence, intervals, reductions
 from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.training import stopped_improving
 
 #: Table 6.9's four models, as the results name them.
 FOUR = tuple(DISPLAY[n] for n in ("lstm", "gru", "transformer", "cglstm"))
+#: The baselines the headline's "up to x % lower MAE" names that Table 6.9 has (not its
+#: RAU).
+NAMED = (DISPLAY["lstm"], DISPLAY["gru"])
 #: "About x % above GRU's": the ratio of prediction times within ±5 points of 1 + x / 100.
 TIME_BAND = 0.05
 
@@ -115,14 +118,32 @@ def lowest_overlap_at_every_k(overlap: pd.DataFrame, model: str = "Vanilla LSTM"
     return _best_at_every_k(overlap, model, "iou", lower=True)
 
 
+def mae_reduction_up_to(errors: pd.DataFrame, stated: float) -> evidence.Outcome:
+    """Abstract, §1.2.2, §8.1.2 (on Table 6.9's models): CGLSTM's MAE is "up to ``stated``
+    % lower" than the LSTM's and the GRU's: against each, its largest reduction over k (of
+    the mean over seeds) has a 95 % interval within a fifth of ``stated``
+    (:func:`~thesis_lib.statistics.reductions.up_to`); inconclusive when a model was not
+    run or with one seed."""
+    return reductions.up_to(errors, "CGLSTM", NAMED, stated)
+
+
+def thesis_mae_reduction_up_to(published: pd.DataFrame, stated: float) -> bool:
+    """Whether the thesis' own Table 6.9 (``published``: ``model``, ``mae_k1`` ...) bears out
+    "up to ``stated`` % lower MAE" against the LSTM and the GRU by the same rule
+    (:func:`~thesis_lib.statistics.reductions.table_up_to`)."""
+    return reductions.table_up_to(published, "CGLSTM", NAMED, stated)
+
+
 def table_6_9_claims(errors: pd.DataFrame, overlap: pd.DataFrame, pred_times: pd.DataFrame,
                      fits: Mapping[tuple[str, int], Any], claimed_extra_pct: float,
-                     thesis_time_ratio: float) -> list[Claim]:
+                     thesis_time_ratio: float, *, stated: Mapping[str, float],
+                     published: pd.DataFrame) -> list[Claim]:
     """Table 6.9's and Fig 6.14's claims (§6.4.9) on the notebook's *errors*, *overlap* and
     *pred_times*, gated on the four models' training having stopped improving (*fits*:
     (model key, seed) → a fit with its training ``history``). ``claimed_extra_pct``: the
     text's extra prediction time of the CGLSTM over the GRU; ``thesis_time_ratio``: the
-    ratio the thesis' own table gives."""
+    ratio the thesis' own table gives. For each of the headline's *stated* "up to x %" MAE
+    reductions (section → x): its size on our errors and on the *published* Table 6.9."""
     mae = errors.groupby(["model", "k"])["mae"].mean().unstack()
     iou = overlap.groupby(["model", "k"])["iou"].mean().unstack()
     t = pred_times.groupby("model")["prediction_time_s"].mean()
@@ -162,4 +183,9 @@ def table_6_9_claims(errors: pd.DataFrame, overlap: pd.DataFrame, pred_times: pd
               "(separated over seeds)", "§6.4.9, Fig 6.14",
               partial(lowest_overlap_at_every_k, overlap), min_budget="smoke", gate=trained,
               detail=lambda: ranking(iou, ascending=False), kind="finding", tolerance=every_k),
+        *reductions.up_to_claims(
+            partial(mae_reduction_up_to, errors), partial(thesis_mae_reduction_up_to, published),
+            stated, table="Table 6.9", baselines="the LSTM's and the GRU's", gate=trained,
+            thesis_shown=lambda: reductions.shown_reductions(reductions.table_reductions(
+                published, "CGLSTM", NAMED))),
     ]
