@@ -147,13 +147,19 @@ def test_fig_3_2_holds_on_the_study_and_is_not_comparable_without_its_step_sizes
     assert not gradient_findings.larger_steps_reach_sooner(slow_first)
 
 
-def test_headline_page_checks_its_rows_and_table_7_3():
+def test_headline_page_checks_its_rows_and_section_8_2_against_its_tables():
     said = thesis.load("prose_headline_claims").set_index("quantity")["value"].astype(float)
-    table_7_3 = thesis.load("table_7_3")
+    tables_7 = {t: thesis.load(t) for t in ("table_7_3", "table_7_5", "table_7_6")}
     claims = headline_findings.headline_claims(pd.DataFrame({"verdict": ["holds"]}), said,
-                                               table_7_3)
+                                               tables_7)
     _named(claims)
-    assert _verdicts(claims, "smoke")[0] == HOLDS
+    verdicts = evaluate(claims, "smoke")
+    assert [v.verdict for v in verdicts] == [HOLDS, FAILS, FAILS, FAILS]  # 9.5, 15, 2 %
+    assert {v.kind for v in verdicts} == {CONSISTENCY}
+    assert [v.detail for v in verdicts[1:]] == [
+        "Table 7.3 gives 3.5 %",
+        "Table 7.5 gives +5.0 points over the fixed horizon (+5.6% relative; over SAC +5.2 "
+        "points)", "Table 7.6 gives -7.9 % (less time, not more)"]
     assert not headline_findings.every_headline_has_a_row(
         pd.concat([said, pd.Series({"a claim nobody tests": 1.0})]))
 

@@ -131,7 +131,7 @@ def shown_reductions(reductions: Mapping[str, tuple[str, float]]) -> str:
 
 
 def _where(section: str) -> str:
-    return "Abstract" if section == "abstract" else f"§{section}"
+    return section if section == "abstract" else f"§{section}"
 
 
 def up_to_claims(check: Callable[[float], Outcome], thesis_check: Callable[[float], bool],
@@ -144,7 +144,7 @@ def up_to_claims(check: Callable[[float], Outcome], thesis_check: Callable[[floa
     out = []
     for section, x in stated.items():
         lo, hi = up_to_band(x)
-        where = f"{_where(section)}, {table}"
+        where = f"{_where(section).capitalize()}, {table}"
         out.append(Claim(
             f"CGLSTM's MAE is up to {x:g} % lower than {baselines} ({_where(section)}): the "
             f"largest reduction over k against each lies within {lo:g}–{hi:g} % (95 % "
@@ -152,8 +152,9 @@ def up_to_claims(check: Callable[[float], Outcome], thesis_check: Callable[[floa
             kind="finding", tolerance=f"95 % interval within {lo:g}–{hi:g} % (a fifth of "
                                       f"{x:g} either way), against each baseline"))
         out.append(Claim(
-            f"The thesis' own {table} bears out {_where(section)}'s \"up to {x:g} % lower "
-            f"MAE\": its largest reduction against {baselines} lies within {lo:g}–{hi:g} %",
+            f"The thesis' own {table} bears out \"up to {x:g} % lower MAE\" "
+            f"({_where(section)}): its largest reduction against {baselines} lies within "
+            f"{lo:g}–{hi:g} %",
             where, partial(thesis_check, x), min_budget="smoke", kind="consistency",
             detail=lambda: f"{table} gives {thesis_shown()}",
             tolerance=f"each largest reduction within {lo:g}–{hi:g} %"))
