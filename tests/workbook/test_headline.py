@@ -88,8 +88,8 @@ def test_each_row_says_its_budget_and_commit_shows_the_highest_and_lists_the_oth
     first = rows.iloc[0]
     assert (first["verdict"], first["budget"], first["commit"]) == (
         "not comparable", "medium", "1234567 + local changes")
-    assert first["other budgets"] == (f"{X} at small (abcdef9): **fails**; "
-                                      f"{X} at smoke (c0ffee1): inconclusive")
+    assert first["other budgets"] == (f"{X} (about 5 %) at small (abcdef9): **fails**; "
+                                      f"{X} (about 5 %) at smoke (c0ffee1): inconclusive")
     second = rows.iloc[1]
     assert (second["verdict"], second["budget"], second["commit"]) == (
         "not comparable", "medium, small", "1234567 + local changes, abcdef9")
@@ -148,7 +148,8 @@ def test_the_headline_words_name_the_claims_the_studies_state():
             if "up to" in words:
                 assert sum(words in t for t in built) == 1, words
     dreamer = next(h for h in headline.HEADLINES if "dreamer" in h.quantity)
-    assert dreamer.on.startswith("CartPole-v1")
+    assert dreamer.on.startswith("CartPole-v1")  # and its words name the environment
+    assert dreamer.tested_by == (("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about"),)
     assert headline.INFERENCE == (("tables_7_5_7_6", "inference per step costs at most about"),)
 
 

@@ -67,7 +67,8 @@ HEADLINES: tuple[Headline, ...] = (
     Headline("abstract_cglstm_mae_reduction_up_to_pct", _mae(30)),
     Headline("contributions_cglstm_mae_reduction_up_to_pct", _mae(50)),
     Headline("conclusions_cglstm_mae_reduction_up_to_pct", _mae(5)),
-    Headline("abstract_dreamer_cglstm_reward_gain_pct", (("sec_7_3_4", "more test reward"),),
+    Headline("abstract_dreamer_cglstm_reward_gain_pct",
+             (("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about"),),
              on="CartPole-v1, §7.3.4's cell swap; the thesis measured it in LunarLander and "
                 "LiteSocNavGym"),
     Headline("abstract_adaptive_high_entropy_success_gain_pct",
@@ -237,7 +238,7 @@ def table(budget_dir: Path, headlines: tuple[Headline, ...] = HEADLINES,
             shown.append(f"{artefact}: {top.claim} → **{top.verdict}**")
             budgets.append(top.budget)
             commits.append(top.commit)
-            others += [f"{artefact} at {f.shown()}" for f in found[1:]]
+            others += [f"{artefact} ({words}) at {f.shown()}" for f in found[1:]]
         claim = said["note"] + (f" (tested here on {h.on})" if h.on else "")
         rows.append({"claim": claim, "thesis": f"{said['value']:g} {said['unit']}",
                      "where": said["section"], "scope": EXTENSION if h.extension else THESIS,
