@@ -219,6 +219,10 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
             text.append(stale_note(registry.get(HEADLINE)))
         if (head / "table.md").is_file():
             text.append((head / "table.md").read_text().strip())
+        if (head / "extensions.md").is_file():  # the claims tested where the thesis did not
+            text.append("Our extensions (a thesis claim tested where the thesis did not test "
+                        "it; not a verdict on the thesis):\n\n"
+                        + (head / "extensions.md").read_text().strip())
         if verdicts := read_verdicts(head):
             text.append("Checks of the page itself:\n\n" + claims_mod.to_markdown(verdicts))
         text.append(f"Details: [{HEADLINE}]({HEADLINE}.html).")
