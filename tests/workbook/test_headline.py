@@ -148,9 +148,20 @@ def test_the_headline_words_name_the_claims_the_studies_state():
             if "up to" in words:
                 assert sum(words in t for t in built) == 1, words
     dreamer = next(h for h in headline.HEADLINES if "dreamer" in h.quantity)
-    assert dreamer.on.startswith("CartPole-v1")  # and its words name the environment
-    assert dreamer.tested_by == (("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about"),)
-    assert headline.INFERENCE == (("tables_7_5_7_6", "inference per step costs at most about"),)
+    assert "LunarLander" in dreamer.on and "CartPole-v1" in dreamer.on  # where it is tested
+    assert ("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about") in dreamer.tested_by
+    # every chapter-7 fragment names exactly one claim its builder states
+    from thesis_lib.experiments.ch7_comparison import findings as comparison
+
+    empty = pd.DataFrame({"model": [], "seed": [], "avg_return": []})
+    stated = {a: [c.text for c in build(empty, pd.DataFrame({"model": []}), pd.DataFrame(),
+                                        {}, 2.0, 15.0, dreamer_gain_pct=5.0)]
+              for a, build in (("tables_7_3_7_4", comparison.tables_7_3_7_4_claims),
+                               ("tables_7_5_7_6", comparison.tables_7_5_7_6_claims))}
+    for h in headline.HEADLINES:
+        for artefact, words in h.tested_by:
+            if artefact in stated:
+                assert sum(words in t for t in stated[artefact]) == 1, (artefact, words)
 
 
 def test_section_8_2_figures_against_tables_7_5_and_7_6_hold_and_fail():

@@ -63,14 +63,18 @@ def _mae(figure: int) -> tuple[tuple[str, str], ...]:
 
 
 INFERENCE = (("tables_7_5_7_6", "inference per step costs at most about"),)
+#: The abstract's wording: "in low-entropy situations"
+LOW_ENTROPY_INFERENCE = (("tables_7_5_7_6", "low-entropy half of its own steps"),)
+DREAMER_GAIN = "more average test return than DreamerV3 (GRU)"
 HEADLINES: tuple[Headline, ...] = (
     Headline("abstract_cglstm_mae_reduction_up_to_pct", _mae(30)),
     Headline("contributions_cglstm_mae_reduction_up_to_pct", _mae(50)),
     Headline("conclusions_cglstm_mae_reduction_up_to_pct", _mae(5)),
     Headline("abstract_dreamer_cglstm_reward_gain_pct",
-             (("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about"),),
-             on="CartPole-v1, §7.3.4's cell swap; the thesis measured it in LunarLander and "
-                "LiteSocNavGym"),
+             (("tables_7_3_7_4", DREAMER_GAIN), ("tables_7_5_7_6", DREAMER_GAIN),
+              ("sec_7_3_4", "CartPole-v1, DreamerV3 + CGLSTM collects about")),
+             on="LunarLander and LiteSocNavGym (Tables 7.3/7.5), and CartPole-v1 (§7.3.4's "
+                "cell swap)"),
     Headline("abstract_adaptive_high_entropy_success_gain_pct",
              (("tables_7_5_7_6", "high-entropy half"),)),
     Headline("abstract_adaptive_high_entropy_success_gain_pct",
@@ -82,7 +86,7 @@ HEADLINES: tuple[Headline, ...] = (
              (("tables_7_5_7_6", "high-entropy half"),)),
     Headline("conclusions_adaptive_success_gain_pct",
              (("tables_7_5_7_6", "reaches the goal more often than SAC"),)),
-    Headline("abstract_adaptive_inference_increase_pct", INFERENCE),
+    Headline("abstract_adaptive_inference_increase_pct", LOW_ENTROPY_INFERENCE),
     Headline("conclusions_adaptive_inference_increase_pct", INFERENCE),
     Headline("conclusions_adaptive_return_gain_vs_sac_pct",
              (("tables_7_3_7_4", "beats plain SAC"),)),

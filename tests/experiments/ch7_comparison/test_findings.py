@@ -121,3 +121,21 @@ def test_the_thesis_own_inference_ratios_hold_at_most_about_two_percent():
         ratio = ms[K.ADAPTIVE] / ms[K.FIXED]
         assert evidence.at_most(ratio, ratio, ratio, entropy.cost_bound(2)).verdict == HOLDS
         assert ratio < 0.93, table  # 0.895 and 0.921: far from "about 2 % more"
+
+
+def test_the_dreamer_reward_gain_is_tested_on_the_comparisons_own_runs():
+    """The abstract's "about 5 % more reward" on LunarLander / LiteSocNavGym (the thesis'
+    own Tables 7.3/7.5 give -12.5 % and +54 %, which fail it)."""
+    import pandas as pd
+
+    def verdict(gru, cglstm):
+        rows = per_seed({K.GRU: gru, K.CGLSTM: cglstm, SAC: [1.0, 1.0, 1.0]})
+        episodes = pd.DataFrame({"model": SAC, "train_seed": 0, "success": [True] * 20})
+        claims = K.tables_7_3_7_4_claims(rows, episodes, pd.DataFrame(), {}, 2, 15,
+                                         dreamer_gain_pct=5)
+        claim = next(c for c in claims if "more average test return" in c.text)
+        return claim.check().verdict
+
+    assert verdict([100.0, 110.0, 90.0], [105.0, 115.5, 94.5]) == HOLDS  # +5 % each seed
+    assert verdict([100.0, 110.0, 90.0], [87.5, 96.3, 78.8]) == FAILS  # Table 7.3's -12.5 %
+    assert verdict([100.0, 110.0, 90.0], [100.0, 130.0, 80.0]) == INCONCLUSIVE

@@ -29,6 +29,7 @@ import pandas as pd
 
 from thesis_lib.experiments.ch7_comparison import BASELINES, MODELS
 from thesis_lib.experiments.ch7_comparison import findings_entropy as entropy
+from thesis_lib.experiments.ch7_dreamer_cell.findings import dreamer_reward_gain_about, gain_band
 from thesis_lib.statistics import evidence
 from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.statistics.evidence import INCONCLUSIVE, Outcome
@@ -267,16 +268,33 @@ def _entropy_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.Da
     ]
 
 
+def _dreamer_gain_claim(per_seed: pd.DataFrame, gain_pct: float, gate: Gate, *, on: str,
+                       table: str) -> Claim:
+    """The abstract's "about 5 % more reward" with the CGLSTM cell in DreamerV3, on the
+    comparison's own environment (the thesis' Table 7.3 gives −12.5 %, Table 7.5 +54 %)."""
+    ret = {m: g.set_index("seed")["avg_return"] for m, g in per_seed.groupby("model")}
+    lo, hi = gain_band(gain_pct)
+    return Claim(f"On {on}, DreamerV3 + CGLSTM collects about {gain_pct:.0f} % more average "
+                 f"test return than DreamerV3 (GRU) (the per-seed gain's 95 % interval within "
+                 f"{lo:g}–{hi:g} %)", f"abstract, {table}",
+                 partial(dreamer_reward_gain_about, ret.get(GRU, {}), ret.get(CGLSTM, {}),
+                         gain_pct), min_budget="smoke", comparable={GRU, CGLSTM} <= set(ret),
+                 gate=gate, kind="finding",
+                 tolerance=f"95 % interval within {lo:g}–{hi:g} % (0 % is outside)")
+
+
 def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
                           steps: pd.DataFrame, final: Mapping[str, Sequence[float]],
-                          increase_pct: float, gain_points: float) -> list[Claim]:
+                          increase_pct: float, gain_points: float, *,
+                          dreamer_gain_pct: float) -> list[Claim]:
     """Tables 7.3/7.4's and Fig 7.12's claims on LunarLander: the noisy test's *per_seed*
     rows, its *episodes* and their *steps* (:func:`thesis_lib.agents.evaluation.
     evaluate_steps`), and *final*, each model's final training returns (Fig 7.12's ends,
     :func:`final_returns`). Every claim is gated on plain SAC landing on every seed in the
     same noisy test episodes (:func:`learned_every_seed`; success: *landed*); a claim on
     models that were not run is not comparable. ``increase_pct``: §8.2's extra inference
-    cost of the adaptive rule; ``gain_points``: the abstract's high-entropy success gain."""
+    cost of the adaptive rule; ``gain_points``: the abstract's high-entropy success gain;
+    ``dreamer_gain_pct``: its reward gain of DreamerV3 + CGLSTM."""
     gate_ok, gate_shown = learned_every_seed(episodes)
     gate = Gate(f"plain SAC lands (both legs down, no crash) in at least {COMPETENCE:.0%} of "
                 f"at least {COMPETENCE_EPISODES} noisy test episodes on every seed",
@@ -305,6 +323,8 @@ def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
               partial(succeeds_at_least_as_often, per_seed, ADAPTIVE), min_budget="smoke",
               comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
               tolerance="no rival ahead by one-sided Welch at 5 %, Holm"),
+        _dreamer_gain_claim(per_seed, dreamer_gain_pct, gate, on="LunarLander (noisy test)",
+                            table="Table 7.3"),
         Claim("DreamerV3 + CGLSTM lands at least as often as DreamerV3 (GRU)",
               "§7.6.2, Table 7.3", partial(succeeds_at_least_as_often, per_seed, CGLSTM, [GRU]),
               min_budget="smoke", comparable=dreamers, gate=gate, kind="finding",
@@ -319,7 +339,8 @@ def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
 
 def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
                           steps: pd.DataFrame, final: Mapping[str, Sequence[float]],
-                          increase_pct: float, gain_points: float) -> list[Claim]:
+                          increase_pct: float, gain_points: float, *,
+                          dreamer_gain_pct: float) -> list[Claim]:
     """Tables 7.5/7.6's and Fig 7.11's claims on LiteSocNavGym, read as
     :func:`tables_7_3_7_4_claims` reads LunarLander's. Every claim is gated on the best
     model-free baseline reaching the goal in the same test episodes
@@ -349,6 +370,8 @@ def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
               "§7.6.2, Table 7.5", partial(dreamers_most_successful, per_seed),
               min_budget="smoke", comparable=dreamers and len(ran) > 2, gate=gate,
               kind="finding", tolerance=_HOLM),
+        _dreamer_gain_claim(per_seed, dreamer_gain_pct, gate, on="LiteSocNavGym",
+                            table="Table 7.5"),
         Claim("DreamerV3 + CGLSTM has the highest average return (separated from every model, "
               "Holm-corrected)", "§7.6.2, Table 7.5", partial(highest_return, per_seed, CGLSTM),
               min_budget="smoke", comparable=CGLSTM in ran and len(ran) > 1, gate=gate,
