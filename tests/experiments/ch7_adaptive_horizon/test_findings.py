@@ -34,15 +34,28 @@ def test_set_b_against_set_a():
         K.set_b_beats_set_a(rows("final_return", B=[5.0]))
 
 
-def test_set_b_wall_time_and_predictor_cost():
-    assert K.set_b_trains_faster(rows("wall_time_s", B=[10.0, 11.0, 10.5],
-                                      fixed=[20.0, 21.0, 19.0]), FIXED).verdict == HOLDS
+def test_set_b_cost_is_read_on_cpu_seconds_where_recorded():
+    wall = rows("wall_time_s", B=[10.0, 11.0, 10.5], fixed=[20.0, 21.0, 19.0])
+    assert K.set_b_trains_faster(wall, FIXED).verdict == HOLDS  # no CPU seconds: wall time
+    assert "wall_time_s" in K.set_b_trains_faster(wall, FIXED).detail
     assert K.set_b_trains_faster(rows("wall_time_s", B=[20.0, 21.0, 19.0],
                                       fixed=[10.0, 11.0, 10.5]), FIXED).verdict == FAILS
-    cost = "predictor_ms_per_step"
-    assert K.predictor_cost_about(rows(cost, B=[1.02, 1.021, 1.019], fixed=[1.0] * 3), FIXED, 2
-                                  ).verdict == HOLDS
-    assert K.predictor_cost_about(rows(cost, B=[0.5, 0.52, 0.49], fixed=[1.0] * 3), FIXED, 2
-                                  ).verdict == FAILS  # a confident policy: far cheaper
-    assert K.predictor_cost_about(rows(cost, B=[0.5], fixed=[1.0]), FIXED, 2
-                                  ).verdict == INCONCLUSIVE  # one seed: no interval
+    # faster on the wall clock (a quiet machine), not on CPU seconds: the CPU decides
+    both = wall.assign(cpu_time_s=rows("cpu_time_s", B=[30.0, 31.0, 29.0],
+                                       fixed=[20.0, 21.0, 19.0])["cpu_time_s"])
+    out = K.set_b_trains_faster(both, FIXED)
+    assert out.verdict == FAILS and out.detail.startswith("cpu_time_s")
+    one_missing = both.assign(cpu_time_s=both["cpu_time_s"].where(both.index != 0))
+    assert K.set_b_trains_faster(one_missing, FIXED).detail.startswith("wall_time_s")
+
+
+def test_predictor_cost_is_one_sided_at_most_about_two_percent():
+    cost, check = "predictor_ms_per_step", K.predictor_cost_at_most_about
+    assert check(rows(cost, B=[1.02, 1.021, 1.019], fixed=[1.0] * 3), FIXED, 2).verdict == HOLDS
+    # a confident policy, far cheaper than the fixed horizon: "at most 2 % more" holds
+    assert check(rows(cost, B=[0.5, 0.52, 0.49], fixed=[1.0] * 3), FIXED, 2).verdict == HOLDS
+    assert check(rows(cost, B=[1.3, 1.32, 1.29], fixed=[1.0] * 3), FIXED, 2).verdict == FAILS
+    assert check(rows(cost, B=[0.9, 1.3, 1.1], fixed=[1.0] * 3), FIXED, 2
+                 ).verdict == INCONCLUSIVE
+    assert check(rows(cost, B=[0.5], fixed=[1.0]), FIXED, 2
+                 ).verdict == INCONCLUSIVE  # one seed: no interval

@@ -1,6 +1,7 @@
 """The claims of Figs 7.7/7.8 (§7.4.1, §8.2), as checks on the notebook's ``per_seed`` rows:
 one row per horizon variant (``"set A"``, ``"set B"``, ``"fixed 8"``) and seed, with
-``final_return``, ``wall_time_s`` and ``predictor_ms_per_step``. :func:`figs_7_7_7_8_claims`
+``final_return``, ``wall_time_s``, ``cpu_time_s`` (the whole run's CPU seconds, NaN for a
+run recorded before they were kept) and ``predictor_ms_per_step``. :func:`figs_7_7_7_8_claims`
 states the notebook's claims with these checks and the gate."""
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from functools import partial
 
 import pandas as pd
 
+from thesis_lib.experiments.ch7_comparison.findings_entropy import cost_bound
 from thesis_lib.statistics import evidence
 from thesis_lib.statistics.claims import Claim, Gate
 from thesis_lib.statistics.evidence import Outcome
@@ -38,24 +40,28 @@ def set_b_beats_set_a(per_seed: pd.DataFrame) -> Outcome:
 
 
 def set_b_trains_faster(per_seed: pd.DataFrame, fixed: str) -> Outcome:
-    """Adaptive set B trains the same steps in less wall time than the ``fixed`` variant,
-    separated over seeds (§7.4.1, Fig 7.8)."""
-    return evidence.better(_column(per_seed, "set B", "wall_time_s"),
-                           _column(per_seed, fixed, "wall_time_s"), lower=True,
-                           names=("B", fixed))
+    """Adaptive set B trains the same steps for less than the ``fixed`` variant, separated
+    over seeds (§7.4.1, Fig 7.8): on the whole runs' CPU seconds, which do not depend on
+    what else shared the machine or on how a resumed run's pieces were timed; on wall time
+    only where a run has no CPU seconds recorded (and the detail says so)."""
+    column = "cpu_time_s"
+    if column not in per_seed or per_seed[column].isna().any():
+        column = "wall_time_s"
+    out = evidence.better(_column(per_seed, "set B", column), _column(per_seed, fixed, column),
+                          lower=True, names=("B", fixed))
+    return Outcome(out.verdict, f"{column}: {out.detail}")
 
 
-def predictor_cost_about(per_seed: pd.DataFrame, fixed: str, increase_pct: float,
-                         band_points: float = 0.02) -> Outcome:
-    """Set B's predictor time per step is about ``increase_pct`` % above the ``fixed``
-    variant's: the 95 % interval of the per-seed ratio lies within ± ``band_points`` of
-    ``1 + increase_pct / 100`` (§8.2's 2 %)."""
+def predictor_cost_at_most_about(per_seed: pd.DataFrame, fixed: str,
+                                 increase_pct: float) -> Outcome:
+    """Set B's predictor time per step is at most about ``increase_pct`` % above the
+    ``fixed`` variant's: the 95 % interval over seeds of the per-seed ratio at or below
+    :func:`~thesis_lib.experiments.ch7_comparison.findings_entropy.cost_bound` (§8.2's 2 %,
+    one-sided as the thesis states it)."""
     ratio = (_column(per_seed, "set B", "predictor_ms_per_step")
              / _column(per_seed, fixed, "predictor_ms_per_step")).dropna()
-    target = 1 + increase_pct / 100
-    return evidence.about(*mean_interval(ratio, low=0.0), target,
-                          band=(target - band_points, target + band_points),
-                          what="cost ratio B / fixed")
+    return evidence.at_most(*mean_interval(ratio, low=0.0), cost_bound(increase_pct),
+                            what="cost ratio B / fixed")
 
 
 def figs_7_7_7_8_claims(per_seed: pd.DataFrame, table: pd.DataFrame, fixed: str,
@@ -72,7 +78,7 @@ def figs_7_7_7_8_claims(per_seed: pd.DataFrame, table: pd.DataFrame, fixed: str,
     gate = Gate(f"the best variant's mean final return reaches {bar:.0f} (half the lowest "
                 "final return of Fig 7.7)", lambda: gate_ok, lambda: gate_shown)
     thesis_ratio = prose["adaptive_time_to_500k_steps"] / prose["fixed_time_to_500k_steps"]
-    target = 1 + inference_increase_pct / 100
+    bound = cost_bound(inference_increase_pct)
     return [
         Claim("Adaptive set B ends with a higher return than adaptive set A (separated over "
               "seeds)", "§7.4.1", partial(set_b_beats_set_a, per_seed), min_budget="smoke",
@@ -82,16 +88,17 @@ def figs_7_7_7_8_claims(per_seed: pd.DataFrame, table: pd.DataFrame, fixed: str,
                              f"{prose['set_a_final_reward_low']:.0f}–"
                              f"{prose['set_a_final_reward_high']:.0f})", kind="finding",
               tolerance="one-sided Welch over seeds at 5 %"),
-        Claim(f"Adaptive set B trains the same steps in less wall time than {fixed} "
-              "(separated over seeds)", "§7.4.1", partial(set_b_trains_faster, per_seed, fixed),
-              min_budget="smoke", gate=gate,
+        Claim(f"Adaptive set B trains the same steps for less than {fixed} (separated over "
+              "seeds; on each whole run's CPU seconds, as the thesis' wall hours were timed "
+              "on a machine of its own)", "§7.4.1",
+              partial(set_b_trains_faster, per_seed, fixed), min_budget="smoke", gate=gate,
               detail=lambda: f"wall-time ratio {table.loc['set B', 'wall_ratio_vs_fixed']:.2f} "
                              f"(thesis {thesis_ratio:.2f})", kind="finding",
               tolerance="one-sided Welch over seeds at 5 %"),
-        Claim(f"Adaptive set B's predictor inference per step costs about "
-              f"{inference_increase_pct:.0f} % more than the fixed horizon's (ratio "
-              f"{target:.2f}: its 95 % interval over seeds within ±2 points)", "§8.2",
-              partial(predictor_cost_about, per_seed, fixed, inference_increase_pct),
+        Claim(f"Adaptive set B's predictor inference per step costs at most about "
+              f"{inference_increase_pct:.0f} % more than the fixed horizon's (ratio B / fixed: "
+              f"its 95 % interval over seeds at most {bound:.2f})", "§8.2",
+              partial(predictor_cost_at_most_about, per_seed, fixed, inference_increase_pct),
               min_budget="smoke", gate=gate, kind="finding",
-              tolerance="95 % interval within ±2 points"),
+              tolerance=f"one-sided: 95 % interval ≤ {bound:.2f}"),
     ]
