@@ -149,3 +149,33 @@ def test_competence_needs_half_of_enough_test_episodes():
     assert not K.competent(good.iloc[:10])[0]  # too few episodes to say
     assert not K.competent(good.assign(success=False))[0]
     assert not K.competent(good.iloc[:0])[0]
+
+
+def test_readings_and_what_the_noise_does_to_them():
+    def ep(model, landed, rest, crashed, step):
+        return {"model": model, "landed": landed, "at_rest": rest, "crashed": crashed,
+                "timed_out": not (rest or crashed), "touchdown": step is not None,
+                "inside_flags": step is not None, "touchdown_step": step or np.nan,
+                "length": 300 if rest else 1000, "return": 100.0}
+
+    clean = pd.DataFrame([ep("SAC", True, True, False, 150), ep("SAC", True, True, False, 170)])
+    noisy = pd.DataFrame([ep("SAC", True, False, False, 140), ep("SAC", False, False, True, None)])
+    readings = CT.readings_table({"noise-free": clean, "noisy": noisy})
+    assert list(readings["test"]) == ["noise-free", "noisy"]
+    assert readings["landed (%)"].tolist() == [100.0, 50.0]
+    assert readings["touchdown step (landed)"].tolist() == [160.0, 140.0]
+    effect = CT.noise_effect(readings).set_index("reading")
+    assert effect.loc["at_rest", "change"] == -100.0 and effect.loc["crashed", "noisy"] == 50.0
+    assert CT.noise_effect(CT.readings_table({})).empty
+
+
+def test_timing_ratios_compare_models_not_machines():
+    per_seed = pd.DataFrame({"model": ["SAC", "SAC", "PPO", "PPO"], "seed": [0, 1, 0, 1],
+                             "avg_inference_time_ms": [1.0, 2.0, 0.5, 1.0],
+                             "avg_simulation_time_ms": [1.0, 1.0, 1.0, 1.0]})
+    thesis_rows = pd.DataFrame({"avg_inference_time_ms": [6.0, 3.0],
+                                "avg_simulation_time_ms": [12.0, 12.0]}, index=["SAC", "PPO"])
+    r = CT.timing_ratios(per_seed, thesis_rows).set_index(["model", "metric"])
+    row = r.loc[("PPO", "avg_inference_time_ms / SAC's")]
+    assert row["ours"] == 0.5 and row["thesis"] == 0.5 and row["seeds"] == 2
+    assert set(CT.machine_bound(["SAC"])) == {("SAC", c) for c in CT.MACHINE_BOUND}

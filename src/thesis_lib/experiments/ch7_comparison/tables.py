@@ -92,3 +92,20 @@ def readings_table(tests: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     return table.sort_values(["model", "test"], key=lambda c: c.map(order) if c.name ==
                              "model" else c, kind="stable").reset_index(drop=True)
 
+
+
+def noise_effect(readings: pd.DataFrame,
+                 shares: Sequence[str] = ("landed", "at_rest", "crashed", "timed_out")
+                 ) -> pd.DataFrame:
+    """:func:`readings_table` as what the noise does: per model and reading, the share in %
+    noise-free, noisy, and the change in points."""
+    if readings.empty:
+        return pd.DataFrame(columns=["model", "reading", "noise-free", "noisy", "change"])
+    rows = []
+    for model, r in readings.set_index("test").groupby("model", sort=False):
+        for share in shares:
+            clean, noisy = (float(r.loc[t, f"{share} (%)"]) if t in r.index else np.nan
+                            for t in ("noise-free", "noisy"))
+            rows.append({"model": model, "reading": share, "noise-free": clean,
+                         "noisy": noisy, "change": noisy - clean})
+    return pd.DataFrame(rows)
