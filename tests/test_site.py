@@ -160,3 +160,52 @@ def test_no_results_is_refused_with_the_fix(tmp_path, capsys):
     assert site.main(["--budget", "smoke", "--out", str(tmp_path)]) == 2
     assert "make tables BUDGET=smoke" in capsys.readouterr().err
     assert not (tmp_path / "smoke").exists()
+
+
+# ----- what the verdicts mean, once per page; a shared gate once --------------------------
+GUIDE_MARK = "How to read the verdicts"
+
+
+def _published_copy(tmp_path: Path, ids: tuple[str, ...]) -> tuple[Path, Registry, dict]:
+    """A budget folder holding the published ``small`` results of ``ids`` (copied), with a
+    constructed ``claims.json`` in the first: eight findings sharing one gate, not met."""
+    from thesis_lib.foundation.paths import REPO_ROOT
+    from thesis_lib.statistics import claims
+
+    src = REPO_ROOT / "results" / "small"
+    dst = tmp_path / "small"
+    for a in ids:
+        shutil.copytree(src / a, dst / a)
+    runs = {a: r for a, r in json.loads((src / "manifest.json").read_text())["runs"].items()
+            if a in ids}
+    (dst / "manifest.json").write_text(json.dumps({"runs": runs, "training": {}}))
+    gate = claims.Gate("plain SAC lands in half the noisy test episodes", lambda: False,
+                       lambda: "SAC 4 %")
+    constructed = [claims.Claim(f"claim {i}", "§7.4", lambda: True, min_budget="smoke",
+                                kind="finding", gate=gate) for i in range(8)]
+    (dst / ids[0] / "claims.json").write_text(json.dumps(
+        [v.as_dict() for v in claims.evaluate(constructed, "small")]))
+    return dst, Registry(tuple(REGISTRY.get(a) for a in ids)), runs
+
+
+def test_every_site_page_with_verdicts_explains_them_once_and_shows_a_shared_gate_once(
+        tmp_path):
+    budget_dir, few, _ = _published_copy(tmp_path, ("table_7_1", "fig_3_2"))
+    site.build(budget_dir, registry=few)
+    pages = budget_dir / site.SITE
+    for page in ("index", "table_7_1", "fig_3_2"):
+        html = (pages / f"{page}.html").read_text()
+        assert html.count(GUIDE_MARK) == 1, page
+        assert "<strong>inconclusive</strong>" in html and "<strong>gate</strong>" in html
+    shown = (pages / "table_7_1.html").read_text()
+    assert shown.count("plain SAC lands in half the noisy test episodes") == 1
+    assert shown.index(GUIDE_MARK) < shown.index("claim 0")  # above the first verdict
+
+
+def test_the_report_explains_the_verdicts_once_above_the_first(tmp_path):
+    budget_dir, few, runs = _published_copy(tmp_path, ("table_7_1", "fig_3_2"))
+    text = report.build(budget_dir, few, runs).read_text()
+    assert text.count(GUIDE_MARK) == 1
+    assert text.index(GUIDE_MARK) < text.index("| artefact |") < text.index("**Claims**")
+    assert text.count("plain SAC lands in half the noisy test episodes") == 1
+    assert text.count("not comparable: gate not met (holds here)") == 8

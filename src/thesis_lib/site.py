@@ -9,6 +9,8 @@ cache stays the one source of truth, and the site is rebuilt from it in seconds.
   ``headline_claims``), then every artefact with its status, claims and a thumbnail;
 - ``<artefact>.html``: its tables, figures and claim verdicts, then its executed notebook,
   without papermill's injected-parameters cell or the value of a bare ``run.finish()``;
+- on every page that shows verdicts, once, above the first:
+  what the verdicts and a gate mean (:data:`~thesis_lib.statistics.claims.VERDICT_GUIDE`);
 - ``<artefact>/``: the figures, ``table.csv`` and executed notebook those pages link
   (hard links where the file system allows);
 - ``mathjax/``: the part of Debian's MathJax 2.7 (``libjs-mathjax``) that typesets TeX as
@@ -189,7 +191,8 @@ def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
         cells.append(md("## Figures\n\n" + "\n\n".join(
             f"![{a.id} {f.stem}]({a.id}/{f.name})" for f in figures)))
     if verdicts := read_verdicts(folder):
-        cells.append(md("## Claims\n\n" + claims_mod.to_markdown(verdicts)))
+        cells.append(md("## Claims\n\n" + claims_mod.VERDICT_GUIDE + "\n\n"
+                        + claims_mod.to_markdown(verdicts)))
     return cells
 
 
@@ -212,7 +215,7 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
             "notebook."]
     if budget == "smoke":
         text.append(_SMOKE)
-    text.append("## The headline claims")
+    text += ["## The headline claims", claims_mod.VERDICT_GUIDE]
     head = budget_dir / HEADLINE
     if states.get(HEADLINE) in ("ok", STALE):
         if states[HEADLINE] == STALE:

@@ -1,7 +1,9 @@
 """The report: ``<out>/<budget>/README.md``, every artefact with its tables, figures, claim
 verdicts, seeds and run time, linking the executed notebook. Plain Markdown, so it reads
-on GitHub as it is. An artefact whose record was made by other code than today's (a batch
-``--only`` others, or a commit since) is marked *stale*, here and on the site."""
+on GitHub as it is. What the verdicts and a gate mean is said once, above the first
+verdict (:data:`~thesis_lib.statistics.claims.VERDICT_GUIDE`). An artefact whose record
+was made by other code than today's (a batch ``--only`` others, or a commit since) is
+marked *stale*, here and on the site."""
 
 from __future__ import annotations
 
@@ -72,6 +74,7 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
              "Each artefact links its executed notebook.\n"]
     if budget == "smoke":
         lines.append(_SMOKE)
+    lines.append(claims_mod.VERDICT_GUIDE + "\n")
     lines += ["| artefact | title | thesis | status | claims | seeds | seconds | notebook |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     body: list[str] = []
