@@ -53,3 +53,12 @@ def test_a_layer_whose_earlier_outputs_move_is_no_recurrent_cell():
     assert parameters.earliest_leak(leaks["CGLSTM (published)"]) == pytest.approx(2e-3)
     assert verdict(parameters.recurrent_cell(leaks)) == FAILS
     assert verdict(parameters.recurrent_cell(leaks, "CGLSTM (cell)")) == HOLDS
+
+
+def test_the_saving_on_counts_pinned_to_table_6_1_is_a_consistency_check():
+    table = pd.DataFrame({"model": list(TABLE_6_1), "ours": list(TABLE_6_1.values()),
+                          "delta": 0.0})
+    leaks = {"CGLSTM (published)": np.zeros(28), "CGLSTM (cell)": np.zeros(28)}
+    claims = parameters.table_6_1_claims(table, table, leaks, 80.3)
+    assert [c.kind for c in claims] == ["consistency", "consistency", "finding"]
+    assert "fewer parameters" in claims[0].text

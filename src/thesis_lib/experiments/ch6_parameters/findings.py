@@ -10,6 +10,12 @@ the last input step changes); nothing is trained for it. The checks take
 those counts and curves (Table 6.1's model names) and are plain comparisons: they return
 a ``bool``, which the notebook's claim reads as holds or fails. :func:`table_6_1_claims`
 states the notebook's claims with them.
+
+The "about 80 % fewer parameters" of the introduction is a *consistency* check, not a
+finding: the counts it divides are pinned to Table 6.1 (the second claim checks them
+exactly), so the saving is arithmetic on the thesis' own numbers and could only fail if
+our models were built differently, which is what a consistency check is for. The one
+finding is the layer's causality, measured by the probe.
 """
 
 from __future__ import annotations
@@ -79,7 +85,8 @@ def table_6_1_claims(table: pd.DataFrame, published: pd.DataFrame,
               partial(fewer_parameters_than_the_transformer, ours_params, claimed_saving),
               min_budget="smoke",
               detail=lambda: f"{saving:.1f} % fewer ({ours_params[CGLSTM]:,.0f} against "
-                             f"{ours_params[TRANSFORMER]:,.0f})", kind="finding",
+                             f"{ours_params[TRANSFORMER]:,.0f})",
+              kind="consistency",  # arithmetic on counts pinned to Table 6.1: cannot fail
               tolerance="±1 percentage point"),
         Claim("The five models have exactly the parameter counts of Table 6.1",
               "§6.3, Table 6.1", partial(counts_exact, table), min_budget="smoke",
