@@ -63,3 +63,14 @@ def test_costliest_update():
     level = windows(train, ms={16: spread(1.0, step=1.0), 32: spread(1.0, step=1.0),
                                64: spread(1.2, step=1.0)})
     assert WS.costliest_update(level).verdict == INCONCLUSIVE
+
+
+def test_the_cost_claim_holds_by_construction_so_it_is_a_consistency_check():
+    train = {w: spread(0.3) for w in (16, 32, 64)}
+    per_seed = windows(train, ms={16: spread(1.0), 32: spread(2.0), 64: spread(4.0)}).assign(
+        final_val_loss=1.0, updates=10)
+    table = per_seed.groupby("window")[["final_train_loss", "best_val_loss",
+                                        "ms_per_update"]].mean()
+    claims = WS.figs_7_5_7_6_claims(per_seed, table, updates=10)
+    assert [c.kind for c in claims] == ["finding"] * 4 + ["consistency"]
+    assert "costs the most compute" in claims[-1].text

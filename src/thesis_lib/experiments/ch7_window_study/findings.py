@@ -8,6 +8,13 @@ row per window and seed), and returns an :class:`~thesis_lib.statistics.evidence
 The windows are compared over seeds: each seed's value is one sample
 (:func:`~thesis_lib.statistics.evidence.per_seed_groups`). :func:`figs_7_5_7_6_claims`
 states the notebook's claims with these checks.
+
+The cost claim (window 64 costs the most per update, :func:`costliest_update`) is a
+*consistency* check of our set-up, not a finding: the CGLSTM cell runs once per window
+entry, so an update at window 64 does four times the recurrent steps of window 16 by
+construction, and its timing can only confirm that our predictor reads the window it is
+given. It says nothing about the thesis' world that could come out otherwise (memory, the
+thesis' other cost, is not measured here); the loss rankings are the findings.
 """
 
 from __future__ import annotations
@@ -111,5 +118,7 @@ def figs_7_5_7_6_claims(per_seed: pd.DataFrame, table: pd.DataFrame, updates: in
               kind="finding", tolerance="one-sided Welch over seeds at 5 %"),
         Claim("Window 64 costs the most compute per update (separated over seeds, Holm)",
               "§7.4.1", partial(costliest_update, per_seed), min_budget="smoke",
-              detail=lambda: f"ms per update: {order(c)}", kind="finding", tolerance=holm),
+              detail=lambda: f"ms per update: {order(c)}",
+              kind="consistency",  # by construction: the cell runs once per window entry
+              tolerance=holm),
     ]
