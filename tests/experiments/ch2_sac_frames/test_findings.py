@@ -1,12 +1,15 @@
 """§2.5.1's findings (:mod:`thesis_lib.experiments.ch2_sac_frames.findings`): each check holds,
-fails and, where Welch or Wilson allow, is inconclusive on small constructed test episodes."""
+fails and, where Welch or Wilson allow, is inconclusive on small constructed test episodes;
+the thesis' own numbers hold; the failure claims are gated on the runs' training length."""
 
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from thesis_lib.experiments.ch2_sac_frames import findings as frames
 from thesis_lib.statistics import evidence
+from thesis_lib.statistics.claims import NOT_COMPARABLE, evaluate
 
 
 def _episodes(per_frame: dict[str, dict[int, list[str]]]) -> pd.DataFrame:
@@ -86,3 +89,50 @@ def test_the_frames_are_judged_in_the_order_given():
     ep = _episodes({"world": {0: _mix(1, 60, 39, 0)}, "robot": {0: _mix(3, 50, 40, 7)}})
     detail = frames.rarely_reaches_goal(ep, ["robot", "world"]).detail
     assert detail.index("robot") < detail.index("world")
+
+
+# ----- the gate: the runs trained as long as the thesis' world frame -------------------
+def _curve(per_run: dict[tuple[str, int], int]) -> pd.DataFrame:
+    """Training logs: ``per_run[(frame, seed)]`` finished training episodes."""
+    return pd.DataFrame([{"frame": f, "train_seed": s, "step": i, "return": -1.0}
+                         for (f, s), n in per_run.items() for i in range(n)])
+
+
+def _thesis_like(n: int = 500) -> pd.DataFrame:
+    """Test episodes as the thesis reports them: world under 10 % success (here 9 %) and
+    mean return −0.65, robot about 15 % success and mean return −0.60 (the rest time out)."""
+    world = _mix(int(0.09 * n), int(0.74 * n), 0, n - int(0.09 * n) - int(0.74 * n))
+    robot = _mix(int(0.15 * n), int(0.75 * n), 0, n - int(0.15 * n) - int(0.75 * n))
+    return _episodes({"world": {0: world}, "robot": {0: robot}})
+
+
+def test_training_episodes_are_counted_per_run_with_zero_for_none():
+    ep = _thesis_like(10)
+    counted = frames.training_episodes(_curve({("world", 0): 3}), ep)
+    assert counted.to_dict() == {("world", 0): 3, ("robot", 0): 0}
+    assert frames.training_episodes(pd.DataFrame(), ep).tolist() == [0, 0]
+
+
+def test_the_thesis_own_numbers_hold_both_claims_once_trained_as_long():
+    ep = _thesis_like()
+    assert [ep[ep["frame"] == f]["return"].mean() for f in ("world", "robot")] == \
+        pytest.approx([-0.65, -0.60])
+    assert frames.rarely_reaches_goal(ep).verdict == evidence.HOLDS
+    assert frames.mostly_fails(ep).verdict == evidence.HOLDS
+    long = _curve({("world", 0): 100_000, ("robot", 0): 120_000})
+    verdicts = evaluate(frames.sec_2_5_1_claims(ep, long, 100_000), "full")
+    assert [v.verdict for v in verdicts[1:]] == [evidence.HOLDS, evidence.HOLDS]
+    assert "met (fewest: world frame, seed 0, 100,000 episodes)" in verdicts[1].gate
+
+
+def test_a_run_trained_less_than_the_thesis_makes_its_failures_not_comparable():
+    ep = _thesis_like()
+    short = _curve({("world", 0): 100_000, ("robot", 0): 60})
+    assert not frames.trained_as_long_as_the_thesis(short, ep, 100_000)
+    verdicts = evaluate(frames.sec_2_5_1_claims(ep, short, 100_000), "full")
+    assert [(v.verdict, v.why_not, v.outcome) for v in verdicts[1:]] == [
+        (NOT_COMPARABLE, "gate", evidence.HOLDS)] * 2
+    assert "not met (fewest: robot frame, seed 0, 60 episodes)" in verdicts[2].gate
+    assert verdicts[0].why_not == ""  # the frames' comparison needs no gate
+    untrained = evaluate(frames.sec_2_5_1_claims(ep, pd.DataFrame(), 100_000), "full")
+    assert [v.why_not for v in untrained] == ["", "gate", "gate"]

@@ -29,7 +29,8 @@ FRAMES: dict[str, SocNavConfig] = {"world": replace(_WORLD, robot_view=False),
 @dataclass(frozen=True, kw_only=True)
 class SacFramesSettings(ExperimentSettings):
     """How long SAC trains in each frame, and how it is tested. The thesis counted episodes
-    (100,000 and 3.5 million), out of reach here at about 50 steps a second."""
+    (100,000 and 3.5 million), out of reach here (the notebook computes how far, from the
+    speed SAC trains at: the runs' own, or `data/measured/steps_per_second.csv`)."""
 
     steps: int
     """SAC env steps per frame and seed (the same for both frames)"""
