@@ -305,6 +305,16 @@ def ordered(values: Mapping[str, float], ranks: Sequence[Sequence[str]], *,
     return Outcome(INCONCLUSIVE, f"{shown}; a gap within {tolerance:.0%}")
 
 
+def smallest_step(values: Mapping[str, float], ranks: Sequence[Sequence[str]]) -> float:
+    """The smallest relative gap between consecutive groups of ``ranks`` in ``values``
+    (``values[b] / values[a] - 1`` over every ``a`` of a group and ``b`` of the next): the
+    largest tolerance of :func:`ordered` under which ``values`` still hold ``ranks``. Applied
+    to the thesis' own numbers it bounds the tolerance a claim may use (e.g. Table 6.6:
+    1.21 × and 1.32 × the GRU's wall-clock are 9.4 % apart)."""
+    steps = list(zip(ranks, ranks[1:], strict=False))
+    return min(values[b] / values[a] - 1 for lo, hi in steps for a in lo for b in hi)
+
+
 def holm_adjusted(pvalues: Sequence[float]) -> list[float]:
     """Holm's adjusted p-values (compare each with the family-wise level directly); NaN
     stays NaN and does not count towards the family."""

@@ -40,7 +40,8 @@ __all__ = ["BALANCE_BAND", "TIMING_TOLERANCE", "balanced_kinds", "balanced_set_i
            "cglstm_lowest_validation_loss", "cglstm_predictions_match_best",
            "cglstm_time_between_gru_and_transformer", "fig_6_2_claims", "fig_6_9_claims",
            "figs_6_3_6_8_claims", "parameter_counts_match", "prediction_time_ranking",
-           "table_6_3_claims", "table_6_6_claims", "tables_6_4_6_5_claims",
+           "table_6_3_claims", "table_6_6_claims", "table_6_6_timing_tolerance",
+           "tables_6_4_6_5_claims",
            "transformer_lowest_final_loss"]
 
 #: "About x %" (§6.4.1's balancing gains): within ±10 points of the thesis' reduction.
@@ -158,10 +159,12 @@ def cglstm_time_between_gru_and_transformer(results: pd.DataFrame, *,
                                             tolerance: float = TIMING_TOLERANCE) -> Outcome:
     """§6.4.2 (Table 6.6): CGLSTM takes longer to train than the GRU but less than the
     Transformer: each model's mean wall-clock over seeds as a multiple of the GRU's, each
-    step at least ``tolerance`` (10 %) apart, since single wall-clock times cannot be
-    separated otherwise (:func:`~thesis_lib.statistics.evidence.ordered`). ``results``: rows
-    with ``model``, ``seed`` and ``wall_clock_s``; inconclusive unless GRU, CGLSTM and the
-    Transformer all ran."""
+    step at least ``tolerance`` apart (10 % by default; :func:`table_6_6_claims` passes
+    :func:`table_6_6_timing_tolerance`, which the thesis' own numbers pass), since single
+    wall-clock times cannot be separated otherwise
+    (:func:`~thesis_lib.statistics.evidence.ordered`). ``results``: rows with ``model``,
+    ``seed`` and ``wall_clock_s``; inconclusive unless GRU, CGLSTM and the Transformer all
+    ran."""
     seconds = results.groupby("model")["wall_clock_s"].mean()
     if not {GRU, CGLSTM, TRANSFORMER} <= set(seconds.index):
         return Outcome(evidence.INCONCLUSIVE, "not every model run")
@@ -342,11 +345,25 @@ def tables_6_4_6_5_claims(results: pd.DataFrame) -> list[Claim]:
     ]
 
 
-def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame) -> list[Claim]:
+def table_6_6_timing_tolerance(published: pd.DataFrame) -> float:
+    """The tolerance of Table 6.6's timing ranking (GRU < CGLSTM < Transformer), derived so
+    that the thesis' own wall-clocks pass it: half their smallest step
+    (:func:`~thesis_lib.statistics.evidence.smallest_step`; 1.21 × and 1.32 × the GRU's are
+    9.4 % apart, so 4.7 %). A fixed 10 % would leave the thesis' own numbers inconclusive.
+    ``published``: the thesis' Table 6.6 with ``model`` (our display names) and ``x_gru``."""
+    x = published.set_index("model")["x_gru"].astype(float)
+    return 0.5 * evidence.smallest_step(x.to_dict(), [[GRU], [CGLSTM], [TRANSFORMER]])
+
+
+def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame, published: pd.DataFrame
+                     ) -> list[Claim]:
     """Table 6.6's claims (§6.4.2) on the long run's *results* (one row per model and seed)
     and the notebook's per-model means *ours* (``final_training_loss``, and ``x_gru``, the
-    wall-clock as a multiple of the GRU's)."""
+    wall-clock as a multiple of the GRU's); the thesis' table *published* (``model``,
+    ``x_gru``) sets the timing tolerance (:func:`table_6_6_timing_tolerance`)."""
     loss, ratio = ours["final_training_loss"], ours["x_gru"]
+    timing = table_6_6_timing_tolerance(published)
+    said = published.set_index("model")["x_gru"].astype(float)
     recurrent_models = [m for m in RECURRENT if m in loss.index]
     return [
         Claim("The Transformer reaches the lowest final training loss (separated over seeds; "
@@ -360,10 +377,12 @@ def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame) -> list[Claim]:
               detail=lambda: ", ".join(f"{m} {loss[m]:.2e}" for m in recurrent_models),
               kind="finding", tolerance="one-sided Welch over seeds at 5 %, Holm"),
         Claim("CGLSTM takes longer than the GRU but less than the Transformer (each step at "
-              "least 10 % apart: single wall-clock times)", "§6.4.2",
-              partial(cglstm_time_between_gru_and_transformer, results), min_budget="small",
-              detail=lambda: f"CGLSTM {ratio['CGLSTM']:.2f} × GRU, Transformer "
-                             f"{ratio['Transformer Model']:.2f} × GRU (thesis 1.21 × and "
-                             "1.32 ×)",
-              kind="finding", tolerance=f"each step ≥ {100 * TIMING_TOLERANCE:g} % apart"),
+              "least half the thesis' own smallest step apart: single wall-clock times)",
+              "§6.4.2", partial(cglstm_time_between_gru_and_transformer, results,
+                                tolerance=timing), min_budget="small",
+              detail=lambda: f"CGLSTM {ratio[CGLSTM]:.2f} × GRU, Transformer "
+                             f"{ratio[TRANSFORMER]:.2f} × GRU (thesis {said[CGLSTM]:.2f} × "
+                             f"and {said[TRANSFORMER]:.2f} ×)",
+              kind="finding", tolerance=f"each step ≥ {100 * timing:.1f} % apart (half the "
+                                        "thesis' smallest step)"),
     ]
