@@ -88,3 +88,15 @@ def test_a_claim_or_a_bound_check_shows_its_check_function():
         assert "test_source._three_steps`" in text.splitlines()[0]
         assert source_lines(obj, start="b = ")[0][0] == "b = a * 2"
     assert "def _three_steps(x):" in show_source(claim).data
+
+
+def test_a_decorated_check_shows_the_function_it_decorates():
+    import functools
+
+    @functools.wraps(_three_steps)
+    def decorated(*args, **kwargs):  # e.g. the test session's verdict recorder
+        return _three_steps(*args, **kwargs)
+
+    text = source_markdown(functools.partial(decorated, 1))
+    assert "def _three_steps(x):" in text and "tests/workbook/test_source.py" in text
+    assert "decorated" not in text

@@ -24,14 +24,15 @@ _PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the folder that holds the
 def _unwrap(obj: Any) -> Any:
     """What to show for ``obj``: a :class:`~thesis_lib.statistics.claims.Claim`'s check, and
     for a :func:`functools.partial` (a check bound to a notebook's results) the function it
-    wraps; anything else as it is."""
+    wraps, and for a decorated function (``functools.wraps``) the one it decorates; anything
+    else as it is."""
     from thesis_lib.statistics.claims import Claim
 
     if isinstance(obj, Claim):
         obj = obj.check
     while isinstance(obj, functools.partial):
         obj = obj.func
-    return obj
+    return inspect.unwrap(obj) if callable(obj) else obj
 
 
 def _name(obj: Any) -> str:
