@@ -136,6 +136,16 @@ def test_shared_gates_are_named_and_a_single_one_stays_in_its_row():
     assert md.index("**Gate A**") > md.index("| ungated |")  # under the table
 
 
+def test_one_gate_shared_by_some_rows_is_named_without_a_letter():
+    gate = Gate("the runs trained long enough", lambda: False, lambda: "0 episodes")
+    cs = [Claim("ungated", "§2", lambda: True, min_budget="smoke", kind="finding"),
+          *_gated(2, gate)]
+    md = claims.to_markdown(claims.evaluate(cs, "full"))
+    assert md.count("Gate (below).") == 2 and "Gate A" not in md
+    assert md.endswith("**Gate** (of the claims naming it): the runs trained long enough: "
+                       "not met (0 episodes).")
+
+
 def test_consistency_checks_show_their_shared_gate_under_their_own_table():
     gate = Gate("the counts were read", lambda: True, lambda: "2 of 2")
     md = claims.to_markdown(claims.evaluate(_gated(1, Gate("g", lambda: True, lambda: ""))

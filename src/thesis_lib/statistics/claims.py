@@ -203,12 +203,14 @@ def _row(v: Verdict, gate: str) -> str:
 
 def _table(verdicts: list[Verdict]) -> str:
     """One table; a gate that several of its rows share is shown once, under it (the
-    rows name it, "gate A"), a gate of one row in that row."""
+    rows name it: "Gate (below)", or "Gate A (below)" when several gates are shared), a
+    gate of one row in that row."""
     head = ["| claim | thesis | verdict | our result |", "| --- | --- | --- | --- |"]
     gates = [v.gate for v in verdicts]
     shared = list(dict.fromkeys(g for g in gates if g and gates.count(g) > 1))
     every = len(shared) == 1 and all(g == shared[0] for g in gates)
-    names = {g: "" if every else f" {chr(ord('A') + i)}" for i, g in enumerate(shared)}
+    names = {g: "" if len(shared) == 1 else f" {chr(ord('A') + i)}"
+             for i, g in enumerate(shared)}
     rows = [_row(v, "" if not v.gate or every
                  else f" Gate{names[v.gate]} (below)." if v.gate in names
                  else f" Gate: {v.gate}.") for v in verdicts]
