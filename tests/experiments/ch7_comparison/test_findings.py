@@ -139,3 +139,18 @@ def test_the_dreamer_reward_gain_is_tested_on_the_comparisons_own_runs():
     assert verdict([100.0, 110.0, 90.0], [105.0, 115.5, 94.5]) == HOLDS  # +5 % each seed
     assert verdict([100.0, 110.0, 90.0], [87.5, 96.3, 78.8]) == FAILS  # Table 7.3's -12.5 %
     assert verdict([100.0, 110.0, 90.0], [100.0, 130.0, 80.0]) == INCONCLUSIVE
+
+
+def test_a_claim_on_models_not_run_says_which():
+    from thesis_lib.statistics.claims import NOT_COMPARABLE, evaluate
+
+    rows = per_seed({SAC: HIGH, K.ADAPTIVE: HIGH})
+    episodes = pd.DataFrame({"model": SAC, "train_seed": 0, "success": [True] * 20})
+    verdicts = evaluate(K.tables_7_3_7_4_claims(rows, episodes, pd.DataFrame(), {}, 2, 15,
+                                                dreamer_gain_pct=5), "medium")
+    fixed = next(v for v in verdicts if "beats the fixed horizon" in v.claim)
+    assert fixed.verdict == NOT_COMPARABLE and fixed.not_run == (K.FIXED,)
+    dreamer = next(v for v in verdicts if "more average test return" in v.claim)
+    assert set(dreamer.not_run) == {K.GRU, K.CGLSTM}
+    sac = next(v for v in verdicts if "beats plain SAC" in v.claim)
+    assert sac.not_run == () and sac.verdict != NOT_COMPARABLE

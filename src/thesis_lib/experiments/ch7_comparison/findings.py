@@ -16,7 +16,8 @@ on LunarLander), with LunarLander's default success reading, *landed*
 
 :func:`tables_7_3_7_4_claims` (LunarLander) and :func:`tables_7_5_7_6_claims`
 (LiteSocNavGym) state each notebook's claims with these checks, its competence gate and,
-for a claim on models that were not run, ``comparable=False``.
+for a claim on models that were not run, ``not_run`` naming them (*not comparable: not
+run*).
 """
 
 from __future__ import annotations
@@ -216,6 +217,18 @@ def inference_cost_at_most_about(per_seed: pd.DataFrame, increase_pct: float) ->
 
 
 # ----- each notebook's claims ----------------------------------------------------------
+def _not_run(ran: set[str], *needed: str, rivals: int = 0, any_of: Sequence[str] = ()
+             ) -> tuple[str, ...]:
+    """The models a claim needs that were not run: each of ``needed``; "a rival" when
+    fewer than ``rivals`` others ran; "any of …" when none of ``any_of`` ran."""
+    out = [m for m in needed if m not in ran]
+    if len(ran - set(needed)) < rivals:
+        out.append("a rival")
+    if any_of and not set(any_of) & ran:
+        out.append("any of " + ", ".join(any_of))
+    return tuple(out)
+
+
 #: The tolerances of the claims, in words.
 _HOLM = "one-sided Welch over seeds at 5 %, Holm over the rivals"
 _WELCH = "one-sided Welch over seeds at 5 %"
@@ -227,14 +240,14 @@ def _all_gates(*gates: Gate) -> Gate:
                 lambda: "; ".join(g.shown() for g in gates))
 
 
-def _entropy_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.DataFrame,
+def _adaptive_rule_claims_of(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.DataFrame,
                     increase: float, gain: float, gate: Gate, *, succeeds: str,
                     scenarios: str, table: str) -> list[Claim]:
     """The three claims on the adaptive rule both comparisons test: the high-entropy
     success gain (``succeeds``: "lands" or "reaches the goal"; ``scenarios``: which
     test), and the extra inference over whole episodes (``table``) and on low-entropy
     steps."""
-    both = {ADAPTIVE, FIXED} <= set(per_seed["model"])
+    ran = set(per_seed["model"])
     bound, band = entropy.cost_bound(increase), (gain - 5, gain + 5)
     room = Gate(f"some training seed's high-entropy success rates leave room for "
                 f"+{gain:.0f} points (the fixed horizon at most {100 - gain:.0f} %, the two "
@@ -248,7 +261,8 @@ def _entropy_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.Da
               f"interval within {band[0]:.0f}–{band[1]:.0f}) and positive within each of "
               "those seeds", "abstract, §1.2.3, §8.1.3",
               partial(entropy.high_entropy_success_gain, episodes, gain, band=band),
-              min_budget="smoke", comparable=both, gate=_all_gates(gate, room),
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, FIXED),
+              gate=_all_gates(gate, room),
               kind="finding", tolerance=f"Wilson intervals apart; Newcombe 95 % interval "
                                         f"within {band[0]:.0f}–{band[1]:.0f}; every seed "
                                         "with room positive"),
@@ -256,14 +270,14 @@ def _entropy_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame, steps: pd.Da
               f"most about {increase:.0f} % more than the fixed one's (ratio adaptive / "
               f"fixed: its 95 % interval over seeds at most {bound:.2f})",
               f"§8.2, {table}", partial(inference_cost_at_most_about, per_seed, increase),
-              min_budget="smoke", comparable=both, gate=gate, kind="finding",
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, FIXED), gate=gate, kind="finding",
               tolerance=f"one-sided: 95 % interval ≤ {bound:.2f} (the thesis' own ratios, "
                         "0.895 and 0.921, hold)"),
         Claim(f"On the low-entropy half of its own steps the adaptive horizon takes at most "
               f"about {increase:.0f} % more inference time per step than the fixed one on "
               f"theirs (ratio: its 95 % interval over seeds at most {bound:.2f})", "abstract",
               partial(entropy.low_entropy_cost_at_most, steps, increase), min_budget="smoke",
-              comparable=both, gate=gate, kind="finding",
+              not_run=_not_run(ran, ADAPTIVE, FIXED), gate=gate, kind="finding",
               tolerance=f"one-sided: 95 % interval ≤ {bound:.2f}"),
     ]
 
@@ -278,7 +292,7 @@ def _dreamer_gain_claim(per_seed: pd.DataFrame, gain_pct: float, gate: Gate, *, 
                  f"test return than DreamerV3 (GRU) (the per-seed gain's 95 % interval within "
                  f"{lo:g}–{hi:g} %)", f"abstract, {table}",
                  partial(dreamer_reward_gain_about, ret.get(GRU, {}), ret.get(CGLSTM, {}),
-                         gain_pct), min_budget="smoke", comparable={GRU, CGLSTM} <= set(ret),
+                         gain_pct), min_budget="smoke", not_run=_not_run(set(ret), GRU, CGLSTM),
                  gate=gate, kind="finding",
                  tolerance=f"95 % interval within {lo:g}–{hi:g} % (0 % is outside)")
 
@@ -300,39 +314,38 @@ def tables_7_3_7_4_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
                 f"at least {COMPETENCE_EPISODES} noisy test episodes on every seed",
                 lambda: gate_ok, lambda: gate_shown)
     ran = set(per_seed["model"])  # a claim on models not run is not comparable
-    dreamers = {GRU, CGLSTM} <= ran
     return [
         Claim("Under test noise, SAC + CGLSTM (adaptive) has the highest average return "
               "(separated from every model over seeds, Holm-corrected)", "§7.6.2, Table 7.3",
               partial(highest_return, per_seed, ADAPTIVE), min_budget="smoke",
-              comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
+              not_run=_not_run(ran, ADAPTIVE, rivals=1), gate=gate, kind="finding",
               tolerance=_HOLM),
         Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
               "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
-              min_budget="smoke", comparable={ADAPTIVE, FIXED} <= ran, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, FIXED), gate=gate,
               kind="finding", tolerance=_WELCH),
         Claim("The adaptive horizon beats plain SAC on average return (separated over seeds)",
               "§7.6.2, §8.2, Table 7.3", partial(adaptive_beats_sac_on_return, per_seed),
-              min_budget="smoke", comparable={ADAPTIVE, SAC} <= ran, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, SAC), gate=gate,
               kind="finding", tolerance=_WELCH),
-        *_entropy_claims(per_seed, episodes, steps, increase_pct, gain_points, gate,
+        *_adaptive_rule_claims_of(per_seed, episodes, steps, increase_pct, gain_points, gate,
                          succeeds="lands", scenarios="noisy test scenarios (our extension: "
                          "the thesis measured it in SocNavGym)", table="Table 7.4"),
         Claim("The adaptive horizon lands at least as often as every other model (no model "
               "separated ahead of it)", "§7.6.2, Table 7.3",
               partial(succeeds_at_least_as_often, per_seed, ADAPTIVE), min_budget="smoke",
-              comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate, kind="finding",
+              not_run=_not_run(ran, ADAPTIVE, rivals=1), gate=gate, kind="finding",
               tolerance="no rival ahead by one-sided Welch at 5 %, Holm"),
         _dreamer_gain_claim(per_seed, dreamer_gain_pct, gate, on="LunarLander (noisy test)",
                             table="Table 7.3"),
         Claim("DreamerV3 + CGLSTM lands at least as often as DreamerV3 (GRU)",
               "§7.6.2, Table 7.3", partial(succeeds_at_least_as_often, per_seed, CGLSTM, [GRU]),
-              min_budget="smoke", comparable=dreamers, gate=gate, kind="finding",
+              min_budget="smoke", not_run=_not_run(ran, GRU, CGLSTM), gate=gate, kind="finding",
               tolerance="GRU not ahead by one-sided Welch at 5 %"),
         Claim("Both DreamerV3 variants end training with a higher return than SAC, PPO, TD3 "
               "and DDPG (each separated from every baseline run, Holm-corrected per variant)",
               "§7.6.1, Fig 7.12", partial(dreamers_end_above_baselines, final),
-              min_budget="smoke", comparable=dreamers and bool(set(final) & set(MODEL_FREE)),
+              min_budget="smoke", not_run=_not_run(set(final), GRU, CGLSTM, any_of=MODEL_FREE),
               gate=gate, kind="finding", tolerance=_HOLM),
     ]
 
@@ -351,34 +364,33 @@ def tables_7_5_7_6_claims(per_seed: pd.DataFrame, episodes: pd.DataFrame,
                 f"of at least {COMPETENCE_EPISODES} test episodes",
                 lambda: gate_ok, lambda: gate_shown)
     ran = set(per_seed["model"])  # a claim on models not run is not comparable
-    dreamers = {GRU, CGLSTM} <= ran
     return [
         Claim("SAC + CGLSTM (adaptive) reaches the goal more often than SAC, PPO, TD3, DDPG "
               "and the fixed horizon (separated from each over seeds, Holm-corrected)",
               "§7.6.2, §7.7, Table 7.5", partial(adaptive_most_successful, per_seed),
-              min_budget="smoke", comparable=ADAPTIVE in ran and len(ran) > 1, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, rivals=1), gate=gate,
               kind="finding", tolerance=_HOLM),
         Claim("The adaptive horizon beats the fixed horizon on average return (separated over "
               "seeds)", "§7.6.2", partial(adaptive_beats_fixed_on_return, per_seed),
-              min_budget="smoke", comparable={ADAPTIVE, FIXED} <= ran, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, ADAPTIVE, FIXED), gate=gate,
               kind="finding", tolerance=_WELCH),
-        *_entropy_claims(per_seed, episodes, steps, increase_pct, gain_points, gate,
+        *_adaptive_rule_claims_of(per_seed, episodes, steps, increase_pct, gain_points, gate,
                          succeeds="reaches the goal", scenarios="test scenarios",
                          table="Table 7.6"),
         Claim("The two DreamerV3 variants reach the goal more often than every other model "
               "(each separated from all of them, Holm-corrected per variant)",
               "§7.6.2, Table 7.5", partial(dreamers_most_successful, per_seed),
-              min_budget="smoke", comparable=dreamers and len(ran) > 2, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, GRU, CGLSTM, rivals=1), gate=gate,
               kind="finding", tolerance=_HOLM),
         _dreamer_gain_claim(per_seed, dreamer_gain_pct, gate, on="LiteSocNavGym",
                             table="Table 7.5"),
         Claim("DreamerV3 + CGLSTM has the highest average return (separated from every model, "
               "Holm-corrected)", "§7.6.2, Table 7.5", partial(highest_return, per_seed, CGLSTM),
-              min_budget="smoke", comparable=CGLSTM in ran and len(ran) > 1, gate=gate,
+              min_budget="smoke", not_run=_not_run(ran, CGLSTM, rivals=1), gate=gate,
               kind="finding", tolerance=_HOLM),
         Claim("Both DreamerV3 variants end training with a higher return than SAC, PPO, TD3 "
               "and DDPG (each separated from every baseline run, Holm-corrected per variant)",
               "§7.6.1, Fig 7.11", partial(dreamers_end_above_baselines, final),
-              min_budget="smoke", comparable=dreamers and bool(set(final) & set(MODEL_FREE)),
+              min_budget="smoke", not_run=_not_run(set(final), GRU, CGLSTM, any_of=MODEL_FREE),
               gate=gate, kind="finding", tolerance=_HOLM),
     ]
