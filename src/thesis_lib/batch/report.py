@@ -3,14 +3,19 @@ verdicts, seeds and run time, linking the executed notebook. Plain Markdown, so 
 on GitHub as it is. What the verdicts and a gate mean is said once, above the first
 verdict (:data:`~thesis_lib.statistics.claims.VERDICT_GUIDE`). An artefact whose record
 was made by other code than today's (a batch ``--only`` others, or a commit since) is
-marked *stale*, here and on the site."""
+marked *stale*, here and on the site. One whose files are not what its run wrote (an output
+its record lists missing or changed, an unreadable ``claims.json``, a link in its folder) is
+marked *damaged*, each such file named and left out; the rest of the page is built
+(:func:`examine`)."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.batch.manifest import digest
 from thesis_lib.batch.tasks import cache_key
 from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.outputs import write_text
@@ -18,6 +23,9 @@ from thesis_lib.statistics import claims as claims_mod
 from thesis_lib.workbook.registry import Registry
 
 STALE = "stale"
+DAMAGED = "damaged"
+#: A damaged file's reason is cut to this many characters.
+REASON_CHARS = 300
 #: The files of an artefact shown as figures (a GIF is an episode of a trained agent).
 FIGURE_SUFFIXES = (".png", ".gif")
 
@@ -46,10 +54,131 @@ def stale_note(a: Artefact) -> str:
             f"`make tables ONLY={a.id}` reruns it.")
 
 
+class DamagedResult(ValueError):
+    """A file of a result that does not read as the runner writes it; the message names it."""
+
+    def __init__(self, path: Path, reason: str):
+        super().__init__(f"{path} is damaged ({reason})")
+        self.path, self.reason = Path(path), reason
+
+
+#: The text fields of a verdict as ``claims.json`` holds them.
+_TEXT_FIELDS = ("claim", "source", "budget", "verdict", "detail", "kind", "gate", "why_not")
+
+
+def _verdict(i: int, v: Any) -> claims_mod.Verdict:
+    if not isinstance(v, dict):
+        raise ValueError(f"verdict {i} is a {type(v).__name__}, not an object")
+    try:
+        out = claims_mod.Verdict(**v)
+    except TypeError as e:
+        raise ValueError(f"verdict {i}: {e}") from None
+    wrong = [f for f in _TEXT_FIELDS if not isinstance(getattr(out, f), str)]
+    if not isinstance(out.check_result, str | bool):
+        wrong.append("check_result")
+    if not all(isinstance(m, str) for m in out.not_run):
+        wrong.append("not_run")
+    if wrong:
+        raise ValueError(f"verdict {i}: {', '.join(wrong)} of the wrong type")
+    if out.verdict not in claims_mod.VERDICTS or out.kind not in claims_mod.KINDS:
+        raise ValueError(f"verdict {i}: verdict {out.verdict!r} or kind {out.kind!r} unknown")
+    return out
+
+
+def _cut(text: str, limit: int = REASON_CHARS) -> str:
+    return text if len(text) <= limit else f"{text[:limit]}..."
+
+
 def read_verdicts(folder: Path) -> list[claims_mod.Verdict]:
-    """The claim verdicts an artefact's folder holds (``claims.json``; none without it)."""
-    f = folder / "claims.json"
-    return [claims_mod.Verdict(**v) for v in json.loads(f.read_text())] if f.exists() else []
+    """The claim verdicts an artefact's folder holds (``claims.json``; none without it).
+    One that does not read as :meth:`~thesis_lib.statistics.claims.Verdict.as_dict` writes
+    it (not JSON, not a list of verdicts, a field unknown, missing or of the wrong type):
+    :class:`DamagedResult`, naming the file."""
+    f = Path(folder) / "claims.json"
+    if not f.exists():
+        return []
+    try:
+        data = json.loads(f.read_text())
+        if not isinstance(data, list):
+            raise ValueError(f"a {type(data).__name__}, not a list of verdicts")
+        return [_verdict(i, v) for i, v in enumerate(data)]
+    except (OSError, ValueError) as e:  # UnicodeDecodeError and JSONDecodeError included
+        raise DamagedResult(f, f"{type(e).__name__}: {_cut(str(e))}") from None
+
+
+@dataclass(frozen=True)
+class Examined:
+    """What the report and the site show of one artefact: its state (:func:`status`, or
+    :data:`DAMAGED`), its verdicts, and each damaged file (by name, with what is wrong)."""
+
+    state: str
+    verdicts: list[claims_mod.Verdict]
+    damaged: dict[str, str]
+
+    def shows(self, path: Path) -> bool:
+        """Whether ``path``, a file of the artefact's folder, is whole enough to show."""
+        return path.name not in self.damaged
+
+
+def _damage(a: Artefact, rec: dict[str, Any], folder: Path) -> dict[str, str]:
+    """Each file of an ok result that is not what its run wrote: an entry of the folder that
+    is a link or no plain file or folder; an output its record lists (``outputs``,
+    ``digests``) that is missing, or whose size or sha256 differ from the recorded ones."""
+    out: dict[str, str] = {}
+    if folder.is_dir():
+        for p in sorted(folder.iterdir()):
+            if p.is_symlink():
+                out[p.name] = (f"`{a.id}/{p.name}` is a link (to {_cut(str(p.readlink()), 120)}),"
+                               " not a file its run wrote")
+            elif not (p.is_file() or p.is_dir()):
+                out[p.name] = f"`{a.id}/{p.name}` is not a plain file"
+    digests = rec.get("digests") or {}
+    listed = [str(n) for n in rec.get("outputs") or []]
+    for name in dict.fromkeys([*map(str, digests), *listed]):
+        p = folder / name
+        if name in out or not p.resolve().is_relative_to(folder.resolve()):
+            continue
+        if not p.exists():
+            out[name] = f"`{a.id}/{name}` is missing (its record lists it)"
+            continue
+        try:
+            same = name not in digests or digest(p) == digests[name]
+        except OSError as e:
+            out[name] = f"`{a.id}/{name}` cannot be read ({e.strerror or e})"
+            continue
+        if not same:
+            out[name] = f"`{a.id}/{name}` is not what its run wrote (its size or sha256 differ)"
+    return out
+
+
+def examine(a: Artefact, rec: dict[str, Any] | None, folder: Path) -> Examined:
+    """The state and verdicts of ``a``'s record ``rec`` and its folder, checked: an ok
+    result with a damaged file (:func:`_damage`, an unreadable ``claims.json``) is
+    :data:`DAMAGED`, the file named; it is never an error."""
+    state = status(a, rec)
+    if rec is None or rec["status"] != "ok":
+        return Examined(state, [], {})
+    damaged = _damage(a, rec, Path(folder))
+    verdicts: list[claims_mod.Verdict] = []
+    if "claims.json" not in damaged:
+        try:
+            verdicts = read_verdicts(folder)
+        except DamagedResult as e:
+            reason = e.reason.replace("`", "'")
+            damaged["claims.json"] = f"`{a.id}/claims.json` does not read (`{reason}`)"
+    return Examined(DAMAGED if damaged else state, verdicts, damaged)
+
+
+def damaged_note(a: Artefact, seen: Examined) -> str:
+    """The note a damaged artefact's section starts with: each damaged file, and the
+    command that reruns it."""
+    return ("> ⚠ **damaged**: " + "; ".join(seen.damaged.values()) + ". Those files are left "
+            f"out here; `make tables ONLY={a.id}` reruns it.")
+
+
+def read_table(path: Path) -> str:
+    """A table's Markdown, as shown (bytes that are not UTF-8 replaced)."""
+    return path.read_text(errors="replace").strip()
 
 
 def claim_counts(verdicts: list[claims_mod.Verdict]) -> str:
@@ -82,27 +211,30 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
         r = runs.get(a.id)
         if r is None:
             continue
-        state = status(a, r)
         folder = budget_dir / a.id
-        verdicts = read_verdicts(folder) if r["status"] == "ok" else []
+        seen = examine(a, r, folder)
+        state, verdicts = seen.state, seen.verdicts
         nb = r.get("executed_notebook")  # relative to the budget folder
-        link = f"[{Path(nb).name}]({nb})" if nb else "—"
+        link = f"[{Path(nb).name}]({nb})" if nb and Path(nb).name not in seen.damaged else "—"
         seeds = ",".join(map(str, r.get("seeds", []))) or "—"
         lines.append(f"| [{a.id}](#{a.id}) | {a.title} | {a.section} | {state} | "
                      f"{claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | {link} |")
         body.append(f"\n## {a.id}\n\n**{a.title}** (thesis {a.section}). Status: "
                     f"**{state}**, {r.get('seconds', '?')} s, device "
                     f"{r.get('device', '?')}.\n")
-        if state == STALE:
+        if status(a, r) == STALE:
             body.append(stale_note(a) + "\n")
+        if seen.damaged:
+            body.append(damaged_note(a, seen) + "\n")
         if r["status"] != "ok":
             err = r.get("error") or {}
             body.append(f"Failed in cell {err.get('cell')}: `{err.get('ename')}: "
                         f"{err.get('evalue')}`. The last good results, if any, are kept.\n")
             continue
-        for md in sorted(folder.glob("*.md")):
-            body.append(f"**{md.stem}**\n\n{md.read_text().strip()}\n")
-        for fig in sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES):
+        for md in sorted(p for p in folder.glob("*.md") if seen.shows(p)):
+            body.append(f"**{md.stem}**\n\n{read_table(md)}\n")
+        for fig in sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES
+                          and seen.shows(p)):
             body.append(f"![{a.id} {fig.stem}]({a.id}/{fig.name})\n")
         if verdicts:
             body.append("**Claims**\n\n" + claims_mod.to_markdown(verdicts) + "\n")
