@@ -5,6 +5,7 @@ chromedriver (``make site-deps`` installs both), with no network."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 from urllib.parse import unquote, urlparse
@@ -13,6 +14,7 @@ import pytest
 
 from thesis_lib import site
 from thesis_lib.batch import report
+from thesis_lib.batch.manifest import digest
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -185,6 +187,9 @@ def _published_copy(tmp_path: Path, ids: tuple[str, ...]) -> tuple[Path, Registr
                                 kind="finding", gate=gate) for i in range(8)]
     (dst / ids[0] / "claims.json").write_text(json.dumps(
         [v.as_dict() for v in claims.evaluate(constructed, "small")]))
+    # as if its run had written it (else the site and the report show it damaged)
+    runs[ids[0]]["digests"]["claims.json"] = digest(dst / ids[0] / "claims.json")
+    (dst / "manifest.json").write_text(json.dumps({"runs": runs, "training": {}}))
     return dst, Registry(tuple(REGISTRY.get(a) for a in ids)), runs
 
 
@@ -209,3 +214,113 @@ def test_the_report_explains_the_verdicts_once_above_the_first(tmp_path):
     assert text.index(GUIDE_MARK) < text.index("| artefact |") < text.index("**Claims**")
     assert text.count("plain SAC lands in half the noisy test episodes") == 1
     assert text.count("not comparable: gate not met (holds here)") == 8
+
+
+# ----- damaged results, links, a stopped build (issue 36) -------------------------------------
+def _built(budget_dir: Path, few: Registry) -> Path:
+    """The site of ``budget_dir``, built; its folder."""
+    assert site.build(budget_dir, registry=few) == budget_dir / site.SITE / "index.html"
+    return budget_dir / site.SITE
+
+
+@pytest.mark.parametrize("damage", ["unknown-field", "not-json"])
+def test_the_site_builds_over_a_damaged_claims_json_and_names_it(tmp_path, damage):
+    from damaged_results import BAD_CLAIMS, published_copy
+
+    budget_dir, few, _ = published_copy(tmp_path, digests=False)
+    (budget_dir / "fig_3_2" / "claims.json").write_bytes(BAD_CLAIMS[damage])
+    pages = _built(budget_dir, few)
+    page = (pages / "fig_3_2.html").read_text()
+    assert "Status: <strong>damaged</strong>" in page and "fig_3_2/claims.json" in page
+    assert "make tables ONLY=fig_3_2" in page
+    assert "<strong>damaged</strong>" in (pages / "index.html").read_text()
+    assert "Status: <strong>damaged</strong>" not in (pages / "table_7_1.html").read_text()
+
+
+@pytest.mark.parametrize("digests", [True, False])
+def test_the_site_builds_over_a_truncated_figure_and_names_it(tmp_path, digests):
+    """Caught by its recorded digest, or, in a record without one, when it does not decode."""
+    from damaged_results import published_copy, truncate
+
+    budget_dir, few, _ = published_copy(tmp_path, digests=digests)
+    truncate(budget_dir / "fig_3_2" / "gradient_descent.png")
+    pages = _built(budget_dir, few)
+    page = (pages / "fig_3_2.html").read_text()
+    assert "Status: <strong>damaged</strong>" in page
+    assert "fig_3_2/gradient_descent.png" in page
+    assert not (pages / "fig_3_2" / "gradient_descent.png").exists()
+    assert not (pages / "fig_3_2" / "thumb.png").exists()
+    assert (pages / "table_7_1" / "thumb.png").is_file()
+
+
+def test_a_figure_the_manifest_lists_that_is_missing_is_not_ok(tmp_path):
+    from damaged_results import published_copy
+
+    budget_dir, few, _ = published_copy(tmp_path)
+    (budget_dir / "table_7_1" / "entropy_to_horizon.png").unlink()
+    pages = _built(budget_dir, few)
+    page = (pages / "table_7_1.html").read_text()
+    assert "Status: <strong>damaged</strong>" in page
+    assert "table_7_1/entropy_to_horizon.png</code> is missing" in page
+    index = (pages / "index.html").read_text()
+    assert index.count("<strong>damaged</strong>") == 1
+
+
+def test_a_link_out_of_the_results_is_named_and_never_copied(tmp_path):
+    from damaged_results import published_copy
+
+    budget_dir, few, _ = published_copy(tmp_path, digests=False)
+    outside = tmp_path / "outside.csv"
+    outside.write_text("secret\n")
+    table = budget_dir / "fig_3_2" / "table.csv"
+    table.unlink()
+    table.symlink_to(outside)
+    pages = _built(budget_dir, few)
+    copied = pages / "fig_3_2" / "table.csv"
+    assert not copied.exists() and not copied.is_symlink()
+    assert not [p for p in pages.rglob("*") if p.is_symlink()]
+    page = (pages / "fig_3_2.html").read_text()
+    assert "fig_3_2/table.csv</code> is a link" in page and "Status: <strong>damaged" in page
+    with pytest.raises(ValueError, match="table.csv is a link"):
+        site._link(table, tmp_path / "copy.csv")
+
+
+def test_what_a_stopped_build_left_is_removed_once_its_process_is_gone(tmp_path):
+    import subprocess
+    import sys
+
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    dead = int(gone.stdout)
+    final = tmp_path / site.SITE
+    left = [tmp_path / f".site.building-{dead}", tmp_path / f".site.old-{dead}"]
+    live = tmp_path / f".site.building-{os.getppid()}"  # a process that is still there
+    other = tmp_path / f".elsewhere.building-{dead}"  # another site's
+    for p in (*left, live, other):
+        (p / "x").mkdir(parents=True)
+    assert sorted(site.remove_left_over(final)) == sorted(left)
+    assert live.is_dir() and other.is_dir() and not any(p.exists() for p in left)
+
+
+def test_sigterm_during_make_site_leaves_no_hidden_folder(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from damaged_results import published_copy
+
+    budget_dir, _, _ = published_copy(tmp_path, ids=("table_7_1",))
+    from thesis_lib.foundation.paths import SRC_DIR  # src/thesis_lib
+
+    env = {**os.environ, "PYTHONPATH": str(SRC_DIR.parent)}
+    proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.site", "--budget", "small",
+                             "--out", str(tmp_path)], env=env, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(budget_dir.glob(".site.building-*")):
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+    assert [p.name for p in budget_dir.iterdir() if p.name.startswith(".")] == []
+    assert not (budget_dir / site.SITE).exists()

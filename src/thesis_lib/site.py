@@ -20,7 +20,12 @@ Every page is rendered by nbconvert's HTMLExporter (JupyterLab's template, one s
 stylesheet instead of one copy per page, no script from a CDN); every link is relative, so
 the folder works where it lies, copied or moved. An artefact whose cache key no longer
 matches the current notebook, parameters, library or data is marked *stale*: its results
-are shown, with the note that ``make tables`` would rerun it.
+are shown, with the note that ``make tables`` would rerun it. One with a damaged file (an
+output its record lists missing or changed, an unreadable ``claims.json`` or figure, a link
+in its folder) is marked *damaged*, each such file named and neither shown nor copied
+(:func:`thesis_lib.batch.report.examine`); the rest of the site is built. Only plain files
+are copied. A build stopped midway (SIGTERM, a crash) leaves its hidden build folder, which
+the next build removes once its process is gone.
 """
 
 from __future__ import annotations
@@ -28,7 +33,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import shutil
+import signal
+import struct
 import sys
 from pathlib import Path
 from typing import Any
@@ -40,10 +48,14 @@ from nbconvert.preprocessors import Preprocessor, TagRemovePreprocessor
 
 from thesis_lib.batch.manifest import MANIFEST, record_problem
 from thesis_lib.batch.report import (
+    DAMAGED,
     FIGURE_SUFFIXES,
     STALE,
+    Examined,
     claim_counts,
-    read_verdicts,
+    damaged_note,
+    examine,
+    read_table,
     stale_note,
     status,
 )
@@ -132,7 +144,11 @@ def _runs(budget_dir: Path) -> dict[str, dict[str, Any]]:
 
 
 def _link(src: Path, dst: Path) -> None:
-    """``dst`` is ``src``: a hard link where the file system allows, else a copy."""
+    """``dst`` is ``src``: a hard link where the file system allows, else a copy. Plain
+    files only: a link (which may point anywhere) is refused, named."""
+    if src.is_symlink() or not src.is_file():
+        raise ValueError(f"{src} is {'a link' if src.is_symlink() else 'no plain file'}: "
+                         "the site copies plain files only")
     dst.parent.mkdir(parents=True, exist_ok=True)
     try:
         os.link(src, dst)
@@ -140,31 +156,49 @@ def _link(src: Path, dst: Path) -> None:
         shutil.copy2(src, dst)
 
 
-def _thumbnail(figure: Path, dst: Path) -> None:
+def _thumbnail(figure: Path, dst: Path) -> str | None:
+    """Write ``figure``'s thumbnail at ``dst``; what is wrong with the figure when it does
+    not decode (nothing written), else None."""
     from PIL import Image  # matplotlib's dependency
 
-    with Image.open(figure) as im:  # a GIF's first frame
-        im = im.convert("RGBA")
-        im.thumbnail((THUMB_PX, THUMB_PX))
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        im.save(dst)
+    try:
+        with Image.open(figure) as im:  # a GIF's first frame
+            im = im.convert("RGBA")
+            im.thumbnail((THUMB_PX, THUMB_PX))
+    except (OSError, ValueError, SyntaxError, struct.error, Image.DecompressionBombError) as e:
+        return f"`{figure.parent.name}/{figure.name}` does not decode ({type(e).__name__}: {e})"
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    im.save(dst)
+    return None
 
 
-def _figures(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES)
+def _figures(folder: Path, seen: Examined) -> list[Path]:
+    return sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES and seen.shows(p))
+
+
+def _thumbnails(a: Artefact, seen: Examined, folder: Path, site: Path) -> Examined:
+    """The thumbnail of ``a``'s first figure that decodes, at ``<site>/<a>/thumb.png``;
+    ``seen`` with the figures that do not decode added to its damaged files."""
+    damaged = dict(seen.damaged)
+    for f in _figures(folder, seen):
+        if (problem := _thumbnail(f, site / a.id / "thumb.png")) is None:
+            break
+        damaged[f.name] = problem
+    return Examined(DAMAGED if damaged else seen.state, seen.verdicts, damaged)
 
 
 def _params(params: dict[str, Any]) -> str:
     return ", ".join(f"`{k}={v!r}`" for k, v in params.items())
 
 
-def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
+def _artefact_cells(a: Artefact, rec: dict[str, Any], seen: Examined, folder: Path,
                     site: Path, budget: str) -> list[Any]:
     """The header of an artefact's page (Markdown cells), linking what it copies to site."""
     md = nbformat.v4.new_markdown_cell
+    state = seen.state
     files = []
     for name in (f"{a.id}.ipynb", "table.csv"):
-        if (folder / name).is_file():
+        if (folder / name).is_file() and seen.shows(folder / name):
             _link(folder / name, site / a.id / name)
             files.append(f"[{name}]({a.id}/{name})")
     seeds = ",".join(map(str, rec.get("seeds") or [])) or "—"
@@ -173,24 +207,27 @@ def _artefact_cells(a: Artefact, rec: dict[str, Any], state: str, folder: Path,
             f"Thesis {a.section}. Status: **{state}**, {rec.get('seconds', '?')} s, device "
             f"{rec.get('device', '?')}, seeds {seeds}. Parameters: {_params(rec['params'])}."
             + (f" Files: {', '.join(files)}." if files else "")]
-    if state == STALE:
+    if status(a, rec) == STALE:
         head.append(stale_note(a))
+    if seen.damaged:
+        head.append(damaged_note(a, seen))
     cells = [md("\n\n".join(head))]
     if rec["status"] != "ok":
         err = rec.get("error") or {}
         cells.append(md(f"**Failed** in cell {err.get('cell')}: `{err.get('ename')}: "
                         f"{err.get('evalue')}`. `make tables ONLY={a.id}` reruns it."))
         return cells
-    tables = [f"**{t.stem}**\n\n{t.read_text().strip()}" for t in sorted(folder.glob("*.md"))]
+    tables = [f"**{t.stem}**\n\n{read_table(t)}" for t in sorted(folder.glob("*.md"))
+              if seen.shows(t)]
     if tables:
         cells.append(md("## Tables\n\n" + "\n\n".join(tables)))
-    figures = _figures(folder)
+    figures = _figures(folder, seen)
     for f in figures:
         _link(f, site / a.id / f.name)
     if figures:
         cells.append(md("## Figures\n\n" + "\n\n".join(
             f"![{a.id} {f.stem}]({a.id}/{f.name})" for f in figures)))
-    if verdicts := read_verdicts(folder):
+    if verdicts := seen.verdicts:
         cells.append(md("## Claims\n\n" + claims_mod.VERDICT_GUIDE + "\n\n"
                         + claims_mod.to_markdown(verdicts)))
     return cells
@@ -206,8 +243,10 @@ def _page(ex: HTMLExporter, cells: list[Any], title: str, notebook: Path | None)
     return body
 
 
-def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: dict[str, str],
-                 budget_dir: Path, site: Path) -> list[Any]:
+def _index_cells(registry: Registry, seen: dict[str, Examined], budget_dir: Path,
+                 site: Path) -> list[Any]:
+    """The landing page: the headline claims, then every artefact (its thumbnail, written
+    by :func:`_thumbnails`)."""
     budget = budget_dir.name
     text = [f"# Thesis workbook: budget `{budget}`",
             "Built by `make site` from the runner's results (`make tables`), nothing re-run. "
@@ -216,35 +255,33 @@ def _index_cells(registry: Registry, runs: dict[str, dict[str, Any]], states: di
     if budget == "smoke":
         text.append(_SMOKE)
     text += ["## The headline claims", claims_mod.VERDICT_GUIDE]
-    head = budget_dir / HEADLINE
-    if states.get(HEADLINE) in ("ok", STALE):
-        if states[HEADLINE] == STALE:
+    head, shown_head = budget_dir / HEADLINE, seen.get(HEADLINE)
+    if shown_head is not None and shown_head.state in ("ok", STALE):
+        if shown_head.state == STALE:
             text.append(stale_note(registry.get(HEADLINE)))
         if (head / "table.md").is_file():
-            text.append((head / "table.md").read_text().strip())
-        if (head / "extensions.md").is_file():  # the claims tested where the thesis did not
+            text.append(read_table(head / "table.md"))
+        if (ext := head / "extensions.md").is_file():  # tested where the thesis did not
             text.append("Our extensions (a thesis claim tested where the thesis did not test "
-                        "it; not a verdict on the thesis):\n\n"
-                        + (head / "extensions.md").read_text().strip())
-        if verdicts := read_verdicts(head):
+                        "it; not a verdict on the thesis):\n\n" + read_table(ext))
+        if verdicts := shown_head.verdicts:
             text.append("Checks of the page itself:\n\n" + claims_mod.to_markdown(verdicts))
         text.append(f"Details: [{HEADLINE}]({HEADLINE}.html).")
     else:
-        text.append(f"Not available: `{HEADLINE}` is {states.get(HEADLINE, 'not run')} "
-                    f"(`make tables ONLY={HEADLINE}`).")
+        state = shown_head.state if shown_head is not None else "not run"
+        text.append(f"Not available: `{HEADLINE}` is {state} "
+                    f"(`make tables ONLY={HEADLINE}`)."
+                    + (f" Details: [{HEADLINE}]({HEADLINE}.html)." if state == DAMAGED else ""))
     rows = ["| | artefact | thesis | status | claims |", "| --- | --- | --- | --- | --- |"]
     for a in registry:
-        state = states[a.id]
+        state = seen[a.id].state
         if state == "not run":
             rows.append(f"| | `{a.id}`: {a.title} | {a.section} | not run | — |")
             continue
-        folder = budget_dir / a.id
         thumb = ""
-        figures = _figures(folder) if runs[a.id]["status"] == "ok" else []
-        if figures:
-            _thumbnail(figures[0], site / a.id / "thumb.png")
+        if (site / a.id / "thumb.png").is_file():
             thumb = f'<img class="thumb" src="{a.id}/thumb.png" alt="{a.id}">'
-        counts = claim_counts(read_verdicts(folder)) if runs[a.id]["status"] == "ok" else "—"
+        counts = claim_counts(seen[a.id].verdicts) if state != "failed" else "—"
         shown = f"**{state}**" if state != "ok" else state
         rows.append(f"| {thumb} | [{a.id}]({a.id}.html): {a.title} | {a.section} | {shown} "
                     f"| {counts} |")
@@ -266,33 +303,81 @@ def _copy_mathjax(dst: Path, src: Path = MATHJAX_SRC) -> None:
             shutil.copy2(s, d)
 
 
+#: A hidden build folder (``.<site>.building-<pid>``) or old site (``.<site>.old-<pid>``).
+_LEFT = re.compile(r"\.(?P<name>.+)\.(building|old)-(?P<pid>\d+)")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        return True
+    return True
+
+
+def remove_left_over(final: Path) -> list[Path]:
+    """Remove the hidden build folders and old sites of ``final`` that a build stopped
+    midway left (SIGTERM, kill -9, a crash): those whose process is gone. Returns them."""
+    gone = []
+    for p in final.parent.glob(f".{final.name}.*-*"):
+        m = _LEFT.fullmatch(p.name)
+        if m and m["name"] == final.name and p.is_dir() and not p.is_symlink() and (
+                int(m["pid"]) == os.getpid() or not _alive(int(m["pid"]))):
+            shutil.rmtree(p, ignore_errors=True)
+            gone.append(p)
+    return gone
+
+
+def _artefact_page(ex: HTMLExporter, a: Artefact, rec: dict[str, Any], seen: Examined,
+                   budget_dir: Path, site: Path) -> Examined:
+    """Write ``<site>/<a>.html``; ``seen``, with the executed notebook among the damaged
+    files when it does not render."""
+    folder = budget_dir / a.id
+    nb = folder / f"{a.id}.ipynb"
+    shown = nb if rec["status"] == "ok" and nb.is_file() and seen.shows(nb) else None
+    title = f"{a.id}: {a.title}"
+    try:
+        html = _page(ex, _artefact_cells(a, rec, seen, folder, site, budget_dir.name), title,
+                     shown)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+        if shown is None:
+            raise
+        seen = Examined(DAMAGED, seen.verdicts, {
+            **seen.damaged, nb.name: f"`{a.id}/{nb.name}` does not render "
+                                     f"({type(e).__name__}: {str(e)[:200]})"})
+        html = _page(ex, _artefact_cells(a, rec, seen, folder, site, budget_dir.name), title,
+                     None)
+    (site / f"{a.id}.html").write_text(html)
+    return seen
+
+
 def build(budget_dir: Path, dest: Path | None = None, registry: Registry = REGISTRY) -> Path:
     """Write the site of the runner's results in ``budget_dir`` to ``dest`` (default
     ``<budget_dir>/site/``); return its index. The new site replaces the old one whole (it
-    is built beside it, then swapped in)."""
+    is built beside it, then swapped in); what a stopped build left is removed first."""
     budget_dir = Path(budget_dir)
     runs = _runs(budget_dir)
-    states = {a.id: status(a, runs.get(a.id)) for a in registry}
     final = Path(dest) if dest is not None else budget_dir / SITE
     final.parent.mkdir(parents=True, exist_ok=True)
+    remove_left_over(final)
     site = final.parent / f".{final.name}.building-{os.getpid()}"
-    shutil.rmtree(site, ignore_errors=True)
     site.mkdir()
     try:
         ex = exporter()
         (site / STYLESHEET).write_text(_stylesheet(ex))
         _copy_mathjax(site / "mathjax")
+        seen = {}
         for a in registry:
             rec = runs.get(a.id)
+            seen[a.id] = examine(a, rec, budget_dir / a.id)
             if rec is None:
                 continue
-            folder = budget_dir / a.id
-            cells = _artefact_cells(a, rec, states[a.id], folder, site, budget_dir.name)
-            nb = folder / f"{a.id}.ipynb"
-            shown = nb if rec["status"] == "ok" and nb.is_file() else None
-            html = _page(ex, cells, f"{a.id}: {a.title}", shown)
-            (site / f"{a.id}.html").write_text(html)
-        index = _page(ex, _index_cells(registry, runs, states, budget_dir, site),
+            if rec["status"] == "ok":
+                seen[a.id] = _thumbnails(a, seen[a.id], budget_dir / a.id, site)
+            seen[a.id] = _artefact_page(ex, a, rec, seen[a.id], budget_dir, site)
+        index = _page(ex, _index_cells(registry, seen, budget_dir, site),
                       f"Thesis workbook ({budget_dir.name})", None)
         (site / "index.html").write_text(index)
     except BaseException:
@@ -318,6 +403,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=FIGURES_DIR,
                     help="the runner's output folder (default: figures/)")
     args = ap.parse_args(argv)
+    # SIGTERM (make's, a scheduler's) unwinds like Ctrl-C: the half-built site is removed.
+    signal.signal(signal.SIGTERM, lambda sig, _: sys.exit(128 + sig))
     try:
         index = build(args.out / args.budget)
     except (FileNotFoundError, ValueError) as e:
