@@ -148,3 +148,78 @@ def test_a_run_without_a_renderer_is_named():
     run = TrainingRun("mystery", Path("mystery.zip"), len, {}, 1, "none")
     with pytest.raises(ValueError, match="mystery: no renderer for runs trained by builtins.len"):
         animation.watchable(run)
+
+
+# ----- the command line checked before anything is flown (issue 36) --------------------------
+@pytest.fixture()
+def nothing_flown(monkeypatch):
+    """``main`` over one constructed run whose flight is recorded, never made."""
+    flown = []
+    run = TrainingRun("r", Path("r.zip"), len, {}, 1, "none")
+    monkeypatch.setattr(animate, "declared_runs", lambda budget, out: {"r": run})
+
+    def render(run, to, **how):
+        flown.append(to)
+        to.parent.mkdir(parents=True, exist_ok=True)
+        to.write_bytes(b"GIF89a")  # what the real one would do, or fail doing
+        return to, "flown"
+
+    monkeypatch.setattr(animate, "render", render)
+    return flown
+
+
+def _refused(capsys, argv: list[str], *named: str) -> str:
+    assert animate.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "Traceback" not in err
+    for n in named:
+        assert n in err, err
+    return err
+
+
+@pytest.mark.parametrize("flag, value", [("--max-steps", "0"), ("--max-steps", "-3"),
+                                         ("--seed", "-1"), ("--seed", str(2**32)),
+                                         ("--every", "0"), ("--noise", "nan"),
+                                         ("--noise", "-0.1")])
+def test_a_bad_number_is_refused_naming_its_flag(nothing_flown, tmp_path, capsys, flag, value):
+    _refused(capsys, ["r", "--to", str(tmp_path / "r.gif"), flag, value], flag, value)
+    assert nothing_flown == []
+
+
+def test_a_folder_as_the_destination_is_refused_before_anything_is_flown(
+        nothing_flown, tmp_path, capsys):
+    _refused(capsys, ["r", "--to", str(tmp_path)], "--to", "is a folder")
+    assert nothing_flown == []
+
+
+def test_a_destination_under_a_file_is_refused(nothing_flown, tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    _refused(capsys, ["r", "--to", str(tmp_path / "f" / "sub" / "r.gif")], "--to",
+             "lies under a file")
+    assert nothing_flown == [] and (tmp_path / "f").read_text() == "x"
+
+
+def test_a_read_only_destination_is_refused(nothing_flown, tmp_path, capsys, monkeypatch):
+    import errno
+    import os
+    import tempfile
+
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    if os.geteuid() == 0:  # root writes anywhere a mode allows nobody to: as a read-only fs
+        def read_only(*args, **kwargs):
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+        monkeypatch.setattr(tempfile, "TemporaryFile", read_only)
+    else:
+        ro.chmod(0o555)
+    err = _refused(capsys, ["r", "--to", str(ro / "new" / "r.gif")], "--to", "cannot write in")
+    assert str(ro) in err and nothing_flown == [] and list(ro.iterdir()) == []
+
+
+def test_a_good_destination_is_written_and_left_clean(nothing_flown, tmp_path, capsys):
+    to = tmp_path / "new" / "r.gif"
+    assert animate.main(["r", "--to", str(to), "--max-steps", "1", "--seed", "0"]) == 0
+    assert nothing_flown == [to] and f"wrote {to}" in capsys.readouterr().out
+    assert animate.destination_problem(to) is None  # overwriting a GIF is fine
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["new", "r.gif"]

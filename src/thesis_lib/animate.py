@@ -11,13 +11,16 @@ lists) and loaded from the store the runner trained it in; one that is not finis
 refused (train it with ``python -m thesis_lib.run``), never trained here. The episode is
 its notebook's test episode 0 (reset with that notebook's ``TEST_SEED``; ``--seed`` another),
 under the observation noise of the chapter-7 test (``--noise``; 0 elsewhere). Writes the GIF
-only.
+only. The numbers and the destination are checked before anything is flown: a ``--to``
+that is a folder, lies under a file or where nothing can be written is refused (exit 2).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import tempfile
 from collections import Counter
 from pathlib import Path
 
@@ -38,6 +41,45 @@ def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
     return {(r.name if names[r.name] == 1 else r.stem.name): r for r in runs}
 
 
+#: A reset seed must be one NumPy's seeding takes.
+SEED_BOUND = 2**32
+
+
+def argument_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with the numbers on the command line (the flag named), or None."""
+    if args.max_steps is not None and args.max_steps < 1:
+        return f"--max-steps must be at least 1 (got {args.max_steps})"
+    if args.every < 1:
+        return f"--every must be at least 1 (got {args.every})"
+    if args.seed is not None and not 0 <= args.seed < SEED_BOUND:
+        return f"--seed must be a whole number from 0 to 2**32 - 1 (got {args.seed})"
+    if args.noise is not None and not (math.isfinite(args.noise) and args.noise >= 0):
+        return f"--noise must be a finite σ of at least 0 (got {args.noise})"
+    return None
+
+
+def destination_problem(to: Path) -> str | None:
+    """Why the GIF cannot be written at ``to`` (``--to`` named), or None: it is a folder or
+    no plain file, it lies under a file, or its folder (the nearest that exists) cannot be
+    written in. Tried with a temporary file there, so a read-only file system, missing
+    permission and a full disk all show; nothing is left behind."""
+    if to.is_dir():
+        return f"--to {to} is a folder; name the GIF to write, e.g. {to / 'episode.gif'}"
+    if to.exists() and not to.is_file():
+        return f"--to {to} is not a plain file"
+    where = to.parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    if not where.is_dir():
+        return f"--to {to} lies under a file ({where})"
+    try:
+        with tempfile.TemporaryFile(dir=where):
+            pass
+    except OSError as e:
+        return f"--to {to}: cannot write in {where} ({e.strerror or e})"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m thesis_lib.animate",
                                  description=__doc__.split("\n\n")[0],
@@ -54,6 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=2, help="keep every n-th frame")
     ap.add_argument("--max-steps", type=int, help="stop the episode after this many steps")
     args = ap.parse_args(argv)
+    to = Path(args.to or f"{args.run}.gif")
+    if problem := argument_problem(args) or (None if args.list or not args.run
+                                             else destination_problem(to)):
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
     from thesis_lib.foundation.params import ParameterError
 
     try:
@@ -76,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
               + " (--list names them)", file=sys.stderr)
         return 2
     try:
-        path, summary = render(runs[args.run], Path(args.to or f"{args.run}.gif"),
+        path, summary = render(runs[args.run], to,
                                seed=args.seed, noise=args.noise, every=args.every,
                                max_steps=args.max_steps)
     except ValueError as e:
