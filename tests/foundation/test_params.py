@@ -153,3 +153,63 @@ def test_missing_dataset_names_the_fetch_command(monkeypatch):
         REGISTRY.get("table_6_8").validate({"tasks": ["mnist", "adding"]})
     # A task list without the image sets needs no fetched data.
     REGISTRY.get("table_6_8").validate({"tasks": ["adding", "ptb"]})
+
+
+# ----- sizes that set memory or time, and values that make a result non-finite (issue 36) ----
+def test_a_resolution_that_would_exhaust_memory_is_refused_before_compute():
+    from thesis_lib.experiments.tabulations.artefacts import MIN_RESOLUTION, SCANNED_ENTROPIES
+
+    table = REGISTRY.get("table_7_1")
+    with pytest.raises(ParameterError, match=r"`resolution`.*1,000,000 entropies") as e:
+        table.validate({"resolution": 1e-9})
+    assert len(str(e.value)) < 1500
+    assert table.validate({"resolution": MIN_RESOLUTION})["resolution"] == MIN_RESOLUTION
+    assert math.ceil(3.5 / MIN_RESOLUTION) <= SCANNED_ENTROPIES
+    table.validate({})  # the default
+
+
+def test_a_number_of_step_sizes_past_the_cap_is_refused_with_a_short_message():
+    from thesis_lib.experiments.ch3_gradient_descent.artefacts import MAX_STEP_SIZES
+
+    fig = REGISTRY.get("fig_3_2")
+    many = [round(0.0001 * (i + 1), 4) for i in range(20_000)]
+    with pytest.raises(ParameterError, match=f"at most {MAX_STEP_SIZES} step sizes") as e:
+        fig.validate({"learning_rates": many})
+    assert "20,000" in str(e.value) and len(str(e.value)) < 1500
+    fig.validate({"learning_rates": many[:MAX_STEP_SIZES]})
+
+
+@pytest.mark.parametrize("name, value", [("learning_rates", [0.3, 1.0e308]),
+                                         ("learning_rates", [2.5]), ("adam_lr", 1.0e308),
+                                         ("adam_lr", 11.0)])
+def test_a_step_size_that_only_overflows_is_refused(name, value):
+    with pytest.raises(ParameterError, match=f"`{name}`.*at most"):
+        REGISTRY.get("fig_3_2").validate({name: value})
+
+
+def test_step_sizes_at_the_bounds_give_finite_results_at_every_budget():
+    """Adam at its largest step size, and plain gradient descent where it converges, end
+    finite at each budget's steps (the defaults, diverging 1.05 included, are accepted)."""
+    import numpy as np
+
+    from thesis_lib.experiments import ch3_gradient_descent as study
+    from thesis_lib.experiments.ch3_gradient_descent.artefacts import MAX_ADAM_LR
+
+    fig = REGISTRY.get("fig_3_2")
+    for budget in ("smoke", "small", "full"):
+        fig.validate({"budget": budget})
+        steps = study.SETTINGS[budget].steps
+        results, _ = study.study([0.9], MAX_ADAM_LR, [0, 1], steps, 0.2)
+        assert np.isfinite(results["final_loss"]).all(), budget
+
+
+def test_plain_papermill_refuses_too_many_step_sizes_in_workbook_start(tmp_path, monkeypatch):
+    """What the notebook's first cell runs, whoever injected the parameters."""
+    monkeypatch.setenv("THESIS_OUTPUT_DIR", str(tmp_path / "out"))
+    ns = {"budget": "smoke", "seeds": None, "device": "auto", "adam_lr": 0.3,
+          "learning_rates": [0.001 * (i + 1) for i in range(20_000)]}
+    with pytest.raises(ParameterError, match="at most 12 step sizes"):
+        workbook.start("fig_3_2", ns)
+    ns = {"budget": "smoke", "seeds": None, "device": "auto", "resolution": 1e-9}
+    with pytest.raises(ParameterError, match="`resolution`"):
+        workbook.start("table_7_1", ns)

@@ -8,6 +8,11 @@ from thesis_lib.experiments import tabulations
 from thesis_lib.experiments.artefact import THESIS, Artefact
 from thesis_lib.foundation.params import Param
 
+#: Table 7.1's notebook scans the entropies ``np.arange(-0.5, 3.0, resolution)``: at most
+#: this many (1e-9 would be 3.5e9 of them, 28 GB for the grid alone); a second's work.
+SCANNED_ENTROPIES = 1_000_000
+MIN_RESOLUTION = 3.5 / SCANNED_ENTROPIES
+
 HEADLINE_CLAIMS = Artefact(
     "headline_claims", "headline_claims.ipynb",
     "The thesis' headline claims (abstract, §1.2, chapter 8) and the verdicts that test "
@@ -42,7 +47,9 @@ TABLE_7_1 = Artefact(
     params=(
         Param("resolution", "float", 0.001,
               "Grid step used to scan entropies and recover the ranges.",
-              check=lambda v: None if 0 < v <= 0.05 else "must be in (0, 0.05]"),
+              check=lambda v: None if MIN_RESOLUTION <= v <= 0.05 else
+              f"must be in [{MIN_RESOLUTION:g}, 0.05]: a finer step scans more than "
+              f"{SCANNED_ENTROPIES:,} entropies (memory and time grow with them)"),
     ),
 )
 TABLE_7_2 = Artefact(
