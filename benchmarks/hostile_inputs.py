@@ -508,6 +508,177 @@ def _(tmp: Path) -> str:
     return f"{len(first)} curves: seed 0 twice identical, seed 1 different"
 
 
+# ===== issue 36: damaged results in the report and the site, animate's outputs, parameters ====
+# (the cases of the faults-surface work; each fails on the code before it)
+def _module(module: str, *args: str, user: str | None = None, timeout: float = 180
+            ) -> subprocess.CompletedProcess:
+    """``python -m MODULE ARGS`` (as ``user``'s uid when given and we are root)."""
+    cmd = [sys.executable, "-m", module, *args]
+    if user == "nobody" and os.geteuid() == 0:
+        cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *cmd]
+    return subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _site_page(tmp: Path, damage: Callable[[Path], None], digests: bool = True
+               ) -> tuple[str, Path]:
+    """Damage a private copy of published results, build its site with ``make site``'s
+    command; the damaged artefact's page and the site."""
+    from damaged_results import published_copy
+
+    budget_dir, _, _ = published_copy(tmp, ids=("fig_3_2",), digests=digests)
+    damage(budget_dir / "fig_3_2")
+    proc = _module("thesis_lib.site", "--budget", "small", "--out", str(tmp))
+    expect(proc.returncode == 0, f"exit {proc.returncode}: {proc.stderr[-300:]}")
+    expect("Traceback" not in proc.stderr, f"a traceback: {proc.stderr[-300:]}")
+    pages = budget_dir / "site"
+    page = (pages / "fig_3_2.html").read_text()
+    expect("Status: <strong>damaged</strong>" in page, "the artefact is not marked damaged")
+    return page, pages
+
+
+for _name, _bad in [("unknown-field", b'[{"foo": 1}]'), ("invalid-json", b'[{"claim": ')]:
+    @case(f"report/claims.json-{_name}-outside-only")
+    def _(tmp: Path, bad: bytes = _bad) -> str:
+        folder = good_run(tmp)
+        (folder / "claims.json").write_bytes(bad)
+        proc = cli("--only", "table_4_1", "--out", str(tmp), "--quiet")
+        expect(proc.returncode == 0, f"exit {proc.returncode}: {proc.stderr[-300:]}")
+        expect("Traceback" not in proc.stderr, f"a traceback: {proc.stderr[-300:]}")
+        text = (tmp / "smoke" / "README.md").read_text()
+        expect(f"`{FAST_NOTEBOOK}/claims.json`" in text and "**damaged**" in text,
+               "the report does not name the damaged file")
+        expect("\n## table_4_1\n" in text, "the rest of the report was not built")
+        return "report built; the damaged claims.json named"
+
+
+@case("site/claims.json-unknown-field")
+def _(tmp: Path) -> str:
+    page, _ = _site_page(tmp, lambda f: (f / "claims.json").write_text('[{"foo": 1}]'),
+                         digests=False)
+    expect("fig_3_2/claims.json" in page, "the damaged file is not named")
+    return "built; fig_3_2 damaged, its claims.json named"
+
+
+@case("site/truncated-png")
+def _(tmp: Path) -> str:
+    from damaged_results import truncate
+
+    page, pages = _site_page(tmp, lambda f: truncate(f / "gradient_descent.png"),
+                             digests=False)
+    expect("fig_3_2/gradient_descent.png" in page, "the truncated figure is not named")
+    expect(not (pages / "fig_3_2" / "gradient_descent.png").exists(), "it was copied")
+    return "built; the truncated figure named, not copied"
+
+
+@case("site/figure-the-manifest-lists-missing")
+def _(tmp: Path) -> str:
+    page, _ = _site_page(tmp, lambda f: (f / "gradient_descent.png").unlink())
+    expect("gradient_descent.png</code> is missing" in page, "the missing figure is not named")
+    return "built; fig_3_2 damaged, not ok: its figure is missing"
+
+
+@case("site/symlink-out-of-the-results")
+def _(tmp: Path) -> str:
+    def link(folder: Path) -> None:
+        (folder / "table.csv").unlink()
+        (folder / "table.csv").symlink_to("/etc/hostname")
+
+    page, pages = _site_page(tmp, link, digests=False)
+    expect(not [p for p in pages.rglob("*") if p.is_symlink()], "a link was copied")
+    expect(not (pages / "fig_3_2" / "table.csv").exists(), "the link's target was copied")
+    expect("fig_3_2/table.csv</code> is a link" in page, "the link is not named")
+    return "built; the link named, nothing it points to copied"
+
+
+@case("site/sigterm-mid-build-and-a-stale-build-folder")
+def _(tmp: Path) -> str:
+    from damaged_results import published_copy
+
+    budget_dir, _, _ = published_copy(tmp, ids=("fig_3_2",))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    (budget_dir / f".site.building-{dead}").mkdir()  # a kill -9'd build's
+    proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.site", "--budget", "small",
+                             "--out", str(tmp)], cwd=ROOT, env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not [
+            p for p in budget_dir.glob(".site.building-*") if not p.name.endswith(dead)]:
+        expect(proc.poll() is None, "the build ended before it could be stopped")
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    hidden = [p.name for p in budget_dir.iterdir() if p.name.startswith(".")]
+    expect(hidden == [], f"left behind: {hidden}")
+    return f"exit {proc.returncode}; no hidden folder left, the stale one removed"
+
+
+def _animate(tmp: Path, *args: str, user: str | None = None) -> subprocess.CompletedProcess:
+    return _module("thesis_lib.animate", "lunarlander-sac-s0", "--budget", "smoke", "--out",
+                   str(tmp / "store"), *args, user=user)
+
+
+@case("animate/to-an-existing-folder")
+def _(tmp: Path) -> str:
+    (tmp / "d").mkdir()
+    return refused(_animate(tmp, "--to", str(tmp / "d")), "--to", "is a folder",
+                   out=tmp / "d")
+
+
+@case("animate/to-a-read-only-place")
+def _(tmp: Path) -> str:
+    ro = tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    tmp.chmod(0o755)
+    return refused(_animate(tmp, "--to", str(ro / "x.gif"), user="nobody"), "--to",
+                   "cannot write in", out=ro)
+
+
+for _flag, _value in [("--max-steps", "0"), ("--max-steps", "-5"), ("--seed", "-1")]:
+    @case(f"animate/{_flag}={_value}")
+    def _(tmp: Path, flag: str = _flag, value: str = _value) -> str:
+        return refused(_animate(tmp, "--to", str(tmp / "x.gif"), flag, value), flag,
+                       out=tmp / "store")
+
+
+@case("params/table-7-1-resolution-1e-9")
+def _(tmp: Path) -> str:
+    t0 = time.monotonic()
+    r = refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp / "o"), "-p",
+                    "resolution=1e-9"), "resolution", out=tmp / "o")
+    expect(time.monotonic() - t0 < 60, "refused only after a minute")
+    return r
+
+
+@case("params/fig-3-2-step-size-1e308")
+def _(tmp: Path) -> str:
+    return refused(cli("--only", "fig_3_2", "--out", str(tmp / "o"), "-p",
+                       "learning_rates=[0.3, 1.0e+308]"), "learning_rates", out=tmp / "o")
+
+
+@case("params/plain-papermill-20000-step-sizes")
+def _(tmp: Path) -> str:
+    import yaml
+
+    from thesis_lib.workbook.registry import REGISTRY
+
+    params = tmp / "params.yaml"
+    params.write_text(yaml.safe_dump({"learning_rates": [round(1e-4 * (i + 1), 4)
+                                                         for i in range(20_000)]}))
+    out = tmp / "out"
+    proc = subprocess.run([sys.executable, "-m", "papermill", "--no-progress-bar",
+                           str(REGISTRY.get("fig_3_2").path), str(tmp / "run.ipynb"),
+                           "-f", str(params)], cwd=tmp, capture_output=True, text=True,
+                          env={**ENV, "THESIS_OUTPUT_DIR": str(out)}, timeout=300)
+    expect(proc.returncode != 0, "papermill ran it")
+    expect("ParameterError" in proc.stderr and "at most 12 step sizes" in proc.stderr,
+           f"not refused by its parameters: {proc.stderr[-300:]}")
+    expect(not out.exists() or files(out) == [], "it wrote results")
+    return "refused in workbook.start: at most 12 step sizes"
+
+
 # ----- the sweep ---------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
