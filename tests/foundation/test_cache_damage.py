@@ -277,15 +277,17 @@ def test_a_damaged_rollout_archive_is_named_set_aside_and_rebuilt(tmp_path, load
 
 # ----- the training stage -----------------------------------------------------------------
 def test_the_training_stage_sees_a_damaged_run_as_not_done(tmp_path):
-    """``TrainingRun.status`` reads only: a damaged run is ``todo`` (a damaged JSON is no
-    crash), and training it sets it aside and trains again."""
+    """``TrainingRun.status`` reads only: a damaged run is ``damaged``, naming the file (a
+    damaged JSON is no crash), and training it sets it aside and trains again."""
     run = fake_training.declare(0, {"steps": 20, "fail": False, "step_seconds": 0.0}, tmp_path)
     result = run.train()
     assert run.status().state == "done"
     _flip(run.checkpoint)
-    assert run.status().state == "todo" and not list(tmp_path.glob("*.damaged-*"))
+    st = run.status()
+    assert st.state == "damaged" and run.checkpoint.name in st.problem
+    assert not list(tmp_path.glob("*.damaged-*"))
     with pytest.warns(DamagedCache):
         assert run.train() == result
     assert run.status().state == "done"
     run.stem.with_suffix(".json").write_text("{")
-    assert run.status().state == "todo"
+    assert run.status().state == "damaged"

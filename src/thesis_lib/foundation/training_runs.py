@@ -11,7 +11,7 @@ and a lock.
 
     run = TrainingRun("lunarlander-sac-s0", checkpoint, train_model,
                       {"key": "sac", ...}, steps=15_000, family="sac@lunarlander")
-    run.status().state      # "done" | "partial" | "training" | "todo"
+    run.status().state      # "done" | "partial" | "training" | "damaged" | "todo"
     run.train(device="cpu")  # what a worker does
 """
 
@@ -26,12 +26,16 @@ from pathlib import Path
 from typing import Any
 
 from thesis_lib.foundation.cache import jsonable, relocated, sources_hash
-from thesis_lib.foundation.cache_damage import entry_damage, read_meta
+from thesis_lib.foundation.cache_damage import entry_damage, parts_damage, read_meta
 from thesis_lib.foundation.locking import require_fcntl
 
 fcntl = require_fcntl()  # Windows: UnsupportedPlatform, naming the fix
 
-_PART = re.compile(r"part_(?:replay_buffer_)?(\d+)_steps")
+#: A resumable part's file (``agents.resumable``: the Monitor CSV's copy, the model, a replay
+#: buffer, a trainer's state), its step count the one group; an interrupted write's hidden
+#: ``.part_….tmp`` does not match.
+_PART = re.compile(r"part_(?:(?:replay_buffer|monitor)_)?(\d+)_steps\.\w+")
+_MONITOR = "part_monitor_{steps}_steps.csv"
 
 
 def checkpoint_in(store: Path, name: str, settings: Any, suffix: str) -> Path:
@@ -43,11 +47,14 @@ def checkpoint_in(store: Path, name: str, settings: Any, suffix: str) -> Path:
 @dataclass(frozen=True)
 class RunStatus:
     """Where a run stands: ``done`` (finished with today's sources), ``training`` (its lock
-    is held), ``partial`` (parts to resume from, ``steps`` of them) or ``todo``."""
+    is held), ``partial`` (a complete part to resume from, ``steps`` of them), ``damaged``
+    (its JSON, a finished output or a part fails its check: ``problem`` says which; training
+    it sets the damage aside and trains again) or ``todo``."""
 
     state: str
     steps: int = 0
     meta: Mapping[str, Any] = field(default_factory=dict)
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -76,11 +83,13 @@ class TrainingRun:
         return self.fn(**dict(self.kwargs), device=device)
 
     def status(self) -> RunStatus:
-        """Reads only: a damaged entry (an unreadable JSON, an output that fails its check,
-        see :mod:`thesis_lib.foundation.cache_damage`) is not ``done``, so the training stage trains
-        it and the trainer sets it aside."""
-        meta, _ = read_meta(self.stem.with_suffix(".json"))
-        if meta.get("finished") and current(meta) and entry_damage(self.stem, meta) is None:
+        """Reads only: a damaged entry (an unreadable JSON, a finished output or a part
+        that fails its check, see :mod:`thesis_lib.foundation.cache_damage`) is ``damaged``,
+        not ``done``, so the training stage trains it and the trainer sets it aside."""
+        meta, wrong = read_meta(self.stem.with_suffix(".json"))
+        finished = bool(meta.get("finished")) and current(meta)
+        damage = entry_damage(self.stem, meta) if finished else None
+        if finished and damage is None:
             return RunStatus("done", self.steps, meta)
         lock = self.stem.with_suffix(".lock")
         if lock.exists():
@@ -90,7 +99,12 @@ class TrainingRun:
                     fcntl.flock(fh, fcntl.LOCK_UN)
                 except BlockingIOError:
                     return RunStatus("training", _part_steps(self.stem), meta)
+        if (problem := wrong or damage) is not None:
+            return RunStatus("damaged", 0, meta, problem)
         steps = _part_steps(self.stem) if meta.get("key") and current(meta) else 0
+        parts = self.stem.with_name(self.stem.name + "_parts")
+        if steps and (problem := parts_damage(parts)) is not None:
+            return RunStatus("damaged", 0, meta, problem)
         return RunStatus("partial" if steps else "todo", steps, meta)
 
 
@@ -111,10 +125,24 @@ def current(meta: Mapping[str, Any]) -> bool:
 
 
 def _part_steps(stem: Path) -> int:
+    """The step count of the newest *complete* part beside ``stem`` (0: none), as
+    ``agents.resumable.newest_part`` reads it without knowing the trainer: a part's files
+    are written one by one (the Monitor CSV's copy first), so a part is complete when it
+    has every kind of file that a part of this run has (the run's trainer writes the same
+    kinds each time) and more than the Monitor CSV's copy. A disk that filled up while a
+    part was written leaves that part short of a file: the one before it is the resume
+    point."""
     parts = stem.with_name(stem.name + "_parts")
-    found = [int(m[1]) for p in parts.glob("*") if (m := _PART.search(p.name))] \
-        if parts.is_dir() else []
-    return max(found, default=0)
+    if not parts.is_dir():
+        return 0
+    kinds: dict[int, set[str]] = {}
+    for p in parts.iterdir():
+        if (m := _PART.fullmatch(p.name)) and p.is_file():
+            template = p.name[:m.start(1)] + "{steps}" + p.name[m.end(1):]
+            kinds.setdefault(int(m[1]), set()).add(template)
+    every = set().union(*kinds.values()) if kinds else set()
+    complete = [s for s, have in kinds.items() if have == every and have - {_MONITOR}]
+    return max(complete, default=0)
 
 
 def unique(runs: Iterable[TrainingRun]) -> list[TrainingRun]:
