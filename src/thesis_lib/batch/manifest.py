@@ -13,6 +13,12 @@ truncated ``table.csv`` or an emptied ``table.md`` reruns its notebook. A manife
 be read at all is moved aside (``manifest.json.unreadable``); a single record that is not
 what the runner writes (not an object, a field missing or of the wrong type) is moved to
 ``manifest.damaged.json`` with the reason, and only its artefact (or training run) reruns.
+
+The manifest names its schema (``"schema"``, :data:`SCHEMA`). One written by a newer
+workbook (a higher schema) is refused, untouched, with a message naming both versions;
+top-level keys this version does not know are kept as they are at every save. A manifest
+that cannot be written (a full disk) raises :class:`ManifestUnwritable`, naming the file
+and the cause; the file on disk stays as it was (each save is atomic).
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from thesis_lib.foundation.paths import REPO_ROOT
 
 MANIFEST = "manifest.json"
 DAMAGED = "manifest.damaged.json"
+#: The manifest's schema: raise it when a change would mislead an older reader.
+SCHEMA = 1
 _NUMBER = (int, float)
 #: What each record must hold, and of which type (``None`` allowed where listed).
 _RUN_FIELDS: dict[str, tuple[type, ...]] = {
@@ -97,15 +105,26 @@ def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
     return {"git_commit": commit, "git_dirty": None if status is None else bool(status)}
 
 
+class ManifestUnwritable(RuntimeError):
+    """The manifest could not be saved (a full disk, a read-only folder): the batch stops."""
+
+
+class ManifestTooNew(RuntimeError):
+    """The manifest was written by a newer workbook (a higher :data:`SCHEMA`)."""
+
+
 class Manifest:
     def __init__(self, budget_dir: Path):
         self.path = Path(budget_dir) / MANIFEST
         self.runs: dict[str, dict[str, Any]] = {}
         #: The training stage's record of each training run it trained, by run name.
         self.training: dict[str, dict[str, Any]] = {}
+        #: Top-level keys this version does not know, kept as they are.
+        self.extra: dict[str, Any] = {}
         if self.path.exists():
             try:
                 data = json.loads(self.path.read_text())
+                self._check_schema(data)
                 runs = data.get("runs")
                 if not isinstance(runs, dict):
                     raise ValueError("no 'runs' mapping")
@@ -114,12 +133,28 @@ class Manifest:
                     raise ValueError("'training' is not a mapping")
                 self.runs = self._whole(runs, training=False)
                 self.training = self._whole(training, training=True)
+                self.extra = {k: v for k, v in data.items()
+                              if k not in ("runs", "training", "schema")}
             except (ValueError, AttributeError) as e:  # edited by hand or another tool
                 kept = self.path.with_suffix(".json.unreadable")
                 os.replace(self.path, kept)
                 warnings.warn(f"{self.path} was unreadable ({e}); moved it to {kept.name} "
                               "and starting a fresh manifest: every notebook reruns",
                               stacklevel=2)
+
+    def _check_schema(self, data: Any) -> None:
+        """:class:`ManifestTooNew` when ``data`` names a schema above :data:`SCHEMA`;
+        ValueError (unreadable) when it names no whole number."""
+        if not isinstance(data, dict):
+            return  # unreadable: the caller says so
+        schema = data.get("schema", 1)
+        if not isinstance(schema, int) or isinstance(schema, bool) or schema < 1:
+            raise ValueError(f"'schema' is {schema!r}, not a version number")
+        if schema > SCHEMA:
+            raise ManifestTooNew(
+                f"{self.path} has schema {schema}, written by a newer thesis-workbook (this one "
+                f"reads schema {SCHEMA} and would lose what it does not know): run this batch "
+                "with that newer version, or pass another --out; nothing was changed")
 
     def _whole(self, records: dict[str, Any], training: bool) -> dict[str, dict[str, Any]]:
         """``records`` less the damaged ones, which go to :data:`DAMAGED` with a warning."""
@@ -160,4 +195,10 @@ class Manifest:
         self.save()
 
     def save(self) -> None:
-        write_json(self.path, {"runs": self.runs, "training": self.training})
+        """Write the manifest atomically; :class:`ManifestUnwritable` when it cannot be."""
+        try:
+            write_json(self.path, {**self.extra, "schema": SCHEMA, "runs": self.runs,
+                                   "training": self.training})
+        except OSError as e:
+            raise ManifestUnwritable(f"cannot write {self.path} ({e.strerror or e}"
+                                     + (f", errno {e.errno}" if e.errno else "") + ")") from e
