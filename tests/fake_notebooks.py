@@ -1,6 +1,7 @@
-"""A stand-in notebook for the runner's fault tests and ``benchmarks/hostile_inputs.py``:
-it sleeps for a set time, then writes a table, so a test can stop or kill a batch while the
-notebook runs."""
+"""Stand-in notebooks for the runner's fault tests and ``benchmarks/hostile_inputs.py``: the
+*sleeper* sleeps for a set time, then writes a table, so a test can stop or kill a batch
+while the notebook runs; the *counter* declares ``fake_training``'s counter runs (whose pace
+its parameters set) and tabulates them."""
 
 from __future__ import annotations
 
@@ -9,7 +10,13 @@ from pathlib import Path
 import nbformat
 
 from thesis_lib.experiments.artefact import Artefact
+from thesis_lib.foundation.params import Param
 from thesis_lib.workbook.registry import Registry
+
+#: The counter notebook's own parameters.
+COUNTER_PARAMS = (Param("fail", "bool", False, "fail the training on purpose"),
+                  Param("steps", "int", 30, "counter steps"),
+                  Param("step_seconds", "float", 0.0, "seconds per step"))
 
 
 def sleeper_registry(folder: Path, seconds: float = 40, n: int = 1) -> Registry:
@@ -63,3 +70,38 @@ def notebook_processes(out: Path) -> list[str]:
         if str(out) in text and "thesis_lib.batch.execute" in text:
             found.append(text)
     return found
+
+
+def counter_notebook(path: Path, artefact: str) -> None:
+    """Write the counter notebook: it trains (loads, after the runner's training stage) the
+    counter run of each seed and writes their values to ``table.csv``."""
+    nb = nbformat.v4.new_notebook()
+    params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"\n'
+                                       "fail = False\nsteps = 30\nstep_seconds = 0.0")
+    params.metadata["tags"] = ["parameters"]
+    nb.cells = [params, nbformat.v4.new_code_cell(
+        "import json, os, pathlib\nimport fake_training\n"
+        "from thesis_lib.foundation.paths import training_store\n"
+        "store = training_store()\n"
+        "p = {'steps': steps, 'fail': fail, 'step_seconds': step_seconds}\n"
+        "rows = [fake_training.declare(s, p, store).train() for s in (seeds or [0, 1])]\n"
+        "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
+        "(out / 'table.csv').write_text('seed,value\\n' + ''.join(\n"
+        "    f\"{r['seed']},{r['value']}\\n\" for r in rows))\n"
+        f"(out / 'run.json').write_text(json.dumps({{'artefact': {artefact!r}}}))")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    nbformat.write(nb, path)
+
+
+def counter_artefact(folder: Path, artefact: str = "counter", runs: object = "counter"
+                     ) -> Artefact:
+    """The counter notebook's artefact (its notebook written into ``folder``), declaring
+    ``fake_training.counter_runs`` (``runs=None``: declaring none)."""
+    import fake_training
+
+    nb = Path(folder) / f"{artefact}.ipynb"
+    counter_notebook(nb, artefact)
+    return Artefact(artefact, str(nb), artefact, "§0", params=COUNTER_PARAMS,
+                    settings=fake_training.SETTINGS,
+                    runs=fake_training.counter_runs if runs == "counter" else runs)

@@ -14,20 +14,16 @@ import time
 from pathlib import Path
 
 import fake_training
-import nbformat
 import pytest
+from fake_notebooks import counter_artefact
 
 from thesis_lib.batch import runner
 from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation import progress
-from thesis_lib.foundation.params import Param
 from thesis_lib.workbook.registry import REGISTRY, Registry
 
 pytestmark = [pytest.mark.notebook, pytest.mark.timeout(600)]
 TESTS = Path(__file__).resolve().parents[1]  # the helpers (fake_training) live there
-PARAMS = (Param("fail", "bool", False, "fail the training on purpose"),
-          Param("steps", "int", 30, "counter steps"),
-          Param("step_seconds", "float", 0.0, "seconds per step"))
 
 
 def _importable(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -42,32 +38,8 @@ def _tests_importable(monkeypatch):
     _importable(monkeypatch)
 
 
-def _counter_notebook(path: Path, artefact: str) -> None:
-    nb = nbformat.v4.new_notebook()
-    params = nbformat.v4.new_code_cell('budget = "smoke"\nseeds = None\ndevice = "auto"\n'
-                                       "fail = False\nsteps = 30\nstep_seconds = 0.0")
-    params.metadata["tags"] = ["parameters"]
-    nb.cells = [params, nbformat.v4.new_code_cell(
-        "import json, os, pathlib\nimport fake_training\n"
-        "from thesis_lib.foundation.paths import training_store\n"
-        "store = training_store()\n"
-        "p = {'steps': steps, 'fail': fail, 'step_seconds': step_seconds}\n"
-        "rows = [fake_training.declare(s, p, store).train() for s in (seeds or [0, 1])]\n"
-        "out = pathlib.Path(os.environ['THESIS_OUTPUT_DIR'])\n"
-        "(out / 'table.csv').write_text('seed,value\\n' + ''.join(\n"
-        "    f\"{r['seed']},{r['value']}\\n\" for r in rows))\n"
-        f"(out / 'run.json').write_text(json.dumps({{'artefact': {artefact!r}}}))")]
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
-                                 "language": "python"}
-    nbformat.write(nb, path)
-
-
-def _counter(tmp_path: Path, artefact: str = "counter", runs=fake_training.counter_runs
-             ) -> Artefact:
-    nb = tmp_path / f"{artefact}.ipynb"
-    _counter_notebook(nb, artefact)
-    return Artefact(artefact, str(nb), artefact, "§0", params=PARAMS,
-                    settings=fake_training.SETTINGS, runs=runs)
+def _counter(tmp_path: Path, artefact: str = "counter", runs="counter") -> Artefact:
+    return counter_artefact(tmp_path, artefact, runs)
 
 
 def _manifest(out: Path) -> dict:

@@ -83,3 +83,12 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT_S) -> Any:
         _within(5.0, client.close, "closing the client")
         raise
     return client
+
+
+def worker_count(client: Any, timeout: float = 10.0) -> int:
+    """How many workers the scheduler of ``client`` has now; 0 when it does not answer
+    within ``timeout`` seconds (a scheduler gone counts as no workers)."""
+    try:
+        return len(_within(timeout, client.nthreads, "counting the workers") or {})
+    except SchedulerError:
+        return 0

@@ -89,6 +89,11 @@ def terminate_children(sig: int = signal.SIGTERM) -> None:
                 proc.send_signal(sig)
 
 
+def stopping() -> bool:
+    """Whether the runner is stopping (:func:`terminate_children` was called)."""
+    return _stopping.is_set()
+
+
 def allow_children() -> None:
     """Let children start again (a new batch in the same process, after a stopped one)."""
     _stopping.clear()

@@ -17,7 +17,6 @@ code 1.
 from __future__ import annotations
 
 import contextlib
-import functools
 import os
 import shutil
 import signal
@@ -25,8 +24,6 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures import as_completed as futures_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,7 +31,8 @@ from typing import Any
 from thesis_lib.batch import lease, report, training
 from thesis_lib.batch.cluster import CONNECT_TIMEOUT_S, connect
 from thesis_lib.batch.execute import STAGING, allow_children, execute, terminate_children
-from thesis_lib.batch.manifest import Manifest, git_state
+from thesis_lib.batch.executors import Executor, resume_command
+from thesis_lib.batch.manifest import Manifest, ManifestUnwritable, git_state
 from thesis_lib.batch.tasks import Task, make_task
 from thesis_lib.batch.watch import HEARTBEAT_S, Watch
 from thesis_lib.foundation.locking import require_fcntl
@@ -152,46 +150,6 @@ def check_out(out_root: Path | str) -> Path:
     return path
 
 
-def _pooled(fn: Any, tasks: list[Any], jobs: int, prefix: str = "") -> Iterator[dict[str, Any]]:
-    """``fn`` of each task over ``jobs`` threads (each task runs a process of its own),
-    results as they finish; a signal, Ctrl-C or a failure stops the rest and starts nothing."""
-    pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix=prefix)
-    futures = [pool.submit(fn, t) for t in tasks]
-    try:
-        for f in futures_completed(futures):
-            yield f.result()
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        terminate_children()
-        raise
-    finally:
-        pool.shutdown(wait=True)
-
-
-def _dask(tasks: list[Any], client: Any, held: lease.Lease, fn: Any = execute,
-          keys: list[str] | None = None, on_error: Any = None) -> Iterator[dict[str, Any]]:
-    """``fn`` of each task on the cluster, results as they finish. Stopping (a signal, an
-    error) cancels what has not finished; what is already running stops itself when it sees
-    its lease end (:mod:`thesis_lib.batch.lease`)."""
-    from dask.distributed import as_completed as dask_completed
-
-    keys = keys or [f"nb-{t.artefact}-{t.cache_key}" for t in tasks]
-    futures = client.map(fn, tasks, pure=False, key=keys, lease=held)
-    task_of = dict(zip(keys, tasks, strict=True))
-    try:
-        for f in dask_completed(futures):
-            try:
-                yield f.result()
-            except Exception as e:  # the task never ran: lost, or not importable there
-                if on_error is None:
-                    raise
-                yield on_error(task_of[f.key], e)
-    finally:
-        with contextlib.suppress(Exception):
-            client.cancel([f for f in futures if not f.done()])
-
-
 def _status_line(status: str, artefact: str, seconds: float | str) -> str:
     mark = {"ok": "ok    ", "failed": "FAILED", "cached": "cached"}[status]
     took = f"(ran {seconds} s)" if status == "cached" else f"{seconds:>7} s"
@@ -226,27 +184,6 @@ def _exclusive(budget_dir: Path) -> Iterator[lease.Lease]:
                 signal.signal(signal.SIGTERM, previous)
 
 
-@dataclass
-class _Executor:
-    """Where the batch's tasks run: ``jobs`` local processes, or a Dask cluster's workers
-    (``client``), each task under the batch's lease."""
-
-    jobs: int
-    held: lease.Lease
-    scheduler: str | None = None
-    client: Any = None
-
-    def map(self, fn: Any, tasks: list[Any], keys: list[str] | None = None,
-            on_error: Any = None, prefix: str = "") -> Iterator[dict[str, Any]]:
-        if self.client is not None:
-            return _dask(tasks, self.client, self.held, fn, keys, on_error)
-        return _pooled(functools.partial(fn, lease=self.held), tasks, self.jobs, prefix)
-
-    @property
-    def name(self) -> str:
-        return self.scheduler or f"local x{self.jobs}"
-
-
 def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
                  registry: Registry = REGISTRY, quiet: bool = False,
                  heartbeat_s: float = HEARTBEAT_S,
@@ -260,7 +197,8 @@ def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
     try:
         with _exclusive(budget_dir) as held:
             allow_children()  # a batch before this one, in this process, may have been stopped
-            ex = _Executor(jobs or os.cpu_count() or 1, held, scheduler, client)
+            ex = Executor(jobs or os.cpu_count() or 1, held, scheduler, client,
+                          connect_timeout)
             return _execute_locked(p, budget_dir, ex, registry, quiet, heartbeat_s)
     finally:
         if client is not None:
@@ -268,17 +206,19 @@ def execute_plan(p: Plan, *, jobs: int = 0, scheduler: str | None = None,
                 client.close(timeout=10)
 
 
-def _train_stage(p: Plan, manifest: Manifest, ex: _Executor, quiet: bool,
+def _train_stage(p: Plan, manifest: Manifest, ex: Executor, quiet: bool,
                  heartbeat_s: float, out: Any) -> dict[Path, dict[str, Any]]:
     """Train every unfinished run the plan's notebooks need; their records, by checkpoint."""
     from tqdm import tqdm
 
     owner = {r.checkpoint: t.artefact for t in p.tasks for r in p.runs.get(t.artefact, [])}
-    todo = [r for r in p.needed_runs() if r.status().state != "done"]
+    states = {r.checkpoint: r.status().state for r in p.needed_runs()}
+    todo = [r for r in p.needed_runs() if states[r.checkpoint] != "done"]
     if not todo:
         return {}
-    for r in todo:  # a stale file would show an old count
-        r.progress_file.unlink(missing_ok=True)
+    for r in todo:  # a stale file would show an old count (not one another batch writes)
+        if states[r.checkpoint] != "training":
+            r.progress_file.unlink(missing_ok=True)
     tasks = [training.RunTask(r, p.devices.get(owner[r.checkpoint], "auto")) for r in todo]
     by_name = {r.name: r for r in todo}
     records: dict[Path, dict[str, Any]] = {}
@@ -289,16 +229,36 @@ def _train_stage(p: Plan, manifest: Manifest, ex: _Executor, quiet: bool,
         for r in todo:
             watch.begin(r.name, r)
         keys = [f"run-{r.checkpoint.stem}" for r in todo]
-        for rec in ex.map(training.train, tasks, keys, training.lost, "train"):
-            run = by_name[rec["run"]]
-            records[run.checkpoint] = rec
-            manifest.record_training(rec)
-            watch.end(run.name, rec["status"] == "ok")
-            mark = "trained" if rec["status"] == "ok" else "FAILED "
-            resumed = f", resumed at step {rec['resumed_at']:,}" if rec.get("resumed_at") else ""
-            tqdm.write(f"  {mark} {run.name:<44} {rec['seconds']:>8} s  on {rec['worker']}"
-                       f"{resumed}", file=out)
+        with contextlib.closing(ex.map(training.train, tasks, keys, training.lost,
+                                       "train")) as recs:
+            for rec in recs:
+                run = by_name[rec["run"]]
+                records[run.checkpoint] = rec
+                manifest.record_training(rec)
+                watch.end(run.name, rec["status"] == "ok")
+                tqdm.write(_trained_line(rec), file=out)
     return records
+
+
+def _trained_line(rec: dict[str, Any]) -> str:
+    """A training run's line: trained (resumed at which step), loaded (another batch sharing
+    the store trained it meanwhile: who), or failed."""
+    mark = "trained" if rec["status"] == "ok" else "FAILED "
+    note = f", resumed at step {rec['resumed_at']:,}" if rec.get("resumed_at") else ""
+    if rec.get("trained_elsewhere"):
+        by = rec.get("trained_by") or {}
+        mark, note = "loaded ", (", trained meanwhile by another batch sharing the store"
+                                 + (f" (pid {by['pid']} on {by['host']})" if by else ""))
+    return f"  {mark} {rec['run']:<44} {rec['seconds']:>8} s  on {rec['worker']}{note}"
+
+
+def _unreturned(task: Task, error: BaseException) -> dict[str, Any]:
+    """The record of a notebook whose task never came back from the cluster."""
+    now = time.time()
+    return {"artefact": task.artefact, "cache_key": task.cache_key, "params": task.params,
+            "budget": task.budget, "status": "failed", "started": now, "ended": now,
+            "seconds": 0.0, "error": {"cell": None, "ename": type(error).__name__,
+                                      "evalue": str(error)}}
 
 
 def _blocked(task: Task, failed: list[dict[str, Any]]) -> dict[str, Any]:
@@ -311,63 +271,95 @@ def _blocked(task: Task, failed: list[dict[str, Any]]) -> dict[str, Any]:
             "seconds": 0.0, "error": {
                 "cell": None, "ename": "TrainingRunFailed",
                 "evalue": f"training run {first['run']} failed ({err.get('ename')}: "
-                          f"{err.get('evalue')}); log: {first.get('log')}"
+                          f"{err.get('evalue')})"
+                          + (f"; log: {first['log']}" if first.get("log") else "")
                           + (f"; and {len(failed) - 1} more run(s)" if len(failed) > 1 else ""),
                 "runs": [f["run"] for f in failed]}}
 
 
-def _execute_locked(p: Plan, budget_dir: Path, ex: _Executor, registry: Registry,
+def _execute_locked(p: Plan, budget_dir: Path, ex: Executor, registry: Registry,
                     quiet: bool, heartbeat_s: float) -> dict[str, str]:
+    """Both stages, then the report and the summary. A manifest that cannot be written (a
+    full disk) stops the batch: what was recorded stays whole, and the summary names the
+    cause and the command that resumes."""
     from tqdm import tqdm
 
     # Leftovers of a killed batch: never results, always safe to drop.
     shutil.rmtree(budget_dir / STAGING, ignore_errors=True)
     manifest = Manifest(budget_dir)
-    git = git_state()
     statuses = {t.artefact: "cached" for t in p.cached}
     out = sys.stderr
     for t in p.cached:
         tqdm.write(_status_line("cached", t.artefact, manifest.runs[t.artefact]["seconds"]),
                    file=out)
+    stopped: ManifestUnwritable | None = None
     if p.tasks:
-        trained = _train_stage(p, manifest, ex, quiet, heartbeat_s, out)
-        runnable = []
-        for t in p.tasks:
-            failed = [rec for r in p.runs.get(t.artefact, [])
-                      if (rec := trained.get(r.checkpoint)) and rec["status"] != "ok"]
-            if failed:
-                rec = {**_blocked(t, failed), **git, "executor": ex.name}
-                manifest.record(rec)
-                statuses[t.artefact] = "failed"
-                tqdm.write(_status_line("failed", t.artefact, 0.0) + f"  (training run "
-                           f"{failed[0]['run']} failed)", file=out)
-            else:
-                runnable.append(t)
-        readers = {a.id for a in registry if a.reads_results}
-        waves = [[t for t in runnable if t.artefact not in readers],  # the results first,
-                 [t for t in runnable if t.artefact in readers]]  # then what reads them
-        runs = (rec for wave in waves if wave for rec in ex.map(execute, wave))
-        with (tqdm(total=len(runnable), desc=f"notebooks ({p.budget})", unit="nb", file=out,
-                   disable=quiet, dynamic_ncols=True) as bar,
-              Watch("notebooks", len(runnable), out, quiet=True, heartbeat_s=heartbeat_s,
-                    write=lambda line: tqdm.write(line, file=out)) as watch):
-            for t in runnable:
-                watch.begin(t.artefact)
-            for rec in runs:
-                rec.update(git)
-                rec["executor"] = ex.name
-                manifest.record(rec)
-                statuses[rec["artefact"]] = rec["status"]
-                watch.end(rec["artefact"], rec["status"] == "ok")
-                tqdm.write(_status_line(rec["status"], rec["artefact"], rec["seconds"]),
-                           file=out)
-                bar.update()
-    report.build(budget_dir, registry, manifest.runs)
-    _summary(statuses, manifest, budget_dir, out)
+        try:
+            _stages(p, manifest, ex, registry, quiet, heartbeat_s, statuses, out)
+        except ManifestUnwritable as e:
+            stopped = e
+    unrecorded = [t.artefact for t in p.tasks if t.artefact not in statuses]
+    statuses.update(dict.fromkeys(unrecorded, "failed"))
+    built = True
+    try:
+        report.build(budget_dir, registry, manifest.runs)
+    except OSError:
+        if stopped is None:
+            raise
+        built = False  # the same full disk: the summary says so
+    _summary(statuses, manifest, budget_dir, out, unrecorded=unrecorded, stopped=stopped,
+             report_built=built)
     return statuses
 
 
-def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out) -> None:
+def _stages(p: Plan, manifest: Manifest, ex: Executor, registry: Registry, quiet: bool,
+            heartbeat_s: float, statuses: dict[str, str], out: Any) -> None:
+    """The training stage, then the notebooks whose runs trained; ``statuses`` as they
+    are recorded."""
+    from tqdm import tqdm
+
+    git = git_state()
+    trained = _train_stage(p, manifest, ex, quiet, heartbeat_s, out)
+    runnable = []
+    for t in p.tasks:
+        failed = [rec for r in p.runs.get(t.artefact, [])
+                  if (rec := trained.get(r.checkpoint)) and rec["status"] != "ok"]
+        if failed:
+            rec = {**_blocked(t, failed), **git, "executor": ex.name}
+            manifest.record(rec)
+            statuses[t.artefact] = "failed"
+            tqdm.write(_status_line("failed", t.artefact, 0.0) + f"  (training run "
+                       f"{failed[0]['run']} failed)", file=out)
+        else:
+            runnable.append(t)
+    readers = {a.id for a in registry if a.reads_results}
+    waves = [[t for t in runnable if t.artefact not in readers],  # the results first,
+             [t for t in runnable if t.artefact in readers]]  # then what reads them
+    runs = (rec for wave in waves if wave
+            for rec in ex.map(execute, wave, on_error=_unreturned))
+    with (tqdm(total=len(runnable), desc=f"notebooks ({p.budget})", unit="nb", file=out,
+               disable=quiet, dynamic_ncols=True) as bar,
+          Watch("notebooks", len(runnable), out, quiet=True, heartbeat_s=heartbeat_s,
+                write=lambda line: tqdm.write(line, file=out)) as watch,
+          contextlib.closing(runs)):
+        for t in runnable:
+            watch.begin(t.artefact)
+        for rec in runs:
+            rec.update(git)
+            rec["executor"] = ex.name
+            manifest.record(rec)
+            statuses[rec["artefact"]] = rec["status"]
+            watch.end(rec["artefact"], rec["status"] == "ok")
+            tqdm.write(_status_line(rec["status"], rec["artefact"], rec["seconds"]),
+                       file=out)
+            bar.update()
+
+
+def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out, *,
+             unrecorded: list[str] = (), stopped: Exception | None = None,
+             report_built: bool = True) -> None:
+    """The table of what this batch did, each failure's cause, and (a batch stopped by an
+    unwritable manifest) why it stopped and how to resume."""
     from rich.console import Console
     from rich.table import Table
 
@@ -375,15 +367,18 @@ def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out
     for col in ("artefact", "status", "seconds", "claims"):
         table.add_column(col)
     for artefact, status in statuses.items():
-        rec = manifest.runs.get(artefact, {})
+        rec = {} if artefact in unrecorded else manifest.runs.get(artefact, {})
         claims = ", ".join(f"{n} {k}" for k, n in (rec.get("claims") or {}).items()) or "—"
         style = {"ok": "green", "cached": "cyan", "failed": "bold red"}[status]
         table.add_row(artefact, f"[{style}]{status}[/]", str(rec.get("seconds", "—")), claims)
     console = Console(file=out, width=100)
     console.print(table)
     for artefact, status in statuses.items():
-        if status == "failed":
-            rec = manifest.runs[artefact]
+        if status == "failed" and artefact in unrecorded:
+            console.print(f"[bold red]{artefact}[/] not recorded: the batch stopped first",
+                          markup=True, highlight=False)
+        elif status == "failed":
+            rec = manifest.runs.get(artefact, {})
             err = rec.get("error") or {}
             where = (f"code cell {err['code_cell']} ({err.get('cell_source', '')!r})"
                      if err.get("code_cell") else f"cell {err.get('cell')}")
@@ -391,7 +386,14 @@ def _summary(statuses: dict[str, str], manifest: Manifest, budget_dir: Path, out
             console.print(f"[bold red]{artefact}[/] failed in {where}: "
                           f"{err.get('ename')}: {err.get('evalue')}\n  kept for inspection: "
                           f"{kept}", markup=True, highlight=False)
-    console.print(f"report: {budget_dir / 'README.md'}", highlight=False)
+    if stopped is not None:
+        console.print(f"[bold red]the batch stopped early[/]: {stopped}. The manifest holds "
+                      "what was recorded before (it is whole; finished training runs are "
+                      "kept in the store). Once it can be written again (a full disk: free "
+                      f"some space), run {resume_command()} to resume", markup=True,
+                      highlight=False)
+    console.print(f"report: {budget_dir / 'README.md'}" if report_built else
+                  "report: not rebuilt (the same cause)", highlight=False)
 
 
 def run(budget: str = "smoke", out_root: Path | str = "figures", **kwargs: Any) -> int:

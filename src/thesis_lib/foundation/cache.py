@@ -51,6 +51,7 @@ import hashlib
 import json
 import os
 import shutil
+import socket
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -459,9 +460,13 @@ class CachedRun:
 
     def finish(self, *, outputs: Sequence[str] = (), **meta: Any) -> None:
         """Mark the run finished (call it after its outputs are written) and drop its
-        parts. ``meta`` is recorded beside the key and settings, and the size and sha256 of
-        each output :meth:`begin` declared (and of ``outputs``) that is a file."""
+        parts. ``meta`` is recorded beside the key and settings, the size and sha256 of
+        each output :meth:`begin` declared (and of ``outputs``) that is a file, and who
+        finished it (``finished_by``: pid and host; the runner's training stage tells by it a
+        run it trained from one another batch sharing the store trained meanwhile)."""
         suffixes = dict.fromkeys([*self._outputs, *outputs])
         digests = {s: file_digest(self.path(s)) for s in suffixes if self.path(s).is_file()}
-        write_json(self.meta_path, {**self._identity(finished=True), **meta, "digests": digests})
+        write_json(self.meta_path, {**self._identity(finished=True), **meta, "digests": digests,
+                                    "finished_by": {"pid": os.getpid(),
+                                                    "host": socket.gethostname()}})
         shutil.rmtree(self.parts, ignore_errors=True)
