@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import http.server
+import io
 import json
 import math
 import os
@@ -506,6 +507,241 @@ def _(tmp: Path) -> str:
     expect(all(np.array_equal(first[k], again[k]) for k in first), "seed 0 twice differs")
     expect(any(not np.array_equal(first[k], other[k]) for k in first), "seed 1 is seed 0")
     return f"{len(first)} curves: seed 0 twice identical, seed 1 different"
+
+
+# ----- faults on the new surface (issue 36): shared stores, lost workers, full disks ------------
+# The batch-runner cases of issue 36, in process (the runner's stderr captured), on
+# ``fake_training``'s counter runs, whose pace they set.
+@contextlib.contextmanager
+def batch_here() -> Iterator[io.StringIO]:
+    """The runner's stderr, captured; training children and Dask workers import tests/'s
+    helpers; a run another batch trains is looked at every 0.2 s."""
+    from thesis_lib.batch import training
+
+    saved, poll = os.environ.get("PYTHONPATH"), getattr(training, "WAIT_POLL_S", 2.0)
+    os.environ["PYTHONPATH"], training.WAIT_POLL_S = ENV["PYTHONPATH"], 0.2
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err):
+            yield err
+    finally:
+        training.WAIT_POLL_S = poll
+        if saved is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = saved
+
+
+def shared_roots(tmp: Path) -> tuple[Path, Path, Path]:
+    """Output roots ``a`` and ``b`` whose ``.checkpoints/runs`` is one folder (a link)."""
+    store = tmp / "store"
+    store.mkdir()
+    for name in ("a", "b"):
+        (tmp / name / ".checkpoints").mkdir(parents=True)
+        (tmp / name / ".checkpoints" / "runs").symlink_to(store)
+    return tmp / "a", tmp / "b", store
+
+
+def counter_batch(tmp: Path, out: Path, extra: dict, seed: int = 0, **kwargs: object
+                  ) -> Callable[[], dict[str, str]]:
+    """A batch of the counter notebook into ``out`` (call it to run it)."""
+    from fake_notebooks import counter_artefact
+
+    from thesis_lib.batch import runner
+    from thesis_lib.workbook.registry import Registry
+
+    reg = Registry((counter_artefact(tmp),))
+    p = runner.plan("smoke", out, registry=reg, extra=extra, seeds=[seed])
+    return lambda: runner.execute_plan(p, quiet=True, registry=reg, **kwargs)
+
+
+def training_record(out: Path, run: str = "counter-s0") -> dict:
+    return json.loads((out / "smoke" / "manifest.json").read_text())["training"][run]
+
+
+def reach(out: Path, steps: int, seed: int = 0, timeout: float = 120) -> None:
+    """Wait until the counter run of ``seed`` in ``out``'s store has done ``steps``."""
+    from thesis_lib.foundation import progress
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for f in (out / ".checkpoints" / "runs").glob(f"counter-s{seed}-*_progress.json"):
+            if (seen := progress.read(f)) and seen["steps"] >= steps:
+                return
+        time.sleep(0.05)
+    raise Unclean(f"the run never reached {steps} steps")
+
+
+def in_thread(fn: Callable[[], object]) -> tuple[threading.Thread, dict]:
+    out: dict = {}
+    thread = threading.Thread(target=lambda: out.update(value=fn()), daemon=True)
+    thread.start()
+    return thread, out
+
+
+@case("shared-store/two-batches-one-run")
+def _(tmp: Path) -> str:
+    a, b, store = shared_roots(tmp)
+    extra = {"steps": 120, "step_seconds": 0.03}
+    with batch_here() as err:
+        first, done = in_thread(counter_batch(tmp, a, extra, jobs=1))
+        reach(a, 40)
+        second = counter_batch(tmp, b, extra, jobs=1)()
+        first.join(timeout=240)
+    expect(done.get("value") == second == {"counter": "ok"},
+           f"a batch failed: {done.get('value')}, {second}: {err.getvalue()[-300:]}")
+    theirs = training_record(b)
+    expect(bool(theirs.get("trained_elsewhere")) and theirs["resumed_at"] is None,
+           f"the waiting batch's record: {theirs}")
+    left = [p.name for pattern in ("*_task*", "*_result*", "*_train*") for p in store.glob(pattern)]
+    expect(not left, f"hand-off files left: {left}")
+    return f"waited {theirs['waited_seconds']} s; recorded as trained by the other batch"
+
+
+@case("shared-store/two-dask-workers-one-run")
+def _(tmp: Path) -> str:
+    from dask.distributed import LocalCluster
+
+    a, b, _store = shared_roots(tmp)
+    extra = {"steps": 60, "step_seconds": 0.03}
+    with batch_here() as err, LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                           dashboard_address=None) as c:
+        batches = [in_thread(counter_batch(tmp, out, extra, scheduler=c.scheduler_address))
+                   for out in (a, b)]
+        for thread, _ in batches:
+            thread.join(timeout=300)
+    expect([r.get("value") for _, r in batches] == [{"counter": "ok"}] * 2,
+           f"statuses {[r.get('value') for _, r in batches]}: {err.getvalue()[-300:]}")
+    trained = sorted(bool(training_record(out).get("trained_elsewhere")) for out in (a, b))
+    expect(trained == [False, True], f"trained elsewhere: {trained}")
+    tables = [(out / "smoke" / "counter" / "table.csv").exists() for out in (a, b)]
+    expect(all(tables), f"a table is missing: {tables}")
+    return "trained once, waited for once; each batch published its own table"
+
+
+@case("dask/every-worker-lost")
+def _(tmp: Path) -> str:
+    from dask.distributed import LocalCluster
+
+    with batch_here() as err, LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+            worker_dashboard_address=None) as c:
+        thread, done = in_thread(counter_batch(tmp, tmp / "o", {"steps": 2_000,
+                                                                "step_seconds": 0.03},
+                                               scheduler=c.scheduler_address,
+                                               connect_timeout=3))
+        reach(tmp / "o", 30)
+        c.scale(0)
+        t0 = time.monotonic()
+        thread.join(timeout=120)
+        took = time.monotonic() - t0
+    expect(not thread.is_alive(), "the runner still waits for a worker after 120 s")
+    expect(done.get("value") == {"counter": "failed"}, f"statuses {done.get('value')}")
+    said = " ".join(err.getvalue().split())
+    expect("Traceback" not in said, f"a traceback: {said[-300:]}")
+    evalue = training_record(tmp / "o")["error"]["evalue"]
+    for name in ("no Dask worker", "--connect-timeout", "dask worker tcp://", "thesis_lib.run"):
+        expect(name in evalue, f"the error does not name {name!r}: {evalue[:300]}")
+    return f"failed {took:.0f} s after the last worker: {evalue[:60]}"
+
+
+@case("disk-full/manifest-in-the-training-stage")
+def _(tmp: Path) -> str:
+    import errno
+
+    from thesis_lib.batch import manifest
+
+    budget = tmp / "o" / "smoke"
+    manifest.Manifest(budget).save()
+    before = (budget / "manifest.json").read_text()
+    real = manifest.write_json
+
+    def full(path: Path, obj: object) -> Path:
+        if Path(path).name == manifest.MANIFEST:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(path, obj)
+
+    manifest.write_json = full
+    try:
+        with batch_here() as err:
+            statuses = counter_batch(tmp, tmp / "o", {"fail": True}, jobs=1)()
+    except OSError as e:
+        raise Unclean(f"{type(e).__name__} out of the runner: {e}") from None
+    finally:
+        manifest.write_json = real
+    said = " ".join(err.getvalue().split())
+    expect(statuses == {"counter": "failed"}, f"statuses {statuses}")
+    expect("Traceback" not in said, f"a traceback: {said[-300:]}")
+    for name in ("stopped early", "No space left on device", "manifest.json", "to resume"):
+        expect(name in said, f"the summary does not name {name!r}: {said[-400:]}")
+    expect((budget / "manifest.json").read_text() == before, "the manifest changed")
+    return said[said.index("the batch stopped early"):][:110]
+
+
+@case("checkpoint/part-short-of-a-file")
+def _(tmp: Path) -> str:
+    import pickle
+    import zipfile
+
+    import fake_training
+
+    run = fake_training.declare(0, {"steps": 200, "fail": True, "step_seconds": 0.0}, tmp)
+    with contextlib.suppress(RuntimeError):
+        run.train()
+    parts = run.stem.with_name(run.stem.name + "_parts")
+    shutil.rmtree(parts)
+    parts.mkdir()
+    for steps in (90, 120):  # adaptive SAC's part; 120's .pt never written (a full disk)
+        (parts / f"part_monitor_{steps}_steps.csv").write_text("t,r\n")
+        with zipfile.ZipFile(parts / f"part_{steps}_steps.zip", "w") as z:
+            z.writestr("data", "model")
+        (parts / f"part_replay_buffer_{steps}_steps.pkl").write_bytes(pickle.dumps([1]))
+    (parts / "part_90_steps.pt").write_bytes(b"state")
+    st = run.status()
+    expect((st.state, st.steps) == ("partial", 90), f"status {st.state} {st.steps}")
+    return "partial 90 (part 120 lacks its .pt)"
+
+
+@case("checkpoint/truncated-reads-damaged")
+def _(tmp: Path) -> str:
+    import fake_training
+
+    run = fake_training.declare(0, {"steps": 20, "fail": False, "step_seconds": 0.0}, tmp)
+    run.train()
+    run.checkpoint.write_bytes(run.checkpoint.read_bytes()[:5])
+    st = run.status()
+    problem = getattr(st, "problem", None) or ""
+    expect(st.state == "damaged" and run.checkpoint.name in problem,
+           f"status {st.state}: {problem or 'no problem named'}")
+    return f"damaged: {problem}"[:110]
+
+
+@case("manifest/newer-schema")
+def _(tmp: Path) -> str:
+    from thesis_lib.batch import manifest
+
+    budget = tmp / "smoke"
+    budget.mkdir()
+    newer = getattr(manifest, "SCHEMA", 1) + 1
+    text = json.dumps({"schema": newer, "runs": {}, "lineage": {"kept": True}})
+    (budget / "manifest.json").write_text(text)
+    said = refused(cli("--only", FAST_NOTEBOOK, "--out", str(tmp), "--quiet"), "schema",
+                   "newer")
+    expect((budget / "manifest.json").read_text() == text, "the manifest was changed")
+    expect(files(tmp) == [budget, budget / "manifest.json"], f"it wrote {files(tmp)}")
+    return said
+
+
+@case("manifest/unknown-top-level-keys-kept")
+def _(tmp: Path) -> str:
+    from thesis_lib.batch.manifest import Manifest
+
+    (tmp / "manifest.json").write_text(json.dumps({"runs": {}, "lineage": {"kept": True}}))
+    m = Manifest(tmp)
+    m.record({"artefact": "a", "status": "ok", "cache_key": "k", "params": {}, "seconds": 1})
+    data = json.loads((tmp / "manifest.json").read_text())
+    expect(data.get("lineage") == {"kept": True}, f"the key was dropped: {sorted(data)}")
+    return "kept at the next save"
 
 
 # ----- the sweep ---------------------------------------------------------------------------------

@@ -11,7 +11,9 @@ value stops the batch with exit code 2 and touches nothing. Then two stages:
    failed with that run named, without executing; the others run.
 
 A failing run or notebook does not stop the others: the batch ends with a summary and exit
-code 1.
+code 1. A manifest that cannot be written (a full disk) does stop the batch, which ends with
+its summary too, naming the cause and the command that resumes it. Where the tasks run, and
+what happens when a cluster loses every worker, is :mod:`thesis_lib.batch.executors`.
 """
 
 from __future__ import annotations
