@@ -155,7 +155,8 @@ def test_the_report_marks_stale_results_too(budget_dir, tmp_path):
             for line in text.splitlines() if line.startswith("| [")}
     assert rows["[fig_3_2](#fig_3_2)"] == "stale"
     assert rows["[table_7_1](#table_7_1)"] == "ok"
-    assert text.count("⚠ **stale**") == 1 and "make tables ONLY=fig_3_2" in text
+    assert text.count("⚠ **stale**") == 1
+    assert "`make tables BUDGET=smoke OUT=<the folder holding smoke/> ONLY=fig_3_2`" in text
 
 
 def test_no_results_is_refused_with_the_fix(tmp_path, capsys):
@@ -232,7 +233,7 @@ def test_the_site_builds_over_a_damaged_claims_json_and_names_it(tmp_path, damag
     pages = _built(budget_dir, few)
     page = (pages / "fig_3_2.html").read_text()
     assert "Status: <strong>damaged</strong>" in page and "fig_3_2/claims.json" in page
-    assert "make tables ONLY=fig_3_2" in page
+    assert "make tables BUDGET=small OUT=&lt;the folder holding small/&gt; ONLY=fig_3_2" in page
     assert "<strong>damaged</strong>" in (pages / "index.html").read_text()
     assert "Status: <strong>damaged</strong>" not in (pages / "table_7_1.html").read_text()
 
@@ -324,3 +325,28 @@ def test_sigterm_during_make_site_leaves_no_hidden_folder(tmp_path):
     assert proc.wait(timeout=60) == 128 + signal.SIGTERM
     assert [p.name for p in budget_dir.iterdir() if p.name.startswith(".")] == []
     assert not (budget_dir / site.SITE).exists()
+
+
+# ----- what a reader sees of a published run (issue 35) -----------------------------------
+def test_every_page_says_which_commit_made_it_and_a_stale_one_how_to_refresh_it(tmp_path):
+    from damaged_results import published_copy
+
+    budget_dir, few, runs = published_copy(tmp_path, ("table_6_7", "table_7_1"))
+    runs["table_6_7"]["cache_key"] = "0" * 20  # stale, whatever the checkout
+    (budget_dir / "manifest.json").write_text(json.dumps({"runs": runs, "training": {}}))
+    pages = _built(budget_dir, few)
+    commit = runs["table_6_7"]["git_commit"][:7]
+    index = (pages / "index.html").read_text()
+    assert f"Made by commit <code>{commit}</code>" in index
+    for page in ("table_6_7", "table_7_1"):
+        assert f"made by commit <code>{commit}</code> on " in (pages / f"{page}.html").read_text()
+    stale = (pages / "table_6_7.html").read_text()
+    assert "<strong>stale</strong> at this checkout" in stale
+    assert ("make tables BUDGET=small OUT=&lt;the folder holding small/&gt; ONLY=table_6_7"
+            in stale) and "its notebook took" in stale
+    # the main table before the side tables
+    assert stale.index("<strong>table</strong>") < stale.index("<strong>p_values</strong>")
+    # the report as of this checkout, beside the pages
+    written = (pages / site.REPORT).read_text()
+    assert "⚠ **stale** at this checkout" in written.split("\n## table_6_7\n")[1]
+    assert f'href="{site.REPORT}"' in index

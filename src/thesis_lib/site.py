@@ -46,6 +46,8 @@ from jinja2 import DictLoader
 from nbconvert import HTMLExporter
 from nbconvert.preprocessors import Preprocessor, TagRemovePreprocessor
 
+from thesis_lib.batch import report
+from thesis_lib.batch.freshness import made_by
 from thesis_lib.batch.manifest import MANIFEST, record_problem
 from thesis_lib.batch.report import (
     DAMAGED,
@@ -55,9 +57,12 @@ from thesis_lib.batch.report import (
     claim_counts,
     damaged_note,
     examine,
+    made_line,
     read_table,
+    rerun_command,
     stale_note,
     status,
+    table_order,
 )
 from thesis_lib.experiments.artefact import Artefact
 from thesis_lib.foundation.params import BUDGETS
@@ -67,6 +72,8 @@ from thesis_lib.workbook.registry import REGISTRY, Registry
 
 SITE = "site"
 HEADLINE = "headline_claims"
+#: The report (:func:`thesis_lib.batch.report.build`) as the site writes it, at read time.
+REPORT = "REPORT.md"
 #: Where Debian's ``libjs-mathjax`` puts MathJax 2.7.
 MATHJAX_SRC = Path("/usr/share/javascript/mathjax")
 #: What TeX -> CommonHTML needs of it (~1.3 MB of its 54 MB): the loader, the combined
@@ -191,10 +198,11 @@ def _params(params: dict[str, Any]) -> str:
     return ", ".join(f"`{k}={v!r}`" for k, v in params.items())
 
 
-def _artefact_cells(a: Artefact, rec: dict[str, Any], seen: Examined, folder: Path,
-                    site: Path, budget: str) -> list[Any]:
+def _artefact_cells(a: Artefact, rec: dict[str, Any], seen: Examined, budget_dir: Path,
+                    site: Path) -> list[Any]:
     """The header of an artefact's page (Markdown cells), linking what it copies to site."""
     md = nbformat.v4.new_markdown_cell
+    folder, budget = budget_dir / a.id, budget_dir.name
     state = seen.state
     files = []
     for name in (f"{a.id}.ipynb", "table.csv"):
@@ -205,20 +213,22 @@ def _artefact_cells(a: Artefact, rec: dict[str, Any], seen: Examined, folder: Pa
     head = [f"[← all artefacts](index.html) · budget `{budget}`",
             f"# {a.id}: {a.title}",
             f"Thesis {a.section}. Status: **{state}**, {rec.get('seconds', '?')} s, device "
-            f"{rec.get('device', '?')}, seeds {seeds}. Parameters: {_params(rec['params'])}."
+            f"{rec.get('device', '?')}, seeds {seeds}; made by {made_by(rec)}. "
+            f"Parameters: {_params(rec['params'])}."
             + (f" Files: {', '.join(files)}." if files else "")]
     if status(a, rec) == STALE:
-        head.append(stale_note(a))
+        head.append(stale_note(a, rec, budget_dir))
     if seen.damaged:
-        head.append(damaged_note(a, seen))
+        head.append(damaged_note(a, seen, rec, budget_dir))
     cells = [md("\n\n".join(head))]
     if rec["status"] != "ok":
         err = rec.get("error") or {}
         cells.append(md(f"**Failed** in cell {err.get('cell')}: `{err.get('ename')}: "
-                        f"{err.get('evalue')}`. `make tables ONLY={a.id}` reruns it."))
+                        f"{err.get('evalue')}`. `{rerun_command(a, rec, budget_dir)}` "
+                        "reruns it."))
         return cells
-    tables = [f"**{t.stem}**\n\n{read_table(t)}" for t in sorted(folder.glob("*.md"))
-              if seen.shows(t)]
+    tables = [f"**{t.stem}**\n\n{read_table(t)}"
+              for t in sorted(folder.glob("*.md"), key=table_order) if seen.shows(t)]
     if tables:
         cells.append(md("## Tables\n\n" + "\n\n".join(tables)))
     figures = _figures(folder, seen)
@@ -244,21 +254,23 @@ def _page(ex: HTMLExporter, cells: list[Any], title: str, notebook: Path | None)
 
 
 def _index_cells(registry: Registry, seen: dict[str, Examined], budget_dir: Path,
-                 site: Path) -> list[Any]:
+                 site: Path, runs: dict[str, dict[str, Any]]) -> list[Any]:
     """The landing page: the headline claims, then every artefact (its thumbnail, written
     by :func:`_thumbnails`)."""
     budget = budget_dir.name
     text = [f"# Thesis workbook: budget `{budget}`",
             "Built by `make site` from the runner's results (`make tables`), nothing re-run. "
             "Each artefact's page has its tables, figures, claim verdicts and executed "
-            "notebook."]
+            f"notebook. {made_line(runs)} Every status, *stale* included, is checked at "
+            f"this checkout when the site is built; [the report]({REPORT}) says the same "
+            "in one Markdown page."]
     if budget == "smoke":
         text.append(_SMOKE)
     text += ["## The headline claims", claims_mod.VERDICT_GUIDE]
     head, shown_head = budget_dir / HEADLINE, seen.get(HEADLINE)
     if shown_head is not None and shown_head.state in ("ok", STALE):
         if shown_head.state == STALE:
-            text.append(stale_note(registry.get(HEADLINE)))
+            text.append(stale_note(registry.get(HEADLINE), runs[HEADLINE], budget_dir))
         if (head / "table.md").is_file():
             text.append(read_table(head / "table.md"))
         if (ext := head / "extensions.md").is_file():  # tested where the thesis did not
@@ -270,7 +282,7 @@ def _index_cells(registry: Registry, seen: dict[str, Examined], budget_dir: Path
     else:
         state = shown_head.state if shown_head is not None else "not run"
         text.append(f"Not available: `{HEADLINE}` is {state} "
-                    f"(`make tables ONLY={HEADLINE}`)."
+                    f"(`{rerun_command(REGISTRY.get(HEADLINE), runs.get(HEADLINE), budget_dir)}`)."
                     + (f" Details: [{HEADLINE}]({HEADLINE}.html)." if state == DAMAGED else ""))
     rows = ["| | artefact | thesis | status | claims |", "| --- | --- | --- | --- | --- |"]
     for a in registry:
@@ -339,16 +351,14 @@ def _artefact_page(ex: HTMLExporter, a: Artefact, rec: dict[str, Any], seen: Exa
     shown = nb if rec["status"] == "ok" and nb.is_file() and seen.shows(nb) else None
     title = f"{a.id}: {a.title}"
     try:
-        html = _page(ex, _artefact_cells(a, rec, seen, folder, site, budget_dir.name), title,
-                     shown)
+        html = _page(ex, _artefact_cells(a, rec, seen, budget_dir, site), title, shown)
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
         if shown is None:
             raise
         seen = Examined(DAMAGED, seen.verdicts, {
             **seen.damaged, nb.name: f"`{a.id}/{nb.name}` does not render "
                                      f"({type(e).__name__}: {str(e)[:200]})"})
-        html = _page(ex, _artefact_cells(a, rec, seen, folder, site, budget_dir.name), title,
-                     None)
+        html = _page(ex, _artefact_cells(a, rec, seen, budget_dir, site), title, None)
     (site / f"{a.id}.html").write_text(html)
     return seen
 
@@ -377,9 +387,10 @@ def build(budget_dir: Path, dest: Path | None = None, registry: Registry = REGIS
             if rec["status"] == "ok":
                 seen[a.id] = _thumbnails(a, seen[a.id], budget_dir / a.id, site)
             seen[a.id] = _artefact_page(ex, a, rec, seen[a.id], budget_dir, site)
-        index = _page(ex, _index_cells(registry, seen, budget_dir, site),
+        index = _page(ex, _index_cells(registry, seen, budget_dir, site, runs),
                       f"Thesis workbook ({budget_dir.name})", None)
         (site / "index.html").write_text(index)
+        report.build(budget_dir, registry, runs, dest=site / REPORT)
     except BaseException:
         shutil.rmtree(site, ignore_errors=True)
         raise

@@ -34,7 +34,8 @@ def test_a_damaged_claims_json_is_named_and_the_rest_of_the_report_is_built(tmp_
     assert _rows(text)["[table_7_1](#table_7_1)"] != report.DAMAGED
     damaged = _section(text, "fig_3_2")
     assert "⚠ **damaged**" in damaged and "`fig_3_2/claims.json` does not read" in damaged
-    assert "make tables ONLY=fig_3_2" in damaged and "**Claims**" not in damaged
+    assert "`make tables BUDGET=small OUT=<the folder holding small/> ONLY=fig_3_2`" in damaged
+    assert "**Claims**" not in damaged
     assert "gradient_descent.png" in damaged  # what is whole is shown
     assert "**Claims**" in _section(text, "table_7_1")
 
@@ -103,3 +104,40 @@ def test_the_report_of_the_published_results_marks_nothing_damaged(tmp_path):
                    if (seen := report.examine(REGISTRY.get(a), r, folder / a)).damaged}
         assert damaged == {}, budget
         assert Path(folder).is_dir()
+
+
+# ----- what a reader sees of a published run (issue 35) -----------------------------------
+def test_the_report_says_which_commit_and_when_made_every_result(tmp_path):
+    budget_dir, few, runs = published_copy(tmp_path)
+    text = report.build(budget_dir, few, runs).read_text()
+    rec = runs["fig_3_2"]
+    assert f"made by commit `{rec['git_commit'][:7]}` on " in _section(text, "fig_3_2")
+    assert f"| `{rec['git_commit'][:7]}` |" in _rows_lines(text)["[fig_3_2](#fig_3_2)"]
+    assert f"Made by commit `{rec['git_commit'][:7]}`" in text.split("\n## ")[0]
+
+
+def _rows_lines(text: str) -> dict[str, str]:
+    return {line.split("|")[1].strip(): line for line in text.splitlines()
+            if line.startswith("| [")}
+
+
+def test_a_stale_result_says_what_changed_and_the_command_with_budget_folder_and_cost(
+        tmp_path):
+    budget_dir, few, runs = published_copy(tmp_path)
+    runs["fig_3_2"] = {**runs["fig_3_2"], "cache_key": "0" * 20}
+    text = report.build(budget_dir, few, runs).read_text()
+    stale = _section(text, "fig_3_2")
+    assert "> ⚠ **stale** at this checkout: made by commit " in stale
+    assert "`make tables BUDGET=small OUT=<the folder holding small/> ONLY=fig_3_2`" in stale
+    assert "its notebook took " in stale
+    assert "`make tables ONLY=fig_3_2`" not in text  # the wrong budget into the wrong folder
+    assert "Each status (*stale* included) is as of the checkout that wrote this report" in text
+
+
+def test_the_main_table_comes_before_the_side_tables(tmp_path):
+    budget_dir, few, runs = published_copy(tmp_path, ("table_6_7",))
+    assert sorted((budget_dir / "table_6_7").glob("*.md"), key=report.table_order)[0].name == (
+        "table.md")
+    section = _section(report.build(budget_dir, few, runs).read_text(), "table_6_7")
+    assert section.index("**table**") < min(section.index(f"**{side}**")
+                                            for side in ("p_values", "readings", "speed"))
