@@ -261,3 +261,133 @@ def test_a_stale_record_or_a_proper_interval_is_not_a_fresh_crossing(tmp_path):
     assert table_intervals(tmp_path / "b" / "small" / "table_7_1") == [
         ("table.csv row 0 ci95_low/ci95_high", 0.5, 1.0),
         ("table.md line 3 '95% CI'", 0.5, 1.0)]
+
+
+# ----- paths of the machine that made a file (issue 35) -----------------------------------
+#: What a path of one machine starts with: a home or work folder, a temporary one, a file
+#: URL; a match inside a longer word or a relative path (``docs/tmp/``) is not one.
+_MACHINE = re.compile(r"(?<![\w.\-])(?:/work/|/home/|/tmp/|/Users/|/root/|/var/folders/)"
+                      r"|file://|\b[A-Z]:\\\\?Users\\")
+#: The text files a published run holds.
+TEXT_SUFFIXES = (".md", ".csv", ".json", ".ipynb", ".html", ".svg")
+#: The published files that carry such a path today: every executed notebook (papermill's
+#: ``input_path`` / ``output_path``, the headline's "results read from ..." line, Table
+#: 6.8's stand-in note), all made before the runner made them relative. The next
+#: publication clears them; the test below fails once an entry is no longer true, so the
+#: list only shrinks.
+KNOWN_MACHINE_PATHS: tuple[str, ...] = (
+    "medium/figs_7_7_7_8/figs_7_7_7_8.ipynb",
+    "medium/headline_claims/headline_claims.ipynb",
+    "medium/tables_7_3_7_4/tables_7_3_7_4.ipynb",
+    "small/eq_7_6/eq_7_6.ipynb",
+    "small/fig_2_3/fig_2_3.ipynb",
+    "small/fig_3_2/fig_3_2.ipynb",
+    "small/fig_5_5/fig_5_5.ipynb",
+    "small/fig_6_2/fig_6_2.ipynb",
+    "small/fig_6_9/fig_6_9.ipynb",
+    "small/figs_2_1_7_10/figs_2_1_7_10.ipynb",
+    "small/figs_5_6_5_7/figs_5_6_5_7.ipynb",
+    "small/figs_6_3_6_8/figs_6_3_6_8.ipynb",
+    "small/figs_7_5_7_6/figs_7_5_7_6.ipynb",
+    "small/figs_7_7_7_8/figs_7_7_7_8.ipynb",
+    "small/full_settings/full_settings.ipynb",
+    "small/headline_claims/headline_claims.ipynb",
+    "small/sec_2_5_1/sec_2_5_1.ipynb",
+    "small/sec_2_6/sec_2_6.ipynb",
+    "small/sec_5_3/sec_5_3.ipynb",
+    "small/sec_7_3_4/sec_7_3_4.ipynb",
+    "small/table_4_1/table_4_1.ipynb",
+    "small/table_6_1/table_6_1.ipynb",
+    "small/table_6_2/table_6_2.ipynb",
+    "small/table_6_3/table_6_3.ipynb",
+    "small/table_6_6/table_6_6.ipynb",
+    "small/table_6_7/table_6_7.ipynb",
+    "small/table_6_8/table_6_8.ipynb",
+    "small/table_6_9/table_6_9.ipynb",
+    "small/table_7_1/table_7_1.ipynb",
+    "small/table_7_2/table_7_2.ipynb",
+    "small/tables_6_4_6_5/tables_6_4_6_5.ipynb",
+    "small/tables_7_3_7_4/tables_7_3_7_4.ipynb",
+    "small/tables_7_5_7_6/tables_7_5_7_6.ipynb",
+)
+
+
+def machine_paths(folder: Path, repo: Path = REPO_ROOT, suffixes: tuple[str, ...] =
+                  TEXT_SUFFIXES) -> dict[str, list[str]]:
+    """Each text file under ``folder`` (by its path relative to it) that holds an absolute
+    path of the machine that made it (:data:`_MACHINE`, or ``repo``'s own absolute path),
+    with the first few such paths as found; a built site or a training store is not
+    searched."""
+    own = str(Path(repo).resolve())
+    found: dict[str, list[str]] = {}
+    for p in sorted(Path(folder).rglob("*")):
+        rel = p.relative_to(folder)
+        if not p.is_file() or p.suffix not in suffixes or {"site", ".checkpoints"} & set(
+                rel.parts):
+            continue
+        text = p.read_text(errors="replace")
+        hits = [re.split(r"[\s\"'<>)]|\\n", text[m.start():m.start() + 80])[0]
+                for m in _MACHINE.finditer(text)]
+        hits += [own] * (own in text and not any(h.startswith(own) for h in hits))
+        if hits:
+            found[rel.as_posix()] = hits[:3]
+    return found
+
+
+def test_a_machine_path_is_found_in_every_kind_of_text_file_and_a_relative_one_is_not(
+        tmp_path):
+    repo = Path("/srv/checkout")  # the repository's own path, wherever it lies
+    bad = {"a.md": "results read from /work/results_small18/small", "b.csv": "x\n/tmp/y\n",
+           "c.json": '{"p": "/home/me/x"}', "d.ipynb": '{"input_path": "/Users/me/nb"}',
+           "e.html": '<img src="file:///x.png">', "f.svg": f"<text>{repo}/figures</text>",
+           "g.md": r"C:\Users\me\x"}
+    good = {"h.md": "results read from results/small; see docs/tmp/x and "
+                    "https://example.org/home/x", "i.png": "/work/not text"}
+    for name, text in {**bad, **good}.items():
+        (tmp_path / "run" / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "run" / name).write_text(text)
+    (tmp_path / "run" / "site").mkdir()
+    (tmp_path / "run" / "site" / "x.md").write_text("/work/built, not published")
+    found = machine_paths(tmp_path / "run", repo)
+    assert sorted(found) == sorted(bad)
+    assert found["a.md"] == ["/work/results_small18/small"]
+    assert found["f.svg"] == [str(repo.resolve())]
+    assert found["c.json"] == ["/home/me/x"] and found["b.csv"] == ["/tmp/y"]
+
+
+def test_no_published_file_carries_a_path_of_the_machine_that_made_it():
+    """Every offender is named; the known ones (made before the fix, cleared by the next
+    publication) are listed, and the list must stay true: a fixed file's entry is removed."""
+    found = machine_paths(PUBLISHED)
+    assert len(list(PUBLISHED.rglob("*.ipynb"))) >= 20  # it searched the published runs
+    new = {f: hits for f, hits in found.items() if f not in KNOWN_MACHINE_PATHS}
+    assert new == {}, f"published files with a path of the machine that made them: {new}"
+    fixed = [f for f in KNOWN_MACHINE_PATHS if f not in found]
+    assert fixed == [], f"no longer offenders: remove them from KNOWN_MACHINE_PATHS: {fixed}"
+    if found:
+        pytest.xfail(f"{len(found)} published files made before the fix still carry a "
+                     f"machine path (the next publication clears them): {sorted(found)}")
+
+
+def test_an_executed_notebook_keeps_papermills_paths_relative(tmp_path):
+    """What the runner does to the notebook papermill wrote: its metadata's input and
+    output paths become repository- and budget-relative."""
+    import nbformat
+
+    from thesis_lib.batch.execute import relative_paths
+    from thesis_lib.batch.tasks import Task
+
+    a = REGISTRY.get("table_7_1")
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["papermill"] = {"input_path": str(a.path),
+                                "output_path": str(tmp_path / "x" / "table_7_1.ipynb")}
+    executed = tmp_path / "run" / "table_7_1" / "table_7_1.ipynb"
+    executed.parent.mkdir(parents=True)
+    nbformat.write(nb, executed)
+    assert machine_paths(tmp_path / "run", REPO_ROOT) != {}
+    task = Task("table_7_1", str(a.path), {"budget": "small"}, "small", str(tmp_path), "k")
+    relative_paths(executed, task)
+    meta = nbformat.read(executed, as_version=4).metadata["papermill"]
+    assert meta["input_path"] == f"notebooks/{a.notebook}"
+    assert meta["output_path"] == "table_7_1/table_7_1.ipynb"
+    assert machine_paths(tmp_path / "run", REPO_ROOT) == {}

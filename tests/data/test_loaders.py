@@ -454,3 +454,17 @@ def test_markov_stand_in_is_predictable_and_deterministic():
     assert abs(h - chain.entropy_rate()) < 0.25 and chain.perplexity < 8
     np.testing.assert_array_equal(ids, ptb.synthetic_markov_corpus(30_000, V, seed=2))
     assert not np.array_equal(ids, ptb.synthetic_markov_corpus(30_000, V, seed=3))
+
+
+def test_a_cache_linked_out_of_the_checkout_is_shown_inside_it(tmp_path, monkeypatch):
+    """``data/cache`` linked elsewhere (a worktree sharing one cache) is still shown as
+    ``data/cache/...``: a published notebook carries no path of the machine (issue 35)."""
+    from thesis_lib.data import _common
+
+    repo, elsewhere = tmp_path / "repo", tmp_path / "elsewhere"
+    (repo / "data").mkdir(parents=True)
+    (elsewhere / "imdb").mkdir(parents=True)
+    (repo / "data" / "cache").symlink_to(elsewhere)
+    monkeypatch.setattr(_common, "REPO_ROOT", repo.resolve())
+    assert _common.shown(repo / "data" / "cache" / "imdb") == "data/cache/imdb"
+    assert _common.shown(elsewhere / "other") == str(elsewhere / "other")  # outside: as given

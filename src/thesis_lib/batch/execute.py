@@ -277,6 +277,27 @@ def ipc_kernel_manager(folder: Path) -> type[AsyncKernelManager]:
     return IPCKernelManager
 
 
+def relative_paths(executed: Path, task: Task) -> None:
+    """papermill writes the absolute paths of its run into the executed notebook's metadata
+    (``papermill.input_path``, ``output_path``): make them the source notebook's path in
+    the repository and the executed one's in the budget folder, so that a published
+    notebook carries no path of the machine that made it."""
+    import nbformat
+
+    if not executed.is_file():
+        return
+    nb = nbformat.read(executed, as_version=4)
+    meta = nb.metadata.get("papermill")
+    if not isinstance(meta, dict):
+        return
+    source = Path(task.notebook)
+    with contextlib.suppress(ValueError):
+        source = source.resolve().relative_to(REPO_ROOT.resolve())
+    meta["input_path"] = str(source if not source.is_absolute() else source.name)
+    meta["output_path"] = f"{task.artefact}/{task.artefact}.ipynb"
+    nbformat.write(nb, executed)
+
+
 def _main(task_file: str) -> int:
     """The child process: execute the notebook, write ``result.json`` beside it."""
     import papermill as pm
@@ -298,6 +319,8 @@ def _main(task_file: str) -> int:
         result["error"] = {"cell": None, "ename": type(e).__name__, "evalue": str(e)}
     else:
         result = {"status": "ok", "error": None}
+    with contextlib.suppress(OSError, ValueError):  # an unreadable one keeps papermill's
+        relative_paths(executed, task)
     write_json(stage / RESULT, result)
     return 0
 

@@ -22,11 +22,15 @@ class FetchError(RuntimeError):
 
 
 def shown(path: Path) -> str:
-    """A path as a person would type it: relative to the repository when inside it."""
-    try:
-        return str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
+    """A path as a person would type it: relative to the repository when inside it, as
+    written or once its links are followed (``data/cache`` may be a link out of the
+    checkout: it is still shown as ``data/cache/...``, never as the machine's path)."""
+    for p in (Path(path).absolute(), Path(path).resolve()):
+        try:
+            return str(p.relative_to(REPO_ROOT))
+        except ValueError:
+            continue
+    return str(path)
 
 
 def sha256_bytes(data: bytes) -> str:
