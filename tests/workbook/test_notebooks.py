@@ -104,3 +104,26 @@ def test_the_artefacts_page_is_the_registry():
     assert shown is not None, "docs/artefacts.md lacks the registry block"
     assert shown == markdown_index(), (
         "docs/artefacts.md's table is stale: paste `python -m thesis_lib.run --list --markdown`")
+
+
+#: Prose that states a result of one budget as if it were every budget's (issue 35): "At
+#: the smoke budget, one epoch on 1,000 images only shows ...", "every verdict is 'not
+#: comparable'", advice to "Use `BUDGET=small`" read in the small run itself. A sentence
+#: about one budget is conditional ("At `smoke` ...") and states no result; numbers of a
+#: budget's settings are printed from them by a code cell.
+ONE_BUDGETS_PROSE = re.compile(r"at the (smoke|small|medium) budget,|every verdict is|"
+                               r"\buse `?BUDGET=", re.I)
+
+
+def test_one_budgets_prose_is_caught():
+    assert ONE_BUDGETS_PROSE.search("At the smoke budget, one epoch on 1,000 images only")
+    assert ONE_BUDGETS_PROSE.search('trained briefly and every verdict is "not comparable"')
+    assert ONE_BUDGETS_PROSE.search("Use `BUDGET=small`, or `full`")
+    assert not ONE_BUDGETS_PROSE.search("At `smoke` the agents train for a few hundred steps "
+                                        "only, too few for any comparison's gate.")
+
+
+@pytest.mark.parametrize("a", ARTEFACTS, ids=lambda a: a.id)
+def test_the_prose_reads_true_at_every_budget(a):
+    md = "\n".join(c.source for c in _load(a).cells if c.cell_type == "markdown")
+    assert [m.group(0) for m in ONE_BUDGETS_PROSE.finditer(md)] == []
