@@ -111,13 +111,13 @@ def test_the_artefacts_page_is_the_registry():
 #: comparable'", advice to "Use `BUDGET=small`" read in the small run itself. A sentence
 #: about one budget is conditional ("At `smoke` ...") and states no result; numbers of a
 #: budget's settings are printed from them by a code cell.
-ONE_BUDGETS_PROSE = re.compile(r"at the (smoke|small|medium) budget,|every verdict is|"
-                               r"\buse `?BUDGET=", re.I)
+ONE_BUDGETS_PROSE = re.compile(r"at\s+the\s+(smoke|small|medium)\s+budget,|every\s+verdict\s+is|"
+                               r"\buse\s+`?BUDGET=", re.I)
 
 
 def test_one_budgets_prose_is_caught():
     assert ONE_BUDGETS_PROSE.search("At the smoke budget, one epoch on 1,000 images only")
-    assert ONE_BUDGETS_PROSE.search('trained briefly and every verdict is "not comparable"')
+    assert ONE_BUDGETS_PROSE.search('trained briefly and every\nverdict is "not comparable"')
     assert ONE_BUDGETS_PROSE.search("Use `BUDGET=small`, or `full`")
     assert not ONE_BUDGETS_PROSE.search("At `smoke` the agents train for a few hundred steps "
                                         "only, too few for any comparison's gate.")
