@@ -168,7 +168,8 @@ def test_metric_bars_one_bar_per_model_and_metric_with_intervals_and_thesis():
         assert len(bars) == len(MODELS)
         assert [b.get_width() for b in bars] == pytest.approx(
             np.nan_to_num(rows["ours"].to_numpy()))
-        assert [t.get_text() for t in ax.get_yticklabels()] == MODELS
+        assert [t.get_text() for t in ax.get_yticklabels()] == [*MODELS[:2],
+                                                                f"{MODELS[2]} (not run)"]
         (thesis,) = [ln for ln in ax.get_lines() if ln.get_marker() == "D"]
         assert list(thesis.get_xdata()) == pytest.approx(rows["thesis"].tolist())
         # error bars for the two models run (the third has no result, hence "not run")
@@ -176,7 +177,6 @@ def test_metric_bars_one_bar_per_model_and_metric_with_intervals_and_thesis():
         spans = np.sort([sorted(seg[:, 0]) for seg in errors.get_segments()], axis=0)
         expected = np.sort(rows[["ci95_low", "ci95_high"]].dropna().to_numpy(), axis=0)
         np.testing.assert_allclose(spans, expected)
-        assert any(t.get_text() == "not run" for t in ax.texts)
         assert ax.get_xlabel() == CP.METRIC_LABELS[metric]
     plt.close(fig)
 
@@ -188,7 +188,8 @@ def test_metric_bars_tell_not_run_from_no_value():
     table.loc[(table["model"] == "PPO") & (table["metric"] == "avg_return"), "ours"] = np.nan
     fig = CP.metric_bars(table, "Table 7.3")
     success, ret = ([t.get_text() for t in ax.texts] for ax in fig.axes)
-    assert success == ["not run"] and sorted(ret) == ["no value", "not run"]
+    assert success == [] and ret == ["no value"]  # "not run" is in the label, not the data
+    assert [t.get_text() for t in fig.axes[1].get_yticklabels()][1] == "PPO"
     plt.close(fig)
 
 
@@ -215,3 +216,40 @@ def test_grid_names_a_missing_metric():
     long = pd.DataFrame([{"model": "LSTM", "metric": "mae_k1", "thesis": 1.0, "ours": 2.0}])
     with pytest.raises(KeyError, match="mae_k3.*name those"):
         tables.grid(long, "model", {"mae_k3": "k = 3"})
+
+
+# ----- what a reader sees of a published run (issue 35) -----------------------------------
+def _overlapping(labels) -> list[tuple[str, str]]:
+    shown = [t for t in labels if t.get_text() and t.get_visible()]
+    boxes = [t.get_window_extent() for t in shown]
+    return [(shown[i].get_text(), shown[j].get_text()) for i in range(len(shown))
+            for j in range(i + 1, len(shown)) if boxes[i].overlaps(boxes[j])]
+
+
+def test_the_horizon_panel_of_a_150k_step_run_has_readable_ticks_and_legends():
+    """Figs 7.7/7.8 at today's 150,000 steps: no x tick labels run into each other
+    (``75000100000125000150000``), and every legend is at least 8 pt."""
+    n = 150_000
+    runs = {"set A": _steps([1, 2, 3], n), "set B": _steps([1, 2, 4, 8], n)}
+    fig = HP.horizon_usage(runs, {"set A": [1, 2, 3], "set B": [1, 2, 4, 8]}, runs, n, 5, 0)
+    fig.canvas.draw()
+    panel = fig.axes[len(runs)]
+    ticks = panel.get_xticklabels()
+    assert _overlapping(ticks) == [] and len([t for t in ticks if t.get_text()]) <= 6
+    assert any(t.get_text().endswith("k") for t in ticks)
+    for ax in fig.axes:
+        if (legend := ax.get_legend()) is not None:
+            assert min(t.get_fontsize() for t in legend.get_texts()) >= 8
+    plt.close(fig)
+    assert HP.thousands(150_000) == "150k" and HP.thousands(12_500) == "12.5k"
+    assert HP.thousands(800) == "800"
+
+
+def test_a_model_not_run_is_said_outside_the_data_where_no_diamond_hides_it():
+    fig = CP.metric_bars(_beside(), "Table 7.3")
+    fig.canvas.draw()
+    for ax in fig.axes:
+        labels = [t.get_text() for t in ax.get_yticklabels()]
+        assert labels[-1] == f"{MODELS[-1]} (not run)" and labels[0] == MODELS[0]
+        assert all(t.get_text() != "not run" for t in ax.texts)  # none under a diamond
+    plt.close(fig)

@@ -9,6 +9,17 @@ from collections.abc import Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import FuncFormatter, MaxNLocator
+
+#: The legends' font size (points): readable beside 7-point tick labels.
+LEGEND_PT = 8.5
+#: The most x ticks of a panel along training (its step counts run to six digits).
+STEP_TICKS = 5
+
+
+def thousands(value: float, _pos: int | None = None) -> str:
+    """An env step as a tick label: ``150k``, ``12.5k``, ``800``."""
+    return f"{value / 1000:g}k" if abs(value) >= 1000 else f"{value:g}"
 
 
 def horizon_shares(steps: pd.DataFrame, horizons: Sequence[int], total_steps: int,
@@ -33,7 +44,7 @@ def shares_bars(ax: plt.Axes, share: pd.DataFrame, title: str) -> None:
     ax.set(xlabel=f"training phase (1 … {len(share)}, equal step ranges)",
            ylabel="share of steps", ylim=(0, 1), xticks=list(share.index), title=title)
     handles, labels = ax.get_legend_handles_labels()  # top to bottom, as stacked
-    ax.legend(handles[::-1], labels[::-1], fontsize=7, loc="upper left",
+    ax.legend(handles[::-1], labels[::-1], fontsize=LEGEND_PT, loc="upper left",
               bbox_to_anchor=(1.01, 1.0), title="horizon", title_fontsize=7, frameon=False)
 
 
@@ -51,9 +62,11 @@ def horizon_and_entropy(ax: plt.Axes, runs: Mapping[str, pd.DataFrame], window: 
                    color=f"C{i}", ls=":", label=f"entropy, {label}")
     ax.set(xlabel="env step", ylabel=f"horizon (steps), rolling mean of {window}", title=title)
     right.set(xlabel="env step", ylabel="policy entropy (nats)")
+    ax.xaxis.set_major_locator(MaxNLocator(STEP_TICKS))  # six-digit steps: few, short ticks
+    ax.xaxis.set_major_formatter(FuncFormatter(thousands))
     lines = ax.get_legend_handles_labels()
     more = right.get_legend_handles_labels()
-    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7, ncol=2, frameon=False,
+    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=LEGEND_PT, ncol=2, frameon=False,
               loc="upper center", bbox_to_anchor=(0.5, -0.2))
     return right
 

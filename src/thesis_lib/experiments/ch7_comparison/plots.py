@@ -63,8 +63,9 @@ def metric_bars(table: pd.DataFrame, title: str) -> plt.Figure:
     ``thesis``, ``ours``, ``ci95_low``, ``ci95_high``) as one panel per metric: a bar per
     model for our mean over seeds, its 95 % interval as an error bar where there is one,
     and the thesis' value as a black diamond. A model with no result of ours is marked
-    "not run", one with results but none for this metric "no value". The legend sits
-    above the panels."""
+    "(not run)" in its label, greyed, outside the data (a thesis diamond hides nothing);
+    one with results but none for this metric "no value", above the diamonds. The legend
+    sits above the panels."""
     metrics = list(dict.fromkeys(table["metric"]))
     models = list(dict.fromkeys(table["model"]))
     y = np.arange(len(models))
@@ -84,11 +85,15 @@ def metric_bars(table: pd.DataFrame, title: str) -> plt.Figure:
                     xerr=[below[has_ci], above[has_ci]])
         ax.plot(rows["thesis"].astype(float), y, ls="", marker="D", ms=5, color=THESIS)
         at_left = blended_transform_factory(ax.transAxes, ax.transData)
-        for yi in y[np.isnan(ours)]:
-            ax.text(0.01, yi, "no value" if models[yi] in run else "not run",
-                    transform=at_left, va="center", fontsize=7, color="0.4")
+        for yi in y[np.isnan(ours) & np.isin(models, list(run))]:  # run, but no value here
+            ax.text(0.01, yi, "no value", transform=at_left, va="center", fontsize=7,
+                    color="0.3", zorder=5, bbox={"fc": "white", "ec": "none", "pad": 1})
         ax.axvline(0, color="0.5", lw=0.6)
-        ax.set_yticks(y, models, fontsize=7)
+        # a model not run is said in its label, outside the data, where no diamond lies
+        ax.set_yticks(y, [m if m in run else f"{m} (not run)" for m in models], fontsize=7)
+        for label, m in zip(ax.get_yticklabels(), models, strict=True):
+            if m not in run:
+                label.set_color("0.45")
         ax.invert_yaxis()  # the table's order, top to bottom
         ax.set(xlabel=METRIC_LABELS.get(metric, metric), ylabel="model")
         ax.tick_params(axis="x", labelsize=7)
