@@ -18,14 +18,12 @@ cache stays the one source of truth, and the site is rebuilt from it in seconds.
 
 Every page is rendered by nbconvert's HTMLExporter (JupyterLab's template, one shared
 stylesheet instead of one copy per page, no script from a CDN); every link is relative, so
-the folder works where it lies, copied or moved. An artefact whose cache key no longer
-matches the current notebook, parameters, library or data is marked *stale*: its results
-are shown, with the note that ``make tables`` would rerun it. One with a damaged file (an
-output its record lists missing or changed, an unreadable ``claims.json`` or figure, a link
-in its folder) is marked *damaged*, each such file named and neither shown nor copied
-(:func:`thesis_lib.batch.report.examine`); the rest of the site is built. Only plain files
-are copied. A build stopped midway (SIGTERM, a crash) leaves its hidden build folder, which
-the next build removes once its process is gone.
+the folder works where it lies, copied or moved. Every page names the commit and date of
+each result. One whose cache key no longer matches this checkout is marked *stale*, checked
+when the site is built, with what changed and the command that refreshes it in place
+(:mod:`thesis_lib.batch.freshness`); one with a damaged file is marked *damaged*, the file
+named and neither shown nor copied (:func:`thesis_lib.batch.report.examine`). ``REPORT.md``
+is the report as of this checkout. A stopped build's hidden folder is removed by the next.
 """
 
 from __future__ import annotations

@@ -3,7 +3,10 @@ verdicts, seeds and run time, linking the executed notebook. Plain Markdown, so 
 on GitHub as it is. What the verdicts and a gate mean is said once, above the first
 verdict (:data:`~thesis_lib.statistics.claims.VERDICT_GUIDE`). An artefact whose record
 was made by other code than today's (a batch ``--only`` others, or a commit since) is
-marked *stale*, here and on the site. One whose files are not what its run wrote (an output
+marked *stale* as of the checkout that writes the report (the runner's, at batch time;
+the site writes it again at the reader's, :data:`thesis_lib.site.REPORT`), with what
+changed and the command that refreshes it (:mod:`thesis_lib.batch.freshness`). One whose
+files are not what its run wrote (an output
 its record lists missing or changed, an unreadable ``claims.json``, a link in its folder) is
 marked *damaged*, each such file named and left out; the rest of the page is built
 (:func:`examine`)."""
