@@ -3,7 +3,10 @@ verdicts, seeds and run time, linking the executed notebook. Plain Markdown, so 
 on GitHub as it is. What the verdicts and a gate mean is said once, above the first
 verdict (:data:`~thesis_lib.statistics.claims.VERDICT_GUIDE`). An artefact whose record
 was made by other code than today's (a batch ``--only`` others, or a commit since) is
-marked *stale*, here and on the site. One whose files are not what its run wrote (an output
+marked *stale* as of the checkout that writes the report (the runner's, at batch time;
+the site writes it again at the reader's, :data:`thesis_lib.site.REPORT`), with what
+changed and the command that refreshes it (:mod:`thesis_lib.batch.freshness`). One whose
+files are not what its run wrote (an output
 its record lists missing or changed, an unreadable ``claims.json``, a link in its folder) is
 marked *damaged*, each such file named and left out; the rest of the page is built
 (:func:`examine`)."""
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from thesis_lib.batch import freshness
 from thesis_lib.batch.manifest import digest
 from thesis_lib.batch.tasks import cache_key
 from thesis_lib.experiments.artefact import Artefact
@@ -46,12 +50,40 @@ def status(artefact: Artefact, rec: dict[str, Any] | None) -> str:
     return rec["status"]
 
 
-def stale_note(a: Artefact) -> str:
-    """The note a stale artefact's section starts with: what changed, and the command that
-    reruns it."""
-    return (f"> ⚠ **stale**: this result predates the current code (its notebook, the "
-            f"library, its data or `environment.txt` changed since it ran). "
-            f"`make tables ONLY={a.id}` reruns it.")
+def stale_note(a: Artefact, rec: dict[str, Any], budget_dir: Path) -> str:
+    """The note a stale artefact's section starts with: what made it, what changed since,
+    and the exact command that refreshes it in ``budget_dir`` with its cost
+    (:func:`thesis_lib.batch.freshness.stale_note`)."""
+    return freshness.stale_note(a, rec, budget_dir)
+
+
+def rerun_command(a: Artefact, rec: dict[str, Any] | None, budget_dir: Path) -> str:
+    """The command that reruns ``a`` into ``budget_dir`` (its record's parameters when it
+    has one, else the budget's)."""
+    rec = rec if rec is not None else {"params": {"budget": Path(budget_dir).name}}
+    return freshness.refresh_command(a, rec, budget_dir)
+
+
+def table_order(path: Path) -> tuple[bool, str]:
+    """How an artefact's tables are shown: its main table (``table.md``) first, then the
+    side tables by name."""
+    return (Path(path).stem != "table", Path(path).stem)
+
+
+def made_line(runs: dict[str, dict[str, Any]]) -> str:
+    """Which commits made the results of ``runs``, and when (first and last run)."""
+    ok = [r for r in runs.values() if isinstance(r, dict)]
+    commits = sorted({freshness.short(r.get("git_commit")) for r in ok})
+    ends = sorted(r["ended"] for r in ok if isinstance(r.get("ended"), int | float))
+    when = ""
+    if ends:
+        first, last = (freshness.made_by({"ended": e}).split(" on ")[1] for e in
+                       (ends[0], ends[-1]))
+        when = f", run from {first} to {last}" if first != last else f", run on {first}"
+    dirty = sum(bool(r.get("git_dirty")) for r in ok)
+    return (f"Made by commit{'s' if len(commits) > 1 else ''} "
+            + ", ".join(f"`{c}`" for c in commits) + when
+            + (f" ({dirty} from a tree with uncommitted changes)" if dirty else "") + ".")
 
 
 class DamagedResult(ValueError):
@@ -169,11 +201,12 @@ def examine(a: Artefact, rec: dict[str, Any] | None, folder: Path) -> Examined:
     return Examined(DAMAGED if damaged else state, verdicts, damaged)
 
 
-def damaged_note(a: Artefact, seen: Examined) -> str:
+def damaged_note(a: Artefact, seen: Examined, rec: dict[str, Any] | None,
+                 budget_dir: Path) -> str:
     """The note a damaged artefact's section starts with: each damaged file, and the
-    command that reruns it."""
+    command that reruns it into ``budget_dir``."""
     return ("> ⚠ **damaged**: " + "; ".join(seen.damaged.values()) + ". Those files are left "
-            f"out here; `make tables ONLY={a.id}` reruns it.")
+            f"out here; `{rerun_command(a, rec, budget_dir)}` reruns it.")
 
 
 def read_table(path: Path) -> str:
@@ -195,17 +228,25 @@ def claim_counts(verdicts: list[claims_mod.Verdict]) -> str:
     return ", ".join(parts)
 
 
-def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]]) -> Path:
-    """Write the report for every artefact of ``registry`` that has a run record."""
+def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]],
+          dest: Path | None = None) -> Path:
+    """Write the report for every artefact of ``registry`` that has a run record, to
+    ``dest`` (default ``<budget_dir>/README.md``, where the runner writes it; the site
+    writes one beside its pages, its links resolving there too). Each result's status is
+    the one at this checkout when the report is written."""
     budget = budget_dir.name
     lines = [f"# Workbook report — budget `{budget}`\n",
              "Regenerated by `make tables` (`python -m thesis_lib.run`). "
-             "Each artefact links its executed notebook.\n"]
+             "Each artefact links its executed notebook. " + made_line(runs) + "\n",
+             "Each status (*stale* included) is as of the checkout that wrote this report. "
+             f"`make site BUDGET={budget} OUT={freshness.out_argument(budget_dir)}` "
+             "rechecks every result against yours and writes the report again beside the "
+             "site's pages, naming what changed.\n"]
     if budget == "smoke":
         lines.append(_SMOKE)
     lines.append(claims_mod.VERDICT_GUIDE + "\n")
-    lines += ["| artefact | title | thesis | status | claims | seeds | seconds | notebook |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines += ["| artefact | title | thesis | status | claims | seeds | seconds | made by "
+              "| notebook |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     body: list[str] = []
     for a in registry:
         r = runs.get(a.id)
@@ -218,24 +259,26 @@ def build(budget_dir: Path, registry: Registry, runs: dict[str, dict[str, Any]])
         link = f"[{Path(nb).name}]({nb})" if nb and Path(nb).name not in seen.damaged else "—"
         seeds = ",".join(map(str, r.get("seeds", []))) or "—"
         lines.append(f"| [{a.id}](#{a.id}) | {a.title} | {a.section} | {state} | "
-                     f"{claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | {link} |")
+                     f"{claim_counts(verdicts)} | {seeds} | {r.get('seconds', '—')} | "
+                     f"`{freshness.short(r.get('git_commit'))}` | {link} |")
         body.append(f"\n## {a.id}\n\n**{a.title}** (thesis {a.section}). Status: "
                     f"**{state}**, {r.get('seconds', '?')} s, device "
-                    f"{r.get('device', '?')}.\n")
+                    f"{r.get('device', '?')}; made by {freshness.made_by(r)}.\n")
         if status(a, r) == STALE:
-            body.append(stale_note(a) + "\n")
+            body.append(stale_note(a, r, budget_dir) + "\n")
         if seen.damaged:
-            body.append(damaged_note(a, seen) + "\n")
+            body.append(damaged_note(a, seen, r, budget_dir) + "\n")
         if r["status"] != "ok":
             err = r.get("error") or {}
             body.append(f"Failed in cell {err.get('cell')}: `{err.get('ename')}: "
                         f"{err.get('evalue')}`. The last good results, if any, are kept.\n")
             continue
-        for md in sorted(p for p in folder.glob("*.md") if seen.shows(p)):
+        for md in sorted((p for p in folder.glob("*.md") if seen.shows(p)), key=table_order):
             body.append(f"**{md.stem}**\n\n{read_table(md)}\n")
         for fig in sorted(p for p in folder.glob("*") if p.suffix in FIGURE_SUFFIXES
                           and seen.shows(p)):
             body.append(f"![{a.id} {fig.stem}]({a.id}/{fig.name})\n")
         if verdicts:
             body.append("**Claims**\n\n" + claims_mod.to_markdown(verdicts) + "\n")
-    return write_text(budget_dir / "README.md", "\n".join(lines + body) + "\n")
+    return write_text(Path(dest) if dest is not None else budget_dir / "README.md",
+                      "\n".join(lines + body) + "\n")
