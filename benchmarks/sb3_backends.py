@@ -295,7 +295,8 @@ def markdown(table: list[Mapping[str, str]], share: Mapping[str, float] | None =
         saved = (f"; at sbx's best ratio here ({best:.2f}) they would save at most "
                  f"{share['baselines'] * (1 - 1 / best):,.1f} CPU-hours" if best and best > 1
                  else "")
-        lines.append(f"At `full` these baselines are {share['baselines']:,.1f} of `--plan`'s "
+        lines.append(f"At `full` SB3's SAC, TD3, DDPG and PPO runs are "
+                     f"{share['baselines']:,.1f} of `--plan`'s "
                      f"{share['total']:,.1f} CPU-hours "
                      f"({100 * share['baselines'] / share['total']:.1f} %){saved}.")
     return "\n".join(lines)

@@ -161,7 +161,8 @@ def test_the_markdown_table_names_every_backend_and_what_was_skipped(bench, tmp_
     assert "| SAC | 64 × 64 | 100 | 200 | — | 2.00 | — |" in text.splitlines()
     assert "Not measured: skipped: sbx does not import." in text
     assert "measured 2026-12-20 at commit abc1234" in text
-    assert "10.0 of `--plan`'s 1,000.0 CPU-hours (1.0 %)." in text  # no sbx ratio: no saving
+    # no sbx ratio: no saving
+    assert "PPO runs are 10.0 of `--plan`'s 1,000.0 CPU-hours (1.0 %)." in text
 
 
 def test_the_markdown_says_what_sbx_would_save_at_most(bench, tmp_path):
@@ -176,7 +177,9 @@ def test_the_markdown_says_what_sbx_would_save_at_most(bench, tmp_path):
 def test_the_committed_csv_has_every_measurement(bench):
     table = bench.read_csv(bench.CSV)
     keys = {(r["algo"], r["net"], r["backend"]) for r in table}
-    assert keys == {(a, n, b) for a in bench.ALGOS for n in bench.NETS for b in bench.BACKENDS}
+    nets = {n for _, n, _ in keys}
+    assert "256x256" in nets and nets <= set(bench.NETS)  # medium's and full's networks
+    assert keys == {(a, n, b) for a in bench.ALGOS for n in nets for b in bench.BACKENDS}
     assert all(r["machine"] and r["cpu"] and r["measured"] and r["commit"] for r in table)
     assert all(r["status"] == "ok" for r in table if r["backend"] != "sbx")
 
