@@ -2,15 +2,21 @@
 
     PYTHONPATH=src .venv/bin/python benchmarks/training_speed.py --steps 15000 \\
         --dreamer-updates 10 [--sb3] [--baseline c0125cc] [--repeat 2] [--json out.json]
+    PYTHONPATH=src .venv/bin/python benchmarks/training_speed.py --budget full \\
+        --steps 3000 --models sac sac_cglstm_fixed sac_cglstm_adaptive --dreamer-cells \\
+        --baseline a86ac66 --repeat 2
 
-Measures, at the LunarLander ``small`` settings of Tables 7.3/7.4
-(``experiments.ch7_comparison.LUNARLANDER["small"]``), each in a fresh subprocess with one
-torch thread:
+Measures, at the LunarLander settings of Tables 7.3/7.4 at ``--budget`` (default ``small``,
+``experiments.ch7_comparison.LUNARLANDER``), each in a fresh subprocess with one torch
+thread:
 
 - plain SAC and SAC + CGLSTM (Fixed Horizon 8) through ``ch7_comparison.train_model``:
-  training env steps per second over ``--steps`` steps (wall, and per CPU second: on a
-  shared machine the CPU time is the steadier of the two) and their ratio, against the
-  target of at most 2 (``--models`` adds ``sac_cglstm_adaptive``, ``td3``, ...);
+  training env steps per second over ``--steps`` steps after the budget's warm-up (its
+  ``learning_starts``, random actions and no updates: the run trains warm-up + steps, the
+  clocks start when the warm-up ends and stop at the last step, before the run is saved),
+  per wall and per CPU second (on a shared machine the CPU time is the steadier of the
+  two), and the hybrid / SAC ratio of CPU time per step, against the target of at most 2
+  (``--models`` adds ``sac_cglstm_adaptive``, ``td3``, ...);
 - one DreamerV3 update (world model + actor-critic) at ``DREAMER["small"]`` (train ratio
   128) on continuous LunarLander, the comparison's setting: the median CPU seconds of
   ``--dreamer-updates`` updates after a replay of random steps, per RSSM cell;
@@ -21,6 +27,9 @@ torch thread:
 ``--baseline REV`` runs every measurement a second time on a ``git worktree`` of ``REV``
 (made under ``--worktrees`` if missing), the two alternating ``--repeat`` times, and prints
 the ratios new / old: old "today" numbers from the same run, on the same loaded machine.
+The results go to ``--csv`` (default ``data/measured/training_speed.csv``, its columns in
+``data/measured/README.md``): one row per measurement and budget, replacing the rows of
+the same measurement and budget and keeping the others.
 The targets: the hybrid's training at most 2 x plain SAC's; a DreamerV3 update at most
 half of the baseline's. Each code version keeps its compiled CGLSTM kernel in its own
 folder (``THESIS_EXTENSIONS_DIR``), so the two never rebuild each other's.
@@ -29,8 +38,10 @@ folder (``THESIS_EXTENSIONS_DIR``), so the two never rebuild each other's.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
+import platform
 import statistics
 import subprocess
 import sys
@@ -40,21 +51,49 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
+CSV = REPO / "data" / "measured" / "training_speed.csv"
+COLUMNS = ("measurement", "budget", "unit", "old", "new", "ratio", "old_hybrid_sac_ratio",
+           "hybrid_sac_ratio", "target", "met", "steps", "repeat", "baseline", "commit",
+           "machine", "cpu", "cores", "measured")
 HYBRID_TARGET = 2.0  # the hybrid's training time at most 2 x plain SAC's
 DREAMER_TARGET = 0.5  # one DreamerV3 update at most half of the baseline's
 
 
 # -- the measurements (run in a worker subprocess, on whichever code PYTHONPATH names) -----
-def _train(key: str, steps: int, seed: int) -> dict[str, float]:
+def warmup(settings: Any, key: str) -> int:
+    """The random steps before a model's first update at ``settings`` (SAC's and, for a
+    hybrid, its predictor's ``learning_starts``)."""
+    starts = [int(getattr(settings.sac, "learning_starts", 0))]
+    if key.startswith("sac_cglstm"):
+        starts.append(int(dict(settings.trainer).get("learning_starts", 0)))
+    return max(starts)
+
+
+def _train(key: str, steps: int, seed: int, budget: str = "small") -> dict[str, float]:
+    from stable_baselines3.common.callbacks import BaseCallback
+
     from thesis_lib.experiments import ch7_comparison as c
 
-    settings = c.LUNARLANDER["small"]
+    settings = c.LUNARLANDER[budget]
+    start = warmup(settings, key)
+    first, last = max(start, 1), start + steps  # SB3 counts the first step as 1
+    marks: dict[int, tuple[float, float]] = {}
+    on_step = BaseCallback.on_step
+
+    def timed(self: BaseCallback) -> bool:  # the clocks at the warm-up's end and the last step
+        n = self.model.num_timesteps
+        if n in (first, last) and n not in marks:
+            marks[n] = (time.process_time(), time.perf_counter())
+        return on_step(self)
+
+    BaseCallback.on_step = timed  # this worker process only
     with tempfile.TemporaryDirectory() as folder:
-        cpu = time.process_time()
-        model = c.train_model(key, c.ENVIRONMENTS["lunarlander"], steps, seed, folder, settings)
-        cpu = time.process_time() - cpu
-    return {"wall_s": model.train_seconds, "cpu_s": cpu,
-            "steps_per_s": steps / model.train_seconds, "steps_per_cpu_s": steps / cpu}
+        c.train_model(key, c.ENVIRONMENTS["lunarlander"], start + steps, seed, folder, settings)
+    if set(marks) != {first, last}:
+        raise RuntimeError(f"{key} trains without SB3 callbacks: its steps cannot be timed")
+    (c0, w0), (c1, w1), n = marks[first], marks[last], last - first
+    return {"wall_s": w1 - w0, "cpu_s": c1 - c0, "steps_per_s": n / (w1 - w0),
+            "steps_per_cpu_s": n / (c1 - c0)}
 
 
 def _sb3(algo: str, steps: int, seed: int, net: list[int], ours: bool) -> dict[str, float]:
@@ -116,7 +155,7 @@ def worker(spec: dict[str, Any]) -> dict[str, float]:
     fused_kernels()  # built (once per code version) before any clock starts
     kind = spec["kind"]
     if kind == "train":
-        return _train(spec["key"], spec["steps"], spec["seed"])
+        return _train(spec["key"], spec["steps"], spec["seed"], spec.get("budget", "small"))
     if kind == "sb3":
         return _sb3(spec["algo"], spec["steps"], spec["seed"], spec["net"], spec["ours"])
     return _dreamer(spec["cell"], spec["updates"], spec["seed"])
@@ -142,7 +181,8 @@ def _run(spec: dict[str, Any], tree: Path) -> dict[str, float]:
 def specs(a: argparse.Namespace) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for key in a.models:
-        out[key] = {"kind": "train", "key": key, "steps": a.steps, "seed": a.seed}
+        out[key] = {"kind": "train", "key": key, "steps": a.steps, "seed": a.seed,
+                    "budget": a.budget}
     for cell in a.dreamer_cells:
         out[f"dreamer_{cell} update"] = {"kind": "dreamer", "cell": cell,
                                          "updates": a.dreamer_updates, "seed": a.seed}
@@ -193,9 +233,82 @@ def report(results: dict[str, dict[str, list[dict[str, float]]]], a: argparse.Na
                       f"{DREAMER_TARGET}: {'met' if new / old <= DREAMER_TARGET else 'NOT met'})")
 
 
+def _git(*args: str) -> str:
+    return subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True,
+                          check=True).stdout.strip()
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def rows(results: dict[str, dict[str, list[dict[str, float]]]], a: argparse.Namespace
+         ) -> list[dict[str, Any]]:
+    """One row per measurement: the medians of old and new (steps per CPU second of
+    training, or DreamerV3 updates per CPU second), new / old, and for a hybrid its CPU
+    time per step over plain SAC's (old and new) against the target of at most 2."""
+    def med(name: str, tree: str, field: str) -> float | None:
+        runs = results.get(name, {}).get(tree, [])
+        return statistics.median(r[field] for r in runs) if runs else None
+
+    dirty = "+dirty" if _git("status", "--porcelain", "--", "src", "benchmarks") else ""
+    common = {"budget": a.budget, "steps": a.steps, "repeat": a.repeat,
+              "baseline": a.baseline or "", "commit": _git("rev-parse", "--short", "HEAD") + dirty,
+              "machine": f"{platform.node()} ({platform.machine()})", "cpu": _cpu_model(),
+              "cores": os.cpu_count(), "measured": datetime.date.today().isoformat()}
+    out = []
+    for name in results:
+        dreamer = name.startswith("dreamer_")
+        field = "update_cpu_s" if dreamer else "steps_per_cpu_s"
+        old, new = med(name, "old", field), med(name, "new", field)
+        if dreamer:  # updates per CPU second, so that new / old is a speed-up too
+            old, new = (1 / old if old else None), (1 / new if new else None)
+        row: dict[str, Any] = {"measurement": name,
+                               "unit": "updates per CPU s" if dreamer else "env steps per CPU s",
+                               "old": old, "new": new, "ratio": new / old if old and new else None,
+                               "old_hybrid_sac_ratio": None, "hybrid_sac_ratio": None,
+                               "target": "", "met": ""}
+        if name.startswith("sac_cglstm"):
+            for tree, col in (("old", "old_hybrid_sac_ratio"), ("new", "hybrid_sac_ratio")):
+                sac, hyb = med("sac", tree, field), med(name, tree, field)
+                row[col] = sac / hyb if sac and hyb else None
+            if row["hybrid_sac_ratio"] is not None:
+                row["target"] = f"hybrid / SAC CPU s per step <= {HYBRID_TARGET}"
+                row["met"] = row["hybrid_sac_ratio"] <= HYBRID_TARGET
+        elif dreamer and row["ratio"] is not None:
+            row["target"] = f"update CPU s new / old <= {DREAMER_TARGET}"
+            row["met"] = 1 / row["ratio"] <= DREAMER_TARGET
+        out.append({**row, **common})
+    return out
+
+
+def write_csv(new_rows: list[dict[str, Any]], path: Path) -> None:
+    """Write ``new_rows`` to ``path``, replacing its rows of the same measurement and
+    budget and keeping the rest."""
+    import pandas as pd
+
+    new = pd.DataFrame(new_rows, columns=list(COLUMNS))
+    if path.exists():
+        old = pd.read_csv(path)
+        same = old.set_index(["measurement", "budget"]).index.isin(
+            new.set_index(["measurement", "budget"]).index)
+        new = pd.concat([old[~same], new], ignore_index=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    new.sort_values(["budget", "measurement"]).round(4).to_csv(path, index=False)
+    print(f"wrote {path}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--steps", type=int, default=15_000, help="env steps per training run")
+    ap.add_argument("--budget", default="small", help="the LUNARLANDER settings to train at")
+    ap.add_argument("--steps", type=int, default=15_000,
+                    help="env steps timed per training run, after the budget's warm-up")
     ap.add_argument("--models", nargs="*", default=["sac", "sac_cglstm_fixed"],
                     help="ch7_comparison model keys to train")
     ap.add_argument("--dreamer-updates", type=int, default=10)
@@ -207,6 +320,7 @@ def main() -> None:
     ap.add_argument("--baseline", help="a git revision to measure the same way (e.g. c0125cc)")
     ap.add_argument("--worktrees", type=Path, default=Path(tempfile.gettempdir()))
     ap.add_argument("--json", type=Path, help="write every single measurement here")
+    ap.add_argument("--csv", type=Path, default=CSV, help="the results table to update")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
@@ -226,6 +340,7 @@ def main() -> None:
     if a.json:
         a.json.write_text(json.dumps(results, indent=2))
     report(results, a)
+    write_csv(rows(results, a), a.csv)
 
 
 if __name__ == "__main__":
