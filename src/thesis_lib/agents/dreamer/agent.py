@@ -77,11 +77,13 @@ class DreamerV3:
             self.behavior = ActorCritic(self.world_model.feat_size, self.action_size,
                                         self.discrete, cfg).to(self.device)
         b = self.behavior
-        self.optimizers = {
+        self.optimizers = {  # foreach: one kernel per step for all tensors, not one each
             "world_model": torch.optim.Adam(self.world_model.parameters(), cfg.model_lr,
-                                            eps=cfg.model_eps),
-            "actor": torch.optim.Adam(b.actor.parameters(), cfg.actor_lr, eps=cfg.ac_eps),
-            "critic": torch.optim.Adam(b.critic.parameters(), cfg.critic_lr, eps=cfg.ac_eps)}
+                                            eps=cfg.model_eps, foreach=True),
+            "actor": torch.optim.Adam(b.actor.parameters(), cfg.actor_lr, eps=cfg.ac_eps,
+                                      foreach=True),
+            "critic": torch.optim.Adam(b.critic.parameters(), cfg.critic_lr, eps=cfg.ac_eps,
+                                       foreach=True)}
         self.replay = SequenceReplay(cfg.buffer_size, self.obs_size, self.action_size)
         self.num_timesteps, self.num_updates, self._train_credit = 0, 0, 0.0
         self.episode_returns: list[float] = []
@@ -200,25 +202,31 @@ class DreamerV3:
         data = self.replay.sample(self.config.batch_size, self.config.seq_len, self._rng)
         return {k: torch.as_tensor(v, device=self.device) for k, v in data.items()}
 
-    def _step(self, name: str, loss: Tensor, module: nn.Module, clip: float) -> None:
-        opt = self.optimizers[name]
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
+    def _grads(self, name: str, loss: Tensor, module: nn.Module, clip: float,
+               retain_graph: bool = False) -> None:
+        """The gradient of ``loss`` on ``module``'s parameters alone (``autograd.grad``:
+        no other module's gradient is computed), clipped to norm ``clip``."""
+        params = [p for p in module.parameters() if p.requires_grad]
+        grads = torch.autograd.grad(loss, params, retain_graph=retain_graph, allow_unused=True)
+        for p, g in zip(params, grads, strict=True):
+            p.grad = g
         self.metrics[f"{name}_grad_norm"] = float(nn.utils.clip_grad_norm_(
-            module.parameters(), clip))
-        opt.step()
+            params, clip, foreach=True))
 
     def train_step(self) -> dict[str, float]:
         """One update of world model, actor and critic on a replayed batch."""
         cfg, wm, b = self.config, self.world_model, self.behavior
         batch = self._batch()
         wm_loss, post, metrics = wm.loss(batch, self._gen)
-        self._step("world_model", wm_loss, wm, cfg.model_clip)
+        self._grads("world_model", wm_loss, wm, cfg.model_clip)
+        self.optimizers["world_model"].step()
         start = {k: post[k].detach().flatten(0, 1) for k in ("deter", "state", "z")}
         start_cont = 1.0 - batch["is_terminal"].flatten().float()
         actor_loss, critic_loss, ac_metrics = b.losses(wm, start, start_cont, self._gen)
-        self._step("actor", actor_loss, b.actor, cfg.ac_clip)
-        self._step("critic", critic_loss, b.critic, cfg.ac_clip)
+        self._grads("actor", actor_loss, b.actor, cfg.ac_clip, retain_graph=True)
+        self._grads("critic", critic_loss, b.critic, cfg.ac_clip)  # the losses share a graph
+        self.optimizers["actor"].step()
+        self.optimizers["critic"].step()
         b.update_slow_critic()
         self.num_updates += 1
         self.metrics.update(metrics | ac_metrics)
@@ -312,6 +320,8 @@ class DreamerV3:
         agent.behavior.load_state_dict(data["behavior"])
         for k, opt in agent.optimizers.items():
             opt.load_state_dict(data["optimizers"][k])
+            for group in opt.param_groups:  # an older checkpoint's groups said foreach=None
+                group["foreach"] = True
         agent.num_timesteps, agent.num_updates = data["num_timesteps"], data["num_updates"]
         agent._train_credit = data["train_credit"]
         agent.episode_returns, agent.episode_lengths = (list(data["episode_returns"]),

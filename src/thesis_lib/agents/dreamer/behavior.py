@@ -120,37 +120,54 @@ class ActorCritic(nn.Module):
         return self.twohot.decode((self.slow_critic if slow else self.critic)(feat))
 
     def imagine(self, wm: WorldModel, start: dict[str, Tensor],
-                generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+                generator: torch.Generator | None = None
+                ) -> tuple[Tensor, Tensor, Tensor]:
         """Roll the prior ``horizon`` steps from ``start`` (``deter``, ``state``, ``z``,
         each ``[N, ...]``) with actions from the actor: features ``[H+1, N, F]`` of
-        ``s_0..s_H`` and actions ``[H, N, A]`` (``a_t`` taken in ``s_t``)."""
+        ``s_0..s_H``, actions ``[H, N, A]`` (``a_t`` taken in ``s_t``) and the actor's
+        outputs ``[H, N, ...]`` that drew them (its distribution at the detached
+        ``s_0..s_{H-1}``: :meth:`losses` reads the entropy from them, not from a second
+        pass of the actor)."""
         deter, state, z = start["deter"], start["state"], start["z"]
-        feats, actions = [wm.feat(deter, z)], []
+        feats, actions, outs = [wm.feat(deter, z)], [], []
         for _ in range(self.horizon):
-            action = self.dist(feats[-1].detach()).sample(generator)
+            out = self.actor(feats[-1].detach())
+            action = ActionDist(out, self.discrete, self.mix, self.min_std,
+                                self.max_std).sample(generator)
             deter, state = wm.rssm.img_step(state, z, action)
             z = wm.rssm.sample(wm.rssm.prior(deter), generator)
             feats.append(wm.feat(deter, z))
             actions.append(action)
-        return torch.stack(feats), torch.stack(actions)
+            outs.append(out)
+        return torch.stack(feats), torch.stack(actions), torch.stack(outs)
 
     def losses(self, wm: WorldModel, start: dict[str, Tensor], start_cont: Tensor,
                generator: torch.Generator | None = None
                ) -> tuple[Tensor, Tensor, dict[str, float]]:
         """Actor and critic losses from imagined trajectories starting at ``start``
         (detached posterior latents, ``[N, ...]``) whose true continue flags are
-        ``start_cont [N]``."""
+        ``start_cont [N]``.
+
+        With dynamics backprop one pass of the critic over ``s_0..s_H`` serves the returns
+        (the actor's gradient flows through it) and the critic's loss (on ``s_0..s_{H-1}``),
+        so the two losses share one graph: take each one's gradient with
+        ``torch.autograd.grad`` on its own module's parameters (``retain_graph`` for the
+        first), as :meth:`DreamerV3.train_step` does; ``backward()`` on the critic's loss
+        would run through the imagination into the actor."""
         with frozen(wm, self.critic), torch.set_grad_enabled(self.backprop):
-            feats, actions = self.imagine(wm, start, generator)
+            feats, actions, outs = self.imagine(wm, start, generator)
             rewards = wm.predict_reward(feats[1:])
             conts = wm.predict_cont(feats[1:])
-            if self.backprop:  # returns carry the actor's gradient through the critic too
-                values = self.value(feats)
-        critic_logits = self.critic(feats[:-1].detach())
-        if not self.backprop:  # one critic pass serves the returns and the critic loss
+        if self.backprop:  # returns carry the actor's gradient through the critic too
+            logits = self.critic(feats)
+            values, critic_logits = self.twohot.decode(logits), logits[:-1]
+            dist = ActionDist(outs, self.discrete, self.mix, self.min_std, self.max_std)
+        else:  # one critic pass serves the returns and the critic loss
+            critic_logits = self.critic(feats[:-1].detach())
             with torch.no_grad():
                 values = torch.cat([self.twohot.decode(critic_logits),
                                     self.value(feats[-1:])])
+            dist = self.dist(feats[:-1].detach())
         with torch.set_grad_enabled(self.backprop):
             returns = lambda_returns(rewards, conts, values[:-1], values[-1], self.lam,
                                      self.gamma)
@@ -159,7 +176,6 @@ class ActorCritic(nn.Module):
 
         self.retnorm.update(returns)
         adv = (returns - values[:-1].detach()) / self.retnorm.scale()
-        dist = self.dist(feats[:-1].detach())
         entropy = dist.entropy()
         policy_loss = (-adv if self.backprop  # dynamics backprop: ascend R_t itself
                        else -dist.log_prob(actions.detach()) * adv.detach())  # REINFORCE
@@ -171,11 +187,11 @@ class ActorCritic(nn.Module):
         critic_loss = -(self.twohot.log_likelihood(logp, returns.detach())
                         + self.slowreg * self.twohot.log_likelihood(logp, slow_target))
         critic_loss = (critic_loss * weight).mean()
-        metrics = {"actor_loss": actor_loss.item(), "critic_loss": critic_loss.item(),
-                   "entropy": entropy.mean().item(), "return": returns.mean().item(),
-                   "return_scale": self.retnorm.scale().item(),
-                   "imag_cont": conts.mean().item()}
-        return actor_loss, critic_loss, metrics
+        metrics = {"actor_loss": actor_loss, "critic_loss": critic_loss,
+                   "entropy": entropy.mean(), "return": returns.mean(),
+                   "return_scale": self.retnorm.scale(), "imag_cont": conts.mean()}
+        return actor_loss, critic_loss, dict(zip(metrics, torch.stack(
+            [v.detach() for v in metrics.values()]).tolist(), strict=True))
 
     @torch.no_grad()
     def update_slow_critic(self) -> None:

@@ -99,15 +99,27 @@ class RSSM(nn.Module):
                 generator: torch.Generator | None = None, mode: bool = False
                 ) -> dict[str, Tensor]:
         """Filter whole sequences ``[B, T, ...]`` from the initial latent; every output is
-        stacked to ``[B, T, ...]``."""
-        state, z = self.initial(embed.shape[0], embed.device)
-        steps = []
-        for t in range(embed.shape[1]):
-            out = self.obs_step(state, z, actions[:, t], embed[:, t], is_first[:, t],
-                                generator, mode)
-            state, z = out["state"], out["z"]
-            steps.append(out)
-        return {k: torch.stack([s[k] for s in steps], 1) for k in steps[0]}
+        stacked to ``[B, T, ...]``. The same steps as :meth:`obs_step`, with the loop kept
+        to what recurs (cell and posterior); the prior, which nothing in the loop reads, is
+        computed once for all steps after it."""
+        batch, steps = embed.shape[:2]
+        state, z = self.initial(batch, embed.device)
+        init_state = torch.zeros_like(state)
+        keep = (~is_first).to(z.dtype).unsqueeze(-1)  # [B, T, 1]
+        reset = is_first.unsqueeze(-1)
+        deters, states, zs, posts = [], [], [], []
+        for t in range(steps):
+            state = torch.where(reset[:, t], init_state, state)
+            deter, state = self.img_step(state, z * keep[:, t], actions[:, t] * keep[:, t])
+            post = self._logits(self.post_head, torch.cat([deter, embed[:, t]], -1))
+            z = self.sample(post, generator, mode)
+            deters.append(deter)
+            states.append(state)
+            zs.append(z)
+            posts.append(post)
+        deter = torch.stack(deters, 1)
+        return {"deter": deter, "state": torch.stack(states, 1), "z": torch.stack(zs, 1),
+                "post": torch.stack(posts, 1), "prior": self.prior(deter)}
 
 
 class WorldModel(nn.Module):
@@ -160,8 +172,9 @@ class WorldModel(nn.Module):
         kl, raw_kl = kl_loss(out["post"], out["prior"], self.kl_dyn, self.kl_rep,
                              self.free_bits)
         loss = (dec + rew + con + kl).mean()
-        metrics = {"wm_loss": loss.item(), "dec": dec.mean().item(), "rew": rew.mean().item(),
-                   "con": con.mean().item(), "kl": raw_kl.mean().item()}
+        values = torch.stack([loss, dec.mean(), rew.mean(), con.mean(), raw_kl.mean()])
+        metrics = dict(zip(("wm_loss", "dec", "rew", "con", "kl"), values.detach().tolist(),
+                           strict=True))  # one read of the numbers, not five
         return loss, out, metrics
 
     @torch.no_grad()
