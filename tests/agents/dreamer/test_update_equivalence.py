@@ -2,11 +2,11 @@
 
 The reference below is the update as it was at commit a86ac66, kept here verbatim in its
 logic: the observe loop with the prior inside, a second actor pass for the entropy, two
-critic passes, ``backward()`` per loss and Adam's per-tensor loop. From the same seed both
-run a few updates on the same replay; losses, metrics and every weight must agree.
+critic passes and ``backward()`` per loss. From the same seed both run a few updates on
+the same replay; losses, metrics and every weight must agree.
 
-Discrete actions (REINFORCE): bit for bit. The prior batched over all steps, Adam's
-``foreach`` step and ``autograd.grad`` give the very same numbers.
+Discrete actions (REINFORCE): bit for bit. The prior batched over all steps and the
+gradients by ``autograd.grad`` give the very same numbers.
 
 Continuous actions (dynamics backprop): ``allclose`` (rtol 1e-5, atol 1e-7). There one
 critic pass over ``s_0..s_H`` serves returns and critic loss (the old update ran the critic
@@ -122,18 +122,14 @@ def _reference_step(agent: DreamerV3) -> dict[str, float]:
 
 
 # -- the comparison ---------------------------------------------------------------------------
-def _agent(env_id: str, cell: str, reference: bool, **env_kwargs) -> DreamerV3:
+def _agent(env_id: str, cell: str, **env_kwargs) -> DreamerV3:
     config = DREAMER["smoke"].replace(learning_starts=10**9)  # random steps into the replay
     agent = DreamerV3(gym.make(env_id, **env_kwargs), cell, config, seed=3, device="cpu")
-    if reference:
-        for opt in agent.optimizers.values():
-            for group in opt.param_groups:
-                group["foreach"] = None  # the per-tensor loop (CPU's default)
     return agent.learn(300)
 
 
 def _run(env_id: str, cell: str, reference: bool, tweak=None, **env_kwargs):
-    agent = _agent(env_id, cell, reference, **env_kwargs)
+    agent = _agent(env_id, cell, **env_kwargs)
     if tweak is not None:
         tweak(agent)
     metrics = [(_reference_step(agent) if reference else dict(agent.train_step()))

@@ -71,3 +71,70 @@ def test_an_artefact_without_a_medium_of_its_own_runs_small_there(tmp_path, arte
     medium = runner.plan("medium", tmp_path, only=[artefact]).runs[artefact]
     small = runner.plan("small", tmp_path, only=[artefact]).runs[artefact]
     assert [r.checkpoint for r in medium] == [r.checkpoint for r in small]
+
+
+# -- DreamerV3 at medium: CPU sized, held to its measured steps to competence ------------------
+def _dreamer_benchmark():
+    return repo_scripts.load("benchmarks/dreamer_steps_to_competence.py")
+
+
+DREAMER_COMMAND = ("PYTHONPATH=src .venv/bin/python benchmarks/dreamer_steps_to_competence.py "
+                   "--jobs 2")
+
+
+def test_dreamer_medium_is_both_cells_cpu_sized_config():
+    from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
+
+    medium = C.LUNARLANDER["medium"].dreamer
+    assert medium == DREAMER["medium"] != DREAMER["small"]
+    assert medium.horizon == 15 and medium.seq_len == 64  # the paper's
+    assert medium.train_ratio < DREAMER["small"].train_ratio
+
+
+def test_dreamer_medium_steps_cover_its_measured_competence():
+    """Both cells at ``DREAMER["medium"]``, as measured, are competent (the chapter-7 gate,
+    two tests in a row) within medium's steps, on every measured seed that medium trains
+    (seed 0 at least)."""
+    from thesis_lib.experiments.ch7_comparison.findings import (
+        COMPETENCE,
+        COMPETENCE_EPISODES,
+    )
+
+    bench = _dreamer_benchmark()
+    medium = C.LUNARLANDER["medium"]
+    measured = (pd.read_csv(bench.OUT) if bench.OUT.exists()
+                else pd.DataFrame(columns=bench.COLUMNS))
+    mine = measured[(measured["config"] == bench.config_digest(medium.dreamer))
+                    & (measured["seed"] < medium.seeds)]
+    if mine.empty:
+        pytest.skip(f"no DreamerV3 rows for the medium config yet: run `{DREAMER_COMMAND}`")
+    assert (mine["episodes"] >= COMPETENCE_EPISODES).all()
+    steps = H.steps_to_competence(mine.assign(config=mine["cell"]), gate=COMPETENCE)
+    assert set(steps["config"]) == {"gru", "cglstm"}, "measure both cells"
+    assert all(0 in set(steps[steps["config"] == c]["seed"]) for c in ("gru", "cglstm"))
+    assert steps["competent_from_step"].notna().all(), steps  # learned within what was tested
+    assert steps["competent_from_step"].max() <= medium.steps
+
+
+def test_dreamer_steps_to_competence_resumes_where_it_stopped(tmp_path):
+    """Tiny end to end (the smoke config): two tests, the second after a restart, which
+    carries on from the first one's saved agent instead of starting again."""
+    bench = _dreamer_benchmark()
+    out, state = tmp_path / "stc.csv", tmp_path / "state"
+    args = dict(cell="gru", seed=0, budget="smoke", every=150, episodes=1, gate=1.01,
+                confirm=2, out=out, state=state)
+    first = bench.measure(max_steps=150, **args)
+    assert [r["step"] for r in first] == [150]
+    again = bench.measure(max_steps=300, **args)
+    assert [r["step"] for r in again] == [150, 300] and again[0] == first[0]
+    table = pd.read_csv(out)
+    assert list(table["step"]) == [150, 300] and list(table.columns) == bench.COLUMNS
+    assert (table["train_cpu_s"].diff().dropna() >= 0).all()
+    assert bench.measure(max_steps=300, **args) == again  # nothing left to do
+
+
+def test_dreamer_steps_to_competence_stops_at_the_gate(tmp_path):
+    bench = _dreamer_benchmark()
+    rows = bench.measure("gru", 0, "smoke", max_steps=600, every=150, episodes=1, gate=0.0,
+                         confirm=2, out=tmp_path / "stc.csv", state=tmp_path / "state")
+    assert [r["step"] for r in rows] == [150, 300]  # two tests in a row at a gate of 0

@@ -77,13 +77,11 @@ class DreamerV3:
             self.behavior = ActorCritic(self.world_model.feat_size, self.action_size,
                                         self.discrete, cfg).to(self.device)
         b = self.behavior
-        self.optimizers = {  # foreach: one kernel per step for all tensors, not one each
+        self.optimizers = {
             "world_model": torch.optim.Adam(self.world_model.parameters(), cfg.model_lr,
-                                            eps=cfg.model_eps, foreach=True),
-            "actor": torch.optim.Adam(b.actor.parameters(), cfg.actor_lr, eps=cfg.ac_eps,
-                                      foreach=True),
-            "critic": torch.optim.Adam(b.critic.parameters(), cfg.critic_lr, eps=cfg.ac_eps,
-                                       foreach=True)}
+                                            eps=cfg.model_eps),
+            "actor": torch.optim.Adam(b.actor.parameters(), cfg.actor_lr, eps=cfg.ac_eps),
+            "critic": torch.optim.Adam(b.critic.parameters(), cfg.critic_lr, eps=cfg.ac_eps)}
         self.replay = SequenceReplay(cfg.buffer_size, self.obs_size, self.action_size)
         self.num_timesteps, self.num_updates, self._train_credit = 0, 0, 0.0
         self.episode_returns: list[float] = []
@@ -210,8 +208,7 @@ class DreamerV3:
         grads = torch.autograd.grad(loss, params, retain_graph=retain_graph, allow_unused=True)
         for p, g in zip(params, grads, strict=True):
             p.grad = g
-        self.metrics[f"{name}_grad_norm"] = float(nn.utils.clip_grad_norm_(
-            params, clip, foreach=True))
+        self.metrics[f"{name}_grad_norm"] = float(nn.utils.clip_grad_norm_(params, clip))
 
     def train_step(self) -> dict[str, float]:
         """One update of world model, actor and critic on a replayed batch."""
@@ -320,8 +317,6 @@ class DreamerV3:
         agent.behavior.load_state_dict(data["behavior"])
         for k, opt in agent.optimizers.items():
             opt.load_state_dict(data["optimizers"][k])
-            for group in opt.param_groups:  # an older checkpoint's groups said foreach=None
-                group["foreach"] = True
         agent.num_timesteps, agent.num_updates = data["num_timesteps"], data["num_updates"]
         agent._train_credit = data["train_credit"]
         agent.episode_returns, agent.episode_lengths = (list(data["episode_returns"]),

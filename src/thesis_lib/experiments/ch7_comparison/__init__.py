@@ -245,7 +245,9 @@ LUNARLANDER = per_budget(
             ddpg=TD3Params(batch_size=256, learning_starts=1_000, net_arch=(64, 64))),
         dreamer=DREAMER["small"]),
     # medium: where plain SAC has learned (MEDIUM_STEPS), with §7.4.3's batch 64 and networks
-    # (SAC_MEDIUM). DreamerV3 takes hours per run here (--plan), so it is left to be asked for.
+    # (SAC_MEDIUM). DreamerV3's medium is CPU sized (DREAMER["medium"]); until its steps to
+    # competence are measured (benchmarks/dreamer_steps_to_competence.py) it is left to be
+    # asked for.
     medium=ComparisonSettings(
         seeds=2, steps=MEDIUM_STEPS, test_episodes=50, smooth=10, **LOOKAHEAD["medium"],
         sac=SAC_MEDIUM,

@@ -21,14 +21,25 @@ from thesis_lib.foundation.settings import ExperimentSettings, per_budget
 from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 
 #: DreamerV3's sizes per budget: smoke takes seconds, small is the config's defaults (CPU
-#: sized), full is the thesis' chapter-7 setting (§7.4.3: batch 64 and hidden 256 for all
-#: models; the MLPs as wide as the recurrent state) with the paper's latents, rates and
-#: train ratio.
+#: sized), medium is small's model at a CPU-sized train ratio (below), full is the thesis'
+#: chapter-7 setting (§7.4.3: batch 64 and hidden 256 for all models; the MLPs as wide as
+#: the recurrent state) with the paper's latents, rates and train ratio.
+#:
+#: medium, from the profile of an update (``benchmarks/dreamer_update.py``): at small's
+#: sizes an update is bound by the number of torch operations, not by arithmetic, and
+#: three quarters of it is the imagination (all starts × 15 steps), so its cost per env
+#: step is about the train ratio × 0.6 ms (GRU) or 0.9 ms (CGLSTM) per replayed step.
+#: Sequences of 64 (the paper's) give each update twice small's starts at the same cost
+#: per replayed step; a train ratio of 32 then puts 150k env steps of the dearer cell
+#: near 1.3 CPU-hours, inside the 1.5 of the training-speed issue; the imagination horizon
+#: stays the paper's 15. ``benchmarks/dreamer_steps_to_competence.py`` measures when it
+#: lands (a test holds ``medium`` to that file).
 DREAMER = per_budget(
     smoke=DreamerConfig(deter=32, classes=4, groups=4, units=32, layers=1, batch_size=4,
                         seq_len=16, train_ratio=32.0, learning_starts=64,
                         buffer_size=100_000),
     small=DreamerConfig(),
+    medium=DreamerConfig(seq_len=64, train_ratio=32.0),
     full=DreamerConfig(deter=256, units=256, batch_size=64, classes=32, groups=32, seq_len=64,
                        train_ratio=512.0, learning_starts=5000, model_lr=1e-4, actor_lr=3e-5,
                        critic_lr=3e-5),
