@@ -200,25 +200,30 @@ class DreamerV3:
         data = self.replay.sample(self.config.batch_size, self.config.seq_len, self._rng)
         return {k: torch.as_tensor(v, device=self.device) for k, v in data.items()}
 
-    def _step(self, name: str, loss: Tensor, module: nn.Module, clip: float) -> None:
-        opt = self.optimizers[name]
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        self.metrics[f"{name}_grad_norm"] = float(nn.utils.clip_grad_norm_(
-            module.parameters(), clip))
-        opt.step()
+    def _grads(self, name: str, loss: Tensor, module: nn.Module, clip: float,
+               retain_graph: bool = False) -> None:
+        """The gradient of ``loss`` on ``module``'s parameters alone (``autograd.grad``:
+        no other module's gradient is computed), clipped to norm ``clip``."""
+        params = [p for p in module.parameters() if p.requires_grad]
+        grads = torch.autograd.grad(loss, params, retain_graph=retain_graph, allow_unused=True)
+        for p, g in zip(params, grads, strict=True):
+            p.grad = g
+        self.metrics[f"{name}_grad_norm"] = float(nn.utils.clip_grad_norm_(params, clip))
 
     def train_step(self) -> dict[str, float]:
         """One update of world model, actor and critic on a replayed batch."""
         cfg, wm, b = self.config, self.world_model, self.behavior
         batch = self._batch()
         wm_loss, post, metrics = wm.loss(batch, self._gen)
-        self._step("world_model", wm_loss, wm, cfg.model_clip)
+        self._grads("world_model", wm_loss, wm, cfg.model_clip)
+        self.optimizers["world_model"].step()
         start = {k: post[k].detach().flatten(0, 1) for k in ("deter", "state", "z")}
         start_cont = 1.0 - batch["is_terminal"].flatten().float()
         actor_loss, critic_loss, ac_metrics = b.losses(wm, start, start_cont, self._gen)
-        self._step("actor", actor_loss, b.actor, cfg.ac_clip)
-        self._step("critic", critic_loss, b.critic, cfg.ac_clip)
+        self._grads("actor", actor_loss, b.actor, cfg.ac_clip, retain_graph=True)
+        self._grads("critic", critic_loss, b.critic, cfg.ac_clip)  # the losses share a graph
+        self.optimizers["actor"].step()
+        self.optimizers["critic"].step()
         b.update_slow_critic()
         self.num_updates += 1
         self.metrics.update(metrics | ac_metrics)
