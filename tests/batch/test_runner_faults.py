@@ -158,11 +158,14 @@ def _nothing_left(out: Path, wait_s: float, stage_kept: bool) -> None:
     """No notebook process of ``out`` is left, and none stages or swaps in anything later.
     A runner killed with -9 cannot clean its staging folder (``stage_kept``): the next batch
     drops it."""
+    staging = out / "smoke" / STAGING
     deadline = time.monotonic() + wait_s
-    while time.monotonic() < deadline and notebook_processes(out):
+    # the runner's (or the Dask task's) clean-up may end a moment after its notebook's
+    # processes: wait for both, then watch that nothing moves
+    while time.monotonic() < deadline and (notebook_processes(out)
+                                           or bool(_files(staging)) != stage_kept):
         time.sleep(0.5)
     assert notebook_processes(out) == []
-    staging = out / "smoke" / STAGING
     before = _files(staging)
     time.sleep(3)  # a notebook left running would now swap its result in or stage again
     assert not (out / "smoke" / "sleeper").exists()
