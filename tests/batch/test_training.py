@@ -86,7 +86,7 @@ def test_a_failed_run_fails_only_the_notebooks_that_need_it(tmp_path):
     run = m["training"]["counter-s0"]
     assert run["status"] == "failed" and run["error"]["ename"] == "RuntimeError"
     assert "deliberate training failure" in run["error"]["traceback"]
-    assert Path(run["log"]).exists()
+    assert not Path(run["log"]).is_absolute() and (out / run["log"]).exists(), run["log"]
     err = m["runs"]["counter"]["error"]
     assert err["ename"] == "TrainingRunFailed" and "counter-s0" in err["evalue"]
     assert not (out / "smoke" / "counter").exists()  # never executed, nothing published

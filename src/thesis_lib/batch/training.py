@@ -147,13 +147,20 @@ def train(task: RunTask, lease: Lease | None = None) -> dict[str, Any]:
     else:
         record["error"] = {"ename": "TrainingProcessDied",
                            "evalue": f"the training process exited with code {rc}; see "
-                                     f"{files[LOG]}"}
+                                     f"{out_relative(files[LOG])} in the batch's --out folder"}
     if record["status"] == "ok":
         files[LOG].unlink(missing_ok=True)
     else:
-        record["log"] = str(files[LOG])
+        record["log"] = out_relative(files[LOG])
     files[RESULT].unlink(missing_ok=True)
     return record
+
+
+def out_relative(path: Path) -> str:
+    """A file of the training store (``<out>/.checkpoints/runs/...``) as the manifest records
+    it: relative to the batch's ``--out`` folder, so that a published manifest names no path
+    of the machine that made it."""
+    return path.relative_to(path.parent.parent.parent).as_posix()
 
 
 def _elsewhere(meta: Any) -> dict[str, Any]:
