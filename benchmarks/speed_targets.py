@@ -95,7 +95,8 @@ def competence(table: pd.DataFrame | None) -> list[Target]:
     for cell in ("gru", "cglstm"):
         what = (f"DreamerV3 ({cell.upper()}) competent on LunarLander at `medium` within "
                 f"{COMPETENCE_CPU_H:g} CPU-hours")
-        rows = None if table is None else table[(table["cell"] == cell)
+        rows = None if table is None else table[(table["env"] == "lunarlander")
+                                               & (table["cell"] == cell)
                                                & (table["budget"] == "medium")]
         if rows is None or rows.empty:
             out.append(Target(what, f"not measured yet: `{COMPETENCE_COMMAND}`", None,

@@ -48,8 +48,9 @@ def test_a_dreamer_update_is_met_at_half_the_old_cpu_time(bench):
     assert got == {"DreamerV3 (GRU": True, "DreamerV3 (CGLSTM": False}
 
 
-def _competence(cell: str, rates: list[float], cpu_per_test_s: float) -> pd.DataFrame:
-    return pd.DataFrame([{"budget": "medium", "cell": cell, "step": 10_000 * (i + 1),
+def _competence(cell: str, rates: list[float], cpu_per_test_s: float,
+                env: str = "lunarlander") -> pd.DataFrame:
+    return pd.DataFrame([{"env": env, "budget": "medium", "cell": cell, "step": 10_000 * (i + 1),
                           "success_rate": r, "train_cpu_s": cpu_per_test_s * (i + 1)}
                          for i, r in enumerate(rates)])
 
@@ -63,6 +64,9 @@ def test_competence_is_met_when_the_first_competent_test_comes_within_budget(ben
     assert [t.met for t in unfinished] == [None, None]  # GRU still going, CGLSTM not run
     spent = bench.competence(_competence("gru", [0.0, 0.1, 0.2, 0.3], 1_800))  # 2 CPU-h
     assert spent[0].met is False and "not competent" in spent[0].measured
+    # the target is LunarLander's: a competent LiteSocNavGym run does not meet it
+    other = bench.competence(_competence("gru", [0.9, 0.9], 100, env="litesocnav"))
+    assert other[0].met is None and "not measured yet" in other[0].measured
 
 
 def test_the_full_plan_is_met_at_five_thousand_cpu_hours(bench):

@@ -104,7 +104,8 @@ def test_dreamer_medium_steps_cover_its_measured_competence():
     medium = C.LUNARLANDER["medium"]
     measured = (pd.read_csv(bench.OUT) if bench.OUT.exists()
                 else pd.DataFrame(columns=bench.COLUMNS))
-    mine = measured[(measured["config"] == bench.config_digest(medium.dreamer))
+    mine = measured[(measured["env"] == "lunarlander")
+                    & (measured["config"] == bench.config_digest(medium.dreamer))
                     & (measured["seed"] < medium.seeds)]
     if mine.empty:
         pytest.skip(f"no DreamerV3 rows for the medium config yet: run `{DREAMER_COMMAND}`")
@@ -133,8 +134,11 @@ def test_dreamer_steps_to_competence_resumes_where_it_stopped(tmp_path):
     assert bench.measure(max_steps=300, **args) == again  # nothing left to do
 
 
-def test_dreamer_steps_to_competence_stops_at_the_gate(tmp_path):
+@pytest.mark.parametrize("env", ["lunarlander", "litesocnav"])
+def test_dreamer_steps_to_competence_stops_at_the_gate(tmp_path, env):
     bench = _dreamer_benchmark()
     rows = bench.measure("gru", 0, "smoke", max_steps=600, every=150, episodes=1, gate=0.0,
-                         confirm=2, out=tmp_path / "stc.csv", state=tmp_path / "state")
+                         confirm=2, out=tmp_path / "stc.csv", state=tmp_path / "state",
+                         env_key=env)
     assert [r["step"] for r in rows] == [150, 300]  # two tests in a row at a gate of 0
+    assert set(pd.read_csv(tmp_path / "stc.csv")["env"]) == {env}
