@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import pytest
 import torch
@@ -370,3 +372,37 @@ def test_forward_last_trains_like_forward():
     g_full = torch.autograd.grad(m(x)[0][:, -1].square().sum(), list(m.parameters()))
     for a, b in zip(g_last, g_full, strict=True):
         torch.testing.assert_close(a, b)
+
+
+def test_a_build_lock_left_by_a_killed_process_does_not_hang_the_next_load(monkeypatch,
+                                                                              tmp_path):
+    """Torch's ``lock`` file, left by a process killed mid-build, made every later load wait
+    forever; and each checkout's own source path made checkouts rebuild each other's kernel.
+    Under the folder's ``flock`` the stale file goes, and the kernel builds from a copy of its
+    source inside the (content-keyed) folder."""
+    from torch.utils import cpp_extension
+
+    from thesis_lib.models import cosine_gate
+
+    seen = {}
+
+    def load(name, sources, build_directory, **kwargs):
+        folder = Path(build_directory)
+        seen.update(lock=(folder / "lock").exists(), sources=sources, folder=folder)
+        return "the kernels"
+
+    monkeypatch.setenv(cosine_gate.EXTENSIONS_DIR_ENV, str(tmp_path))
+    monkeypatch.setattr(cpp_extension, "load", load)
+    folder = cosine_gate.extension_dir()
+    folder.mkdir(parents=True)
+    (folder / "lock").touch()  # what a build killed with -9 leaves
+    cosine_gate.fused_kernels.cache_clear()
+    try:
+        assert cosine_gate.fused_kernels() == "the kernels"
+    finally:
+        cosine_gate.fused_kernels.cache_clear()
+    assert seen["lock"] is False and not (folder / "lock").exists()
+    assert seen["sources"] == [str(folder / cosine_gate.SOURCE.name)]
+    assert (folder / cosine_gate.SOURCE.name).read_bytes() == cosine_gate.SOURCE.read_bytes()
+    digest = hashlib.sha256(cosine_gate.SOURCE.read_bytes()).hexdigest()[:12]
+    assert folder.name.endswith(digest) and folder.parent == tmp_path

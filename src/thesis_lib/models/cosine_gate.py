@@ -21,8 +21,12 @@ and gradients (tested against autograd on the formula):
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
+import hashlib
 import os
+import shutil
 import sys
 import warnings
 from pathlib import Path
@@ -46,11 +50,27 @@ def _build_flags() -> tuple[str, list[str]]:
 
 
 def extension_dir() -> Path:
-    """Where the compiled kernel lives: one folder per Python, torch and CPU capability."""
+    """Where the compiled kernel lives: one folder per Python, torch, CPU capability and
+    kernel source (its digest), so checkouts at different paths share one build and never
+    rebuild each other's."""
     cap, _ = _build_flags()
-    tag = f"py{sys.version_info.major}{sys.version_info.minor}-torch{torch.__version__}-{cap}"
+    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
+    tag = (f"py{sys.version_info.major}{sys.version_info.minor}-torch{torch.__version__}"
+           f"-{cap}-{digest}")
     root = os.environ.get(EXTENSIONS_DIR_ENV) or Path.home() / ".cache" / "thesis_lib"
     return Path(root) / tag.replace("+", "_")
+
+
+@contextlib.contextmanager
+def _building(build_dir: Path):
+    """Hold ``build_dir``'s own lock (released by the kernel if this process dies) while
+    torch builds or checks the kernel. Torch's ``lock`` file is left behind by a process
+    killed mid-build, and then every later load waits for it forever; under our lock no
+    one else is building, so such a file is stale and is removed."""
+    with open(build_dir / "build.flock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        (build_dir / "lock").unlink(missing_ok=True)
+        yield
 
 
 @functools.cache
@@ -68,8 +88,13 @@ def fused_kernels() -> ModuleType | None:
             print(f"thesis_lib: compiling the fused CGLSTM kernel into {build_dir} "
                   "(once, about 40 s)", file=sys.stderr, flush=True)
         _, flags = _build_flags()
-        return cpp_extension.load("thesis_cglstm_gate", [str(SOURCE)], extra_cflags=flags,
-                                  build_directory=str(build_dir), verbose=False)
+        with _building(build_dir):
+            source = build_dir / SOURCE.name  # the same path from every checkout
+            if not source.exists() or source.read_bytes() != SOURCE.read_bytes():
+                shutil.copyfile(SOURCE, source)
+            return cpp_extension.load("thesis_cglstm_gate", [str(source)],
+                                      extra_cflags=flags, build_directory=str(build_dir),
+                                      verbose=False)
     except Exception as err:  # no compiler, no ninja, read-only home, ...
         warnings.warn(f"The fused CGLSTM kernel could not be built ({type(err).__name__}: "
                       f"{str(err).strip()[:300]}); using the PyTorch implementation, which "
