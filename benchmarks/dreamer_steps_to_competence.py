@@ -32,8 +32,6 @@ import argparse
 import datetime
 import hashlib
 import json
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -43,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from bench_tools import machine_line
 
 from thesis_lib.foundation.paths import REPO_ROOT
 
@@ -56,10 +55,6 @@ def config_digest(config: Any) -> str:
     """A short digest of a :class:`DreamerConfig`'s fields: the file's ``config``."""
     text = json.dumps(asdict(config), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
-
-
-def machine() -> str:
-    return f"{platform.node() or 'vm'} ({os.cpu_count()} cores, {platform.machine()})"
 
 
 def save(rows: list[dict], out: Path) -> None:
@@ -128,7 +123,7 @@ def measure(cell: str, seed: int, budget: str, max_steps: int, every: int, episo
                      "step": agent.num_timesteps, "success_rate": float(ep["success"].mean()),
                      "mean_return": float(ep["return"].mean()), "episodes": episodes,
                      "train_cpu_s": round(clock["cpu"], 1),
-                     "train_seconds": round(clock["wall"], 1), "machine": machine(),
+                     "train_seconds": round(clock["wall"], 1), "machine": machine_line(),
                      "measured": datetime.date.today().isoformat()})
         print(f"{env_key} {cell} s{seed} step {agent.num_timesteps:,}: "
               f"{100 * rows[-1]['success_rate']:.0f} % succeeded, mean return "

@@ -22,10 +22,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,7 +30,9 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parents[1]
+from bench_tools import REPO, commit, run_worker, worktree
+from bench_tools import machine as where
+
 OUT = REPO / "data" / "measured" / "dreamer_update.csv"
 TARGET = 0.5  # an update at most half of the baseline's CPU time
 COLUMNS = ["budget", "cell", "config", "updates", "rounds", "old_cpu_s", "new_cpu_s",
@@ -65,32 +64,6 @@ def worker(spec: dict[str, Any]) -> dict[str, float]:
 
 
 # -- orchestration -------------------------------------------------------------------------
-def _git(*args: str, cwd: Path = REPO) -> str:
-    return subprocess.run(["git", "-C", str(cwd), *args], check=True, capture_output=True,
-                          text=True).stdout.strip()
-
-
-def commit(tree: Path) -> str:
-    """``tree``'s commit, ``+dirty`` where its ``src`` has uncommitted changes."""
-    dirty = _git("status", "--porcelain", "--", "src", cwd=tree)
-    return _git("rev-parse", "--short", "HEAD", cwd=tree) + ("+dirty" if dirty else "")
-
-
-def _worktree(rev: str, root: Path) -> Path:
-    path = root / f"dreamer_update_{rev}"
-    if not (path / "src").is_dir():
-        _git("worktree", "add", "--detach", str(path), rev)
-    return path
-
-
-def _run(spec: dict[str, Any], tree: Path) -> dict[str, float]:
-    env = {**os.environ, "PYTHONPATH": str(tree / "src"), "OMP_NUM_THREADS": "1",
-           "THESIS_EXTENSIONS_DIR": str(Path(tempfile.gettempdir()) / "thesis_ext" / tree.name)}
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(spec)], env=env,
-                         check=True, capture_output=True, text=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
 def describe(config: Any) -> str:
     """A configuration in a few words: sizes, batch, horizon, train ratio."""
     return (f"deter {config.deter}, units {config.units}, latents {config.groups}x"
@@ -99,13 +72,10 @@ def describe(config: Any) -> str:
 
 
 def machine() -> dict[str, Any]:
+    """Where: host, CPU, cores (:func:`bench_tools.machine`) and torch's version."""
     import torch
 
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")),
-               platform.processor()) if Path("/proc/cpuinfo").exists() else platform.processor()
-    return {"machine": f"{platform.node() or 'vm'} ({platform.machine()})", "cpu": cpu,
-            "cores": os.cpu_count(), "torch": torch.__version__}
+    return {**where(), "torch": torch.__version__}
 
 
 def row(budget: str, cell: str, config: Any, old: list[dict], new: list[dict], updates: int,
@@ -154,7 +124,7 @@ def main() -> None:
         ap.error("--baseline REV is required: the commit before the change")
     from thesis_lib.experiments.ch7_dreamer_cell import DREAMER
 
-    trees = {"new": REPO, "old": _worktree(a.baseline, a.worktrees)}
+    trees = {"new": REPO, "old": worktree(a.baseline, a.worktrees, "dreamer_update")}
     head, baseline = commit(REPO), commit(trees["old"])
     rows = []
     for budget in a.budgets:
@@ -165,7 +135,7 @@ def main() -> None:
             runs: dict[str, list[dict]] = {"new": [], "old": []}
             for i in range(a.repeat):
                 for name in (("old", "new") if i % 2 else ("new", "old")):
-                    runs[name].append(_run(spec, trees[name]))
+                    runs[name].append(run_worker(__file__, spec, trees[name]))
                     print(f"{budget} {cell} [{name}] {runs[name][-1]['cpu_s']:.3f} CPU s per "
                           "update", file=sys.stderr, flush=True)
             rows.append(row(budget, cell, config, runs["old"], runs["new"], a.updates,

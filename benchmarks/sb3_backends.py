@@ -33,13 +33,11 @@ Writes ``data/measured/sb3_backends.csv`` (columns in ``data/measured/README.md`
 from __future__ import annotations
 
 import argparse
-import contextlib
 import csv
 import datetime
 import json
 import math
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -50,8 +48,9 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+from bench_tools import REPO, commit, run_worker
+from bench_tools import machine as where
 
-REPO = Path(__file__).resolve().parents[1]
 CSV = REPO / "data" / "measured" / "sb3_backends.csv"
 ALGOS = ("SAC", "TD3", "DDPG", "PPO")
 #: Each network size with the ``ch7_comparison.LUNARLANDER`` budget whose baselines have it.
@@ -60,7 +59,7 @@ BACKENDS = ("ours", "plain", "sbx")
 #: Off-policy steps past ``learning_starts`` left off the clock (sbx compiles its update).
 JIT_STEPS = 200
 #: One thread everywhere: torch's is set in the worker, these before it starts.
-ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "JAX_PLATFORMS": "cpu",
+JAX_ONE_THREAD = {"JAX_PLATFORMS": "cpu",
               "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
 COLUMNS = ("algo", "net", "backend", "budget", "status", "rounds", "warmup_steps", "steps",
            "steps_per_cpu_s", "steps_per_wall_s", "ratio_to_ours", "wall_ratio_to_ours",
@@ -199,12 +198,9 @@ def probe_sbx(python: str | None) -> tuple[str | None, str | None]:
     return out.stdout.strip(), None
 
 
-def run_worker(job: Mapping[str, Any], python: str) -> dict[str, Any]:
-    """:func:`worker` in a fresh subprocess of ``python``, one thread."""
-    env = {**os.environ, **ONE_THREAD, "PYTHONPATH": str(REPO / "src")}
-    out = subprocess.run([python, __file__, "--worker", json.dumps(job)], env=env,
-                         check=True, capture_output=True, text=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def run_job(job: Mapping[str, Any], python: str) -> dict[str, Any]:
+    """:func:`worker` in a fresh subprocess of ``python``, one thread (JAX's too)."""
+    return run_worker(__file__, job, python=python, env=JAX_ONE_THREAD)
 
 
 def rows(results: Mapping[tuple[str, str, str], list[Mapping[str, Any]]],
@@ -316,20 +312,9 @@ def baseline_share(budget: str = "full") -> dict[str, float]:
 
 
 def machine() -> dict[str, Any]:
-    """Where it was measured: host, CPU model, cores, HEAD's commit, the date."""
-    cpu = platform.processor() or platform.machine()
-    with contextlib.suppress(OSError, StopIteration):
-        cpu = next(line.split(":", 1)[1].strip() for line in
-                   Path("/proc/cpuinfo").read_text().splitlines()
-                   if line.startswith("model name"))
-    git = ["git", "-C", str(REPO)]
-    commit = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
-    dirty = subprocess.run([*git, "status", "--porcelain", "--", "src", "benchmarks"],
-                           capture_output=True, text=True).stdout.strip()
-    return {"commit": commit + ("+dirty" if dirty else ""),
-            "machine": f"{platform.node() or 'vm'} ({platform.machine()})", "cpu": cpu,
-            "cores": os.cpu_count(), "measured": datetime.date.today().isoformat()}
+    """Where it was measured: HEAD's commit, host, CPU model, cores, the date."""
+    return {"commit": commit(paths=("src", "benchmarks")), **where(),
+            "measured": datetime.date.today().isoformat()}
 
 
 def measure(a: argparse.Namespace) -> list[dict[str, Any]]:
@@ -344,7 +329,7 @@ def measure(a: argparse.Namespace) -> list[dict[str, Any]]:
                 order = backends[i % len(backends):] + backends[:i % len(backends)]
                 for backend in order:
                     job = spec(algo, net, backend, a.steps, a.seed)
-                    run = {**run_worker(job, pythons[backend]), "warmup": job["warmup"]}
+                    run = {**run_job(job, pythons[backend]), "warmup": job["warmup"]}
                     results.setdefault((algo, net, backend), []).append(run)
                     print(f"round {i + 1} {algo} {net} {backend}: "
                           f"{run['steps'] / run['cpu_s']:.1f} steps/CPU s", flush=True)

@@ -41,8 +41,9 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from bench_tools import REPO, commit, git
+from bench_tools import machine as where
 
-REPO = Path(__file__).resolve().parents[1]
 CSV = REPO / "data" / "measured" / "socnav_speed.csv"
 TARGET = 3.0  # SocNavGym-v1 with social-force humans: at least 3 x the baseline's steps/s
 
@@ -86,17 +87,6 @@ def worker(spec: dict[str, Any]) -> None:
 
 
 # -- orchestration ---------------------------------------------------------------------------
-def _git(*args: str) -> str:
-    return subprocess.run(["git", "-C", str(REPO), *args], check=True, capture_output=True,
-                          text=True).stdout.strip()
-
-
-def _commit() -> str:
-    """HEAD's short hash, ``+dirty`` when ``src`` has uncommitted changes."""
-    dirty = _git("status", "--porcelain", "--", "src")
-    return _git("rev-parse", "--short", "HEAD") + ("+dirty" if dirty else "")
-
-
 def _unpack(rev: str, root: Path) -> Path:
     """``src`` of ``rev`` in ``root`` (by ``git archive``: no worktree, no checkout)."""
     archive = root / "src.tar"
@@ -111,17 +101,7 @@ def machine() -> dict[str, Any]:
     """What the rates were measured on: host, CPU model, cores, Python and numpy."""
     import numpy as np
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"machine": f"{platform.node() or 'vm'} ({platform.machine()})", "cpu": cpu,
-            "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__}
+    return {**where(), "python": platform.python_version(), "numpy": np.__version__}
 
 
 class Worker:
@@ -200,7 +180,7 @@ def main() -> None:
         trees = {"new": REPO / "src"}
         baseline = None
         if a.baseline:
-            baseline = _git("rev-parse", "--short", a.baseline)
+            baseline = git("rev-parse", "--short", a.baseline)
             trees["old"] = _unpack(baseline, Path(tmp))
         rows = []
         for name in a.humans:
@@ -209,7 +189,7 @@ def main() -> None:
             print(json.dumps(row), flush=True)
     where = machine()
     today = datetime.date.today().isoformat()
-    df = pd.DataFrame([{**r, "baseline": baseline, "commit": _commit(), **where,
+    df = pd.DataFrame([{**r, "baseline": baseline, "commit": commit(), **where,
                         "measured": today} for r in rows])
     rates = ["old_steps_per_s", "new_steps_per_s", "ratio", "old_wall_steps_per_s",
              "new_wall_steps_per_s", "wall_ratio", "identical"]

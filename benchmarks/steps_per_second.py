@@ -24,7 +24,6 @@ import dataclasses
 import datetime
 import os
 import pickle
-import platform
 import subprocess
 import sys
 import tempfile
@@ -33,6 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pandas as pd
+from bench_tools import machine_line
 
 from thesis_lib.batch.costs import RATE_COLUMNS, RATES_FILE
 from thesis_lib.batch.training import RunTask
@@ -128,9 +128,8 @@ def main() -> None:
         todo = [rerooted(r, store, Path(scratch)) for r in first.values()]
         with ThreadPoolExecutor(a.jobs) as pool:
             rows = list(pool.map(lambda r: measure(r, a.seconds), todo))
-    machine = f"{platform.node()} ({os.cpu_count()} cores, {platform.machine()})"
     new = pd.DataFrame(rows).dropna().round({"steps_per_second": 2}).assign(
-        budget=a.budget, machine=machine, measured=datetime.date.today().isoformat())
+        budget=a.budget, machine=machine_line(), measured=datetime.date.today().isoformat())
     old = pd.read_csv(a.out) if a.out.exists() else pd.DataFrame(columns=RATE_COLUMNS)
     keep = old[~((old["budget"] == a.budget) & old["family"].isin(new["family"]))]
     table = pd.concat([keep, new[list(RATE_COLUMNS)]], ignore_index=True)

@@ -40,17 +40,14 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parents[1]
+from bench_tools import REPO, commit, machine, run_worker, worktree
+
 CSV = REPO / "data" / "measured" / "training_speed.csv"
 COLUMNS = ("measurement", "budget", "unit", "old", "new", "ratio", "old_hybrid_sac_ratio",
            "hybrid_sac_ratio", "target", "met", "steps", "repeat", "baseline", "commit",
@@ -162,22 +159,6 @@ def worker(spec: dict[str, Any]) -> dict[str, float]:
 
 
 # -- orchestration -------------------------------------------------------------------------
-def _worktree(rev: str, root: Path) -> Path:
-    path = root / f"training_speed_{rev}"
-    if not (path / "src").is_dir():
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(path), rev],
-                       check=True, capture_output=True)
-    return path
-
-
-def _run(spec: dict[str, Any], tree: Path) -> dict[str, float]:
-    env = {**os.environ, "PYTHONPATH": str(tree / "src"), "OMP_NUM_THREADS": "1",
-           "THESIS_EXTENSIONS_DIR": str(Path(tempfile.gettempdir()) / "thesis_ext" / tree.name)}
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(spec)], env=env,
-                         check=True, capture_output=True, text=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
 def specs(a: argparse.Namespace) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for key in a.models:
@@ -233,21 +214,6 @@ def report(results: dict[str, dict[str, list[dict[str, float]]]], a: argparse.Na
                       f"{DREAMER_TARGET}: {'met' if new / old <= DREAMER_TARGET else 'NOT met'})")
 
 
-def _git(*args: str) -> str:
-    return subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True,
-                          check=True).stdout.strip()
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
 def rows(results: dict[str, dict[str, list[dict[str, float]]]], a: argparse.Namespace
          ) -> list[dict[str, Any]]:
     """One row per measurement: the medians of old and new (steps per CPU second of
@@ -257,11 +223,9 @@ def rows(results: dict[str, dict[str, list[dict[str, float]]]], a: argparse.Name
         runs = results.get(name, {}).get(tree, [])
         return statistics.median(r[field] for r in runs) if runs else None
 
-    dirty = "+dirty" if _git("status", "--porcelain", "--", "src", "benchmarks") else ""
     common = {"budget": a.budget, "steps": a.steps, "repeat": a.repeat,
-              "baseline": a.baseline or "", "commit": _git("rev-parse", "--short", "HEAD") + dirty,
-              "machine": f"{platform.node()} ({platform.machine()})", "cpu": _cpu_model(),
-              "cores": os.cpu_count(), "measured": datetime.date.today().isoformat()}
+              "baseline": a.baseline or "", "commit": commit(paths=("src", "benchmarks")),
+              **machine(), "measured": datetime.date.today().isoformat()}
     out = []
     for name in results:
         dreamer = name.startswith("dreamer_")
@@ -328,12 +292,12 @@ def main() -> None:
         return
     trees = {"new": REPO}
     if a.baseline:
-        trees["old"] = _worktree(a.baseline, a.worktrees)
+        trees["old"] = worktree(a.baseline, a.worktrees, "training_speed")
     results: dict[str, dict[str, list[dict[str, float]]]] = {}
     for name, spec in specs(a).items():
         for i in range(a.repeat):  # alternate which code goes first
             for tree, path in (reversed(trees.items()) if i % 2 else trees.items()):
-                r = _run(spec, path)
+                r = run_worker(__file__, spec, path)
                 results.setdefault(name, {}).setdefault(tree, []).append(r)
                 print(f"{name:<34}[{tree}] " + "  ".join(f"{k} {v:.3f}" for k, v in r.items()),
                       flush=True)

@@ -103,7 +103,7 @@ def test_without_sbx_ours_and_plain_are_measured_and_sbx_is_skipped(bench, monke
         seen.append(job["backend"])
         return _run(job["total_steps"] - job["warmup"], 10.0, 20.0)
 
-    monkeypatch.setattr(bench, "run_worker", fake)
+    monkeypatch.setattr(bench, "run_job", fake)
     monkeypatch.setattr(bench, "machine", lambda: WHERE)
     a = argparse.Namespace(sbx_python=None, rounds=2, nets=["64x64"], algos=["SAC", "PPO"],
                            steps=100, seed=0)
