@@ -36,7 +36,7 @@ def test_medium_steps_cover_the_measured_competence_of_its_seeds():
     sb3 = {k: v.default for k, v in inspect.signature(SAC).parameters.items()}
     # the settings measured (a buffer larger than the run holds every transition either way)
     assert {k: H.SAC_MEDIUM.sb3_kwargs().get(k, sb3[k]) for k in config} == config
-    steps = H.steps_to_competence(pd.read_csv(H.STEPS_TO_COMPETENCE_FILE))
+    steps = H.steps_to_competence(H.read_steps_to_competence(env="lunarlander", algo="sac"))
     mine = steps[(steps["config"] == H.MEDIUM_MEASURED_AS)
                  & (steps["seed"] < C.LUNARLANDER["medium"].seeds)]
     assert 0 in set(mine["seed"]), "measure seed 0 of the medium configuration"

@@ -63,8 +63,18 @@ class SACParams(SB3Params):
 #: SAC's hyper-parameters for LunarLanderContinuous from the rl-baselines3-zoo; the budgets
 #: change ``learning_starts``, the batch and the network around them.
 SAC_ZOO = SACParams(learning_rate=7.3e-4, batch_size=256, tau=0.01, learning_starts=1_000)
-#: Plain SAC's landings every 10k steps, by ``benchmarks/steps_to_competence.py``.
+#: The SB3 baselines' test successes every few thousand steps, per environment, algorithm,
+#: configuration and seed, by ``benchmarks/steps_to_competence.py`` (plain SAC's landings
+#: on LunarLander among them); read it with :func:`read_steps_to_competence`.
 STEPS_TO_COMPETENCE_FILE = DATA_DIR / "measured" / "steps_to_competence.csv"
+#: The columns of :data:`STEPS_TO_COMPETENCE_FILE` (data/measured/README.md says what each
+#: holds).
+STEPS_TO_COMPETENCE_COLUMNS = ("env", "algo", "config", "seed", "step", "success_rate",
+                               "success_reading", "episodes", "mean_return", "train_cpu_s",
+                               "train_seconds", "machine", "measured")
+#: The day LunarLander's test episodes began to count a success as *landed*
+#: (:mod:`thesis_lib.agents.landing`); before it a success was *at rest*.
+LANDED_READING_SINCE = "2026-12-19"
 #: ``medium``: the env steps after which plain SAC with :data:`SAC_MEDIUM` lands in at least
 #: 90 % of the noise-free test episodes on every measured seed (:func:`steps_to_competence`
 #: on :data:`STEPS_TO_COMPETENCE_FILE`), with a margin; a test holds it to the file.
@@ -179,20 +189,57 @@ SETTINGS = per_budget(
 )
 
 
+def migrate_steps_to_competence(table: pd.DataFrame) -> pd.DataFrame:
+    """Rows of :data:`STEPS_TO_COMPETENCE_FILE` with :data:`STEPS_TO_COMPETENCE_COLUMNS`,
+    in that order. Rows from before the file had ``env`` and ``algo`` are plain SAC on
+    LunarLander, tested by the *at rest* reading (they were all measured before
+    :data:`LANDED_READING_SINCE`, which one measured later would contradict: an error);
+    their ``episodes`` and ``train_cpu_s`` were not recorded (NaN)."""
+    table = table.copy()
+    if "success_reading" not in table:
+        late = table["measured"].astype(str) >= LANDED_READING_SINCE
+        if late.any():
+            raise ValueError(f"{int(late.sum())} row(s) measured from {LANDED_READING_SINCE} "
+                             "on have no success_reading: landed or at rest cannot be told")
+    fill = {"env": "lunarlander", "algo": "sac", "success_reading": "at_rest",
+            "episodes": float("nan"), "train_cpu_s": float("nan")}
+    for column, value in fill.items():
+        if column not in table:
+            table[column] = value
+    extra = [c for c in table.columns if c not in STEPS_TO_COMPETENCE_COLUMNS]
+    return table[[*STEPS_TO_COMPETENCE_COLUMNS, *extra]]
+
+
+def read_steps_to_competence(path: str | Path = STEPS_TO_COMPETENCE_FILE,
+                             env: str | None = None, algo: str | None = None
+                             ) -> pd.DataFrame:
+    """The rows of ``path`` (:func:`migrate_steps_to_competence`d; none if it is missing),
+    those of environment ``env`` and algorithm ``algo`` where given."""
+    table = (pd.read_csv(path) if Path(path).exists()
+             else pd.DataFrame(columns=STEPS_TO_COMPETENCE_COLUMNS))
+    table = migrate_steps_to_competence(table)
+    keep = pd.Series(True, index=table.index)
+    for column, value in (("env", env), ("algo", algo)):
+        if value is not None:
+            keep &= table[column] == value
+    return table[keep].reset_index(drop=True)
+
+
 def steps_to_competence(measured: pd.DataFrame, gate: float = 0.9, confirm: int = 2
                         ) -> pd.DataFrame:
     """Per configuration and seed of ``measured`` (rows ``config``, ``seed``, ``step``,
-    ``success_rate``): the first step that opens ``confirm`` tests in a row at or above
-    ``gate`` (NaN if none), and the last step tested."""
+    ``success_rate``; and per ``env`` and ``algo`` where it has them): the first step that
+    opens ``confirm`` tests in a row at or above ``gate`` (NaN if none), and the last step
+    tested. A missing ``success_rate`` (NaN) is below any gate."""
+    keys = [c for c in ("env", "algo", "config", "seed") if c in measured]
     rows = []
-    for (config, seed), g in measured.sort_values("step").groupby(["config", "seed"]):
+    for key, g in measured.sort_values("step").groupby(keys):
         ok = (g["success_rate"] >= gate).to_numpy()
         first = next((int(g["step"].iloc[i]) for i in range(len(ok) - confirm + 1)
                       if ok[i:i + confirm].all()), float("nan"))
-        rows.append({"config": config, "seed": seed, "competent_from_step": first,
+        rows.append({**dict(zip(keys, key, strict=True)), "competent_from_step": first,
                      "last_step_tested": int(g["step"].max())})
-    return pd.DataFrame(rows, columns=["config", "seed", "competent_from_step",
-                                       "last_step_tested"])
+    return pd.DataFrame(rows, columns=[*keys, "competent_from_step", "last_step_tested"])
 
 
 def rule_tag(rule: Callable[[float], int]) -> str:

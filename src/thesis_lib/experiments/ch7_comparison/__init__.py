@@ -325,16 +325,22 @@ def declare(key: str, environment: Environment, steps: int, seed: int, store: st
                        family=f"{key}@{environment.env_id}:{kwargs['policy_kwargs']['net_arch']}")
 
 
-def train_baseline(key: str, environment: Environment, steps: int, seed: int,
-                   checkpoint: Path, kwargs: Mapping[str, Any], device: str = "cpu"):
-    """Train (or load) the SB3 baseline ``key`` with SB3 keyword arguments ``kwargs``
-    (``action_noise_std``: SB3's ``NormalActionNoise`` of that σ)."""
+def sb3_arguments(environment: Environment, kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`baseline_kwargs` as SB3 takes them: ``action_noise_std`` becomes SB3's
+    ``NormalActionNoise`` of that σ on ``environment``'s actions."""
     kwargs = dict(kwargs)
     if std := kwargs.pop("action_noise_std", None):  # SB3 takes a noise object
         n = environment.make().action_space.shape[0]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, float(std)))
+    return kwargs
+
+
+def train_baseline(key: str, environment: Environment, steps: int, seed: int,
+                   checkpoint: Path, kwargs: Mapping[str, Any], device: str = "cpu"):
+    """Train (or load) the SB3 baseline ``key`` with keyword arguments ``kwargs``
+    (:func:`sb3_arguments`)."""
     return sb3_runs.train(key.upper(), environment.make, steps, seed, checkpoint=checkpoint,
-                          device=device, **kwargs)
+                          device=device, **sb3_arguments(environment, kwargs))
 
 
 def train_model(key: str, environment: Environment, steps: int, seed: int,
