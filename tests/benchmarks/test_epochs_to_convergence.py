@@ -39,6 +39,12 @@ def test_it_measures_every_run_of_tables_6_4_6_5_fig_6_9_and_table_6_9(bench):
                for j in jobs)
 
 
+def test_its_default_patience_is_fulls_in_both_studies():
+    from thesis_lib.experiments import ch6_socnav_prediction as sp
+
+    assert fb.SEEDED["full"].train.patience == sp.SETTINGS["full"].train.patience == 10
+
+
 def test_options_narrow_the_runs(bench):
     jobs = bench.runs(["ch6_socnav_prediction"], [3], models=["gru"], data_budget="full",
                       max_epochs=50, patience=4)
