@@ -31,12 +31,10 @@ epochs per study.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import datetime
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -46,8 +44,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from bench_tools import commit
+from bench_tools import machine as where
+
 from thesis_lib.experiments.convergence import COLUMNS, EPOCHS_FILE, RUN_KEY, STUDIES
-from thesis_lib.foundation.paths import REPO_ROOT
 
 OUT = EPOCHS_FILE
 #: Table 6.9's world, as its notebook builds it (a test holds the two equal).
@@ -133,22 +133,10 @@ def _prepare(job: dict[str, Any], cache_dir: Path | None):
 
 
 def machine() -> dict[str, Any]:
-    """Where and when: host, CPU model, cores, the commit (``+dirty``: src or benchmarks
-    had uncommitted changes), the date."""
-    def git(*args: str) -> str:
-        out = subprocess.run(["git", "-C", str(REPO_ROOT), *args], capture_output=True,
-                             text=True)
-        return out.stdout.strip() if out.returncode == 0 else ""
-
-    cpu = platform.processor() or "unknown"
-    with contextlib.suppress(OSError, StopIteration):
-        cpu = next(line.split(":", 1)[1].strip() for line in
-                   Path("/proc/cpuinfo").read_text().splitlines()
-                   if line.startswith("model name"))
-    dirty = "+dirty" if git("status", "--porcelain", "--", "src", "benchmarks") else ""
-    return {"commit": (git("rev-parse", "--short", "HEAD") or "unknown") + dirty,
-            "machine": f"{platform.node() or 'vm'} ({platform.machine()})", "cpu": cpu,
-            "cores": os.cpu_count(), "measured": datetime.date.today().isoformat()}
+    """Where and when: the commit (``+dirty``: src or benchmarks had uncommitted changes),
+    host, CPU model, cores, the date."""
+    return {"commit": commit(paths=("src", "benchmarks")), **where(),
+            "measured": datetime.date.today().isoformat()}
 
 
 def measure(job: dict[str, Any], out: Path = OUT, cache_dir: Path | None = None

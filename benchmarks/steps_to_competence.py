@@ -42,8 +42,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -52,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from bench_tools import machine_line
 
 from thesis_lib.experiments.ch7_adaptive_horizon import (
     STEPS_TO_COMPETENCE_COLUMNS,
@@ -80,10 +79,6 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 #: The rows of one run share these.
 RUN = ["env", "algo", "config", "seed"]
-
-
-def machine() -> str:
-    return f"{platform.node() or 'vm'} ({os.cpu_count()} cores, {platform.machine()})"
 
 
 def save(rows: list[dict], out: Path) -> None:
@@ -167,7 +162,7 @@ def measure(config: str, seed: int, max_steps: int, every: int, episodes: int, g
                      "success_reading": competence.SUCCESS_READING[env], "episodes": episodes,
                      "mean_return": float(ep["return"].mean()),
                      "train_cpu_s": round(cpu, 1), "train_seconds": round(wall, 1),
-                     "machine": machine(), "measured": datetime.date.today().isoformat()})
+                     "machine": machine_line(), "measured": datetime.date.today().isoformat()})
         print(f"{env} {algo} {label} s{seed} step {model.num_timesteps:,}: "
               f"{100 * rows[-1]['success_rate']:.0f} % succeeded, mean return "
               f"{rows[-1]['mean_return']:.1f} ({cpu / 60:.1f} CPU-min training)",

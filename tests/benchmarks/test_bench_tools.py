@@ -8,8 +8,8 @@ import sys
 import textwrap
 
 import pytest
-
 import repo_scripts
+
 from thesis_lib.foundation.paths import REPO_ROOT
 
 SCRIPTS = sorted(p.name for p in (REPO_ROOT / "benchmarks").glob("*.py")
