@@ -6,6 +6,10 @@ per second: first the rate of the same *family* (model, environment, sizes) amon
 this store has finished, else the rate ``benchmarks/steps_per_second.py`` measured on a
 reference machine (``data/measured/steps_per_second.csv``). A run trains on one core, so
 its hours are CPU-hours; a run with neither rate is counted apart, never guessed.
+
+A run counts env steps (the RL runs) or epochs (chapter 6's predictors, ``unit="epochs"``:
+its steps are its epoch cap). Early stopping may end an epoch run before its cap, finished
+all the same, so its estimate is an upper bound on what it will take.
 """
 
 from __future__ import annotations
@@ -39,12 +43,14 @@ def store_rates(runs: list[TrainingRun], statuses: list[RunStatus] | None = None
                 ) -> dict[str, float]:
     """Steps per second of the finished ``runs`` (their ``statuses``, read when not given)
     that trained in one go (a resumed run's seconds cover only part of it in some
-    trainers), the median per family."""
+    trainers), the median per family. An epoch run counts the epochs it ran (its JSON's
+    ``epochs_run``: early stopping may have ended it before its cap)."""
     seen: dict[str, list[float]] = {}
     for r, st in zip(runs, statuses or [r.status() for r in runs], strict=True):
         secs = st.meta.get("train_seconds")
+        ran = st.meta.get(f"{r.unit}_run") or r.steps
         if st.state == "done" and secs and not st.meta.get("resumed_at"):
-            seen.setdefault(r.family, []).append(r.steps / float(secs))
+            seen.setdefault(r.family, []).append(ran / float(secs))
     return {f: statistics.median(v) for f, v in seen.items()}
 
 
@@ -62,7 +68,8 @@ class Estimate:
             state = r.state if r.state != "partial" else f"partial {r.done_steps:,}"
             rate = _rate(r.rate)
             hours = f"{r.hours_left:.2f}" if r.hours_left == r.hours_left else "?"
-            out.append(f"{r.run:<48} {r.notebooks:<28} {state:<16} {r.steps:>10,} "
+            steps = f"{r.steps:,}" + ("" if r.unit == "steps" else f" {r.unit}")
+            out.append(f"{r.run:<48} {r.notebooks:<28} {state:<16} {steps:>10} "
                        f"{rate:>8} {r.rate_source:<10} {hours:>10}")
         done = int((t["state"] == "done").sum())
         longest = t["hours_left"].max() if len(t) else 0.0
@@ -76,17 +83,16 @@ class Estimate:
         return out
 
     def markdown(self) -> str:
-        """Per notebook: its runs, their steps and CPU-hours (shared runs count for every
-        notebook that needs them, once in the total)."""
+        """Per notebook: its runs, their env steps (or epochs, at most) and CPU-hours
+        (shared runs count for every notebook that needs them, once in the total)."""
         t = self.table.assign(notebook=self.table["notebooks"].str.split(",")).explode(
             "notebook")
-        lines = ["| notebook | training runs | env steps | CPU-hours |",
+        lines = ["| notebook | training runs | env steps or epochs | CPU-hours |",
                  "| --- | ---: | ---: | ---: |"]
         for nb, g in t.groupby("notebook", sort=False):
-            lines.append(f"| `{nb}` | {len(g)} | {g['steps'].sum():,} | "
-                         f"{_hours(g)} |")
+            lines.append(f"| `{nb}` | {len(g)} | {_amounts(g)} | {_hours(g)} |")
         lines.append(f"| **all, each run once** | {len(self.table)} | "
-                     f"{self.table['steps'].sum():,} | {_hours(self.table)} |")
+                     f"{_amounts(self.table)} | {_hours(self.table)} |")
         return "\n".join(lines)
 
 
@@ -95,6 +101,14 @@ def _rate(rate: float) -> str:
     if rate != rate:
         return "?"
     return f"{rate:,.0f}" if rate >= 10 else f"{rate:.2g}"
+
+
+def _amounts(rows: pd.DataFrame) -> str:
+    """What ``rows`` train: ``1,800,000`` env steps, ``360 epochs``, or both."""
+    steps = rows[rows["unit"] == "steps"]["steps"].sum()
+    epochs = rows[rows["unit"] == "epochs"]["steps"].sum()
+    shown = [f"{steps:,}"] if steps or not epochs else []
+    return " + ".join(shown + ([f"{epochs:,} epochs"] if epochs else []))
 
 
 def _hours(rows: pd.DataFrame) -> str:
@@ -120,11 +134,11 @@ def estimate(runs_by_artefact: Mapping[str, list[TrainingRun]], budget: str,
             (reference[r.family], "reference") if r.family in reference else (float("nan"), "-"))
         left = 0 if st.state == "done" else r.steps - st.steps
         rows.append({"run": r.name, "notebooks": ",".join(users[Path(r.checkpoint).resolve()]),
-                     "family": r.family, "state": st.state, "steps": r.steps,
+                     "family": r.family, "state": st.state, "steps": r.steps, "unit": r.unit,
                      "done_steps": st.steps, "rate": rate, "rate_source": source,
                      "hours_left": left / rate / 3600 if left else 0.0})
     table = pd.DataFrame(rows, columns=["run", "notebooks", "family", "state", "steps",
-                                        "done_steps", "rate", "rate_source", "hours_left"])
+                                        "unit", "done_steps", "rate", "rate_source", "hours_left"])
     todo = table["state"] != "done"
     unknown = int((todo & table["rate"].isna()).sum())
     return Estimate(table, float(table["hours_left"].sum(skipna=True)), unknown)

@@ -32,14 +32,21 @@ def duration(seconds: float | None) -> str:
     return f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
 
 
+def per_second(rate: float) -> str:
+    """A rate as text: ``1,702``, ``16``, ``0.31``."""
+    return f"{rate:,.0f}" if rate >= 10 else f"{rate:.2g}"
+
+
 def describe(name: str, p: Mapping[str, Any] | None) -> str:
-    """``name 4,500/15,000 (120 steps/s, 1m27s left)`` from a progress record."""
+    """``name 4,500/15,000 (120 steps/s, 1m27s left)`` from a progress record; a run that
+    counts another unit names it: ``name 12/100 epochs (0.31 epochs/s, 4m44s left)``."""
     if not p:
         return f"{name} starting"
-    rate = p.get("rate")
+    rate, unit = p.get("rate"), p.get("unit", "steps")
     left = (p["total"] - p["steps"]) / rate if rate else None
-    speed = f"{rate:,.0f} steps/s" if rate else "measuring"
-    return f"{name} {p['steps']:,}/{p['total']:,} ({speed}, {duration(left)} left)"
+    speed = f"{per_second(rate)} {unit}/s" if rate else "measuring"
+    shown = "" if unit == "steps" else f" {unit}"
+    return f"{name} {p['steps']:,}/{p['total']:,}{shown} ({speed}, {duration(left)} left)"
 
 
 class Watch:
@@ -122,10 +129,11 @@ class Watch:
                 continue
             bar = self._bars.get(name)
             if bar is None:
-                bar = self._bars[name] = tqdm(total=p["total"], desc=name, unit="step",
+                unit = p.get("unit", "steps").removesuffix("s")
+                bar = self._bars[name] = tqdm(total=p["total"], desc=name, unit=unit,
                                               file=self.out, leave=False, dynamic_ncols=True)
             bar.n = p["steps"]
-            bar.set_postfix_str(f"{p['rate'] or 0:,.0f}/s", refresh=False)
+            bar.set_postfix_str(f"{per_second(p['rate'] or 0)}/s", refresh=False)
             bar.refresh()
 
 

@@ -9,6 +9,10 @@ pays nothing::
     progress = Progress(total=steps, done=model.num_timesteps)
     ...  progress.update(model.num_timesteps)  # every step is fine
     progress.close(model.num_timesteps)
+
+A supervised trainer counts epochs instead (``unit="epochs"``): :func:`epoch_beats` wraps
+its epoch loop (``thesis_lib.training.fit``'s ``progress``), so the runner's beats read
+``12/100 epochs``.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import json
 import os
 import socket
 import time
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -29,13 +34,15 @@ RATE_WINDOW_S = 30.0
 
 
 class Progress:
-    """Steps done of ``total``, written to ``path`` (default: ``$THESIS_PROGRESS_FILE``)."""
+    """Steps done of ``total``, written to ``path`` (default: ``$THESIS_PROGRESS_FILE``);
+    ``unit`` names what is counted (``"steps"``: env steps; ``"epochs"``)."""
 
     def __init__(self, total: int, done: int = 0, path: str | Path | None = None,
-                 every_s: float = 2.0, phase: str = "training"):
+                 every_s: float = 2.0, phase: str = "training", unit: str = "steps"):
         path = path if path is not None else os.environ.get(PROGRESS_ENV)
         self.path = Path(path) if path else None
         self.total, self.every_s, self.phase = int(total), every_s, phase
+        self.unit = unit
         now = time.time()
         self.started, self.first = now, int(done)
         self._last_write = 0.0
@@ -58,11 +65,32 @@ class Progress:
         self._last_write = now
         write_json(self.path, {"steps": int(steps), "total": self.total, "first": self.first,
                                "started": self.started, "updated": now, "rate": self.rate,
-                               "phase": self.phase, "pid": os.getpid(),
+                               "phase": self.phase, "unit": self.unit, "pid": os.getpid(),
                                "host": socket.gethostname(), **extra})
 
     def close(self, steps: int) -> None:
         self.update(steps, force=True)
+
+
+def epoch_beats(total: int, inner: Callable[..., Iterable[int]] | None = None
+                ) -> Callable[..., Iterator[int]]:
+    """A ``progress`` wrapper for an epoch loop over ``range(start, total)`` (what
+    ``thesis_lib.training.fit`` takes): each finished epoch is counted in a
+    :class:`Progress` of ``total`` epochs (``unit="epochs"``; a no-op outside the runner).
+    A loop left early (early stopping ends ``fit``'s loop after an epoch) counts that epoch.
+    ``inner``, another such wrapper (a notebook's bar, a benchmark's clock), wraps the loop
+    first."""
+    def wrap(epochs: range, desc: str = "") -> Iterator[int]:
+        beats = Progress(total, done=getattr(epochs, "start", 0), unit="epochs")
+        for epoch in inner(epochs, desc=desc) if inner is not None else epochs:
+            try:
+                yield epoch
+            except GeneratorExit:  # the loop stopped after this epoch
+                beats.close(epoch + 1)
+                raise
+            beats.update(epoch + 1)
+        beats.close(total)
+    return wrap
 
 
 def read(path: str | Path) -> dict[str, Any] | None:

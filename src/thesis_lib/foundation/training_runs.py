@@ -11,6 +11,8 @@ and a lock.
 
     run = TrainingRun("lunarlander-sac-s0", checkpoint, train_model,
                       {"key": "sac", ...}, steps=15_000, family="sac@lunarlander")
+    TrainingRun("fallingball-gru-balanced-k1-s0", checkpoint, train_run, {...},
+                steps=20, family="fallingball-gru@...", unit="epochs")  # an epoch cap
     run.status().state      # "done" | "partial" | "training" | "damaged" | "todo"
     run.train(device="cpu")  # what a worker does
 """
@@ -62,7 +64,9 @@ class TrainingRun:
     """One training run: ``fn(**kwargs, device=...)`` trains it (or loads it when finished)
     at ``checkpoint``. ``fn`` is a module-level function and ``kwargs`` plain values, so a run
     pickles to a worker. ``family`` names what its speed depends on (model, environment,
-    sizes): the :func:`estimate` of unfinished runs uses the rate measured for it."""
+    sizes): the :func:`estimate` of unfinished runs uses the rate measured for it. ``unit``
+    says what ``steps`` counts: ``"steps"`` (env steps, the RL runs) or ``"epochs"`` (a
+    supervised run's epoch cap; early stopping may end it sooner, finished all the same)."""
 
     name: str
     checkpoint: Path
@@ -70,6 +74,7 @@ class TrainingRun:
     kwargs: Mapping[str, Any]
     steps: int
     family: str
+    unit: str = "steps"
 
     @property
     def stem(self) -> Path:

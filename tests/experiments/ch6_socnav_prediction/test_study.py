@@ -159,14 +159,14 @@ def test_training_is_deterministic_and_cached(data, tmp_path, monkeypatch):
                     strict=True):
         assert torch.equal(p, q)
     assert len(one.history.val_loss) == 2
-    first = sp.train("gru", 1, data, TINY, checkpoint_dir=tmp_path)
+    first = sp.train("gru", 1, data, TINY, store=tmp_path)
     assert len(list(tmp_path.glob("socnav-gru-s1-*.pt"))) == 1
 
     def refuse(*args, **kwargs):
         raise AssertionError("retrained a cached model")
 
     monkeypatch.setattr(sp, "_fit", refuse)
-    again = sp.train("gru", 1, data, TINY, checkpoint_dir=tmp_path)
+    again = sp.train("gru", 1, data, TINY, store=tmp_path)
     assert again.key == first.key
     for p, q in zip(first.model.state_dict().values(), again.model.state_dict().values(),
                     strict=True):

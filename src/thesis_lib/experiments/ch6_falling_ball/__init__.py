@@ -11,14 +11,23 @@ output at the last step). Two ways to ask for the state ``k`` steps ahead, both 
   a training window, target its last — so errors do not compound, but the context shrinks.
 
 Errors are over all three observation components (``x`` is constant), on windows of
-held-out test episodes. Trained models are cached by their settings under the run's
-checkpoint folder, so the Table 6.4/6.5 notebook and the figure notebooks share them, and
-a lock makes two notebooks that want the same model train it once.
+held-out test episodes.
+
+Every model a notebook trains is a declared training run (:func:`declare`,
+:mod:`thesis_lib.foundation.training_runs`): its steps are its epoch cap, its path in the
+run store is keyed by what it trains with (model, set, ``k``, seed, start, the data's key,
+the training settings), so Tables 6.4/6.5, Figs 6.3-6.9 and Table 6.6 share the models
+they have in common. The batch runner trains the runs of each artefact (:func:`runs_of`)
+first, each a task of its own (:func:`train_run` rebuilds the data from the dataset
+cache); the notebooks then call :func:`train` with the store, which finds them finished.
+
+    runs = runs_of("tables_6_4_6_5")(params, SEEDED["small"], [0, 1, 2], store)
+    fit = train("cglstm", "balanced", 0, data, SEEDED["small"].train, store=store)
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,9 +37,11 @@ import pandas as pd
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.data.falling_ball import FallingBallData, FallingBallSpec
+from thesis_lib.data.falling_ball import FallingBallData, FallingBallSpec, load
 from thesis_lib.foundation.cache import CachedRun
+from thesis_lib.foundation.progress import epoch_beats
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 from thesis_lib.models import CGLSTM, PerStep, check_init, count_parameters, table_6_3
 from thesis_lib.training import FitSettings, History, fit_regression, train_once
 
@@ -130,25 +141,76 @@ class Trained:
     key: str
 
 
+def _identity(name: str, dataset: str, seed: int, k: int, init: str,
+              spec: FallingBallSpec, s: FitSettings) -> dict[str, Any]:
+    """What a model trains with: its run's key and its path in the store."""
+    return {"model": name, "dataset": dataset, "seed": seed, "k": k, "init": init,
+            "data": spec.key(), "settings": s}
+
+
+def family(name: str, dataset: str, k: int, spec: FallingBallSpec, s: FitSettings) -> str:
+    """What an epoch's cost depends on: the model, the training set and its size (episodes
+    or windows; the balanced set's rule), the context read (``window - k`` steps) and the
+    batch: e.g. ``fallingball-gru@balanced-bounce:147episodes:ctx16:batch128``."""
+    size = f"{spec.episodes}episodes" if dataset == "full" else f"{spec.subset}{spec.subset_unit}"
+    rule = f"-{spec.balance_by}" if dataset == "balanced" else ""
+    return (f"fallingball-{name}@{dataset}{rule}:{size}:ctx{spec.window - k}"
+            f":batch{s.batch_size}")
+
+
+def declare(name: str, dataset: str, seed: int, spec: FallingBallSpec,
+            settings: FitSettings | Mapping[str, Any], store: str | Path, *, k: int = 1,
+            init: str = "author") -> TrainingRun:
+    """The training run of ``name`` on ``dataset`` of ``spec``'s data, ``k`` steps past its
+    context: its path in ``store`` is keyed by what it trains with (:func:`_identity`), its
+    steps are its epoch cap."""
+    s = FitSettings.of(settings)
+    what = _identity(name, dataset, seed, k, init, spec, s)
+    run_name = f"fallingball-{name}-{dataset}-k{k}-s{seed}"
+    ckpt = checkpoint_in(store, run_name, what, ".pt")
+    return TrainingRun(run_name, ckpt, train_run,
+                       {"name": name, "dataset": dataset, "seed": seed, "data": spec,
+                        "settings": s, "k": k, "init": init, "checkpoint": ckpt},
+                       steps=s.epochs, family=family(name, dataset, k, spec, s), unit="epochs")
+
+
+def train_run(name: str, dataset: str, seed: int, data: FallingBallSpec, settings: FitSettings,
+              *, k: int, init: str, checkpoint: Path, device: str = "cpu") -> Trained:
+    """A declared run as a worker trains it: the data rebuilt from the dataset cache
+    (:func:`thesis_lib.data.falling_ball.load`), the model trained (or loaded) at
+    ``checkpoint``."""
+    return _train(name, dataset, seed, load(data), FitSettings.of(settings), k=k, init=init,
+                  device=device, checkpoint=Path(checkpoint), progress=None)
+
+
 def train(name: str, dataset: str, seed: int, data: FallingBallData,
           settings: FitSettings | Mapping[str, Any], *, k: int = 1, init: str = "author",
-          device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
+          device: str = "cpu", store: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on ``dataset`` windows to predict ``k`` steps past its context, its
     weights started as ``init`` says (see :func:`predictor`).
 
     ``settings``: a :class:`~thesis_lib.training.FitSettings` (or a mapping of some of its
-    fields). With ``checkpoint_dir`` the finished model is kept (keyed
-    by the settings, the dataset, ``init`` and this module's sources) and a killed run
-    resumes from its last epoch."""
+    fields). With ``store`` the model is the declared run's (:func:`declare`): loaded when
+    finished, else trained there (keyed by the settings, the dataset, ``init`` and this
+    module's sources), a killed run resuming from its last epoch."""
     s = FitSettings.of(settings)
-    run = CachedRun.keyed(checkpoint_dir or Path("."), f"fallingball-{name}-{dataset}-k{k}-s{seed}",
-                          {"model": name, "dataset": dataset, "seed": seed, "k": k,
-                           "init": init, "data": data.spec.key(), "settings": s}, [__name__])
+    ckpt = None if store is None else declare(name, dataset, seed, data.spec, s, store, k=k,
+                                              init=init).checkpoint
+    return _train(name, dataset, seed, data, s, k=k, init=init, device=device,
+                  checkpoint=ckpt, progress=progress)
+
+
+def _train(name: str, dataset: str, seed: int, data: FallingBallData, s: FitSettings, *,
+           k: int, init: str, device: str, checkpoint: Path | None, progress) -> Trained:
+    what = _identity(name, dataset, seed, k, init, data.spec, s)
+    stem = checkpoint.with_suffix("") if checkpoint is not None else Path(name)
+    run = CachedRun(stem, what, [__name__])
     torch.manual_seed(seed)
     model = NextState(predictor(name, init=init))
-    hist = train_once(run if checkpoint_dir is not None else None, model,
+    beats = epoch_beats(s.epochs, progress)
+    hist = train_once(run if checkpoint is not None else None, model,
                       lambda ckpt: _fit(model, dataset, seed, data, s=s, k=k, device=device,
-                                        checkpoint=ckpt, progress=progress))
+                                        checkpoint=ckpt, progress=beats))
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 
@@ -236,3 +298,43 @@ def balance_reduction(results: pd.DataFrame, metric: str = "test_mae_k1") -> pd.
     if missing:
         raise KeyError(f"results lack the {sorted(missing)} dataset(s); train on both")
     return 100 * (1 - per["balanced"] / per["unbalanced"])
+
+
+# ----- what each artefact trains -------------------------------------------------------------
+def _data(params: Mapping[str, Any], preset: FallingBallRun) -> FallingBallSpec:
+    """The notebook's data: the budget's, balanced as its ``balance_by`` says."""
+    return preset.data.replace(balance_by=params.get("balance_by", preset.data.balance_by))
+
+
+def _models(params: Mapping[str, Any]) -> list[str]:
+    return list(params.get("models") or MODELS)
+
+
+def _tables_6_4_6_5(params, preset, seeds, store):  # every model, seed and k on one set
+    return [declare(name, params["dataset"], seed, _data(params, preset), preset.train, store,
+                    k=k) for name in _models(params) for seed in seeds for k in KS]
+
+
+def _per_set(params, preset, seeds, store):  # Fig 6.9: one-step models on every set
+    return [declare(name, ds, seed, _data(params, preset), preset.train, store)
+            for ds in params["datasets"] for name in _models(params) for seed in seeds]
+
+
+def _first_seed(params, preset, seeds, store):  # Figs 6.3-6.8: one model per panel
+    return _per_set(params, preset, list(seeds)[:1], store)
+
+
+def _long_run(params, preset, seeds, store):  # Table 6.6: the full set, no early stop
+    return [declare(name, "full", seed, _data(params, preset), preset.train, store)
+            for name in _models(params) for seed in seeds]
+
+
+_DECLARED: dict[str, Callable[..., list[TrainingRun]]] = {
+    "tables_6_4_6_5": _tables_6_4_6_5, "fig_6_9": _per_set, "figs_6_3_6_8": _first_seed,
+    "table_6_6": _long_run}
+
+
+def runs_of(artefact: str) -> Callable[..., list[TrainingRun]]:
+    """The declaration of ``artefact`` (``Artefact.runs``): ``(params, preset, seeds, store)
+    -> list[TrainingRun]``, exactly the models its notebook trains with those parameters."""
+    return _DECLARED[artefact]

@@ -1,4 +1,5 @@
-"""The FallingBall artefacts (§6.3–6.4.2; :mod:`thesis_lib.experiments.artefact`)."""
+"""The FallingBall artefacts (§6.3–6.4.2; :mod:`thesis_lib.experiments.artefact`). Those
+that train declare their models as training runs (``ch6_falling_ball.runs_of``)."""
 
 from __future__ import annotations
 
@@ -43,12 +44,14 @@ ARTEFACTS = (
                 Param("dataset", "str", "balanced", "Which training set the tables use.",
                       choices=_FB_DATASETS)),
         settings=study.SEEDED, experiment=_STUDY,
+        runs=study.runs_of("tables_6_4_6_5"),
     ),
     Artefact(
         "figs_6_3_6_8", "ch6_figs_6_3_6_8_visual_comparison.ipynb",
         "FallingBall: current, true and predicted state 10 steps ahead, per model and dataset",
         "§6.4.1", params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
         settings=study.ONE_SEED, experiment=_STUDY,
+        runs=study.runs_of("figs_6_3_6_8"),
     ),
     Artefact(
         "fig_6_9", "ch6_fig_6_9_training_curves.ipynb",
@@ -56,6 +59,7 @@ ARTEFACTS = (
         data=(THESIS + "prose_fallingball_long_run.csv",),
         params=(_FB_MODELS_PARAM, _FB_DATASETS_PARAM, _BALANCE),
         settings=study.SEEDED, experiment=_STUDY,
+        runs=study.runs_of("fig_6_9"),
     ),
     Artefact(
         "table_6_6", "ch6_table_6_6_long_run.ipynb",
@@ -64,5 +68,6 @@ ARTEFACTS = (
         data=(THESIS + "table_6_6.csv", THESIS + "prose_fallingball_long_run.csv"),
         params=(_FB_MODELS_PARAM, _BALANCE),
         settings=study.LONG_RUN, experiment=_STUDY,
+        runs=study.runs_of("table_6_6"),
     ),
 )

@@ -17,13 +17,18 @@ from it) and outputs the next observation. Decisions:
   window slides, so the model always reads ``context`` steps.
 - **Errors**: MAE and MSE over the 24 components that change (heading, goal, humans,
   object positions); the constant sizes and masks are left out.
-- **Caching**: a trained model is kept under the checkpoint folder, keyed by its settings,
-  the dataset's key and the sources this module imports (not the env's code: the
-  dataset's key decides when episodes are regenerated); a killed run resumes its epoch.
+- **Caching**: every model is a declared training run (:func:`declare`): its steps are
+  its epoch cap, its path in the run store is keyed by its settings and the dataset's key,
+  its finished model by those and the sources this module imports (not the env's code:
+  the dataset's key decides when episodes are regenerated); a killed run resumes its
+  epoch. The batch runner trains Table 6.9's runs (:func:`table_6_9_runs`) first, each a
+  task of its own (:func:`train_run` loads the episodes from the dataset cache); the
+  notebook then calls :func:`train` with the store, which finds them finished.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,10 +38,12 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from thesis_lib.data.socnav_rollouts import Rollouts
-from thesis_lib.envs.socnav import SocNavConfig
+from thesis_lib.data.socnav_rollouts import Rollouts, RolloutSpec, load
+from thesis_lib.envs.socnav import SOCNAV_V1, SocNavConfig
 from thesis_lib.foundation.cache import CachedRun
+from thesis_lib.foundation.progress import epoch_beats
 from thesis_lib.foundation.settings import ExperimentSettings, per_budget
+from thesis_lib.foundation.training_runs import TrainingRun, checkpoint_in
 from thesis_lib.models import (
     CGLSTM,
     GRU,
@@ -192,26 +199,88 @@ def split(data: Rollouts, val_fraction: float = PredictorTraining.val_fraction,
     return np.setdiff1d(train_eps, val), np.sort(val), test_eps
 
 
+#: Table 6.9's world (§6.4.8): SocNavGym-v1 with four humans, a table and a plant, the
+#: object slots in the workbook's layout (its notebook builds the same, a test holds them).
+WORLD: dict[str, Any] = {"n_humans": (4, 4), "max_humans": 4, "n_tables": 1, "n_plants": 1,
+                         "observation": "workbook"}
+
+
+def rollout_spec(episodes: int) -> RolloutSpec:
+    """Table 6.9's random-policy episodes of :data:`WORLD`, ``episodes`` of them (seed 0)."""
+    cfg = dataclasses.replace(SOCNAV_V1, **WORLD)
+    return RolloutSpec(config=cfg.as_dict(), episodes=episodes, seed=0)
+
+
+def family(name: str, spec: RolloutSpec, s: PredictorTraining) -> str:
+    """What an epoch's cost depends on: the model and its size, the episodes, the context
+    and the batch: e.g. ``socnav-gru@250episodes:ctx8:hidden128x1:batch128``."""
+    return (f"socnav-{name}@{spec.episodes}episodes:ctx{s.context}:hidden{s.hidden}x{s.layers}"
+            f":batch{s.batch_size}")
+
+
+def declare(name: str, seed: int, spec: RolloutSpec, settings: Mapping[str, Any],
+            store: str | Path) -> TrainingRun:
+    """The training run of predictor ``name`` on ``spec``'s episodes: its path in ``store``
+    keyed by what it trains with, its steps its epoch cap."""
+    s = PredictorTraining.of(settings)
+    run_name = f"socnav-{name}-s{seed}"
+    ckpt = checkpoint_in(store, run_name, _identity(name, seed, spec, s), ".pt")
+    return TrainingRun(run_name, ckpt, train_run,
+                       {"name": name, "seed": seed, "data": spec, "settings": s,
+                        "checkpoint": ckpt},
+                       steps=s.epochs, family=family(name, spec, s), unit="epochs")
+
+
+def table_6_9_runs(params: Mapping[str, Any], preset: SocNavPredictionSettings,
+                   seeds: Sequence[int], store: Path) -> list[TrainingRun]:
+    """Table 6.9's declaration (``Artefact.runs``): every selected model for every seed, on
+    the budget's episodes of :data:`WORLD`."""
+    spec = rollout_spec(preset.episodes)
+    return [declare(name, seed, spec, preset.train, store)
+            for name in params.get("models") or MODELS for seed in seeds]
+
+
+def train_run(name: str, seed: int, data: RolloutSpec, settings: PredictorTraining, *,
+              checkpoint: Path, device: str = "cpu") -> Trained:
+    """A declared run as a worker trains it: the episodes loaded from the dataset cache
+    (:func:`thesis_lib.data.socnav_rollouts.load`), the model trained (or loaded) at
+    ``checkpoint``."""
+    return _train(name, seed, load(data), PredictorTraining.of(settings), device=device,
+                  checkpoint=Path(checkpoint), progress=None)
+
+
+def _identity(name: str, seed: int, spec: RolloutSpec, s: PredictorTraining
+              ) -> dict[str, Any]:
+    return {"model": name, "seed": seed, "data": spec.key(), "settings": s}
+
+
 def train(name: str, seed: int, data: Rollouts, settings: Mapping[str, Any], *,
-          device: str = "cpu", checkpoint_dir: Path | None = None, progress=None) -> Trained:
+          device: str = "cpu", store: Path | None = None, progress=None) -> Trained:
     """Train ``name`` on one-step windows of ``data``'s training episodes.
 
     ``settings``: a :class:`PredictorTraining` (or a mapping of some of its fields). With
-    ``checkpoint_dir`` the finished model is kept (keyed by the settings, the dataset and
-    this module's sources, not the env's code: the dataset's key covers the env) and a
-    killed run resumes from its last epoch."""
+    ``store`` the model is the declared run's (:func:`declare`): loaded when finished,
+    else trained there (keyed by the settings, the dataset and this module's sources, not
+    the env's code: the dataset's key covers the env), a killed run resuming from its last
+    epoch."""
     s = PredictorTraining.of(settings)
-    run = CachedRun.keyed(checkpoint_dir or Path("."), f"socnav-{name}-s{seed}",
-                          {"model": name, "seed": seed, "data": data.spec.key(),
-                           "settings": s}, [__name__])
+    ckpt = None if store is None else declare(name, seed, data.spec, s, store).checkpoint
+    return _train(name, seed, data, s, device=device, checkpoint=ckpt, progress=progress)
+
+
+def _train(name: str, seed: int, data: Rollouts, s: PredictorTraining, *, device: str,
+           checkpoint: Path | None, progress) -> Trained:
+    stem = checkpoint.with_suffix("") if checkpoint is not None else Path(name)
+    run = CachedRun(stem, _identity(name, seed, data.spec, s), [__name__])
     obs = data.obs.shape[1]
     torch.manual_seed(seed)
     n_in = obs + data.actions.shape[1]
     model = NextObs(predictor(name, n_in, obs, hidden=s["hidden"], layers=s["layers"],
                               init=s["init"]), obs, n_in)
-    hist = train_once(run if checkpoint_dir is not None else None, model,
+    beats = epoch_beats(s.epochs, progress)
+    hist = train_once(run if checkpoint is not None else None, model,
                       lambda ckpt: _fit(model, seed, data, s, device=device, checkpoint=ckpt,
-                                        progress=progress))
+                                        progress=beats))
     return Trained(model.to(device), hist, count_parameters(model), run.key)
 
 

@@ -18,5 +18,6 @@ ARTEFACTS = (
                       "cell, an extra row).",
                       choices=("lstm", "gru", "transformer", "cglstm", "cglstm_cell")),),
         settings=study.SETTINGS, experiment="ch6_socnav_prediction",
+        runs=study.table_6_9_runs,
     ),
 )
