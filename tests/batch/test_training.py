@@ -121,6 +121,24 @@ def test_plan_estimates_the_hours_left_from_measured_rates(tmp_path):
     assert unmeasured.unknown == 1 and "without a measured rate" in unmeasured.lines(2)[-1]
 
 
+def test_a_chapter_6_notebook_trains_its_models_first_then_only_loads_them(tmp_path, capsys):
+    from thesis_lib.experiments.ch6_falling_ball import LONG_RUN
+
+    out, extra = tmp_path / "out", {"models": ["gru"]}
+    p = runner.plan("smoke", out, only=["table_6_6"], extra=extra)
+    assert [(r.name, r.steps, r.unit) for r in p.needed_runs()] == [
+        ("fallingball-gru-full-k1-s0", LONG_RUN["smoke"].train.epochs, "epochs")]
+    assert runner.execute_plan(p, jobs=1, quiet=True, heartbeat_s=0.3) == {"table_6_6": "ok"}
+    rec = _manifest(out)["training"]["fallingball-gru-full-k1-s0"]
+    assert rec["status"] == "ok" and rec["family"].startswith("fallingball-gru@full:")
+    beats = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("[training")]
+    assert any("fallingball-gru-full-k1-s0" in b and " epochs (" in b for b in beats), beats
+    # under the runner the notebook may not train (NotTrained): it found its run and loaded it
+    again = runner.plan("smoke", out, only=["table_6_6"], extra=extra, force=True)
+    assert [r.status().state for r in again.needed_runs()] == ["done"]
+
+
 # ----- Dask: two single-threaded workers on loopback ----------------------------------------
 @pytest.fixture(scope="module")
 def cluster():

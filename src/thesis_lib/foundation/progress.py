@@ -76,7 +76,8 @@ def epoch_beats(total: int, inner: Callable[..., Iterable[int]] | None = None
                 ) -> Callable[..., Iterator[int]]:
     """A ``progress`` wrapper for an epoch loop over ``range(start, total)`` (what
     ``thesis_lib.training.fit`` takes): each finished epoch is counted in a
-    :class:`Progress` of ``total`` epochs (``unit="epochs"``; a no-op outside the runner).
+    :class:`Progress` of ``total`` epochs (``unit="epochs"``; a no-op outside the runner),
+    written at every epoch.
     A loop left early (early stopping ends ``fit``'s loop after an epoch) counts that epoch.
     ``inner``, another such wrapper (a notebook's bar, a benchmark's clock), wraps the loop
     first."""
@@ -88,7 +89,7 @@ def epoch_beats(total: int, inner: Callable[..., Iterable[int]] | None = None
             except GeneratorExit:  # the loop stopped after this epoch
                 beats.close(epoch + 1)
                 raise
-            beats.update(epoch + 1)
+            beats.update(epoch + 1, force=True)  # an epoch is rare: each one shows
         beats.close(total)
     return wrap
 

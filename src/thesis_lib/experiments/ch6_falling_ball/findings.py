@@ -416,8 +416,9 @@ def table_6_6_claims(results: pd.DataFrame, ours: pd.DataFrame, published: pd.Da
               "least half the thesis' own smallest step apart: single wall-clock times)",
               "§6.4.2", partial(cglstm_time_between_gru_and_transformer, results,
                                 tolerance=timing), min_budget="small",
-              detail=lambda: f"CGLSTM {ratio[CGLSTM]:.2f} × GRU, Transformer "
-                             f"{ratio[TRANSFORMER]:.2f} × GRU (thesis {said[CGLSTM]:.2f} × "
+              detail=lambda: f"CGLSTM {ratio.get(CGLSTM, np.nan):.2f} × GRU, Transformer "
+                             f"{ratio.get(TRANSFORMER, np.nan):.2f} × GRU (thesis "
+                             f"{said[CGLSTM]:.2f} × "
                              f"and {said[TRANSFORMER]:.2f} ×)",
               kind="finding", tolerance=f"each step ≥ {100 * timing:.1f} % apart (half the "
                                         "thesis' smallest step)"),
