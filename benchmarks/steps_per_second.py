@@ -12,7 +12,9 @@ over the last 40 % of that time (past the random warm-up when the warm-up is sho
 core's rate, even on a machine that other work shares (then give it more ``--seconds``). A
 run that finishes sooner is rated over its whole run. The world model of a chapter-5 agent
 is trained at its smallest size budget (the same networks, so the same cost per step, in
-seconds instead of hours). Writes ``data/measured/steps_per_second.csv``,
+seconds instead of hours). Chapter 6's predictors count epochs (their runs' ``unit``), so
+their rate is epochs per CPU-second; give a family at least a few of its epochs' time.
+Writes ``data/measured/steps_per_second.csv``,
 keeping the rows of other budgets; families that report no progress in time are left out
 and ``--plan`` counts their runs as unmeasured.
 """
@@ -76,7 +78,9 @@ def measure(run: TrainingRun, seconds: float) -> dict:
     pkl.write_bytes(pickle.dumps(task))
     env = {**os.environ, progress.PROGRESS_ENV: str(run.progress_file),
            TORCH_THREADS_ENV: "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.training", str(pkl)],
+    result = run.stem.with_name(run.stem.name + "_result.json")  # the child writes it
+    proc = subprocess.Popen([sys.executable, "-m", "thesis_lib.batch.training", str(pkl),
+                             str(result)],
                             cwd=REPO_ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     samples, t0, last = [], time.time(), None
@@ -96,7 +100,7 @@ def measure(run: TrainingRun, seconds: float) -> dict:
         t_a, s_a = start[-1] if start else samples[0]
         if t_end > t_a and s_end > s_a:
             rate = (s_end - s_a) / (t_end - t_a)
-    print(f"  {run.family:<48} {rate:>9.1f} steps/s  ({len(samples)} samples)", flush=True)
+    print(f"  {run.family:<48} {rate:>9.2f} {run.unit}/s  ({len(samples)} samples)", flush=True)
     return {"family": run.family, "steps_per_second": rate}
 
 
