@@ -77,8 +77,8 @@ def epoch_beats(total: int, inner: Callable[..., Iterable[int]] | None = None
     """A ``progress`` wrapper for an epoch loop over ``range(start, total)`` (what
     ``thesis_lib.training.fit`` takes): each finished epoch is counted in a
     :class:`Progress` of ``total`` epochs (``unit="epochs"``; a no-op outside the runner),
-    written at every epoch.
-    A loop left early (early stopping ends ``fit``'s loop after an epoch) counts that epoch.
+    written at every epoch. A loop left early (early stopping ends ``fit``'s loop after an
+    epoch) counts that epoch.
     ``inner``, another such wrapper (a notebook's bar, a benchmark's clock), wraps the loop
     first."""
     def wrap(epochs: range, desc: str = "") -> Iterator[int]:
