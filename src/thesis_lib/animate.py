@@ -30,13 +30,14 @@ from thesis_lib.workbook.animation import render
 
 
 def declared_runs(budget: str, out_root: Path) -> dict[str, TrainingRun]:
-    """Every training run the budget's notebooks declare (``--plan``'s runs), by name; two
-    runs of one name (the same model, seed and environment with other settings, e.g. Figs
-    7.7/7.8's and Tables 7.3/7.4's hybrids at ``small``) by their checkpoint's stem."""
+    """Every agent the budget's notebooks declare (``--plan``'s runs trained in env steps;
+    chapter 6's predictors, trained in epochs, fly nothing), by name; two runs of one name
+    (the same model, seed and environment with other settings, e.g. Figs 7.7/7.8's and
+    Tables 7.3/7.4's hybrids at ``small``) by their checkpoint's stem."""
     from thesis_lib.batch.runner import plan
 
     p = plan(budget, out_root)
-    runs = p.needed_runs(p.tasks + p.cached)
+    runs = [r for r in p.needed_runs(p.tasks + p.cached) if r.unit == "steps"]
     names = Counter(r.name for r in runs)
     return {(r.name if names[r.name] == 1 else r.stem.name): r for r in runs}
 

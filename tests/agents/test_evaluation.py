@@ -122,14 +122,18 @@ def test_steps_rows_match_the_episodes():
     assert list(first["step"]) == list(range(1, episodes["length"][0] + 1))
     assert np.isnan(first["entropy"].iloc[0]) and first["entropy"].iloc[1] == 2.0
     assert first["horizon"].isna().all() and (steps["inference_ms"] > 0).all()
-    # the episode's inference per step is at least its steps' (the reset's look-ahead adds)
-    assert episodes["inference_ms"][0] * episodes["length"][0] >= first["inference_ms"].sum()
+    # the episode's inference per step is at least its steps' (the reset's look-ahead adds);
+    # equal when the reset adds nothing, so up to the rounding of a mean times a count
+    total = episodes["inference_ms"][0] * episodes["length"][0]
+    assert total >= first["inference_ms"].sum() * (1 - 1e-12)
 
 
 def test_look_ahead_counts_as_inference_adaptive_vs_fixed_in_one_run():
     """The same SAC and predictor tested with fixed-8 and with the adaptive rule: the
     look-ahead shows up in inference time, and the adaptive rule at low entropy (horizon
-    1) costs less than fixed-8."""
+    1) costs less than fixed-8. The work is counted exactly (horizons used); the times are
+    each the least of three alternating tries, since a loaded machine only ever adds
+    time to a try."""
     from stable_baselines3 import SAC
 
     from thesis_lib.agents.horizon import SET_B, AdaptiveHorizon, FixedHorizon
@@ -142,20 +146,28 @@ def test_look_ahead_counts_as_inference_adaptive_vs_fixed_in_one_run():
               policy_kwargs={"net_arch": [16]})
     with torch.no_grad():  # a confident actor: entropy near 0 → set B's horizon 1
         sac.actor.log_std.bias.fill_(-10.0)
-    ms = {}
-    for name, rule in (("fixed8", FixedHorizon(8)), ("adaptive", AdaptiveHorizon(SET_B))):
-        env = PredictiveHorizonWrapper(gym.make("LunarLander-v3", continuous=True), pred,
-                                       rule, seed=0).attach(sac)
-        rows = evaluate(sac, env, 2, seed=0)
-        assert env.agent_seconds > env.timing.total_s > 0
-        ms[name] = float((rows["inference_ms"] * rows["length"]).sum() / rows["length"].sum())
-        assert rows["entropy"].notna().all()  # the wrapper reports the policy's entropy
-        if name == "adaptive":
-            assert set(env.horizon_counts) == {1}
-            assert (rows["entropy"] < rule.breaks[0]).all()  # in set B's lowest bin
-    plain = evaluate(sac, PredictiveHorizonWrapper(base, pred), 2, seed=0)  # not attached
-    assert ms["adaptive"] < ms["fixed8"], ms
-    assert plain["inference_ms"].mean() < ms["adaptive"]
+    def per_step_ms(rows: pd.DataFrame) -> float:
+        return float((rows["inference_ms"] * rows["length"]).sum() / rows["length"].sum())
+
+    rules = {"fixed8": FixedHorizon(8), "adaptive": AdaptiveHorizon(SET_B), "plain": None}
+    ms: dict[str, list[float]] = {name: [] for name in rules}
+    for _ in range(3):
+        for name, rule in rules.items():
+            if rule is None:  # no look-ahead: the wrapper is not attached to the agent
+                ms[name].append(per_step_ms(evaluate(sac, PredictiveHorizonWrapper(base, pred),
+                                                     2, seed=0)))
+                continue
+            env = PredictiveHorizonWrapper(gym.make("LunarLander-v3", continuous=True), pred,
+                                           rule, seed=0).attach(sac)
+            rows = evaluate(sac, env, 2, seed=0)
+            assert env.agent_seconds > env.timing.total_s > 0
+            ms[name].append(per_step_ms(rows))
+            assert rows["entropy"].notna().all()  # the wrapper reports the policy's entropy
+            assert set(env.horizon_counts) == {8 if name == "fixed8" else 1}
+            if name == "adaptive":
+                assert (rows["entropy"] < rule.breaks[0]).all()  # in set B's lowest bin
+    least = {name: min(times) for name, times in ms.items()}
+    assert least["plain"] < least["adaptive"] < least["fixed8"], ms
 
 
 def test_summary_by_hand():

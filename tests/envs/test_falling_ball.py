@@ -201,13 +201,13 @@ def test_rollout_and_k_step_targets_line_up():
 def test_training_is_deterministic_and_cached(tmp_path):
     data = fb.build(SPEC)
     settings = {"epochs": 1}
-    a = next_state.train("gru", "balanced", 0, data, settings, checkpoint_dir=tmp_path)
+    a = next_state.train("gru", "balanced", 0, data, settings, store=tmp_path)
     b = next_state.train("gru", "balanced", 0, data, settings)  # no cache: trains again
     assert a.history.train_loss == b.history.train_loss
     for p, q in zip(a.model.parameters(), b.model.parameters(), strict=True):
         torch.testing.assert_close(p, q)
     files = sorted(p.name for p in tmp_path.iterdir())
-    c = next_state.train("gru", "balanced", 0, data, settings, checkpoint_dir=tmp_path)
+    c = next_state.train("gru", "balanced", 0, data, settings, store=tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == files  # read back, not retrained
     assert c.history.train_loss == a.history.train_loss
     assert a.params == 63_363

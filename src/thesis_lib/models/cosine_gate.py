@@ -22,7 +22,6 @@ and gradients (tested against autograd on the formula):
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import functools
 import hashlib
 import os
@@ -66,7 +65,10 @@ def _building(build_dir: Path):
     """Hold ``build_dir``'s own lock (released by the kernel if this process dies) while
     torch builds or checks the kernel. Torch's ``lock`` file is left behind by a process
     killed mid-build, and then every later load waits for it forever; under our lock no
-    one else is building, so such a file is stale and is removed."""
+    one else is building, so such a file is stale and is removed. Where there are no POSIX
+    locks (Windows) this raises, and the caller falls back to the PyTorch implementation."""
+    import fcntl  # here, not at the top: the model must import where fcntl does not
+
     with open(build_dir / "build.flock", "w") as held:
         fcntl.flock(held, fcntl.LOCK_EX)
         (build_dir / "lock").unlink(missing_ok=True)
