@@ -47,6 +47,9 @@ def test_set_b_cost_is_read_on_cpu_seconds_where_recorded():
     assert out.verdict == FAILS and out.detail.startswith("cpu_time_s")
     one_missing = both.assign(cpu_time_s=both["cpu_time_s"].where(both.index != 0))
     assert K.set_b_trains_faster(one_missing, FIXED).detail.startswith("wall_time_s")
+    # the detail's ratio is of what the verdict read: CPU seconds 30 / 20, not the wall clock
+    assert K.time_ratio(both, FIXED) == "CPU-time ratio 1.50"
+    assert K.time_ratio(one_missing, FIXED) == "wall-time ratio 0.53"  # 10.5 / 20
 
 
 def test_predictor_cost_is_one_sided_at_most_about_two_percent():

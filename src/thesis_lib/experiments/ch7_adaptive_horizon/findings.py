@@ -39,14 +39,26 @@ def set_b_beats_set_a(per_seed: pd.DataFrame) -> Outcome:
                            _column(per_seed, "set A", "final_return"), names=("B", "A"))
 
 
+def time_column(per_seed: pd.DataFrame) -> str:
+    """What the training-time claim reads: the whole runs' CPU seconds, or wall seconds
+    where a run has none recorded."""
+    column = "cpu_time_s"
+    return column if column in per_seed and per_seed[column].notna().all() else "wall_time_s"
+
+
+def time_ratio(per_seed: pd.DataFrame, fixed: str) -> str:
+    """Set B's mean training time over ``fixed``'s, on :func:`time_column`, as text."""
+    column = time_column(per_seed)
+    ratio = _column(per_seed, "set B", column).mean() / _column(per_seed, fixed, column).mean()
+    return f"{'CPU' if column == 'cpu_time_s' else 'wall'}-time ratio {ratio:.2f}"
+
+
 def set_b_trains_faster(per_seed: pd.DataFrame, fixed: str) -> Outcome:
     """Adaptive set B trains the same steps for less than the ``fixed`` variant, separated
     over seeds (§7.4.1, Fig 7.8): on the whole runs' CPU seconds, which do not depend on
     what else shared the machine or on how a resumed run's pieces were timed; on wall time
     only where a run has no CPU seconds recorded (and the detail says so)."""
-    column = "cpu_time_s"
-    if column not in per_seed or per_seed[column].isna().any():
-        column = "wall_time_s"
+    column = time_column(per_seed)
     out = evidence.better(_column(per_seed, "set B", column), _column(per_seed, fixed, column),
                           lower=True, names=("B", fixed))
     return Outcome(out.verdict, f"{column}: {out.detail}")
@@ -92,8 +104,8 @@ def figs_7_7_7_8_claims(per_seed: pd.DataFrame, table: pd.DataFrame, fixed: str,
               "seeds; on each whole run's CPU seconds, as the thesis' wall hours were timed "
               "on a machine of its own)", "§7.4.1",
               partial(set_b_trains_faster, per_seed, fixed), min_budget="smoke", gate=gate,
-              detail=lambda: f"wall-time ratio {table.loc['set B', 'wall_ratio_vs_fixed']:.2f} "
-                             f"(thesis {thesis_ratio:.2f})", kind="finding",
+              detail=lambda: f"{time_ratio(per_seed, fixed)} (the thesis' wall-time ratio "
+                             f"{thesis_ratio:.2f})", kind="finding",
               tolerance="one-sided Welch over seeds at 5 %"),
         Claim(f"Adaptive set B's predictor inference per step costs at most about "
               f"{inference_increase_pct:.0f} % more than the fixed horizon's (ratio B / fixed: "
