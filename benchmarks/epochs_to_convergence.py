@@ -31,7 +31,6 @@ epochs per study.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime
 import json
 import os
@@ -50,9 +49,6 @@ from bench_tools import machine as where
 from thesis_lib.experiments.convergence import COLUMNS, EPOCHS_FILE, RUN_KEY, STUDIES
 
 OUT = EPOCHS_FILE
-#: Table 6.9's world, as its notebook builds it (a test holds the two equal).
-SOCNAV_WORLD = {"n_humans": (4, 4), "max_humans": 4, "n_tables": 1, "n_plants": 1,
-                "observation": "workbook"}
 
 
 # -- what is trained ---------------------------------------------------------------------------
@@ -98,14 +94,12 @@ def runs(studies: list[str], seeds: list[int], *, budget: str = "small",
 
 
 def socnav_rollouts(data_budget: str, cache_dir: Path | None = None):
-    """Table 6.9's episodes at ``data_budget`` (its notebook's world and seed)."""
-    from thesis_lib.data.socnav_rollouts import RolloutSpec, load
-    from thesis_lib.envs import socnav
-    from thesis_lib.experiments.ch6_socnav_prediction import SETTINGS
+    """Table 6.9's episodes at ``data_budget`` (its notebook's world and seed, as the study
+    declares them: :func:`ch6_socnav_prediction.rollout_spec`)."""
+    from thesis_lib.data.socnav_rollouts import load
+    from thesis_lib.experiments.ch6_socnav_prediction import SETTINGS, rollout_spec
 
-    cfg = dataclasses.replace(socnav.SOCNAV_V1, **SOCNAV_WORLD)
-    return load(RolloutSpec(config=cfg.as_dict(), episodes=SETTINGS[data_budget].episodes,
-                            seed=0), cache_dir=cache_dir)
+    return load(rollout_spec(SETTINGS[data_budget].episodes), cache_dir=cache_dir)
 
 
 def _prepare(job: dict[str, Any], cache_dir: Path | None):

@@ -3,18 +3,14 @@ notebooks train, and one tiny real run per study through its ``measure`` into a 
 
 from __future__ import annotations
 
-import ast
-import dataclasses
 import json
 
 import pandas as pd
 import pytest
 import repo_scripts
 
-from thesis_lib.envs import socnav
 from thesis_lib.experiments import ch6_falling_ball as fb
 from thesis_lib.experiments.convergence import COLUMNS, RUN_KEY
-from thesis_lib.foundation.paths import NOTEBOOKS_DIR
 
 
 @pytest.fixture(scope="module")
@@ -53,15 +49,6 @@ def test_options_narrow_the_runs(bench):
     with pytest.raises(ValueError, match="unknown studies"):
         bench.runs(["ch6_nothing"], [0])
 
-
-def test_its_socnav_world_is_the_table_6_9_notebooks(bench):
-    cells = json.loads((NOTEBOOKS_DIR / "ch6_table_6_9_socnav_prediction.ipynb").read_text())
-    code = "\n".join("".join(c["source"]) for c in cells["cells"] if c["cell_type"] == "code")
-    cfg = next(node for node in ast.parse(code).body if isinstance(node, ast.Assign)
-               and [t.id for t in node.targets if isinstance(t, ast.Name)] == ["cfg"])
-    scope = {"dataclasses": dataclasses, "socnav": socnav}
-    exec(compile(ast.Module([cfg], []), "notebook", "exec"), scope)  # noqa: S102
-    assert scope["cfg"] == dataclasses.replace(socnav.SOCNAV_V1, **bench.SOCNAV_WORLD)
 
 
 @pytest.mark.parametrize("study", ["ch6_falling_ball", "ch6_socnav_prediction"])
